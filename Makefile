@@ -1,0 +1,38 @@
+# hybridlab — the two quickstart commands are `make demo` and `make test`.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test lint format bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	@mkdir -p out/demo
+	$(BIN)/hybridlab run examples/ifdl_sdof_demo.toml -o out/demo/ifdl_sdof_demo.h5
+	$(BIN)/hybridlab indices out/demo/ifdl_sdof_demo.h5
+	$(BIN)/hybridlab plot out/demo/ifdl_sdof_demo.h5 -o out/demo/figures
+
+test: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
+	MPLBACKEND=Agg $(BIN)/pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
+
+format: $(STAMP)
+	$(BIN)/ruff format src tests benchmarks
+	$(BIN)/ruff check --fix src tests benchmarks
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/batch_speedup.py
+
+clean:
+	rm -rf $(VENV) out build *.egg-info src/*.egg-info

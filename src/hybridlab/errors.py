@@ -1,0 +1,36 @@
+"""Errors that reach the user as one line of text.
+
+Every error that a user can cause (a wrong configuration value, a missing or malformed
+file, a parameter out of range) is raised as a :class:`HybridlabError`. The command line
+prints its message alone and exits with status 2; no traceback is shown.
+"""
+
+from __future__ import annotations
+
+
+class HybridlabError(Exception):
+    """Base class of all user-facing errors; ``str(err)`` is the one-line message."""
+
+
+class ConfigError(HybridlabError):
+    """A configuration value is wrong.
+
+    Parameters
+    ----------
+    key
+        Dotted key of the offending value, e.g. ``"structure.mass"``.
+    value
+        The value as it was given.
+    expected
+        What would have been accepted, e.g. ``"a mass such as 248.53 t or 2.4853e5 (kg)"``.
+    """
+
+    def __init__(self, key: str, value: object, expected: str) -> None:
+        self.key = key
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{key}: got {value!r}, expected {expected}")
+
+
+class DataFileError(HybridlabError):
+    """A data file is missing, unreadable or not in the expected layout."""
