@@ -16,7 +16,7 @@ demo: $(STAMP)
 	@mkdir -p out/demo
 	$(BIN)/hybridlab run examples/ifdl_sdof_demo.toml -o out/demo/ifdl_sdof_demo.h5
 	$(BIN)/hybridlab indices out/demo/ifdl_sdof_demo.h5
-	$(BIN)/hybridlab plot out/demo/ifdl_sdof_demo.h5 -o out/demo/figures
+	$(BIN)/hybridlab report out/demo/ifdl_sdof_demo.h5 -o out/demo/report
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

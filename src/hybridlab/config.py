@@ -1,0 +1,514 @@
+"""Test files: TOML in, a ready-to-run test method out.
+
+A test is one TOML file with one table per part — ``[run]``, ``[structure]``,
+``[excitation]``, ``[specimen]``, ``[lab]`` (and, for a lab with real dynamics,
+``[controller]``, ``[sensors]``, ``[limits]``). Every value may be a plain number (SI) or a
+string with a unit (``"30 gal"``, ``"248.53 t"``). A list where one number is expected
+makes a batch: one run per element, evaluated in one pass.
+
+Every mistake — an unknown key, a wrong unit, a missing file, a non-numeric value —
+raises :class:`~hybridlab.errors.ConfigError` naming the key, the value and what was
+expected.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybridlab import integrators, signals, structures
+from hybridlab.devices import GavinMRDamper, LinearViscousDamper
+from hybridlab.engine.virtual_lab import IdealIFDLLab
+from hybridlab.errors import ConfigError, DataFileError
+from hybridlab.methods.ifdl import IFDLTest
+from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, IFDLRig, IFDLSlab
+from hybridlab.units import parse_quantity
+
+_REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key of a configuration table.
+
+    ``kind`` is a quantity kind of :func:`hybridlab.units.parse_quantity`, or one of
+    ``"str"``, ``"int"``, ``"bool"``, ``"path"``, ``"table"``. ``batch`` allows a list
+    (one value per batch member); ``many`` requires a list (e.g. story stiffnesses).
+    """
+
+    kind: str
+    default: Any = _REQUIRED
+    choices: tuple[str, ...] = ()
+    batch: bool = False
+    many: bool = False
+
+
+def _parse_one(key: str, value: Any, spec: Field, base_dir: Path) -> Any:
+    kind = spec.kind
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ConfigError(key, value, "a string")
+        if spec.choices and value not in spec.choices:
+            raise ConfigError(key, value, "one of " + ", ".join(repr(c) for c in spec.choices))
+        return value
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(key, value, "a whole number")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(key, value, "true or false")
+        return value
+    if kind == "path":
+        if not isinstance(value, str) or not value:
+            raise ConfigError(key, value, "a file path (relative to the test file)")
+        path = (base_dir / value).resolve() if not Path(value).is_absolute() else Path(value)
+        if not path.is_file():
+            raise ConfigError(key, value, f"an existing file (looked for {path})")
+        return path
+    if kind == "table":
+        if not isinstance(value, dict):
+            raise ConfigError(key, value, "a table")
+        return value
+    return parse_quantity(value, kind, key)
+
+
+def read_table(
+    table: Mapping[str, Any], prefix: str, fields: Mapping[str, Field], base_dir: Path
+) -> dict[str, Any]:
+    """Check and parse one configuration table against its fields.
+
+    Returns the parsed values (SI floats, ``(B,)`` arrays for batch lists) with defaults
+    filled in; raises :class:`ConfigError` for unknown keys, missing required keys and bad
+    values.
+    """
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        raise ConfigError(
+            f"{prefix}.{unknown[0]}", table[unknown[0]], "one of the keys " + ", ".join(fields)
+        )
+    out: dict[str, Any] = {}
+    for name, spec in fields.items():
+        key = f"{prefix}.{name}"
+        if name not in table:
+            if spec.default is _REQUIRED:
+                raise ConfigError(key, "(missing)", f"a value for the required key {name!r}")
+            out[name] = spec.default
+            continue
+        value = table[name]
+        if spec.many or (spec.batch and isinstance(value, list)):
+            if not isinstance(value, list) or not value:
+                raise ConfigError(key, value, "a non-empty list")
+            items = [_parse_one(f"{key}[{i}]", v, spec, base_dir) for i, v in enumerate(value)]
+            out[name] = np.array(items) if spec.kind not in ("str", "path", "table") else items
+        else:
+            out[name] = _parse_one(key, value, spec, base_dir)
+    return out
+
+
+def _section(config: Mapping[str, Any], name: str, required: bool = True) -> dict[str, Any]:
+    if name not in config:
+        if required:
+            raise ConfigError(name, "(missing)", f"a [{name}] table")
+        return {}
+    value = config[name]
+    if not isinstance(value, dict):
+        raise ConfigError(name, value, f"a [{name}] table")
+    return value
+
+
+def _typed(section: Mapping[str, Any], prefix: str, types: Mapping[str, Any]) -> str:
+    kind = section.get("type")
+    if kind not in types:
+        raise ConfigError(f"{prefix}.type", kind, "one of " + ", ".join(repr(t) for t in types))
+    return str(kind)
+
+
+# ----------------------------------------------------------------------------- structure
+
+_SDOF = {
+    "type": Field("str"),
+    "mass": Field("mass"),
+    "frequency": Field("frequency"),
+    "damping_ratio": Field("ratio"),
+}
+_SHEAR = {
+    "type": Field("str"),
+    "masses": Field("mass", many=True),
+    "stiffnesses": Field("stiffness", many=True),
+    "damping_ratios": Field("ratio", many=True),
+    "damper_floor": Field("int"),
+}
+_FROM_FREQ = {
+    "type": Field("str"),
+    "total_mass": Field("mass"),
+    "frequencies": Field("frequency", many=True),
+    "damping_ratios": Field("ratio", many=True),
+    "damper_floor": Field("int"),
+}
+_FRAME = {k: v for k, v in _FROM_FREQ.items() if k not in ("type", "damper_floor")}
+_JDS = {
+    "type": Field("str"),
+    "frame_a": Field("table"),
+    "frame_b": Field("table"),
+    "floor_a": Field("int"),
+    "floor_b": Field("int"),
+}
+
+
+def _check_floor(key: str, floor: int, n: int) -> int:
+    if not 1 <= floor <= n:
+        raise ConfigError(key, floor, f"a floor number from 1 to {n}")
+    return floor - 1
+
+
+def _with_device(s: structures.LinearStructure, dof: int) -> structures.LinearStructure:
+    devices = np.zeros((s.n_dof, 1))
+    devices[dof, 0] = 1.0
+    return structures.LinearStructure(
+        mass=s.mass,
+        damping=s.damping,
+        stiffness=s.stiffness,
+        influence=s.influence,
+        devices=devices,
+        dof_names=s.dof_names,
+        device_names=("damper",),
+    )
+
+
+def _frame(values: Mapping[str, Any], key: str) -> structures.LinearStructure:
+    n = len(values["frequencies"])
+    if len(values["damping_ratios"]) != n:
+        raise ConfigError(
+            f"{key}.damping_ratios", list(values["damping_ratios"]), f"{n} ratios (one per mode)"
+        )
+    return structures.shear_building_from_frequencies(
+        values["total_mass"], values["frequencies"], values["damping_ratios"]
+    )
+
+
+def build_structure(
+    table: Mapping[str, Any], base_dir: Path
+) -> tuple[structures.LinearStructure, dict[str, Any], dict[str, str]]:
+    """Build the hypothetical structure; returns it, its resolved values and index floors."""
+    kind = _typed(table, "structure", {"sdof", "shear_building", "from_frequencies", "jds"})
+    index_floors: dict[str, str] = {}
+    if kind == "sdof":
+        v = read_table(table, "structure", _SDOF, base_dir)
+        s = structures.sdof(v["mass"], v["frequency"], v["damping_ratio"])
+    elif kind == "shear_building":
+        v = read_table(table, "structure", _SHEAR, base_dir)
+        n = len(v["masses"])
+        for name in ("stiffnesses", "damping_ratios"):
+            if len(v[name]) != n:
+                raise ConfigError(f"structure.{name}", list(v[name]), f"{n} values (one a floor)")
+        base = structures.shear_building(v["masses"], v["stiffnesses"])
+        c = structures.modal_damping(base.mass, base.stiffness, v["damping_ratios"])
+        base = structures.shear_building(v["masses"], v["stiffnesses"], damping=c)
+        s = _with_device(base, _check_floor("structure.damper_floor", v["damper_floor"], n))
+    elif kind == "from_frequencies":
+        v = read_table(table, "structure", _FROM_FREQ, base_dir)
+        base = _frame(v, "structure")
+        dof = _check_floor("structure.damper_floor", v["damper_floor"], base.n_dof)
+        s = _with_device(base, dof)
+    else:
+        v = read_table(table, "structure", _JDS, base_dir)
+        fa = read_table(v["frame_a"], "structure.frame_a", _FRAME, base_dir)
+        fb = read_table(v["frame_b"], "structure.frame_b", _FRAME, base_dir)
+        a = _frame(fa, "structure.frame_a")
+        b = _frame(fb, "structure.frame_b")
+        ia = _check_floor("structure.floor_a", v["floor_a"], a.n_dof)
+        ib = _check_floor("structure.floor_b", v["floor_b"], b.n_dof)
+        s = structures.couple(a, b, ia, ib)
+        index_floors = {
+            f"{a.n_dof}R": f"floor_velocity_{a.n_dof}",
+            f"{b.n_dof}R": f"floor_velocity_{a.n_dof + b.n_dof}",
+        }
+        v = {**v, "frame_a": fa, "frame_b": fb}
+    return s, v, index_floors
+
+
+# ----------------------------------------------------------------------------- excitation
+
+_EXCITATIONS: dict[str, dict[str, Field]] = {
+    "sine": {
+        "type": Field("str"),
+        "amplitude": Field("acceleration"),
+        "frequency": Field("frequency"),
+        "duration": Field("time"),
+        "ramp": Field("time", 0.0),
+        "phase": Field("dimensionless", 0.0),
+    },
+    "sweep": {
+        "type": Field("str"),
+        "amplitude": Field("acceleration"),
+        "f_start": Field("frequency"),
+        "f_end": Field("frequency"),
+        "duration": Field("time"),
+        "method": Field("str", "linear", choices=("linear", "log")),
+    },
+    "white_noise": {
+        "type": Field("str"),
+        "rms": Field("acceleration"),
+        "f_low": Field("frequency"),
+        "f_high": Field("frequency"),
+        "duration": Field("time"),
+        "seed": Field("int", 0),
+    },
+    "synthetic": {
+        "type": Field("str"),
+        "peak": Field("acceleration", 0.30),
+        "duration": Field("time", 20.0),
+        "seed": Field("int", 2024),
+    },
+    "record": {
+        "type": Field("str"),
+        "path": Field("path"),
+        "column": Field("int", 0),
+        "dt": Field("time", None),
+        "units": Field("str", None),
+        "peak": Field("acceleration", None),
+        "duration": Field("time", None),
+    },
+}
+
+
+def build_excitation(
+    table: Mapping[str, Any], dt: float, base_dir: Path
+) -> tuple[signals.GroundMotion, dict[str, Any]]:
+    """The ground motion of the test, resampled to the run's ``dt``."""
+    kind = _typed(table, "excitation", _EXCITATIONS)
+    v = read_table(table, "excitation", _EXCITATIONS[kind], base_dir)
+    if kind == "sine":
+        motion = signals.sine(
+            v["amplitude"], v["frequency"], v["duration"], dt, ramp=v["ramp"], phase=v["phase"]
+        )
+    elif kind == "sweep":
+        motion = signals.sweep(
+            v["amplitude"], v["f_start"], v["f_end"], v["duration"], dt, method=v["method"]
+        )
+    elif kind == "white_noise":
+        motion = signals.band_limited_white_noise(
+            v["rms"], v["f_low"], v["f_high"], v["duration"], dt, seed=v["seed"]
+        )
+    elif kind == "synthetic":
+        motion = signals.kanai_tajimi(v["peak"], v["duration"], 0.005, seed=v["seed"])
+        motion = motion.resampled(dt)
+    else:
+        try:
+            motion = signals.load_record(
+                v["path"], dt=v["dt"], column=v["column"], units=v["units"]
+            )
+        except DataFileError as err:
+            raise ConfigError(
+                "excitation.path", str(v["path"]), f"a readable record ({err})"
+            ) from None
+        motion = motion.resampled(dt)
+        if v["duration"] is not None:
+            motion = motion.truncated(v["duration"])
+        if v["peak"] is not None:
+            motion = motion.scaled_to_peak(v["peak"])
+        v["path"] = str(v["path"])
+    return motion, v
+
+
+# ----------------------------------------------------------------------------- specimen
+
+_SPECIMENS: dict[str, dict[str, Field]] = {
+    "gavin": {
+        "type": Field("str"),
+        "parameters": Field("str", "eq_4_6", choices=("eq_4_5", "eq_4_6", "custom")),
+        "f0_a": Field("dimensionless", None, batch=True),
+        "f0_b": Field("force", None, batch=True),
+        "d0": Field("length", None, batch=True),
+        "v0": Field("velocity", None, batch=True),
+        "k0": Field("stiffness", None, batch=True),
+        "c0": Field("damping", None, batch=True),
+        "current": Field("current", 0.0, batch=True),
+    },
+    "viscous": {
+        "type": Field("str"),
+        "damping": Field("damping", batch=True),
+        "current": Field("current", 0.0, batch=True),
+    },
+}
+
+
+def build_specimen(table: Mapping[str, Any], base_dir: Path) -> tuple[Any, dict[str, Any]]:
+    """The specimen model; its parameters may be batch lists."""
+    kind = _typed(table, "specimen", _SPECIMENS)
+    v = read_table(table, "specimen", _SPECIMENS[kind], base_dir)
+    if kind == "viscous":
+        return LinearViscousDamper(v["damping"]), v
+    base = GavinMRDamper.eq_4_5() if v["parameters"] == "eq_4_5" else GavinMRDamper.eq_4_6()
+    params = {}
+    for name in ("f0_a", "f0_b", "d0", "v0", "k0", "c0"):
+        given = v[name]
+        if given is None:
+            if v["parameters"] == "custom":
+                raise ConfigError(f"specimen.{name}", "(missing)", "a value (parameters='custom')")
+            given = getattr(base, name)
+        params[name] = given
+        v[name] = given
+    for name in ("d0", "v0"):
+        if np.any(np.asarray(params[name]) <= 0):
+            raise ConfigError(f"specimen.{name}", params[name], "a positive value")
+    return GavinMRDamper(**params), v
+
+
+# ----------------------------------------------------------------------------- lab
+
+_SLAB = {
+    "mass": Field("mass", 24.853e3),
+    "frequency": Field("frequency", 0.55),
+    "damping_ratio": Field("ratio", 0.0386),
+}
+_LAB_IDEAL = {
+    "type": Field("str"),
+    "slab": Field("table", {}),
+    "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
+    "delay": Field("time", 0.0),
+}
+
+_RUN = {
+    "method": Field("str", "ifdl", choices=("ifdl",)),
+    "dt": Field("time", 1e-3),
+    "duration": Field("time", None),
+    "integrator": Field("str", "rk4", choices=("rk4", "newmark", "exact_zoh", "exact_foh")),
+}
+
+_INTEGRATORS: dict[str, Callable[[structures.LinearStructure, float], Any]] = {
+    "rk4": integrators.RK4,
+    "newmark": integrators.Newmark,
+    "exact_zoh": lambda s, dt: integrators.ExactDiscretization(s, dt, ground_hold="zoh"),
+    "exact_foh": lambda s, dt: integrators.ExactDiscretization(s, dt, ground_hold="foh"),
+}
+
+
+@dataclass
+class PreparedTest:
+    """A test ready to run: the method, its step count and the resolved configuration."""
+
+    method: IFDLTest
+    n_steps: int
+    resolved: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    @property
+    def config_text(self) -> str:
+        """The resolved configuration as TOML (SI values)."""
+        return dump_toml(self.resolved)
+
+
+def _batch_size(values: Mapping[str, Any], prefix: str) -> int:
+    sizes = {k: len(v) for k, v in values.items() if isinstance(v, np.ndarray) and v.ndim == 1}
+    distinct = set(sizes.values())
+    if len(distinct) > 1:
+        raise ConfigError(prefix, sizes, "batch lists of one common length")
+    return distinct.pop() if distinct else 1
+
+
+def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
+    """Build the test method described by a parsed TOML document."""
+    known = {"run", "structure", "excitation", "specimen", "lab"}
+    unknown = sorted(set(config) - known)
+    if unknown:
+        raise ConfigError(unknown[0], "(table)", "one of the tables [" + "], [".join(known) + "]")
+    run = read_table(_section(config, "run", required=False), "run", _RUN, base_dir)
+    dt = run["dt"]
+    if not dt > 0:
+        raise ConfigError("run.dt", dt, "a positive sample time such as '1 ms'")
+    structure, s_values, index_floors = build_structure(_section(config, "structure"), base_dir)
+    motion, e_values = build_excitation(_section(config, "excitation"), dt, base_dir)
+    specimen, d_values = build_specimen(_section(config, "specimen"), base_dir)
+    lab_table = _section(config, "lab", required=False) or {"type": "ideal"}
+    _typed(lab_table, "lab", {"ideal"})
+    lab_values = read_table(lab_table, "lab", _LAB_IDEAL, base_dir)
+    slab_values = read_table(lab_values["slab"], "lab.slab", _SLAB, base_dir)
+    slab = IFDLSlab(**slab_values)
+    lab_values["slab"] = slab_values
+    batch = _batch_size(d_values, "specimen")
+    rig = IFDLRig(slab, lab_values["shaker_mass"], specimen, dt)
+    lab = IdealIFDLLab(rig, delay=lab_values["delay"])
+    ag = motion.acceleration
+    if run["duration"] is not None:
+        n = math.floor(run["duration"] / dt + 1e-9) + 1
+        ag = np.concatenate((ag, np.zeros(max(0, n - ag.size))))[:n]
+    integrator = _INTEGRATORS[run["integrator"]](structure, dt)
+    method = IFDLTest(
+        structure,
+        integrator,
+        ag,
+        lab,
+        slab,
+        lab_values["shaker_mass"],
+        batch=batch,
+        damper_current=d_values["current"],
+    )
+    if index_floors:
+        method.attributes["index_floors"] = index_floors
+    resolved = {
+        "run": run,
+        "structure": s_values,
+        "excitation": {**e_values, "n_samples": int(ag.size)},
+        "specimen": d_values,
+        "lab": lab_values,
+    }
+    return PreparedTest(method=method, n_steps=int(ag.size), resolved=resolved)
+
+
+def load_test(path: str | Path) -> PreparedTest:
+    """Read a TOML test file and build it.
+
+    Raises
+    ------
+    DataFileError
+        When the file does not exist or is not valid TOML.
+    ConfigError
+        When a value is wrong.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: no such test file")
+    try:
+        config = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise DataFileError(f"{path}: not valid TOML ({err})") from None
+    except UnicodeDecodeError:
+        raise DataFileError(f"{path}: not a text file") from None
+    return prepare(config, path.parent)
+
+
+# ----------------------------------------------------------------------------- TOML out
+
+
+def _toml_value(value: Any) -> str:
+    if value is None:
+        return '"none"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        return repr(float(value))
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, np.ndarray | list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    return _toml_value(str(value))
+
+
+def dump_toml(tables: Mapping[str, Mapping[str, Any]]) -> str:
+    """Write tables of scalars, lists and inline tables as TOML text (values in SI)."""
+    lines = ["# resolved configuration, SI units"]
+    for name, table in tables.items():
+        lines.append(f"\n[{name}]")
+        lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,41 @@
+"""Linear viscous damper."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hybridlab.devices.current_driver import Param, as_parameter, check_batch
+
+
+class LinearViscousDamper:
+    """Linear viscous damper, :math:`f = c\\,\\dot x`.
+
+    Parameters
+    ----------
+    c
+        Damping coefficient (N·s/m); float or ``(B,)`` array.
+    """
+
+    def __init__(self, c: ArrayLike) -> None:
+        self.c: Param = as_parameter(c, "c")
+
+    def reset(self, batch: int) -> None:
+        """Nothing to reset (memoryless); checks that a (B,) ``c`` has length ``batch``."""
+        check_batch({"c": self.c}, batch, type(self).__name__)
+
+    def force(
+        self, x: ArrayLike, v: ArrayLike, current: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """Force :math:`f = c\\,\\dot x` (N), ``(B,)``.
+
+        Parameters
+        ----------
+        x
+            Stroke (m), ``(B,)``; not used.
+        v
+            Stroke velocity (m/s), ``(B,)``.
+        current
+            Ignored (kept for the common interface).
+        """
+        return np.asarray(self.c * np.asarray(v, dtype=np.float64))

@@ -1,0 +1,221 @@
+"""Inertia-force-driven hybrid loading (IFDL), 000 §3.3–3.4 and §4.5.
+
+A hypothetical structure with a damper is integrated in real time; the damper itself is
+the physical specimen on the IFDL slab, and the shaker is commanded so that the slab
+replicates the structure's response at the damper location (000 §3.4.1:
+``x_s = x_a``, ``ẋ_s = ẋ_a``, ``ẍ_s = ẍ_a``). Each tick follows the numbered procedure of
+000 §3.3 (steps 1–7):
+
+1. take the specimen force measured at the previous tick, ``f_D(n−1)`` — the one-step force
+   lag of §3.4.3, unavoidable because ``f_D(n)`` is not known before the command of tick
+   ``n`` is sent;
+2. integrate the structure from ``t_{n−1}`` to ``t_n`` with that force held;
+3. pick up ``x_a, ẋ_a, ẍ_a`` at the damper location;
+4. compute the shaker force, Eq. (3.6)::
+
+       f(n) = −m_s (ẍ_a(n) + 2 h_s ω_s ẋ_a(n) + ω_s² x_a(n)) − f_D(n−1)
+
+   and the shaker relative-velocity command, Eq. (3.10)::
+
+       ẋ_e(n) = ẋ_e(n−1) − Δt {ẍ_s(n−1) + (m_s/m_e)(ẍ_a(n) + 2 h_s ω_s ẋ_a(n)
+                                                      + ω_s² x_a(n) + f_D(n−1)/m_s)}
+
+5. send them to the physical side and read back the specimen force and slab response.
+
+Only the response at the damper location is replicated, so SDOF and MDOF structures are
+handled alike (§3.4.4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybridlab.engine.physical_side import PhysicalSide
+from hybridlab.engine.recorder import Recorder
+from hybridlab.errors import ConfigError
+from hybridlab.integrators import StructureIntegrator
+from hybridlab.plants.ifdl import IFDLSlab
+from hybridlab.structures import LinearStructure
+
+IFDL_SIGNALS: dict[str, str] = {
+    "ground_acceleration": "m/s^2",
+    "structure_displacement": "m",
+    "structure_velocity": "m/s",
+    "structure_acceleration": "m/s^2",
+    "slab_displacement": "m",
+    "slab_velocity": "m/s",
+    "slab_acceleration": "m/s^2",
+    "damper_force": "N",
+    "damper_current": "A",
+    "shaker_force": "N",
+    "shaker_velocity_command": "m/s",
+    "shaker_relative_velocity": "m/s",
+    "shaker_relative_displacement": "m",
+}
+
+
+def shaker_force(
+    slab: IFDLSlab,
+    displacement: np.ndarray,
+    velocity: np.ndarray,
+    acceleration: np.ndarray,
+    damper_force: np.ndarray,
+) -> np.ndarray:
+    """Motor force that makes the slab replicate the structure, 000 Eq. (3.6).
+
+    ``f = −m_s (ẍ_a + 2 h_s ω_s ẋ_a + ω_s² x_a) − f_D``
+
+    Parameters
+    ----------
+    slab
+        The slab model the controller uses (``m_s``, ``h_s``, ``ω_s``).
+    displacement, velocity, acceleration
+        Structure response at the damper location ``x_a`` (m), ``ẋ_a`` (m/s), ``ẍ_a`` (m/s²).
+    damper_force
+        Specimen force ``f_D`` (N), the value measured one tick earlier.
+
+    Returns
+    -------
+    numpy.ndarray
+        Motor force ``f`` (N) acting on the shaker mass (the slab feels ``−f``).
+    """
+    w = slab.omega
+    return (
+        -slab.mass * (acceleration + 2.0 * slab.damping_ratio * w * velocity + w**2 * displacement)
+        - damper_force
+    )
+
+
+def shaker_velocity_command(
+    previous_command: np.ndarray,
+    slab_acceleration: np.ndarray,
+    force: np.ndarray,
+    shaker_mass: float,
+    dt: float,
+) -> np.ndarray:
+    """Shaker relative-velocity command, 000 Eq. (3.10).
+
+    Eq. (3.10) is Eq. (3.9) with ``ẍ_s(n)`` and ``f_D(n)`` replaced by the values of the
+    previous tick. Written with the force of Eq. (3.6) (which already carries ``f_D(n−1)``):
+    ``ẋ_e(n) = ẋ_e(n−1) + Δt (f(n)/m_e − ẍ_s(n−1))``, identical term by term to Eq. (3.10).
+
+    Parameters
+    ----------
+    previous_command
+        ``ẋ_e(n−1)`` (m/s).
+    slab_acceleration
+        Measured slab acceleration of the previous tick ``ẍ_s(n−1)`` (m/s²).
+    force
+        ``f(n)`` of Eq. (3.6) (N).
+    shaker_mass
+        ``m_e`` (kg).
+    dt
+        Sample time ``Δt`` (s).
+    """
+    return previous_command + dt * (force / shaker_mass - slab_acceleration)
+
+
+class IFDLTest:
+    """The IFDL real-time hybrid test loop (000 §3.3 steps 1–7, §4.5).
+
+    Parameters
+    ----------
+    structure
+        Hypothetical structure; its first device is the specimen.
+    integrator
+        Fixed-step integrator built for ``structure`` and ``dt``.
+    ground_acceleration
+        ``(N,)`` or ``(B, N)`` ground acceleration ``z̈`` (m/s²) at the samples.
+    lab
+        Physical side: takes ``shaker_force`` and/or ``shaker_velocity_command`` and
+        ``damper_current``; returns at least ``damper_force`` and ``slab_acceleration``.
+    slab
+        The controller's model of the slab (Eq. (3.6) parameters).
+    shaker_mass
+        The controller's value of ``m_e`` (kg).
+    batch
+        Number of parallel runs ``B``.
+    damper_current
+        Constant current command of the specimen (A), ``(B,)`` or scalar (passive tests use 0 A).
+    """
+
+    name = "ifdl"
+
+    def __init__(
+        self,
+        structure: LinearStructure,
+        integrator: StructureIntegrator,
+        ground_acceleration: np.ndarray,
+        lab: PhysicalSide,
+        slab: IFDLSlab,
+        shaker_mass: float,
+        batch: int = 1,
+        damper_current: float | np.ndarray = 0.0,
+    ) -> None:
+        if structure.n_devices < 1:
+            raise ConfigError("structure", structure.device_names, "a structure with a damper")
+        ag = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
+        if ag.shape[0] not in (1, batch):
+            raise ConfigError("excitation", ag.shape, f"1 or {batch} ground motions")
+        self.structure = structure
+        self.integrator = integrator
+        self.dt = integrator.dt
+        self.ground_acceleration = np.broadcast_to(ag, (batch, ag.shape[1]))
+        self.n_steps = ag.shape[1]
+        self.lab = lab
+        self.slab = slab
+        self.shaker_mass = shaker_mass
+        self.batch = batch
+        self.damper_current = np.broadcast_to(np.asarray(damper_current, float), (batch,)).copy()
+        self.gamma = structure.devices[:, 0].copy()
+        n = structure.n_dof
+        self.signal_units = dict(IFDL_SIGNALS)
+        if n > 1:
+            self.signal_units.update({f"floor_velocity_{i + 1}": "m/s" for i in range(n)})
+        self.attributes: dict[str, object] = {
+            "dof_names": list(structure.dof_names),
+            "slab_mass": slab.mass,
+            "shaker_mass": shaker_mass,
+        }
+
+    def reset(self) -> None:
+        """Structure at rest, rig at rest, no force measured yet."""
+        self.integrator.reset(self.batch)
+        self.measurement = self.lab.reset(self.batch)
+        self.velocity_command = np.zeros(self.batch)
+
+    def step(self, k: int, recorder: Recorder) -> None:
+        """Tick ``k``: 000 §3.3 steps 1–5 (see the module docstring)."""
+        ag = self.ground_acceleration
+        m = self.measurement  # step 1: measured at tick k−1 (one-step force lag, §3.4.3)
+        f_d = m["damper_force"]
+        if k > 0:  # step 2: integrate t_{k−1} → t_k with f_D(k−1) held
+            self.integrator.step(ag[:, k - 1], ag[:, k], f_d[:, None])
+        integ = self.integrator
+        x_a = integ.displacement @ self.gamma  # step 3: response at the damper location
+        v_a = integ.velocity @ self.gamma
+        a_a = integ.acceleration @ self.gamma
+        f = shaker_force(self.slab, x_a, v_a, a_a, f_d)  # step 4: Eq. (3.6)
+        self.velocity_command = shaker_velocity_command(
+            self.velocity_command, m["slab_acceleration"], f, self.shaker_mass, self.dt
+        )  # Eq. (3.10)
+        command = {
+            "shaker_force": f,
+            "shaker_velocity_command": self.velocity_command,
+            "damper_current": self.damper_current,
+        }
+        self.measurement = m = self.lab.exchange(k, command)  # step 5
+        sample = {
+            "ground_acceleration": ag[:, k],
+            "structure_displacement": x_a,
+            "structure_velocity": v_a,
+            "structure_acceleration": a_a,
+            "shaker_velocity_command": self.velocity_command,
+        }
+        for name in self.signal_units:
+            if name in m:
+                sample[name] = m[name]
+        if self.structure.n_dof > 1:
+            for i in range(self.structure.n_dof):
+                sample[f"floor_velocity_{i + 1}"] = integ.velocity[:, i]
+        recorder.record(k, sample)

@@ -1,0 +1,202 @@
+"""The IFDL test rig: a concrete slab on rubber bearings driven by an inertia shaker.
+
+000 §2.2–2.4 and §3.4.1 Eq. (3.2)–(3.3). The slab (mass ``m_s``, stiffness ``k_s``,
+damping ``c_s``; Table 4.1) carries the specimen between itself and the reaction wall, so
+the specimen stroke is the slab displacement ``x_s``. The shaker mass ``m_e`` (Table 2.7)
+moves relative to the slab by ``x_e``; the motor force ``f`` accelerates it and reacts on
+the slab::
+
+    m_s ẍ_s + c_s ẋ_s + k_s x_s + f_D = −f          (3.3a)
+    m_e (ẍ_s + ẍ_e) = f                              (3.3b)
+
+Two ways of driving it are modelled:
+
+- :meth:`IFDLRig.step_force` — the motor force is prescribed (an *ideal* transfer system:
+  the commanded force reaches the slab, 000 §5.4 and §3.5);
+- :meth:`IFDLRig.step_shaker_acceleration` — the shaker's relative motion is prescribed
+  (a velocity-mode servo shaker, 000 §2.4.2); the slab then obeys
+  ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ẍ_e`` and the motor force follows
+  from (3.3b).
+
+Both integrate the slab with classical RK4 over one sample with the input held, the
+specimen force evaluated at every stage (the specimen is physical, hence continuous).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from hybridlab.errors import ConfigError
+from hybridlab.integrators import rk4_ode_step
+
+
+class Specimen(Protocol):
+    """A memoryless specimen model: force (N) from stroke (m), velocity (m/s), current (A)."""
+
+    def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class IFDLSlab:
+    """Dynamic properties of the IFDL slab (SI).
+
+    Parameters
+    ----------
+    mass
+        Slab mass ``m_s`` (kg).
+    frequency
+        Natural frequency ``f_s`` (Hz).
+    damping_ratio
+        Equivalent damping ratio ``h_s`` (–).
+    """
+
+    mass: float
+    frequency: float
+    damping_ratio: float
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "frequency"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"lab.slab.{name}", value, "a positive number")
+        if not (0 <= self.damping_ratio < 1):
+            raise ConfigError("lab.slab.damping_ratio", self.damping_ratio, "a ratio in [0, 1)")
+
+    @classmethod
+    def table_4_1(cls) -> IFDLSlab:
+        """The identified slab of 000 Table 4.1: 24.853 t, 0.55 Hz, 3.86 %."""
+        return cls(mass=24.853e3, frequency=0.55, damping_ratio=0.0386)
+
+    @property
+    def omega(self) -> float:
+        """Natural circular frequency ``ω_s`` (rad/s)."""
+        return 2.0 * math.pi * self.frequency
+
+    @property
+    def stiffness(self) -> float:
+        """``k_s = m_s ω_s²`` (N/m)."""
+        return self.mass * self.omega**2
+
+    @property
+    def damping(self) -> float:
+        """``c_s = 2 h_s ω_s m_s`` (N·s/m)."""
+        return 2.0 * self.damping_ratio * self.omega * self.mass
+
+
+SHAKER_MASS_TABLE_2_7 = 2.0e3
+"""Moving mass of the shaker, 000 Table 2.7: 2.0 t (kg)."""
+
+
+class IFDLRig:
+    """Slab + specimen + shaker mass, stepped one sample at a time (batch axis ``B``).
+
+    Parameters
+    ----------
+    slab
+        Slab properties.
+    shaker_mass
+        Moving mass of the shaker ``m_e`` (kg).
+    specimen
+        Specimen between slab and reaction wall.
+    dt
+        Sample time (s).
+    """
+
+    def __init__(self, slab: IFDLSlab, shaker_mass: float, specimen: Specimen, dt: float) -> None:
+        if not shaker_mass > 0:
+            raise ConfigError("lab.shaker_mass", shaker_mass, "a positive mass")
+        self.slab = slab
+        self.shaker_mass = shaker_mass
+        self.specimen = specimen
+        self.dt = dt
+        self.reset(1)
+
+    def reset(self, batch: int) -> None:
+        """Put the rig at rest: slab and shaker mass at their centres."""
+        zeros = np.zeros(batch)
+        self.slab_displacement = zeros
+        self.slab_velocity = zeros
+        self.slab_acceleration = zeros
+        self.shaker_relative_displacement = zeros
+        self.shaker_relative_velocity = zeros
+        self.shaker_relative_acceleration = zeros
+        self.shaker_force = zeros
+        self.damper_force = zeros
+
+    def _finish(self, y: np.ndarray, current: np.ndarray) -> None:
+        self.slab_displacement = y[:, 0]
+        self.slab_velocity = y[:, 1]
+        self.damper_force = self.specimen.force(y[:, 0], y[:, 1], current)
+
+    def step_force(self, force: np.ndarray, current: np.ndarray) -> None:
+        """Advance one sample with the motor force ``f`` (N) held (ideal transfer system).
+
+        Slab from Eq. (3.3a); shaker relative motion from Eq. (3.3b):
+        ``ẍ_e = f/m_e − ẍ_s``.
+        """
+        s = self.slab
+        m_s, c_s, k_s, m_e = s.mass, s.damping, s.stiffness, self.shaker_mass
+
+        def rhs(y: np.ndarray) -> np.ndarray:
+            a_s = (
+                -c_s * y[:, 1]
+                - k_s * y[:, 0]
+                - self.specimen.force(y[:, 0], y[:, 1], current)
+                - force
+            ) / m_s
+            return np.stack((y[:, 1], a_s, y[:, 3], force / m_e - a_s), axis=1)
+
+        y = np.stack(
+            (
+                self.slab_displacement,
+                self.slab_velocity,
+                self.shaker_relative_displacement,
+                self.shaker_relative_velocity,
+            ),
+            axis=1,
+        )
+        y = rk4_ode_step(rhs, y, self.dt)
+        dy = rhs(y)
+        self._finish(y, current)
+        self.slab_acceleration = dy[:, 1]
+        self.shaker_relative_displacement = y[:, 2]
+        self.shaker_relative_velocity = y[:, 3]
+        self.shaker_relative_acceleration = dy[:, 3]
+        self.shaker_force = np.broadcast_to(force, y[:, 0].shape).copy()
+
+    def step_shaker_acceleration(
+        self,
+        relative_acceleration: np.ndarray,
+        relative_velocity: np.ndarray,
+        relative_displacement: np.ndarray,
+        current: np.ndarray,
+    ) -> None:
+        """Advance one sample with the shaker's mean relative acceleration ``ā_e`` held.
+
+        The velocity-mode shaker imposes its relative motion; the slab obeys
+        ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ā_e`` and the motor force is
+        ``f = m_e (ẍ_s + ā_e)`` (Eq. 3.3b). ``relative_velocity`` and
+        ``relative_displacement`` are the shaker's state at the end of the sample.
+        """
+        s = self.slab
+        m_tot = s.mass + self.shaker_mass
+        c_s, k_s, m_e = s.damping, s.stiffness, self.shaker_mass
+
+        def rhs(y: np.ndarray) -> np.ndarray:
+            f_d = self.specimen.force(y[:, 0], y[:, 1], current)
+            a_s = (-c_s * y[:, 1] - k_s * y[:, 0] - f_d - m_e * relative_acceleration) / m_tot
+            return np.stack((y[:, 1], a_s), axis=1)
+
+        y = np.stack((self.slab_displacement, self.slab_velocity), axis=1)
+        y = rk4_ode_step(rhs, y, self.dt)
+        dy = rhs(y)
+        self._finish(y, current)
+        self.slab_acceleration = dy[:, 1]
+        self.shaker_relative_displacement = relative_displacement
+        self.shaker_relative_velocity = relative_velocity
+        self.shaker_relative_acceleration = relative_acceleration
+        self.shaker_force = m_e * (dy[:, 1] + relative_acceleration)
