@@ -34,6 +34,14 @@ def _progress(k: int, n: int) -> None:
     print(f"  … {k}/{n} steps ({100 * k / n:.0f} %)", file=sys.stderr, flush=True)
 
 
+_SUMMARY = {
+    "slab_displacement": (1e2, "cm"),
+    "damper_force": (1e-3, "kN"),
+    "shaker_force": (1e-3, "kN"),
+    "shaker_relative_velocity": (1e2, "kine"),
+}
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     test = load_test(args.file)
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
@@ -46,18 +54,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     m = test.method
     wall = result.timing["wall_time"]
     print(
-        f"{args.file}: {m.name.upper()} hybrid test, {m.structure.n_dof}-DOF structure, "
-        f"{result.n_steps} samples at dt = {result.dt * 1e3:g} ms "
+        f"{args.file}: {m.title}, {result.n_steps} samples at dt = {result.dt * 1e3:g} ms "
         f"({result.n_steps * result.dt:.2f} s), batch {result.batch}"
     )
     rate = result.n_steps * result.batch / max(wall, 1e-9)
     print(f"  ran in {wall:.2f} s ({rate:,.0f} steps/s)")
-    peak = {k: float(np.max(np.abs(result[k]))) for k in ("slab_displacement", "damper_force")}
-    print(
-        f"  peak slab displacement {peak['slab_displacement'] * 100:.3f} cm, "
-        f"peak damper force {peak['damper_force'] / 1e3:.3f} kN, "
-        f"peak shaker force {np.max(np.abs(result['shaker_force'])) / 1e3:.3f} kN"
-    )
+    peaks = []
+    for name, (scale, unit) in _SUMMARY.items():
+        if name in result.signals and result.n_steps:
+            value = float(np.max(np.abs(result[name]))) * scale
+            peaks.append(f"{name.replace('_', ' ')} {value:.3f} {unit}")
+    print("  peaks: " + ", ".join(peaks))
     for e in result.events:
         print(f"  event at {e.time:.3f} s: {e.kind}: {e.message}")
     print(f"  wrote {out}")
@@ -127,6 +134,140 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _frequencies(text: str) -> np.ndarray:
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise HybridlabError(
+            f"--frequencies {text!r}: expected comma-separated numbers in Hz, e.g. 0.5,1,2,5"
+        ) from None
+    if values.size == 0 or np.any(values <= 0):
+        raise HybridlabError(f"--frequencies {text!r}: expected positive frequencies in Hz")
+    return values
+
+
+def _fit_orders(text: str) -> tuple[int, int]:
+    try:
+        num, den = (int(v) for v in text.split("/"))
+    except ValueError:
+        raise HybridlabError(f"--fit {text!r}: expected NUM/DEN orders, e.g. 4/4") from None
+    if num < 0 or den < 1:
+        raise HybridlabError(f"--fit {text!r}: expected orders NUM >= 0 and DEN >= 1")
+    return num, den
+
+
+def cmd_frf(args: argparse.Namespace) -> int:
+    from hybridlab.identify import estimate_frf, fit_transfer_function
+
+    result = Result.load(args.result)
+    x, y = result[args.input][args.member], result[args.output][args.member]
+    freqs = _frequencies(args.frequencies)
+    nperseg = args.nperseg or min(x.size, max(256, round(10.0 / result.dt)))
+    frf = estimate_frf(x, y, result.dt, nperseg=nperseg)
+    if np.any(freqs < frf.frequency[0]) or np.any(freqs > frf.frequency[-1]):
+        raise HybridlabError(
+            f"--frequencies: the estimate covers {frf.frequency[0]:.3g} to "
+            f"{frf.frequency[-1]:.3g} Hz"
+        )
+    h = frf.at(freqs)
+    mag = 20 * np.log10(np.abs(h))
+    phase = np.degrees(frf.phase_at(freqs))
+    coh = np.interp(freqs, frf.frequency, np.atleast_2d(frf.coherence)[0])
+    fit = None
+    if args.fit:
+        n_num, n_den = _fit_orders(args.fit)
+        fit = fit_transfer_function(frf, n_num, n_den, f_range=(args.fit_min, args.fit_max))
+    if args.plot:
+        from hybridlab.report.figures import plot_bode
+
+        plot_bode(frf, Path(args.plot), args.input, args.output, fit=fit)
+    if args.json:
+        out: dict[str, object] = {
+            "input": args.input,
+            "output": args.output,
+            "frequency_hz": freqs.tolist(),
+            "magnitude_db": mag.tolist(),
+            "phase_deg": phase.tolist(),
+            "coherence": coh.tolist(),
+        }
+        if fit is not None:
+            out["fit"] = {
+                "numerator": list(map(float, fit.num)),
+                "denominator": list(map(float, fit.den)),
+                "poles": [[float(p.real), float(p.imag)] for p in fit.poles],
+            }
+        print(json.dumps(out, indent=2))
+        return 0
+    print(
+        f"FRF {args.output} / {args.input} of {args.result} (H1, {nperseg}-sample segments)"
+    )
+    print(f"{'f (Hz)':>8} {'gain (dB)':>10} {'phase (deg)':>12} {'coherence':>10}")
+    for f, g, p, c in zip(freqs, mag, phase, coh, strict=True):
+        print(f"{f:>8.3f} {g:>10.3f} {p:>12.2f} {c:>10.3f}")
+    if fit is not None:
+        print(f"fitted {len(fit.num) - 1}/{len(fit.den) - 1} transfer function, poles (rad/s):")
+        for p in fit.poles:
+            fn = abs(p) / (2 * np.pi)
+            print(
+                f"  {p.real:+.4g} {p.imag:+.4g}j   ({fn:.3f} Hz, damping {-p.real / abs(p):.3f})"
+            )
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_feasibility(args: argparse.Namespace) -> int:
+    from hybridlab.analysis.feasibility import feasibility_sweep
+
+    test = load_test(args.file)
+    levels = np.linspace(args.min_level, args.max_level, args.levels) * 1e-2  # gal → m/s²
+    feas = feasibility_sweep(test.method, levels)
+    units = {"slab_stroke": (1e2, "cm"), "shaker_stroke": (1e2, "cm")}
+    units |= {"shaker_velocity": (1e2, "kine"), "motor_force": (1e-3, "kN")}
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "max_level_gal": feas.max_level * 100,
+                    "binding": feas.binding,
+                    "level_at_limit_gal": {k: v * 100 for k, v in feas.level_at_limit.items()},
+                    "levels_gal": (feas.levels * 100).tolist(),
+                    "peaks_si": {k: v.tolist() for k, v in feas.peaks.items()},
+                },
+                indent=2,
+            )
+        )
+        return 0
+    print(f"Feasible input level of {args.file} (ideal lab, 000 Table 5.1 limits)")
+    header = f"{'level (gal)':>12}" + "".join(
+        f" {name.replace('_', ' ') + ' (' + units[name][1] + ')':>22}" for name in feas.peaks
+    )
+    print(header)
+    for i, level in enumerate(feas.levels):
+        row = f"{level * 100:>12.2f}"
+        for name, values in feas.peaks.items():
+            scale = units[name][0]
+            mark = "*" if values[i] > feas.limits[name] else " "
+            row += f" {values[i] * scale:>21.3f}{mark}"
+        print(row)
+    print(
+        "limits: "
+        + ", ".join(
+            f"{n.replace('_', ' ')} {feas.limits[n] * units[n][0]:g} {units[n][1]}"
+            for n in feas.limits
+        )
+        + "   (* = exceeded)"
+    )
+    for name, level in feas.level_at_limit.items():
+        text = f"{level * 100:.2f} gal" if np.isfinite(level) else "not reached"
+        print(f"  {name.replace('_', ' ')} reaches its limit at {text}")
+    print(
+        f"maximum input level {feas.max_level * 100:.2f} gal; binding constraint: "
+        f"{feas.binding.replace('_', ' ')}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hybridlab`` command."""
     parser = argparse.ArgumentParser(
@@ -158,6 +299,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("result", help="result file (HDF5)")
     p.add_argument("-o", "--output", help="directory; default next to the result")
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("frf", help="frequency response between two signals of a result")
+    p.add_argument("result", help="result file (HDF5)")
+    p.add_argument("--input", required=True, help="input signal name")
+    p.add_argument("--output", required=True, help="output signal name")
+    p.add_argument("--frequencies", default="0.5,1,2,3,5", help="Hz, comma-separated")
+    p.add_argument("--nperseg", type=int, default=0, help="samples a Welch segment")
+    p.add_argument("--fit", help="fit a NUM/DEN rational transfer function, e.g. 4/4")
+    p.add_argument("--fit-min", type=float, default=0.5, help="fit band start (Hz)")
+    p.add_argument("--fit-max", type=float, default=20.0, help="fit band end (Hz)")
+    p.add_argument("--plot", help="write a Bode plot (PNG) here")
+    p.add_argument("--member", type=int, default=0, help="batch member")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_frf)
+
+    p = sub.add_parser("feasibility", help="largest input level within the Table 5.1 limits")
+    p.add_argument("file", help="test file (TOML) with the ideal lab")
+    p.add_argument("--min-level", type=float, default=5.0, help="lowest level (gal)")
+    p.add_argument("--max-level", type=float, default=100.0, help="highest level (gal)")
+    p.add_argument("--levels", type=int, default=20, help="number of levels")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_feasibility)
     return parser
 
 

@@ -23,11 +23,18 @@ from typing import Any
 import numpy as np
 
 from hybridlab import integrators, signals, structures
+from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
+from hybridlab.control.pid import PIDGains
+from hybridlab.control.shaker_compensation import ShakerCompensator
 from hybridlab.devices import GavinMRDamper, LinearViscousDamper
-from hybridlab.engine.virtual_lab import IdealIFDLLab
+from hybridlab.engine.safety import SafetyLimits
+from hybridlab.engine.virtual_lab import IdealIFDLLab, IFDLLab
 from hybridlab.errors import ConfigError, DataFileError
 from hybridlab.methods.ifdl import IFDLTest
+from hybridlab.methods.shaker_characterisation import ShakerCharacterisation
 from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, IFDLRig, IFDLSlab
+from hybridlab.plants.sensors import ifdl_sensors
+from hybridlab.plants.shaker import VelocityModeShaker
 from hybridlab.units import parse_quantity
 
 _REQUIRED = object()
@@ -143,16 +150,16 @@ _SHEAR = {
     "masses": Field("mass", many=True),
     "stiffnesses": Field("stiffness", many=True),
     "damping_ratios": Field("ratio", many=True),
-    "damper_floor": Field("int"),
+    "damper_story": Field("int"),
 }
 _FROM_FREQ = {
     "type": Field("str"),
     "total_mass": Field("mass"),
     "frequencies": Field("frequency", many=True),
     "damping_ratios": Field("ratio", many=True),
-    "damper_floor": Field("int"),
+    "damper_story": Field("int"),
 }
-_FRAME = {k: v for k, v in _FROM_FREQ.items() if k not in ("type", "damper_floor")}
+_FRAME = {k: v for k, v in _FROM_FREQ.items() if k not in ("type", "damper_story")}
 _JDS = {
     "type": Field("str"),
     "frame_a": Field("table"),
@@ -168,28 +175,19 @@ def _check_floor(key: str, floor: int, n: int) -> int:
     return floor - 1
 
 
-def _with_device(s: structures.LinearStructure, dof: int) -> structures.LinearStructure:
-    devices = np.zeros((s.n_dof, 1))
-    devices[dof, 0] = 1.0
-    return structures.LinearStructure(
-        mass=s.mass,
-        damping=s.damping,
-        stiffness=s.stiffness,
-        influence=s.influence,
-        devices=devices,
-        dof_names=s.dof_names,
-        device_names=("damper",),
-    )
-
-
-def _frame(values: Mapping[str, Any], key: str) -> structures.LinearStructure:
+def _frame(
+    values: Mapping[str, Any], key: str, device_floors: list[int] | None = None
+) -> structures.LinearStructure:
     n = len(values["frequencies"])
     if len(values["damping_ratios"]) != n:
         raise ConfigError(
             f"{key}.damping_ratios", list(values["damping_ratios"]), f"{n} ratios (one per mode)"
         )
     return structures.shear_building_from_frequencies(
-        values["total_mass"], values["frequencies"], values["damping_ratios"]
+        values["total_mass"],
+        values["frequencies"],
+        values["damping_ratios"],
+        device_floors=device_floors,
     )
 
 
@@ -208,15 +206,17 @@ def build_structure(
         for name in ("stiffnesses", "damping_ratios"):
             if len(v[name]) != n:
                 raise ConfigError(f"structure.{name}", list(v[name]), f"{n} values (one a floor)")
+        story = _check_floor("structure.damper_story", v["damper_story"], n) + 1
         base = structures.shear_building(v["masses"], v["stiffnesses"])
         c = structures.modal_damping(base.mass, base.stiffness, v["damping_ratios"])
-        base = structures.shear_building(v["masses"], v["stiffnesses"], damping=c)
-        s = _with_device(base, _check_floor("structure.damper_floor", v["damper_floor"], n))
+        s = structures.shear_building(
+            v["masses"], v["stiffnesses"], damping=c, device_floors=[story]
+        )
     elif kind == "from_frequencies":
         v = read_table(table, "structure", _FROM_FREQ, base_dir)
-        base = _frame(v, "structure")
-        dof = _check_floor("structure.damper_floor", v["damper_floor"], base.n_dof)
-        s = _with_device(base, dof)
+        n = len(v["frequencies"])
+        story = _check_floor("structure.damper_story", v["damper_story"], n) + 1
+        s = _frame(v, "structure", device_floors=[story])
     else:
         v = read_table(table, "structure", _JDS, base_dir)
         fa = read_table(v["frame_a"], "structure.frame_a", _FRAME, base_dir)
@@ -369,15 +369,62 @@ _SLAB = {
     "frequency": Field("frequency", 0.55),
     "damping_ratio": Field("ratio", 0.0386),
 }
-_LAB_IDEAL = {
-    "type": Field("str"),
-    "slab": Field("table", {}),
-    "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
-    "delay": Field("time", 0.0),
+_LABS: dict[str, dict[str, Field]] = {
+    "ideal": {
+        "type": Field("str"),
+        "slab": Field("table", {}),
+        "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
+        "delay": Field("time", 0.0),
+    },
+    "ifdl": {
+        "type": Field("str"),
+        "slab": Field("table", {}),
+        "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
+        "shaker": Field("str", "eq_4_7", choices=("eq_4_7",)),
+        "motor_force": Field("force", SafetyLimits.table_5_1().motor_force),
+    },
+}
+_CONTROLLER = {
+    "type": Field("str", "pid", choices=("pid",)),
+    "gains": Field(
+        "str", "table_5_2", choices=("table_5_2", "table_5_3_sdof", "table_5_3_jds", "custom")
+    ),
+    **{name: Field("dimensionless", None, batch=True) for name in PIDGains.__dataclass_fields__},
+    "prefilter": Field("str", "chebyshev", choices=("chebyshev", "eq_4_10")),
+}
+_SENSORS = {
+    "bits": Field("int", 12),
+    "full_scale": Field("voltage", 10.0),
+    "noise": Field("table", {}),
+    "seed": Field("int", 0),
+}
+_NOISE_KINDS = {
+    "damper_force": "force",
+    "slab_displacement": "length",
+    "slab_velocity": "velocity",
+    "slab_acceleration": "acceleration",
+    "shaker_relative_velocity": "velocity",
+    "shaker_relative_displacement": "length",
+}
+_LIMITS = {
+    "preset": Field("str", "none", choices=("none", "table_5_1")),
+    "slab_stroke": Field("length", None),
+    "shaker_stroke": Field("length", None),
+    "shaker_velocity": Field("velocity", None),
+    "motor_force": Field("force", None),
+    "ramp_time": Field("time", 0.2),
+}
+_COMMAND = {
+    "type": Field("str", "white_noise", choices=("white_noise",)),
+    "quantity": Field("str", choices=("voltage", "velocity")),
+    "f_low": Field("frequency"),
+    "f_high": Field("frequency"),
+    "duration": Field("time"),
+    "seed": Field("int", 0),
 }
 
 _RUN = {
-    "method": Field("str", "ifdl", choices=("ifdl",)),
+    "method": Field("str", "ifdl", choices=("ifdl", "shaker_characterisation")),
     "dt": Field("time", 1e-3),
     "duration": Field("time", None),
     "integrator": Field("str", "rk4", choices=("rk4", "newmark", "exact_zoh", "exact_foh")),
@@ -395,7 +442,7 @@ _INTEGRATORS: dict[str, Callable[[structures.LinearStructure, float], Any]] = {
 class PreparedTest:
     """A test ready to run: the method, its step count and the resolved configuration."""
 
-    method: IFDLTest
+    method: Any
     n_steps: int
     resolved: dict[str, dict[str, Any]] = field(default_factory=dict)
 
@@ -413,32 +460,107 @@ def _batch_size(values: Mapping[str, Any], prefix: str) -> int:
     return distinct.pop() if distinct else 1
 
 
-def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
-    """Build the test method described by a parsed TOML document."""
-    known = {"run", "structure", "excitation", "specimen", "lab"}
-    unknown = sorted(set(config) - known)
-    if unknown:
-        raise ConfigError(unknown[0], "(table)", "one of the tables [" + "], [".join(known) + "]")
-    run = read_table(_section(config, "run", required=False), "run", _RUN, base_dir)
+def build_limits(table: Mapping[str, Any], base_dir: Path) -> tuple[SafetyLimits | None, dict]:
+    """Safety limits from ``[limits]``: a preset and/or single limits; ``None`` if absent."""
+    if not table:
+        return None, {}
+    v = read_table(table, "limits", _LIMITS, base_dir)
+    base = SafetyLimits.table_5_1() if v["preset"] == "table_5_1" else SafetyLimits()
+    chosen = {
+        name: (v[name] if v[name] is not None else getattr(base, name))
+        for name in ("slab_stroke", "shaker_stroke", "shaker_velocity", "motor_force")
+    }
+    return SafetyLimits(**chosen, ramp_time=v["ramp_time"]), {**v, **chosen}
+
+
+def build_controller(
+    table: Mapping[str, Any], dt: float, base_dir: Path
+) -> tuple[ShakerCompensator, dict[str, Any]]:
+    """The PID + band-pass shaker compensator of 000 Fig. 4.20 from ``[controller]``."""
+    v = read_table(table, "controller", _CONTROLLER, base_dir)
+    names = list(PIDGains.__dataclass_fields__)
+    if v["gains"] == "custom":
+        missing = [n for n in names if v[n] is None]
+        if missing:
+            raise ConfigError(f"controller.{missing[0]}", "(missing)", "a gain (gains='custom')")
+        base = {n: v[n] for n in names}
+    else:
+        preset = getattr(PIDGains, v["gains"])()
+        base = {n: (v[n] if v[n] is not None else getattr(preset, n)) for n in names}
+    gains = PIDGains(**base)
+    v.update(base)
+    prefilter = (EQ_4_10_SOS, EQ_4_10_GAIN) if v["prefilter"] == "eq_4_10" else None
+    if prefilter is not None and abs(dt - 1e-3) > 1e-12:
+        raise ConfigError("controller.prefilter", "eq_4_10", "'chebyshev' (Eq. 4.10 is for 1 ms)")
+    return ShakerCompensator(gains, dt, prefilter=prefilter), v
+
+
+def build_lab(
+    config: Mapping[str, Any], specimen: Any, dt: float, base_dir: Path
+) -> tuple[Any, IFDLSlab, float, dict[str, Any]]:
+    """The physical side from ``[lab]`` (and ``[sensors]`` for a lab with a shaker)."""
+    table = _section(config, "lab", required=False) or {"type": "ideal"}
+    kind = _typed(table, "lab", _LABS)
+    v = read_table(table, "lab", _LABS[kind], base_dir)
+    slab_values = read_table(v["slab"], "lab.slab", _SLAB, base_dir)
+    slab = IFDLSlab(**slab_values)
+    v["slab"] = slab_values
+    rig = IFDLRig(slab, v["shaker_mass"], specimen, dt)
+    if kind == "ideal":
+        if "sensors" in config:
+            raise ConfigError("sensors", "(table)", "no [sensors] with the ideal lab")
+        return IdealIFDLLab(rig, delay=v["delay"]), slab, v["shaker_mass"], v
+    sensors_table = _section(config, "sensors", required=False)
+    sensors = None
+    if sensors_table:
+        sv = read_table(sensors_table, "sensors", _SENSORS, base_dir)
+        noise = {}
+        for name, value in sv["noise"].items():
+            if name not in _NOISE_KINDS:
+                raise ConfigError(
+                    f"sensors.noise.{name}", value, "one of " + ", ".join(_NOISE_KINDS)
+                )
+            noise[name] = parse_quantity(value, _NOISE_KINDS[name], f"sensors.noise.{name}")
+        sensors = ifdl_sensors(sv["bits"], sv["full_scale"], noise, sv["seed"])
+        v["sensors"] = {**sv, "noise": noise}
+    lab = IFDLLab(rig, VelocityModeShaker(dt), sensors=sensors, motor_force=v["motor_force"])
+    return lab, slab, v["shaker_mass"], v
+
+
+def _n_samples(duration: float | None, dt: float, given: int) -> int:
+    return given if duration is None else math.floor(duration / dt + 1e-9) + 1
+
+
+def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path) -> PreparedTest:
+    known = {
+        "run",
+        "structure",
+        "excitation",
+        "specimen",
+        "lab",
+        "controller",
+        "sensors",
+        "limits",
+    }
+    _check_tables(config, known)
     dt = run["dt"]
-    if not dt > 0:
-        raise ConfigError("run.dt", dt, "a positive sample time such as '1 ms'")
     structure, s_values, index_floors = build_structure(_section(config, "structure"), base_dir)
     motion, e_values = build_excitation(_section(config, "excitation"), dt, base_dir)
     specimen, d_values = build_specimen(_section(config, "specimen"), base_dir)
-    lab_table = _section(config, "lab", required=False) or {"type": "ideal"}
-    _typed(lab_table, "lab", {"ideal"})
-    lab_values = read_table(lab_table, "lab", _LAB_IDEAL, base_dir)
-    slab_values = read_table(lab_values["slab"], "lab.slab", _SLAB, base_dir)
-    slab = IFDLSlab(**slab_values)
-    lab_values["slab"] = slab_values
     batch = _batch_size(d_values, "specimen")
-    rig = IFDLRig(slab, lab_values["shaker_mass"], specimen, dt)
-    lab = IdealIFDLLab(rig, delay=lab_values["delay"])
+    lab, slab, shaker_mass, lab_values = build_lab(config, specimen, dt, base_dir)
+    compensator, c_values = None, {}
+    if isinstance(lab, IFDLLab):
+        compensator, c_values = build_controller(
+            _section(config, "controller", required=False), dt, base_dir
+        )
+        batch = max(batch, _batch_size(c_values, "controller"))
+    elif "controller" in config:
+        raise ConfigError("controller", "(table)", "no [controller] with the ideal lab")
+    limits, l_values = build_limits(_section(config, "limits", required=False), base_dir)
     ag = motion.acceleration
-    if run["duration"] is not None:
-        n = math.floor(run["duration"] / dt + 1e-9) + 1
-        ag = np.concatenate((ag, np.zeros(max(0, n - ag.size))))[:n]
+    n = _n_samples(run["duration"], dt, ag.size)
+    ag = np.concatenate((ag, np.zeros(max(0, n - ag.size))))[:n]
     integrator = _INTEGRATORS[run["integrator"]](structure, dt)
     method = IFDLTest(
         structure,
@@ -446,9 +568,11 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
         ag,
         lab,
         slab,
-        lab_values["shaker_mass"],
+        shaker_mass,
         batch=batch,
         damper_current=d_values["current"],
+        compensator=compensator,
+        limits=limits,
     )
     if index_floors:
         method.attributes["index_floors"] = index_floors
@@ -459,7 +583,69 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
         "specimen": d_values,
         "lab": lab_values,
     }
+    if c_values:
+        resolved["controller"] = c_values
+    if l_values:
+        resolved["limits"] = l_values
     return PreparedTest(method=method, n_steps=int(ag.size), resolved=resolved)
+
+
+def _prepare_shaker(
+    config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
+) -> PreparedTest:
+    _check_tables(config, {"run", "command", "specimen", "lab", "controller", "sensors"})
+    dt = run["dt"]
+    command_table = dict(_section(config, "command"))
+    if "rms" not in command_table:
+        raise ConfigError("command.rms", "(missing)", "an RMS value such as '1 V' or '20 kine'")
+    rms_given = command_table.pop("rms")
+    command_values = read_table(command_table, "command", _COMMAND, base_dir)
+    specimen, d_values = build_specimen(
+        _section(config, "specimen", required=False) or {"type": "gavin"}, base_dir
+    )
+    lab, _, _, lab_values = build_lab(config, specimen, dt, base_dir)
+    if not isinstance(lab, IFDLLab):
+        raise ConfigError("lab.type", "ideal", "'ifdl' (a lab with a shaker to characterise)")
+    unit_kind = "voltage" if command_values["quantity"] == "voltage" else "velocity"
+    rms = parse_quantity(rms_given, unit_kind, "command.rms")
+    noise = signals.band_limited_white_noise(
+        rms,
+        command_values["f_low"],
+        command_values["f_high"],
+        command_values["duration"],
+        dt,
+        seed=command_values["seed"],
+    )
+    command_values["rms"] = rms
+    compensator, c_values = None, {}
+    if command_values["quantity"] == "velocity":
+        compensator, c_values = build_controller(
+            _section(config, "controller", required=False), dt, base_dir
+        )
+    elif "controller" in config:
+        raise ConfigError("controller", "(table)", "no [controller] for an open-loop voltage test")
+    method = ShakerCharacterisation(lab, noise.acceleration, dt, compensator=compensator)
+    resolved = {"run": run, "command": command_values, "specimen": d_values, "lab": lab_values}
+    if c_values:
+        resolved["controller"] = c_values
+    return PreparedTest(method=method, n_steps=noise.n, resolved=resolved)
+
+
+def _check_tables(config: Mapping[str, Any], known: set[str]) -> None:
+    unknown = sorted(set(config) - known)
+    if unknown:
+        tables = ", ".join(f"[{t}]" for t in sorted(known))
+        raise ConfigError(unknown[0], "(table)", f"one of the tables {tables}")
+
+
+def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
+    """Build the test described by a parsed TOML document."""
+    run = read_table(_section(config, "run", required=False), "run", _RUN, base_dir)
+    if not run["dt"] > 0:
+        raise ConfigError("run.dt", run["dt"], "a positive sample time such as '1 ms'")
+    if run["method"] == "shaker_characterisation":
+        return _prepare_shaker(config, run, base_dir)
+    return _prepare_ifdl(config, run, base_dir)
 
 
 def load_test(path: str | Path) -> PreparedTest:

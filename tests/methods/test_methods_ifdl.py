@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-
 from pathlib import Path
 
 import numpy as np
@@ -107,7 +106,7 @@ def test_mdof_structure_replicates_damper_location_response() -> None:
         "masses": ["100 t", "100 t", "100 t"],
         "stiffnesses": ["40000 kN/m", "30000 kN/m", "20000 kN/m"],
         "damping_ratios": ["2 %", "2 %", "2 %"],
-        "damper_floor": 1,
+        "damper_story": 1,
     }
     test = prepare(config, EXAMPLES)
     result = run_virtual(test.method, test.n_steps)

@@ -20,8 +20,9 @@ are exactly the ones for which the response is **-3.0 dB at 0.2 Hz and at 40 Hz*
 
     ``cheby2(3, 20 dB, stopband edges chosen so that |P| = -3.0 dB at 0.2 Hz and 40 Hz)``
 
-and reproduces Eq. (4.10) at 1000 Hz to within 0.002 dB and 0.12 deg wherever
-``|P| > -60 dB`` (everywhere except at the two stopband notches).
+and reproduces Eq. (4.10) at 1000 Hz: the overall gain ``g`` to 13 significant digits, the
+response to within 0.002 dB and 0.22 deg wherever ``|P| > -60 dB`` (everywhere except at
+the two stopband notches) and to 2e-4 in absolute value everywhere.
 
 One misprint: the denominator of ``H3`` is printed as
 ``1 - 1.999904804722753 z^-1 + 0.999904946672524 z^-2``, which carries one digit ``9`` too

@@ -24,7 +24,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.errors import ConfigError
 
-StateSpaceMatrices = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+StateSpaceMatrices = tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]
+]
 """``(A, B, C, D)`` of a discrete system, shapes ``(n, n)``, ``(n, m)``, ``(p, n)``, ``(p, m)``."""
 
 
@@ -89,9 +91,7 @@ class DiscreteStateSpace:
     :meth:`step` returns ``(B,)`` when the system has one output and ``(B, p)`` otherwise.
     """
 
-    def __init__(
-        self, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, dt: float
-    ) -> None:
+    def __init__(self, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike, dt: float) -> None:
         a = _as_matrix(A, "A")
         b = _as_matrix(B, "B")
         c = _as_matrix(C, "C")
@@ -204,7 +204,9 @@ class DiscreteStateSpace:
             u_a = u_a[:, None]
         if u_a.shape != (self._x.shape[0], self.n_inputs):
             raise ConfigError(
-                "u", u_a.shape, f"shape ({self._x.shape[0]},) or ({self._x.shape[0]}, {self.n_inputs})"
+                "u",
+                u_a.shape,
+                f"shape ({self._x.shape[0]},) or ({self._x.shape[0]}, {self.n_inputs})",
             )
         y = self._x @ self.C.T + u_a @ self.D.T
         self._x = self._x @ self.A.T + u_a @ self.B.T
@@ -274,8 +276,8 @@ class SOSFilter:
         self.sos = s
         self.dt = float(dt)
         self.gain = float(gain)
-        self._s = np.zeros((1, s.shape[0], 2))
         self._rows = [tuple(float(v) for v in row) for row in s]
+        self.reset(1)
 
     @property
     def n_sections(self) -> int:
@@ -284,25 +286,30 @@ class SOSFilter:
 
     @property
     def state(self) -> NDArray[np.float64]:
-        """Current section states ``(B, K, 2)`` (a copy)."""
-        return self._s.copy()
+        """Current section states ``(B, K, 2)``, ``[:, k] = (s0, s1)`` of section k (a copy)."""
+        return np.stack(
+            [np.stack([s0, s1], axis=-1) for s0, s1 in zip(self._s0, self._s1, strict=True)],
+            axis=1,
+        )
 
     def reset(self, batch: int) -> None:
         """Set the state of ``batch`` copies to zero."""
         if int(batch) != batch or batch < 1:
             raise ConfigError("batch", batch, "a positive integer")
-        self._s = np.zeros((int(batch), self.n_sections, 2))
+        self._batch = int(batch)
+        self._s0 = [np.zeros(self._batch) for _ in self._rows]
+        self._s1 = [np.zeros(self._batch) for _ in self._rows]
 
     def step(self, x: ArrayLike) -> NDArray[np.float64]:
         """Filter one sample ``x_k`` of shape ``(B,)``; return ``y_k``, shape ``(B,)``."""
         cur = np.asarray(x, dtype=float)
-        if cur.shape != (self._s.shape[0],):
-            raise ConfigError("x", cur.shape, f"shape ({self._s.shape[0]},)")
-        s = self._s
+        if cur.shape != (self._batch,):
+            raise ConfigError("x", cur.shape, f"shape ({self._batch},)")
+        s0, s1 = self._s0, self._s1
         for k, (b0, b1, b2, _a0, a1, a2) in enumerate(self._rows):
-            y = b0 * cur + s[:, k, 0]
-            s[:, k, 0] = b1 * cur - a1 * y + s[:, k, 1]
-            s[:, k, 1] = b2 * cur - a2 * y
+            y = b0 * cur + s0[k]
+            s0[k] = b1 * cur - a1 * y + s1[k]
+            s1[k] = b2 * cur - a2 * y
             cur = y
         return self.gain * cur
 

@@ -77,7 +77,7 @@ class PIDGains:
 
     @classmethod
     def table_5_2(cls) -> PIDGains:
-        """000 §5.3 Table 5.2, initial guess from simulation: -1.0, 1.6, 0.012, 0.4, 3.5e-4, 0.8."""
+        """000 §5.3 Table 5.2 (initial guess by simulation): -1.0, 1.6, 0.012, 0.4, 3.5e-4, 0.8."""
         return cls(kg1=-1.0, kg2=1.6, kp=0.012, ki=0.4, kd=3.5e-4, kdi=0.8)
 
     @classmethod
@@ -122,9 +122,11 @@ class PIDGains:
         vals = {}
         for name, value in self.as_dict().items():
             array = np.asarray(value, dtype=float)
-            vals[name] = float(array) if array.ndim == 0 else float(array.reshape(-1)[
-                index if array.size > 1 else 0
-            ])
+            vals[name] = (
+                float(array)
+                if array.ndim == 0
+                else float(array.reshape(-1)[index if array.size > 1 else 0])
+            )
         return PIDGains(**vals)
 
 
@@ -155,7 +157,7 @@ class PID:
         self.ki = np.asarray(_as_gain(ki, "ki"), dtype=float)
         self.kd = np.asarray(_as_gain(kd, "kd"), dtype=float)
         self.dt = float(dt)
-        self.reset(1)
+        self.reset(max(self.kp.size, self.ki.size, self.kd.size))
 
     def reset(self, batch: int) -> None:
         """Zero the integral and the previous error of ``batch`` copies."""
@@ -186,7 +188,9 @@ class PID:
     def frequency_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """``C(z)`` on ``z = exp(j 2 pi f dt)``; shape ``f.shape`` (or ``(B,) + f.shape``)."""
         z = unit_circle(f_hz, self.dt)
-        kp, ki, kd = (np.asarray(g)[(...,) + (None,) * z.ndim] for g in (self.kp, self.ki, self.kd))
+        kp, ki, kd = (
+            np.asarray(g)[(...,) + (None,) * z.ndim] for g in (self.kp, self.ki, self.kd)
+        )
         return kp + ki * 0.5 * self.dt * (z + 1.0) / (z - 1.0) + kd * (z - 1.0) / (z * self.dt)
 
     def state_space(self) -> StateSpaceMatrices:

@@ -3,6 +3,10 @@
 :class:`IdealIFDLLab` is the IFDL rig behind an *ideal* transfer system: the commanded
 motor force reaches the slab unchanged, optionally after a pure delay ``δt`` (000 §3.5,
 §5.4). It is what the dissertation's "estimated" simulations use.
+
+:class:`IFDLLab` is the lab as it is: the velocity-mode servo shaker of 000 Eq. (4.7)
+driven by a command voltage, the motor-force saturation of Table 5.1 and the sensors of
+000 §2.3 with the A/D of Table 2.8.
 """
 
 from __future__ import annotations
@@ -13,8 +17,11 @@ from typing import ClassVar
 import numpy as np
 
 from hybridlab.engine.physical_side import Signals
+from hybridlab.engine.result import Event
 from hybridlab.errors import ConfigError
 from hybridlab.plants.ifdl import IFDLRig
+from hybridlab.plants.sensors import SensorSet
+from hybridlab.plants.shaker import VelocityModeShaker
 
 IFDL_MEASUREMENTS: dict[str, str] = {
     "slab_displacement": "m",
@@ -103,3 +110,129 @@ class IdealIFDLLab:
         current = command["damper_current"]
         self.rig.step_force(self.delay.step(command["shaker_force"]), current)
         return self._measure(current)
+
+
+class IFDLLab:
+    """The IFDL rig with its real transfer system: the velocity-mode shaker of Eq. (4.7).
+
+    Command: ``shaker_command_voltage`` (V) and ``damper_current`` (A). Each tick the
+    shaker's servo dynamics (:class:`~hybridlab.plants.shaker.VelocityModeShaker`) turn the
+    held voltage into a relative-velocity change of the shaker mass, which drives the slab
+    through the inertia force of Eq. (3.3). The motor can give at most ``motor_force``
+    (000 Table 5.1: 15.68 kN): when the required force is larger, the force saturates, the
+    shaker mass accelerates only as far as that force allows, and the saturation is
+    counted and reported as an event. The sensors (000 §2.3, Table 2.8) return
+    ``measured_*`` channels next to the true values.
+
+    Parameters
+    ----------
+    rig
+        Slab, shaker mass and specimen.
+    shaker
+        Command-voltage → relative-velocity dynamics of the servo shaker.
+    sensors
+        Sensor models; ``None`` measures exactly.
+    motor_force
+        Saturation of the motor force (N); ``None`` for an unlimited motor.
+    """
+
+    command_channels: ClassVar[dict[str, str]] = {
+        "shaker_command_voltage": "V",
+        "damper_current": "A",
+    }
+
+    def __init__(
+        self,
+        rig: IFDLRig,
+        shaker: VelocityModeShaker,
+        sensors: SensorSet | None = None,
+        motor_force: float | None = None,
+    ) -> None:
+        if motor_force is not None and not motor_force > 0:
+            raise ConfigError("limits.motor_force", motor_force, "a positive force")
+        self.rig = rig
+        self.shaker = shaker
+        self.sensors = sensors
+        self.motor_force = motor_force
+        self.measurement_channels = dict(IFDL_MEASUREMENTS)
+        self.measurement_channels["shaker_command_voltage"] = "V"
+        if sensors is not None:
+            self.measurement_channels.update(
+                {f"measured_{n}": IFDL_MEASUREMENTS[n] for n in sensors.channels}
+            )
+        self.events: list[Event] = []
+
+    def _measure(self, current: np.ndarray, voltage: np.ndarray) -> Signals:
+        r = self.rig
+        truth = {
+            "slab_displacement": r.slab_displacement,
+            "slab_velocity": r.slab_velocity,
+            "slab_acceleration": r.slab_acceleration,
+            "damper_force": r.damper_force,
+            "damper_current": current,
+            "shaker_force": r.shaker_force,
+            "shaker_relative_velocity": r.shaker_relative_velocity,
+            "shaker_relative_displacement": r.shaker_relative_displacement,
+            "shaker_command_voltage": voltage,
+        }
+        if self.sensors is not None:
+            truth.update(self.sensors.read(truth))
+        return truth
+
+    def reset(self, batch: int) -> Signals:
+        self.rig.reset(batch)
+        self.shaker.reset(batch)
+        if self.sensors is not None:
+            self.sensors.reset()
+        self.saturated_ticks = np.zeros(batch, dtype=int)
+        self.events = []
+        return self._measure(np.zeros(batch), np.zeros(batch))
+
+    def exchange(self, k: int, command: Signals) -> Signals:
+        voltage = command["shaker_command_voltage"]
+        current = command["damper_current"]
+        r = self.rig
+        dt = r.dt
+        self.shaker.step(voltage)
+        a_e = self.shaker.acceleration  # the servo's mean relative acceleration over the tick
+        before = r.state()
+        v_e = before.shaker_relative_velocity + a_e * dt
+        x_e = before.shaker_relative_displacement + 0.5 * dt * (
+            before.shaker_relative_velocity + v_e
+        )
+        r.step_shaker_acceleration(a_e, v_e, x_e, current)
+        if self.motor_force is not None:
+            over = np.abs(r.shaker_force) > self.motor_force
+            if np.any(over):  # the motor cannot give that force: saturate it
+                free = r.state()
+                r.restore(before)
+                r.step_force(
+                    np.clip(free.shaker_force, -self.motor_force, self.motor_force), current
+                )
+                r.restore(r.state().where(over, free))
+                if not self.saturated_ticks.any():
+                    self.events.append(
+                        Event(
+                            time=k * dt,
+                            kind="saturation",
+                            message=f"motor force saturated at {self.motor_force / 1e3:.2f} kN",
+                        )
+                    )
+                self.saturated_ticks += over
+        return self._measure(current, voltage)
+
+    def summary_events(self, n_ticks: int, dt: float) -> list[Event]:
+        """Events at the end of a run: how long the motor force was saturated."""
+        if not self.saturated_ticks.any():
+            return []
+        worst = int(self.saturated_ticks.max())
+        return [
+            Event(
+                time=n_ticks * dt,
+                kind="saturation",
+                message=(
+                    f"motor force saturated during {worst} ticks ({worst * dt:.3f} s, "
+                    f"{100 * worst / max(n_ticks, 1):.1f} % of the run)"
+                ),
+            )
+        ]

@@ -11,6 +11,7 @@ class TestMethod(Protocol):
     """A test method: the hybrid loop of one paper, one tick at a time."""
 
     name: str
+    title: str
     batch: int
     dt: float
     signal_units: dict[str, str]

@@ -28,14 +28,32 @@ handled alike (§3.4.4).
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from hybridlab.engine.physical_side import PhysicalSide
 from hybridlab.engine.recorder import Recorder
+from hybridlab.engine.result import Event
+from hybridlab.engine.safety import LimitTrip, SafetyLimits, SafetyMonitor
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.plants.ifdl import IFDLSlab
 from hybridlab.structures import LinearStructure
+
+
+class Compensator(Protocol):
+    """Turns the shaker velocity command into a command voltage (000 Fig. 4.20)."""
+
+    def reset(self, batch: int) -> None: ...
+
+    def step(
+        self,
+        velocity_command: np.ndarray,
+        measured_velocity: np.ndarray,
+        measured_stroke: np.ndarray,
+    ) -> np.ndarray: ...
+
 
 IFDL_SIGNALS: dict[str, str] = {
     "ground_acceleration": "m/s^2",
@@ -115,6 +133,11 @@ def shaker_velocity_command(
     return previous_command + dt * (force / shaker_mass - slab_acceleration)
 
 
+def sensor_reading(m: dict[str, np.ndarray], name: str) -> np.ndarray:
+    """What the controller reads of ``name``: the sensor value when the lab has sensors."""
+    return m.get(f"measured_{name}", m[name])
+
+
 class IFDLTest:
     """The IFDL real-time hybrid test loop (000 §3.3 steps 1–7, §4.5).
 
@@ -127,8 +150,9 @@ class IFDLTest:
     ground_acceleration
         ``(N,)`` or ``(B, N)`` ground acceleration ``z̈`` (m/s²) at the samples.
     lab
-        Physical side: takes ``shaker_force`` and/or ``shaker_velocity_command`` and
-        ``damper_current``; returns at least ``damper_force`` and ``slab_acceleration``.
+        Physical side. An ideal lab takes ``shaker_force``; a lab with a real shaker takes
+        ``shaker_command_voltage``, which the ``compensator`` makes from the Eq. (3.10)
+        velocity command (000 §4.5 step 5). Both take ``damper_current``.
     slab
         The controller's model of the slab (Eq. (3.6) parameters).
     shaker_mass
@@ -137,6 +161,12 @@ class IFDLTest:
         Number of parallel runs ``B``.
     damper_current
         Constant current command of the specimen (A), ``(B,)`` or scalar (passive tests use 0 A).
+    compensator
+        Shaker compensation (000 Fig. 4.20): ``step(velocity_command, measured_velocity,
+        measured_stroke) -> voltage``; required when the lab takes a voltage.
+    limits
+        Safety limits checked on every measurement; a trip ramps the command to zero over
+        ``limits.ramp_time`` and ends the run, keeping every sample.
     """
 
     name = "ifdl"
@@ -151,12 +181,17 @@ class IFDLTest:
         shaker_mass: float,
         batch: int = 1,
         damper_current: float | np.ndarray = 0.0,
+        compensator: Compensator | None = None,
+        limits: SafetyLimits | None = None,
     ) -> None:
         if structure.n_devices < 1:
             raise ConfigError("structure", structure.device_names, "a structure with a damper")
         ag = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
         if ag.shape[0] not in (1, batch):
             raise ConfigError("excitation", ag.shape, f"1 or {batch} ground motions")
+        self.voltage_driven = "shaker_command_voltage" in lab.command_channels
+        if self.voltage_driven and compensator is None:
+            raise ConfigError("controller", "(missing)", "a [controller] for a lab with a shaker")
         self.structure = structure
         self.integrator = integrator
         self.dt = integrator.dt
@@ -167,9 +202,18 @@ class IFDLTest:
         self.shaker_mass = shaker_mass
         self.batch = batch
         self.damper_current = np.broadcast_to(np.asarray(damper_current, float), (batch,)).copy()
+        self.compensator = compensator
+        self.monitor = (
+            SafetyMonitor(limits, motor_force_trips=not self.voltage_driven)
+            if limits is not None
+            else None
+        )
+        self.ramp_ticks = max(1, round(limits.ramp_time / self.dt)) if limits else 1
         self.gamma = structure.devices[:, 0].copy()
         n = structure.n_dof
         self.signal_units = dict(IFDL_SIGNALS)
+        extra = {k: v for k, v in lab.measurement_channels.items() if k not in IFDL_SIGNALS}
+        self.signal_units.update(extra)
         if n > 1:
             self.signal_units.update({f"floor_velocity_{i + 1}": "m/s" for i in range(n)})
         self.attributes: dict[str, object] = {
@@ -178,32 +222,83 @@ class IFDLTest:
             "shaker_mass": shaker_mass,
         }
 
+    @property
+    def title(self) -> str:
+        """One line saying what this test is."""
+        lab = "shaker + compensation" if self.voltage_driven else "ideal transfer system"
+        return f"IFDL hybrid test, {self.structure.n_dof}-DOF structure, {lab}"
+
+    @property
+    def events(self) -> list[Event]:
+        """Events of the physical side (saturation, …) after a run."""
+        events = list(getattr(self.lab, "events", []))
+        if hasattr(self.lab, "summary_events"):
+            events += self.lab.summary_events(self.ticks, self.dt)
+        return events
+
     def reset(self) -> None:
         """Structure at rest, rig at rest, no force measured yet."""
-        self.integrator.reset(self.batch)
+        self.integrator.reset(self.batch, ag=self.ground_acceleration[:, 0])
         self.measurement = self.lab.reset(self.batch)
         self.velocity_command = np.zeros(self.batch)
+        self.command: dict[str, np.ndarray] = {}
+        if self.compensator is not None:
+            self.compensator.reset(self.batch)
+        self.trip: str | None = None
+        self.trip_tick = 0
+        self.ticks = 0
+
+    def _ramp_down(self, k: int) -> dict[str, np.ndarray]:
+        """After a trip: the last command scaled linearly to zero (the safe state)."""
+        scale = max(0.0, 1.0 - (k - self.trip_tick) / self.ramp_ticks)
+        command = dict(self.command)
+        if self.voltage_driven:
+            m = self.measurement
+            self.velocity_command = self.velocity_command * scale
+            command["shaker_command_voltage"] = self.compensator.step(
+                self.velocity_command,
+                sensor_reading(m, "shaker_relative_velocity"),
+                sensor_reading(m, "shaker_relative_displacement"),
+            )
+        else:
+            command["shaker_force"] = self.command["shaker_force"] * scale
+        if scale == 0.0:
+            raise LimitTrip(self.trip)
+        return command
 
     def step(self, k: int, recorder: Recorder) -> None:
         """Tick ``k``: 000 §3.3 steps 1–5 (see the module docstring)."""
         ag = self.ground_acceleration
         m = self.measurement  # step 1: measured at tick k−1 (one-step force lag, §3.4.3)
-        f_d = m["damper_force"]
-        if k > 0:  # step 2: integrate t_{k−1} → t_k with f_D(k−1) held
-            self.integrator.step(ag[:, k - 1], ag[:, k], f_d[:, None])
+        f_d = sensor_reading(m, "damper_force")
         integ = self.integrator
-        x_a = integ.displacement @ self.gamma  # step 3: response at the damper location
-        v_a = integ.velocity @ self.gamma
-        a_a = integ.acceleration @ self.gamma
-        f = shaker_force(self.slab, x_a, v_a, a_a, f_d)  # step 4: Eq. (3.6)
-        self.velocity_command = shaker_velocity_command(
-            self.velocity_command, m["slab_acceleration"], f, self.shaker_mass, self.dt
-        )  # Eq. (3.10)
-        command = {
-            "shaker_force": f,
-            "shaker_velocity_command": self.velocity_command,
-            "damper_current": self.damper_current,
-        }
+        if self.trip is None:
+            if k > 0:  # step 2: integrate t_{k−1} → t_k with f_D(k−1) held
+                integ.step(ag[:, k - 1], ag[:, k], f_d[:, None])
+            x_a = integ.displacement @ self.gamma  # step 3: response at the damper location
+            v_a = integ.velocity @ self.gamma
+            a_a = integ.acceleration @ self.gamma
+            f = shaker_force(self.slab, x_a, v_a, a_a, f_d)  # step 4: Eq. (3.6)
+            self.velocity_command = shaker_velocity_command(
+                self.velocity_command,
+                sensor_reading(m, "slab_acceleration"),
+                f,
+                self.shaker_mass,
+                self.dt,
+            )  # Eq. (3.10)
+            command = {"shaker_force": f, "damper_current": self.damper_current}
+            if self.voltage_driven:  # 000 §4.5 step 5: PID + band-pass compensation
+                command["shaker_command_voltage"] = self.compensator.step(
+                    self.velocity_command,
+                    sensor_reading(m, "shaker_relative_velocity"),
+                    sensor_reading(m, "shaker_relative_displacement"),
+                )
+            self.command = command
+        else:
+            x_a = integ.displacement @ self.gamma
+            v_a = integ.velocity @ self.gamma
+            a_a = integ.acceleration @ self.gamma
+            command = self._ramp_down(k)
         self.measurement = m = self.lab.exchange(k, command)  # step 5
         sample = {
             "ground_acceleration": ag[:, k],
@@ -219,3 +314,7 @@ class IFDLTest:
             for i in range(self.structure.n_dof):
                 sample[f"floor_velocity_{i + 1}"] = integ.velocity[:, i]
         recorder.record(k, sample)
+        self.ticks = k + 1
+        if self.monitor is not None and self.trip is None:
+            self.trip = self.monitor.check(m)
+            self.trip_tick = k

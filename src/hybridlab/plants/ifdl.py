@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -87,6 +87,23 @@ class IFDLSlab:
         return 2.0 * self.damping_ratio * self.omega * self.mass
 
 
+class RigState(NamedTuple):
+    """Everything the rig knows at one sample, each ``(B,)`` (SI)."""
+
+    slab_displacement: np.ndarray
+    slab_velocity: np.ndarray
+    slab_acceleration: np.ndarray
+    shaker_relative_displacement: np.ndarray
+    shaker_relative_velocity: np.ndarray
+    shaker_relative_acceleration: np.ndarray
+    shaker_force: np.ndarray
+    damper_force: np.ndarray
+
+    def where(self, mask: np.ndarray, other: RigState) -> RigState:
+        """Members where ``mask`` is true from ``self``, the others from ``other``."""
+        return RigState(*(np.where(mask, a, b) for a, b in zip(self, other, strict=True)))
+
+
 SHAKER_MASS_TABLE_2_7 = 2.0e3
 """Moving mass of the shaker, 000 Table 2.7: 2.0 t (kg)."""
 
@@ -118,14 +135,16 @@ class IFDLRig:
     def reset(self, batch: int) -> None:
         """Put the rig at rest: slab and shaker mass at their centres."""
         zeros = np.zeros(batch)
-        self.slab_displacement = zeros
-        self.slab_velocity = zeros
-        self.slab_acceleration = zeros
-        self.shaker_relative_displacement = zeros
-        self.shaker_relative_velocity = zeros
-        self.shaker_relative_acceleration = zeros
-        self.shaker_force = zeros
-        self.damper_force = zeros
+        self.restore(RigState(*([zeros] * len(RigState._fields))))
+
+    def state(self) -> RigState:
+        """The rig's present state."""
+        return RigState(*(getattr(self, name) for name in RigState._fields))
+
+    def restore(self, state: RigState) -> None:
+        """Set the rig to ``state``."""
+        for name, value in zip(RigState._fields, state, strict=True):
+            setattr(self, name, value)
 
     def _finish(self, y: np.ndarray, current: np.ndarray) -> None:
         self.slab_displacement = y[:, 0]

@@ -23,6 +23,8 @@ numerator has right-half-plane zeros (non-minimum phase), hence the large phase 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
@@ -38,6 +40,16 @@ EQ_4_7_DEN: tuple[float, ...] = (1.0, 56.674, 5578.1, 1.2798e5, 3.8598e6)
 
 KINE: float = unit_factor("kine", "velocity")
 """One kine in m/s (0.01): the output unit of Eq. (4.7)."""
+
+
+@functools.lru_cache(maxsize=64)
+def _zoh(
+    num: tuple[float, ...], den: tuple[float, ...], dt: float
+) -> tuple[NDArray[np.float64], ...]:
+    """ZOH discretisation of ``num/den`` (controllable canonical form), cached per ``dt``."""
+    a, b, c, d = scipy.signal.tf2ss(np.array(num), np.array(den))
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), dt, method="zoh")
+    return ad, bd, cd, dd
 
 
 class VelocityModeShaker:
@@ -94,8 +106,7 @@ class VelocityModeShaker:
             )
         if not (np.isfinite(output_scale) and output_scale != 0.0):
             raise ConfigError("output_scale", output_scale, "a finite non-zero factor (m/s)")
-        a, b, c, d = scipy.signal.tf2ss(num_a, den_a)
-        ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), dt, method="zoh")
+        ad, bd, cd, dd = (m.copy() for m in _zoh(tuple(num_a), tuple(den_a), float(dt)))
         self.dt = float(dt)
         self.num = num_a
         self.den = den_a

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hybridlab.engine.result import Result
+from hybridlab.identify import FRF, FittedTF
 from hybridlab.signals import fourier_amplitude_spectrum
 
 # (signal, scale to display unit, display unit)
@@ -130,3 +131,31 @@ def write_figures(result: Result, directory: Path, b: int = 0) -> list[Path]:
         plot_fourier_spectra(result, directory / "fourier_spectra.png", b),
         plot_shaker(result, directory / "shaker_velocity.png", b),
     ]
+
+
+def plot_bode(
+    frf: FRF, path: Path, input_name: str, output_name: str, fit: FittedTF | None = None
+) -> Path:
+    """Bode plot (gain in dB, phase in degrees, coherence) of an estimated FRF."""
+    f = frf.frequency
+    h = np.atleast_2d(frf.response)[0]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    axes[0].semilogx(f, 20 * np.log10(np.abs(h)), label="estimate (H1)")
+    axes[1].semilogx(f, np.degrees(np.atleast_2d(frf.phase_rad())[0]), label="estimate (H1)")
+    if fit is not None:
+        hf = fit.response(f)
+        axes[0].semilogx(f, 20 * np.log10(np.abs(hf)), "--", label="fitted")
+        axes[1].semilogx(f, np.degrees(np.unwrap(np.angle(hf))), "--", label="fitted")
+    axes[2].semilogx(f, np.atleast_2d(frf.coherence)[0])
+    axes[0].set_ylabel("gain [dB]")
+    axes[1].set_ylabel("phase [deg]")
+    axes[2].set_ylabel("coherence [–]")
+    axes[2].set_xlabel("frequency [Hz]")
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{output_name} / {input_name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
