@@ -1,8 +1,9 @@
 """The ``hybridlab`` command.
 
-``hybridlab run FILE.toml [-o OUT.h5]``, ``hybridlab indices OUT.h5 [--reference REF.h5]
-[--json]``, ``hybridlab plot OUT.h5 [-o DIR]``, ``hybridlab report OUT.h5 [-o DIR]``.
-A user mistake prints one line ``hybridlab: error: …`` and exits with status 2.
+Sub-commands: ``run``, ``indices``, ``plot``, ``report``, ``frf``, ``feasibility``,
+``stability``, ``tune`` (``hybridlab COMMAND --help`` for each).
+A user mistake prints one line ``hybridlab: error: …`` and exits with status 2; a run stopped
+by a safety-limit trip keeps its result file and exits with status 3.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from hybridlab.engine.virtual import run_virtual
 from hybridlab.errors import HybridlabError
 
 EXIT_USAGE = 2
+EXIT_TRIP = 3
 
 
 def _progress(k: int, n: int) -> None:
@@ -68,6 +70,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     for e in result.events:
         print(f"  event at {e.time:.3f} s: {e.kind}: {e.message}")
     print(f"  wrote {out}")
+    if any(e.kind == "limit_trip" for e in result.events):
+        print(
+            f"hybridlab: run stopped by a limit trip after {result.n_steps} samples; "
+            f"every sample up to it is in {out}",
+            file=sys.stderr,
+        )
+        return EXIT_TRIP
     return 0
 
 
@@ -198,9 +207,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
             }
         print(json.dumps(out, indent=2))
         return 0
-    print(
-        f"FRF {args.output} / {args.input} of {args.result} (H1, {nperseg}-sample segments)"
-    )
+    print(f"FRF {args.output} / {args.input} of {args.result} (H1, {nperseg}-sample segments)")
     print(f"{'f (Hz)':>8} {'gain (dB)':>10} {'phase (deg)':>12} {'coherence':>10}")
     for f, g, p, c in zip(freqs, mag, phase, coh, strict=True):
         print(f"{f:>8.3f} {g:>10.3f} {p:>12.2f} {c:>10.3f}")
@@ -268,6 +275,125 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
     return 0
 
 
+_GAIN_SETS = ("table_5_2", "table_5_3_sdof", "table_5_3_jds")
+
+
+def _loop_summary(gains: object, dt: float) -> dict[str, float | bool]:
+    from hybridlab.control import closed_loop_response, stability_report, tracking_response
+
+    rep = stability_report(gains, dt)
+    h = complex(closed_loop_response(np.array([1.0]), gains, dt)[0])
+    tr = complex(tracking_response(np.array([1.0]), gains, dt)[0])
+    return {
+        "stable": bool(rep.stable),
+        "max_pole_modulus": float(rep.max_pole_modulus),
+        "gain_margin_db": float(rep.gain_margin_db),
+        "phase_crossover_hz": float(rep.phase_crossover_hz),
+        "phase_margin_deg": float(rep.phase_margin_deg),
+        "critical_kp": float(rep.critical_kp),
+        "h_io_1hz_db": 20 * float(np.log10(abs(h))),
+        "h_io_1hz_deg": float(np.degrees(np.angle(h))),
+        "tracking_1hz_db": 20 * float(np.log10(abs(tr))),
+        "tracking_1hz_deg": float(np.degrees(np.angle(tr))),
+    }
+
+
+def _print_loop(name: str, gains: object, info: dict[str, float | bool]) -> None:
+    g = gains
+    print(
+        f"{name}: Kg1 = {g.kg1:g}, Kg2 = {g.kg2:.4g}, Kp = {g.kp:.4g}, Ki = {g.ki:.4g}, "
+        f"Kd = {g.kd:.4g}, Kdi = {g.kdi:.4g}"
+    )
+    print(
+        f"  {'STABLE' if info['stable'] else 'UNSTABLE'}: largest closed-loop pole modulus "
+        f"{info['max_pole_modulus']:.5f}; gain margin {info['gain_margin_db']:.2f} dB at "
+        f"{info['phase_crossover_hz']:.2f} Hz; phase margin {info['phase_margin_deg']:.1f} deg"
+    )
+    print(f"  critical Kp (other gains fixed): {info['critical_kp']:.4g}")
+    print(
+        f"  at 1 Hz: command -> velocity {info['h_io_1hz_db']:.2f} dB, "
+        f"{info['h_io_1hz_deg']:.1f} deg; pre-filtered command -> velocity "
+        f"{info['tracking_1hz_db']:.2f} dB, {info['tracking_1hz_deg']:.1f} deg"
+    )
+
+
+def cmd_stability(args: argparse.Namespace) -> int:
+    from hybridlab.control import PIDGains
+
+    dt = args.dt * 1e-3
+    if not dt > 0:
+        raise HybridlabError(f"--dt {args.dt}: expected a positive sample time in ms")
+    names = _GAIN_SETS if args.gains == "all" else (args.gains,)
+    report = {}
+    for name in names:
+        gains = getattr(PIDGains, name)()
+        report[name] = _loop_summary(gains, dt)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"Shaker loop of 000 Fig. 4.20 on the Eq. (4.7) model, dt = {args.dt:g} ms")
+    for name in names:
+        _print_loop(name, getattr(PIDGains, name)(), report[name])
+    return 0
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from hybridlab.control import PIDGains, tune_shaker_gains
+
+    test = load_test(args.file)
+    method = test.method
+    if getattr(method, "voltage_driven", True) or method.batch != 1:
+        raise HybridlabError(
+            f"{args.file}: tune needs a B = 1 IFDL test with the ideal lab (its shaker velocity "
+            "command is the idealised one, 000 §5.3)"
+        )
+    result = run_virtual(method, test.n_steps)
+    command = result["shaker_velocity_command"][0]
+    tuned = tune_shaker_gains(
+        command,
+        result.dt,
+        min_gain_margin_db=args.min_gain_margin,
+        max_evaluations=args.max_evaluations,
+        reference=args.reference,
+    )
+    start = _loop_summary(PIDGains.table_5_2(), result.dt)
+    best = _loop_summary(tuned.gains, result.dt)
+    if args.json:
+        g = tuned.gains
+        print(
+            json.dumps(
+                {
+                    "gains": {
+                        n: float(getattr(g, n)) for n in ("kg1", "kg2", "kp", "ki", "kd", "kdi")
+                    },
+                    "velocity_error_std": tuned.velocity_error_std,
+                    "initial_error_std": tuned.initial_error_std,
+                    "evaluations": tuned.evaluations,
+                    "tuned": best,
+                    "table_5_2": start,
+                },
+                indent=2,
+            )
+        )
+        return 0
+    print(
+        f"Shaker gains tuned on the velocity command of {args.file} (000 §5.3): "
+        f"{tuned.evaluations} loop simulations, reference = {args.reference} command"
+    )
+    print(
+        f"  velocity error std: Table 5.2 {tuned.initial_error_std * 100:.3f} kine -> tuned "
+        f"{tuned.velocity_error_std * 100:.3f} kine"
+    )
+    _print_loop("Table 5.2", PIDGains.table_5_2(), start)
+    _print_loop("tuned", tuned.gains, best)
+    g = tuned.gains
+    print("[controller] for a test file:")
+    print('  type = "pid"\n  gains = "custom"')
+    for n in ("kg1", "kg2", "kp", "ki", "kd", "kdi"):
+        print(f"  {n} = {float(getattr(g, n)):.6g}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hybridlab`` command."""
     parser = argparse.ArgumentParser(
@@ -321,6 +447,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--levels", type=int, default=20, help="number of levels")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_feasibility)
+
+    p = sub.add_parser("stability", help="stability of the compensated shaker loop")
+    p.add_argument("--gains", default="all", choices=(*_GAIN_SETS, "all"), help="gain set")
+    p.add_argument("--dt", type=float, default=1.0, help="sample time (ms)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_stability)
+
+    p = sub.add_parser("tune", help="tune the shaker PID gains on a test's velocity command")
+    p.add_argument("file", help="test file (TOML) with the ideal lab")
+    p.add_argument("--min-gain-margin", type=float, default=2.5, help="dB")
+    p.add_argument("--max-evaluations", type=int, default=120, help="loop simulations")
+    p.add_argument("--reference", default="prefiltered", choices=("prefiltered", "raw"))
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_tune)
     return parser
 
 

@@ -239,8 +239,8 @@ def build_structure(
 _EXCITATIONS: dict[str, dict[str, Field]] = {
     "sine": {
         "type": Field("str"),
-        "amplitude": Field("acceleration"),
-        "frequency": Field("frequency"),
+        "amplitude": Field("acceleration", batch=True),
+        "frequency": Field("frequency", batch=True),
         "duration": Field("time"),
         "ramp": Field("time", 0.0),
         "phase": Field("dimensionless", 0.0),
@@ -281,14 +281,22 @@ _EXCITATIONS: dict[str, dict[str, Field]] = {
 
 def build_excitation(
     table: Mapping[str, Any], dt: float, base_dir: Path
-) -> tuple[signals.GroundMotion, dict[str, Any]]:
-    """The ground motion of the test, resampled to the run's ``dt``."""
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """The ground acceleration ``(B, N)`` of the test at the run's ``dt`` (m/s²).
+
+    A sine may list several amplitudes and/or frequencies: one batch member each.
+    """
     kind = _typed(table, "excitation", _EXCITATIONS)
     v = read_table(table, "excitation", _EXCITATIONS[kind], base_dir)
     if kind == "sine":
-        motion = signals.sine(
-            v["amplitude"], v["frequency"], v["duration"], dt, ramp=v["ramp"], phase=v["phase"]
-        )
+        batch = _batch_size(v, "excitation")
+        amplitudes = np.broadcast_to(v["amplitude"], (batch,))
+        frequencies = np.broadcast_to(v["frequency"], (batch,))
+        waves = [
+            signals.sine(a, f, v["duration"], dt, ramp=v["ramp"], phase=v["phase"]).acceleration
+            for a, f in zip(amplitudes, frequencies, strict=True)
+        ]
+        return np.stack(waves), v
     elif kind == "sweep":
         motion = signals.sweep(
             v["amplitude"], v["f_start"], v["f_end"], v["duration"], dt, method=v["method"]
@@ -315,7 +323,7 @@ def build_excitation(
         if v["peak"] is not None:
             motion = motion.scaled_to_peak(v["peak"])
         v["path"] = str(v["path"])
-    return motion, v
+    return motion.acceleration[None, :], v
 
 
 # ----------------------------------------------------------------------------- specimen
@@ -545,9 +553,13 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
     _check_tables(config, known)
     dt = run["dt"]
     structure, s_values, index_floors = build_structure(_section(config, "structure"), base_dir)
-    motion, e_values = build_excitation(_section(config, "excitation"), dt, base_dir)
+    ag, e_values = build_excitation(_section(config, "excitation"), dt, base_dir)
     specimen, d_values = build_specimen(_section(config, "specimen"), base_dir)
     batch = _batch_size(d_values, "specimen")
+    if ag.shape[0] > 1:
+        if batch not in (1, ag.shape[0]):
+            raise ConfigError("excitation", ag.shape[0], f"{batch} batch members as [specimen]")
+        batch = ag.shape[0]
     lab, slab, shaker_mass, lab_values = build_lab(config, specimen, dt, base_dir)
     compensator, c_values = None, {}
     if isinstance(lab, IFDLLab):
@@ -558,9 +570,8 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
     elif "controller" in config:
         raise ConfigError("controller", "(table)", "no [controller] with the ideal lab")
     limits, l_values = build_limits(_section(config, "limits", required=False), base_dir)
-    ag = motion.acceleration
-    n = _n_samples(run["duration"], dt, ag.size)
-    ag = np.concatenate((ag, np.zeros(max(0, n - ag.size))))[:n]
+    n = _n_samples(run["duration"], dt, ag.shape[1])
+    ag = np.concatenate((ag, np.zeros((ag.shape[0], max(0, n - ag.shape[1])))), axis=1)[:, :n]
     integrator = _INTEGRATORS[run["integrator"]](structure, dt)
     method = IFDLTest(
         structure,
@@ -579,7 +590,7 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
     resolved = {
         "run": run,
         "structure": s_values,
-        "excitation": {**e_values, "n_samples": int(ag.size)},
+        "excitation": {**e_values, "n_samples": int(ag.shape[1])},
         "specimen": d_values,
         "lab": lab_values,
     }
@@ -587,7 +598,7 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
         resolved["controller"] = c_values
     if l_values:
         resolved["limits"] = l_values
-    return PreparedTest(method=method, n_steps=int(ag.size), resolved=resolved)
+    return PreparedTest(method=method, n_steps=int(ag.shape[1]), resolved=resolved)
 
 
 def _prepare_shaker(

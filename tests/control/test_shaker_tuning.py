@@ -6,7 +6,9 @@ import itertools
 
 import numpy as np
 import pytest
+import scipy.signal
 
+from hybridlab.control.filters import chebyshev_bandpass
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import closed_loop_simulation, gain_margins_db
 from hybridlab.control.tuning import tune_shaker_gains
@@ -35,17 +37,28 @@ def test_tuning_lowers_the_error_and_keeps_the_gain_margin() -> None:
     assert result.stability.gain_margin_db >= 2.5
     assert gain_margins_db(result.gains, DT) >= 2.5 - 0.01
     assert result.velocity_error_std < 0.9 * result.initial_error_std
-    # Both standard deviations recomputed from the loop simulation.
+    # Both standard deviations recomputed from the loop simulation, against the
+    # pre-filtered command P v_cmd that the loop tracks (scipy's sosfilt for P).
+    sos, gain = chebyshev_bandpass(1.0 / DT)
+    reference = gain * scipy.signal.sosfilt(sos, command)
     for gains, std in (
         (result.gains, result.velocity_error_std),
         (PIDGains.table_5_2(), result.initial_error_std),
     ):
         realised = closed_loop_simulation(command, gains, DT)[0]
-        assert np.std(command - realised) == pytest.approx(std, rel=1e-9)
+        assert np.std(reference - realised) == pytest.approx(std, rel=1e-9)
     errors = [step.error_std for step in result.history]
     assert all(b <= a for a, b in itertools.pairwise(errors))
     # Untuned gains are untouched.
     assert result.gains.kg1 == -1.0 and result.gains.kdi == 0.8
+
+
+def test_tuning_against_the_raw_command() -> None:
+    command = _command()
+    result = tune_shaker_gains(command, DT, max_evaluations=16, reference="raw")
+    realised = closed_loop_simulation(command, result.gains, DT)[0]
+    assert np.std(command - realised) == pytest.approx(result.velocity_error_std, rel=1e-9)
+    assert result.velocity_error_std <= result.initial_error_std
 
 
 def test_tuning_rejects_bad_requests() -> None:
@@ -56,3 +69,5 @@ def test_tuning_rejects_bad_requests() -> None:
         tune_shaker_gains(command, DT, initial=PIDGains(-1.0, 1.0, 0.0, 1.0, 1.0, 1.0))
     with pytest.raises(ConfigError):
         tune_shaker_gains(command[:, None], DT)
+    with pytest.raises(ConfigError):
+        tune_shaker_gains(command, DT, reference="filtered")

@@ -30,6 +30,7 @@ from hybridlab.control.shaker_compensation import (
     resolve_prefilter,
     spectral_radius,
     stability_report,
+    tracking_response,
 )
 from hybridlab.control.tuning import TUNABLE, TuningResult, TuningStep, tune_shaker_gains
 
@@ -62,6 +63,7 @@ __all__ = [
     "series",
     "spectral_radius",
     "stability_report",
+    "tracking_response",
     "tune_shaker_gains",
     "unit_circle",
 ]

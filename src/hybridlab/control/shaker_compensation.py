@@ -192,6 +192,19 @@ def closed_loop_response(
     return kh * p / (1.0 + loop)
 
 
+def tracking_response(
+    f_hz: ArrayLike, gains: PIDGains, dt: float, prefilter: Prefilter | None = None
+) -> NDArray[np.complex128]:
+    """Realised velocity over the *pre-filtered* command, ``H_io / P`` (dimensionless).
+
+    The loop of Fig. 4.20 tracks ``P v_cmd``, the command with its DC and drift removed by
+    the band-pass (000 §4.4.3); this is the transfer function of that tracking, the one
+    whose gain and phase 000 §5.5.3 quotes at 1 Hz ("approximately -2 dB and 10 degree").
+    """
+    kh, loop, _ = _responses(f_hz, gains, dt, prefilter)
+    return kh / (1.0 + loop)
+
+
 def continuous_closed_loop_response(
     f_hz: ArrayLike,
     gains: PIDGains,

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.control.pid import PIDGains
@@ -47,7 +48,7 @@ class TuningStep:
     evaluations
         Closed-loop simulations run so far (one per simulated candidate).
     error_std
-        Best standard deviation of ``command - realised`` velocity so far (m/s).
+        Best standard deviation of ``reference - realised`` velocity so far (m/s).
     gains
         The best gain set so far.
     step
@@ -69,7 +70,7 @@ class TuningResult:
     gains
         Best gain set found (scalar).
     velocity_error_std
-        Its standard deviation of ``command - realised`` velocity (m/s).
+        Its standard deviation of ``reference - realised`` velocity (m/s).
     initial_error_std
         The same for the initial gain set (m/s; ``inf`` if that loop diverges).
     stability
@@ -104,12 +105,17 @@ def tune_shaker_gains(
     initial_step: float = 0.4,
     min_step: float = 0.01,
     prefilter: Prefilter | None = None,
+    reference: str = "prefiltered",
 ) -> TuningResult:
     """Minimise the velocity tracking error of the shaker loop (000 §5.3).
 
-    Objective: ``std(v_cmd,k - y_k)`` over the record, ``y_k`` the realised velocity of
-    :func:`~hybridlab.control.shaker_compensation.closed_loop_simulation` (m/s). Constraint:
-    closed loop stable and gain margin at the voltage ``>= min_gain_margin_db``.
+    Objective: ``std(r_k - y_k)`` over the record, ``y_k`` the realised velocity of
+    :func:`~hybridlab.control.shaker_compensation.closed_loop_simulation` (m/s) and ``r_k``
+    the velocity the loop is asked to track: by default the pre-filtered command
+    ``P v_cmd`` (the band-pass of Fig. 4.20 removes DC and drift, which no gain set can or
+    should follow — the tuning DSP block of 000 Fig. 5.3 eliminates DC from the command
+    too); ``reference="raw"`` uses ``v_cmd`` itself. Constraint: closed loop stable and gain
+    margin at the voltage ``>= min_gain_margin_db``.
 
     Parameters
     ----------
@@ -130,6 +136,8 @@ def tune_shaker_gains(
         First and smallest step in natural-log gain (``0.4`` is a factor of 1.49).
     prefilter
         ``(sos, gain)`` of the band-pass; default the Eq. (4.10) design at ``1/dt``.
+    reference
+        ``"prefiltered"`` (track ``P v_cmd``) or ``"raw"`` (track ``v_cmd``).
 
     Returns
     -------
@@ -154,6 +162,10 @@ def tune_shaker_gains(
     if not (0.0 < min_step <= initial_step):
         raise ConfigError("min_step", min_step, f"a positive step <= initial_step {initial_step}")
     prefilter = resolve_prefilter(prefilter, dt)
+    if reference not in ("prefiltered", "raw"):
+        raise ConfigError("reference", reference, "'prefiltered' or 'raw'")
+    sos, gain = prefilter
+    target = gain * scipy.signal.sosfilt(sos, cmd) if reference == "prefiltered" else cmd
     signs = np.sign(values)
 
     def gains_of(x: NDArray[np.float64]) -> PIDGains:
@@ -170,7 +182,7 @@ def tune_shaker_gains(
         return ok[:size]
 
     x = np.log(np.abs(values))
-    initial_std = float(_error_std(cmd, closed_loop_simulation(cmd, start, dt, prefilter))[0])
+    initial_std = float(_error_std(target, closed_loop_simulation(cmd, start, dt, prefilter))[0])
     best = initial_std if feasible(start, 1)[0] else np.inf
     evaluations = 0
     step = float(initial_step)
@@ -187,7 +199,7 @@ def tune_shaker_gains(
         stds = np.full(cands.shape[0], np.inf)
         if idx.size:
             sims = closed_loop_simulation(cmd, gains_of(cands[idx]), dt, prefilter)
-            stds[idx] = _error_std(cmd, sims)
+            stds[idx] = _error_std(target, sims)
             evaluations += int(idx.size)
         j = int(np.argmin(stds))
         if stds[j] < best:

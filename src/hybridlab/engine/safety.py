@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -16,7 +17,19 @@ from hybridlab.errors import ConfigError, HybridlabError
 
 
 class LimitTrip(HybridlabError):
-    """A physical limit was exceeded; the run stops and keeps its samples."""
+    """A physical limit was exceeded; the run stops and keeps its samples.
+
+    Parameters
+    ----------
+    message
+        Which limit, by how much.
+    time
+        When the limit was exceeded (s from the start of the run).
+    """
+
+    def __init__(self, message: str, time: float) -> None:
+        super().__init__(message)
+        self.time = time
 
 
 @dataclass(frozen=True)
@@ -72,7 +85,7 @@ class SafetyLimits:
 class SafetyMonitor:
     """Checks measurements against :class:`SafetyLimits` every tick."""
 
-    _UNITS = {
+    _UNITS: ClassVar[dict[str, tuple[float, str]]] = {
         "slab_stroke": (1e2, "cm"),
         "shaker_stroke": (1e2, "cm"),
         "shaker_velocity": (1e2, "kine"),

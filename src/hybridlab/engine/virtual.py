@@ -43,14 +43,13 @@ def run_virtual(
     recorder = Recorder(method.signal_units, method.batch, n_steps)
     events: list[Event] = []
     start = time.perf_counter()
-    k = 0
     try:
         for k in range(n_steps):
             method.step(k, recorder)
             if progress is not None and progress_every and (k + 1) % progress_every == 0:
                 progress(k + 1, n_steps)
     except LimitTrip as trip:
-        events.append(Event(time=k * method.dt, kind="limit_trip", message=str(trip)))
+        events.append(Event(time=trip.time, kind="limit_trip", message=str(trip)))
     events.extend(getattr(method, "events", []))
     events.sort(key=lambda e: e.time)
     wall = time.perf_counter() - start

@@ -246,6 +246,7 @@ class IFDLTest:
             self.compensator.reset(self.batch)
         self.trip: str | None = None
         self.trip_tick = 0
+        self.safe = False
         self.ticks = 0
 
     def _ramp_down(self, k: int) -> dict[str, np.ndarray]:
@@ -262,8 +263,7 @@ class IFDLTest:
             )
         else:
             command["shaker_force"] = self.command["shaker_force"] * scale
-        if scale == 0.0:
-            raise LimitTrip(self.trip)
+        self.safe = scale == 0.0
         return command
 
     def step(self, k: int, recorder: Recorder) -> None:
@@ -315,6 +315,8 @@ class IFDLTest:
                 sample[f"floor_velocity_{i + 1}"] = integ.velocity[:, i]
         recorder.record(k, sample)
         self.ticks = k + 1
+        if self.safe:  # the command has reached zero: the loop stops here
+            raise LimitTrip(self.trip, time=self.trip_tick * self.dt)
         if self.monitor is not None and self.trip is None:
             self.trip = self.monitor.check(m)
             self.trip_tick = k
