@@ -50,7 +50,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     n = test.n_steps
     every = n // 10 if n * test.method.batch >= 50_000 and not args.quiet else 0
     result = run_virtual(
-        test.method, n, config=test.config_text, progress=_progress, progress_every=every
+        test.method,
+        n,
+        config=test.config_text,
+        progress=_progress,
+        progress_every=every,
+        record_every=test.record_every,
     )
     result.save(out)
     m = test.method
@@ -342,10 +347,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
     test = load_test(args.file)
     method = test.method
-    if getattr(method, "voltage_driven", True) or method.batch != 1:
+    if getattr(method, "voltage_driven", True) or method.batch != 1 or test.record_every != 1:
         raise HybridlabError(
-            f"{args.file}: tune needs a B = 1 IFDL test with the ideal lab (its shaker velocity "
-            "command is the idealised one, 000 §5.3)"
+            f"{args.file}: tune needs a B = 1 IFDL test with the ideal lab, recorded at every "
+            "tick (its shaker velocity command is the idealised one, 000 §5.3)"
         )
     result = run_virtual(method, test.n_steps)
     command = result["shaker_velocity_command"][0]

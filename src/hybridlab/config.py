@@ -436,6 +436,7 @@ _RUN = {
     "dt": Field("time", 1e-3),
     "duration": Field("time", None),
     "integrator": Field("str", "rk4", choices=("rk4", "newmark", "exact_zoh", "exact_foh")),
+    "log_interval": Field("time", None),
 }
 
 _INTEGRATORS: dict[str, Callable[[structures.LinearStructure, float], Any]] = {
@@ -453,6 +454,8 @@ class PreparedTest:
     method: Any
     n_steps: int
     resolved: dict[str, dict[str, Any]] = field(default_factory=dict)
+    record_every: int = 1
+    """Ticks between recorded samples (``run.log_interval / run.dt``)."""
 
     @property
     def config_text(self) -> str:
@@ -594,6 +597,8 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
         "specimen": d_values,
         "lab": lab_values,
     }
+    if "sensors" in lab_values:
+        resolved["sensors"] = lab_values.pop("sensors")
     if c_values:
         resolved["controller"] = c_values
     if l_values:
@@ -637,6 +642,8 @@ def _prepare_shaker(
         raise ConfigError("controller", "(table)", "no [controller] for an open-loop voltage test")
     method = ShakerCharacterisation(lab, noise.acceleration, dt, compensator=compensator)
     resolved = {"run": run, "command": command_values, "specimen": d_values, "lab": lab_values}
+    if "sensors" in lab_values:
+        resolved["sensors"] = lab_values.pop("sensors")
     if c_values:
         resolved["controller"] = c_values
     return PreparedTest(method=method, n_steps=noise.n, resolved=resolved)
@@ -654,9 +661,22 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
     run = read_table(_section(config, "run", required=False), "run", _RUN, base_dir)
     if not run["dt"] > 0:
         raise ConfigError("run.dt", run["dt"], "a positive sample time such as '1 ms'")
+    every = 1
+    if run["log_interval"] is not None:
+        ratio = run["log_interval"] / run["dt"]
+        every = round(ratio)
+        if every < 1 or abs(ratio - every) > 1e-9 * ratio:
+            raise ConfigError(
+                "run.log_interval",
+                run["log_interval"],
+                f"a whole multiple of run.dt = {run['dt']}",
+            )
     if run["method"] == "shaker_characterisation":
-        return _prepare_shaker(config, run, base_dir)
-    return _prepare_ifdl(config, run, base_dir)
+        test = _prepare_shaker(config, run, base_dir)
+    else:
+        test = _prepare_ifdl(config, run, base_dir)
+    test.record_every = every
+    return test
 
 
 def load_test(path: str | Path) -> PreparedTest:
@@ -685,8 +705,6 @@ def load_test(path: str | Path) -> PreparedTest:
 
 
 def _toml_value(value: Any) -> str:
-    if value is None:
-        return '"none"'
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int | np.integer):
@@ -698,7 +716,8 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, np.ndarray | list | tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+        items = (f"{k} = {_toml_value(v)}" for k, v in value.items() if v is not None)
+        return "{ " + ", ".join(items) + " }"
     return _toml_value(str(value))
 
 
@@ -707,5 +726,7 @@ def dump_toml(tables: Mapping[str, Mapping[str, Any]]) -> str:
     lines = ["# resolved configuration, SI units"]
     for name, table in tables.items():
         lines.append(f"\n[{name}]")
-        lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
+        lines.extend(
+            f"{key} = {_toml_value(value)}" for key, value in table.items() if value is not None
+        )
     return "\n".join(lines) + "\n"

@@ -184,3 +184,9 @@ def parse_quantity(value: object, kind: str, key: str = "value") -> float:
 def to_unit(value_si: float, unit: str, kind: str) -> float:
     """Convert an SI value to ``unit`` (for reports): ``to_unit(0.011, "cm", "length")``."""
     return value_si / unit_factor(unit, kind)
+
+
+def format_quantity(value_si: float, unit: str, kind: str, digits: int = 4) -> str:
+    """Format an SI value in ``unit`` for a report: ``format_quantity(0.3, "gal", ...)`` →
+    ``"30 gal"`` (``digits`` significant digits)."""
+    return f"{to_unit(value_si, unit, kind):.{digits}g} {unit}"

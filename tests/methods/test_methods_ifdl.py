@@ -11,6 +11,7 @@ import pytest
 from hybridlab.analysis.indices import relative_errors, table_5_4_indices
 from hybridlab.config import load_test, prepare
 from hybridlab.engine.virtual import run_virtual
+from hybridlab.errors import ConfigError
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -117,3 +118,21 @@ def test_mdof_structure_replicates_damper_location_response() -> None:
     target = result["structure_displacement"][0]
     err = np.max(np.abs(result["slab_displacement"][0] - target)) / np.max(np.abs(target))
     assert err < 0.02
+
+
+def test_logging_interval_keeps_every_tenth_tick() -> None:
+    """000 §2.5: data logged at 100 Hz while the loop runs at 1 kHz."""
+    full = prepare(_sine_config(1e-3, duration=2.0), EXAMPLES)
+    reference = run_virtual(full.method, full.n_steps)
+    config = _sine_config(1e-3, duration=2.0)
+    config["run"]["log_interval"] = "10 ms"
+    logged = prepare(config, EXAMPLES)
+    assert logged.record_every == 10
+    result = run_virtual(logged.method, logged.n_steps, record_every=logged.record_every)
+    assert result.dt == pytest.approx(0.01)
+    np.testing.assert_array_equal(
+        result["slab_displacement"], reference["slab_displacement"][:, ::10]
+    )
+    config["run"]["log_interval"] = "2.5 ms"
+    with pytest.raises(ConfigError, match=r"run\.log_interval"):
+        prepare(config, EXAMPLES)

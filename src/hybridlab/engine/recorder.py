@@ -15,21 +15,28 @@ class Recorder:
     batch
         Batch size ``B``.
     n_steps
-        Number of samples ``N`` to preallocate.
+        Number of ticks of the run.
+    every
+        Keep every ``every``-th tick (a logging rate below the control rate, e.g. the 100 Hz
+        logging of 000 §2.5 under a 1 kHz loop: ``every = 10``).
     """
 
-    def __init__(self, units: dict[str, str], batch: int, n_steps: int) -> None:
+    def __init__(self, units: dict[str, str], batch: int, n_steps: int, every: int = 1) -> None:
         self.units = dict(units)
         self.batch = batch
-        self.n_steps = n_steps
-        self.buffers = {name: np.zeros((batch, n_steps)) for name in units}
+        self.every = every
+        self.n_steps = -(-n_steps // every)
+        self.buffers = {name: np.zeros((batch, self.n_steps)) for name in units}
         self.n_recorded = 0
 
     def record(self, k: int, values: dict[str, np.ndarray]) -> None:
-        """Store sample ``k`` of every signal in ``values`` (each ``(B,)`` or scalar)."""
+        """Store tick ``k`` of every signal in ``values`` (each ``(B,)`` or scalar)."""
+        if k % self.every:
+            return
+        i = k // self.every
         for name, value in values.items():
-            self.buffers[name][:, k] = value
-        self.n_recorded = k + 1
+            self.buffers[name][:, i] = value
+        self.n_recorded = i + 1
 
     def signals(self) -> dict[str, np.ndarray]:
         """The recorded samples so far, each ``(B, n_recorded)``."""

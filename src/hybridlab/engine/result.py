@@ -8,12 +8,12 @@ without running it again.
 HDF5 layout (other tools read it)::
 
     /                 attrs: dt (s), n_steps, batch, hybridlab_version, config (TOML text),
-                             method, plus method-specific attributes (``attr_*``)
+                             method, attributes (JSON text of method-specific metadata)
     /signals/<name>   float64 (B, N), attr ``units`` (SI)
     /events/time      float64 (E,)  seconds from the start of the run
     /events/kind      str (E,)
     /events/message   str (E,)
-    /timing           attrs: wall time and per-tick statistics (s)
+    /timing           attrs: wall_time (s), ticks (ticks run), record_every
 """
 
 from __future__ import annotations

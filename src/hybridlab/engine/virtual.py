@@ -20,6 +20,7 @@ def run_virtual(
     config: str = "",
     progress: Progress | None = None,
     progress_every: int = 0,
+    record_every: int = 1,
 ) -> Result:
     """Run ``method`` for ``n_steps`` ticks and return its :class:`Result`.
 
@@ -35,14 +36,18 @@ def run_virtual(
         Called as ``progress(k, n_steps)`` every ``progress_every`` ticks.
     progress_every
         Tick interval between progress calls (0: never).
+    record_every
+        Record every ``record_every``-th tick only; the result's ``dt`` is then
+        ``record_every * method.dt``.
 
     A :class:`~hybridlab.engine.safety.LimitTrip` raised inside a tick ends the run; every
     sample recorded up to then is kept and the trip becomes an event.
     """
     method.reset()
-    recorder = Recorder(method.signal_units, method.batch, n_steps)
+    recorder = Recorder(method.signal_units, method.batch, n_steps, every=record_every)
     events: list[Event] = []
     start = time.perf_counter()
+    k = -1
     try:
         for k in range(n_steps):
             method.step(k, recorder)
@@ -54,12 +59,12 @@ def run_virtual(
     events.sort(key=lambda e: e.time)
     wall = time.perf_counter() - start
     return Result(
-        dt=method.dt,
+        dt=method.dt * record_every,
         signals=recorder.signals(),
         units=dict(method.signal_units),
         config=config,
         method=method.name,
         events=events,
-        timing={"wall_time": wall, "ticks": float(recorder.n_recorded)},
+        timing={"wall_time": wall, "ticks": float(k + 1), "record_every": float(record_every)},
         attributes=dict(method.attributes),
     )
