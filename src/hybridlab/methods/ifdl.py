@@ -32,7 +32,7 @@ from typing import Protocol
 
 import numpy as np
 
-from hybridlab.engine.physical_side import PhysicalSide
+from hybridlab.engine.physical_side import PhysicalSide, Signals
 from hybridlab.engine.recorder import Recorder
 from hybridlab.engine.result import Event
 from hybridlab.engine.safety import LimitTrip, SafetyLimits, SafetyMonitor
@@ -214,8 +214,13 @@ class IFDLTest:
         self.signal_units = dict(IFDL_SIGNALS)
         extra = {k: v for k, v in lab.measurement_channels.items() if k not in IFDL_SIGNALS}
         self.signal_units.update(extra)
-        if n > 1:
-            self.signal_units.update({f"floor_velocity_{i + 1}": "m/s" for i in range(n)})
+        self.lab_signals = [
+            name
+            for name in self.signal_units
+            if name in lab.measurement_channels and name != "shaker_velocity_command"
+        ]
+        self.floor_signals = [f"floor_velocity_{i + 1}" for i in range(n)] if n > 1 else []
+        self.signal_units.update(dict.fromkeys(self.floor_signals, "m/s"))
         self.attributes: dict[str, object] = {
             "dof_names": list(structure.dof_names),
             "slab_mass": slab.mass,
@@ -255,7 +260,7 @@ class IFDLTest:
         command = dict(self.command)
         if self.voltage_driven:
             m = self.measurement
-            self.velocity_command = self.velocity_command * scale
+            self.velocity_command = self.trip_velocity_command * scale
             command["shaker_command_voltage"] = self.compensator.step(
                 self.velocity_command,
                 sensor_reading(m, "shaker_relative_velocity"),
@@ -266,39 +271,40 @@ class IFDLTest:
         self.safe = scale == 0.0
         return command
 
+    def _command(self, k: int, x_a: np.ndarray, v_a: np.ndarray, a_a: np.ndarray) -> Signals:
+        """000 §3.3 step 4 (and §4.5 step 5): the command of tick ``k``."""
+        m = self.measurement
+        f_d = sensor_reading(m, "damper_force")
+        f = shaker_force(self.slab, x_a, v_a, a_a, f_d)  # Eq. (3.6)
+        self.velocity_command = shaker_velocity_command(
+            self.velocity_command,
+            sensor_reading(m, "slab_acceleration"),
+            f,
+            self.shaker_mass,
+            self.dt,
+        )  # Eq. (3.10)
+        command = {"shaker_force": f, "damper_current": self.damper_current}
+        if self.voltage_driven:  # PID + band-pass compensation, Fig. 4.20
+            command["shaker_command_voltage"] = self.compensator.step(
+                self.velocity_command,
+                sensor_reading(m, "shaker_relative_velocity"),
+                sensor_reading(m, "shaker_relative_displacement"),
+            )
+        self.command = command
+        return command
+
     def step(self, k: int, recorder: Recorder) -> None:
         """Tick ``k``: 000 §3.3 steps 1–5 (see the module docstring)."""
         ag = self.ground_acceleration
-        m = self.measurement  # step 1: measured at tick k−1 (one-step force lag, §3.4.3)
-        f_d = sensor_reading(m, "damper_force")
         integ = self.integrator
-        if self.trip is None:
-            if k > 0:  # step 2: integrate t_{k−1} → t_k with f_D(k−1) held
-                integ.step(ag[:, k - 1], ag[:, k], f_d[:, None])
-            x_a = integ.displacement @ self.gamma  # step 3: response at the damper location
-            v_a = integ.velocity @ self.gamma
-            a_a = integ.acceleration @ self.gamma
-            f = shaker_force(self.slab, x_a, v_a, a_a, f_d)  # step 4: Eq. (3.6)
-            self.velocity_command = shaker_velocity_command(
-                self.velocity_command,
-                sensor_reading(m, "slab_acceleration"),
-                f,
-                self.shaker_mass,
-                self.dt,
-            )  # Eq. (3.10)
-            command = {"shaker_force": f, "damper_current": self.damper_current}
-            if self.voltage_driven:  # 000 §4.5 step 5: PID + band-pass compensation
-                command["shaker_command_voltage"] = self.compensator.step(
-                    self.velocity_command,
-                    sensor_reading(m, "shaker_relative_velocity"),
-                    sensor_reading(m, "shaker_relative_displacement"),
-                )
-            self.command = command
-        else:
-            x_a = integ.displacement @ self.gamma
-            v_a = integ.velocity @ self.gamma
-            a_a = integ.acceleration @ self.gamma
-            command = self._ramp_down(k)
+        if self.trip is None and k > 0:
+            # steps 1–2: integrate t_{k−1} → t_k with the force measured at tick k−1 held
+            f_d = sensor_reading(self.measurement, "damper_force")
+            integ.step(ag[:, k - 1], ag[:, k], f_d[:, None])
+        x_a = integ.displacement @ self.gamma  # step 3: response at the damper location
+        v_a = integ.velocity @ self.gamma
+        a_a = integ.acceleration @ self.gamma
+        command = self._command(k, x_a, v_a, a_a) if self.trip is None else self._ramp_down(k)
         self.measurement = m = self.lab.exchange(k, command)  # step 5
         sample = {
             "ground_acceleration": ag[:, k],
@@ -307,12 +313,9 @@ class IFDLTest:
             "structure_acceleration": a_a,
             "shaker_velocity_command": self.velocity_command,
         }
-        for name in self.signal_units:
-            if name in m:
-                sample[name] = m[name]
-        if self.structure.n_dof > 1:
-            for i in range(self.structure.n_dof):
-                sample[f"floor_velocity_{i + 1}"] = integ.velocity[:, i]
+        sample.update({name: m[name] for name in self.lab_signals})
+        for i, name in enumerate(self.floor_signals):
+            sample[name] = integ.velocity[:, i]
         recorder.record(k, sample)
         self.ticks = k + 1
         if self.safe:  # the command has reached zero: the loop stops here
@@ -320,3 +323,4 @@ class IFDLTest:
         if self.monitor is not None and self.trip is None:
             self.trip = self.monitor.check(m)
             self.trip_tick = k
+            self.trip_velocity_command = self.velocity_command
