@@ -81,7 +81,7 @@ def _db(h: np.ndarray) -> np.ndarray:
 
 
 def _phase_at_1hz(f: np.ndarray, phase_deg: np.ndarray) -> np.ndarray:
-    """Unwrapped phase (deg) shifted by a multiple of 360 so that it lies in (-180, 180] at 1 Hz."""
+    """Unwrapped phase (deg), shifted by a multiple of 360 into (-180, 180] at 1 Hz."""
     unwrapped = np.degrees(np.unwrap(np.radians(phase_deg)))
     i = int(np.argmin(np.abs(f - 1.0)))
     wrapped = (unwrapped[i] + 180.0) % 360.0 - 180.0
@@ -99,7 +99,9 @@ def figure_shaker_bode() -> Path:
     zeros = np.roots(EQ_4_7_NUM)
     poles = np.roots(EQ_4_7_DEN)
     print("plants: Eq. (4.7)")
-    print(f"  static gain {EQ_4_7_NUM[-1] / EQ_4_7_DEN[-1]:.4f} kine/V, D = {EQ_4_7_NUM[0]} kine/V")
+    print(
+        f"  static gain {EQ_4_7_NUM[-1] / EQ_4_7_DEN[-1]:.4f} kine/V, D = {EQ_4_7_NUM[0]} kine/V"
+    )
     for name, roots in (("poles", poles), ("zeros", zeros)):
         upper = roots[roots.imag > 0]
         text = ", ".join(
@@ -150,7 +152,9 @@ def figure_shaker_bode() -> Path:
     ax_m.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax_m.set_yticks([4, 6, 10, 15, 20, 30])
     ax_m.set_ylabel("|H| [kine/V]")
-    ax_m.set_title("command voltage → shaker relative velocity (band of the fit shaded)", fontsize=9)
+    ax_m.set_title(
+        "command voltage → shaker relative velocity (band of the fit shaded)", fontsize=9
+    )
     ax_m.legend(loc="lower left", fontsize=8)
     ax_p.set_ylabel("phase of −H [deg]")
     ax_p.set_xlabel("frequency [Hz]")
@@ -220,7 +224,11 @@ def figure_tuning_response() -> Path:
     base = test.method
     gains = PIDGains.stack(list(sets.values()))
     method = ShakerCharacterisation(
-        base.lab, base.command_signal[0], base.dt, compensator=ShakerCompensator(gains, dt), batch=2
+        base.lab,
+        base.command_signal[0],
+        base.dt,
+        compensator=ShakerCompensator(gains, dt),
+        batch=2,
     )
     result = run_virtual(method, method.n_steps)
     command = result["shaker_velocity_command"][0]
@@ -298,7 +306,9 @@ def figure_delay_transfer() -> Path:
         )
         ax_h.loglog(f, np.abs(h), color=f"C{i}", label=f"δt = {d:g} s")
         if d > 0:
-            ax_r.semilogx(f, np.abs(ratio_exact(model, s, d)), color=f"C{i}", label=f"δt = {d:g} s")
+            ax_r.semilogx(
+                f, np.abs(ratio_exact(model, s, d)), color=f"C{i}", label=f"δt = {d:g} s"
+            )
             ax_r.semilogx(f, np.abs(ratio_first_order(model, s, d)), "--", color=f"C{i}", lw=1.0)
     for ax in (ax_h, ax_r):
         ax.axvline(0.55, color="0.5", lw=0.8, ls=":")

@@ -281,6 +281,7 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
 
 
 _GAIN_SETS = ("table_5_2", "table_5_3_sdof", "table_5_3_jds")
+_GAIN_NAMES = ("kg1", "kg2", "kp", "ki", "kd", "kdi")
 
 
 def _loop_summary(gains: object, dt: float) -> dict[str, float | bool]:
@@ -328,17 +329,22 @@ def cmd_stability(args: argparse.Namespace) -> int:
     dt = args.dt * 1e-3
     if not dt > 0:
         raise HybridlabError(f"--dt {args.dt}: expected a positive sample time in ms")
+    overrides = {n: getattr(args, n) for n in _GAIN_NAMES if getattr(args, n) is not None}
+    if overrides and args.gains == "all":
+        raise HybridlabError("gain overrides need one --gains set to start from, e.g. table_5_2")
     names = _GAIN_SETS if args.gains == "all" else (args.gains,)
-    report = {}
+    sets = {}
     for name in names:
-        gains = getattr(PIDGains, name)()
-        report[name] = _loop_summary(gains, dt)
+        base = getattr(PIDGains, name)()
+        values = {n: overrides.get(n, getattr(base, n)) for n in _GAIN_NAMES}
+        sets[name + (" (modified)" if overrides else "")] = PIDGains(**values)
+    report = {name: _loop_summary(gains, dt) for name, gains in sets.items()}
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
     print(f"Shaker loop of 000 Fig. 4.20 on the Eq. (4.7) model, dt = {args.dt:g} ms")
-    for name in names:
-        _print_loop(name, getattr(PIDGains, name)(), report[name])
+    for name, gains in sets.items():
+        _print_loop(name, gains, report[name])
     return 0
 
 
@@ -360,6 +366,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         min_gain_margin_db=args.min_gain_margin,
         max_evaluations=args.max_evaluations,
         reference=args.reference,
+        max_peak_db=args.max_peak,
     )
     start = _loop_summary(PIDGains.table_5_2(), result.dt)
     best = _loop_summary(tuned.gains, result.dt)
@@ -394,7 +401,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     g = tuned.gains
     print("[controller] for a test file:")
     print('  type = "pid"\n  gains = "custom"')
-    for n in ("kg1", "kg2", "kp", "ki", "kd", "kdi"):
+    for n in _GAIN_NAMES:
         print(f"  {n} = {float(getattr(g, n)):.6g}")
     return 0
 
@@ -456,6 +463,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("stability", help="stability of the compensated shaker loop")
     p.add_argument("--gains", default="all", choices=(*_GAIN_SETS, "all"), help="gain set")
     p.add_argument("--dt", type=float, default=1.0, help="sample time (ms)")
+    for name in _GAIN_NAMES:
+        p.add_argument(f"--{name}", type=float, help=f"override {name} of the chosen set")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_stability)
 
@@ -463,7 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="test file (TOML) with the ideal lab")
     p.add_argument("--min-gain-margin", type=float, default=2.5, help="dB")
     p.add_argument("--max-evaluations", type=int, default=120, help="loop simulations")
-    p.add_argument("--reference", default="prefiltered", choices=("prefiltered", "raw"))
+    p.add_argument("--reference", default="raw", choices=("raw", "prefiltered"))
+    p.add_argument("--max-peak", type=float, default=6.0, help="closed-loop peak (dB)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_tune)
     return parser

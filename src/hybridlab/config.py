@@ -33,7 +33,7 @@ from hybridlab.errors import ConfigError, DataFileError
 from hybridlab.methods.ifdl import IFDLTest
 from hybridlab.methods.shaker_characterisation import ShakerCharacterisation
 from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, IFDLRig, IFDLSlab
-from hybridlab.plants.sensors import ifdl_sensors
+from hybridlab.plants.sensors import SensorChannel, ifdl_sensors
 from hybridlab.plants.shaker import VelocityModeShaker
 from hybridlab.units import parse_quantity
 
@@ -534,7 +534,12 @@ def build_lab(
             noise[name] = parse_quantity(value, _NOISE_KINDS[name], f"sensors.noise.{name}")
         sensors = ifdl_sensors(sv["bits"], sv["full_scale"], noise, sv["seed"])
         v["sensors"] = {**sv, "noise": noise}
-    lab = IFDLLab(rig, VelocityModeShaker(dt), sensors=sensors, motor_force=v["motor_force"])
+    dac = None
+    if sensors is not None:  # the D/A board of the same family (000 Table 2.8)
+        dac = SensorChannel(1.0, 0.0, v["sensors"]["full_scale"], v["sensors"]["bits"])
+    lab = IFDLLab(
+        rig, VelocityModeShaker(dt), sensors=sensors, motor_force=v["motor_force"], dac=dac
+    )
     return lab, slab, v["shaker_mass"], v
 
 
@@ -640,7 +645,10 @@ def _prepare_shaker(
         )
     elif "controller" in config:
         raise ConfigError("controller", "(table)", "no [controller] for an open-loop voltage test")
-    method = ShakerCharacterisation(lab, noise.acceleration, dt, compensator=compensator)
+    batch = _batch_size(c_values, "controller") if c_values else 1
+    method = ShakerCharacterisation(
+        lab, noise.acceleration, dt, compensator=compensator, batch=batch
+    )
     resolved = {"run": run, "command": command_values, "specimen": d_values, "lab": lab_values}
     if "sensors" in lab_values:
         resolved["sensors"] = lab_values.pop("sensors")

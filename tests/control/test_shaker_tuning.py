@@ -10,7 +10,11 @@ import scipy.signal
 
 from hybridlab.control.filters import chebyshev_bandpass
 from hybridlab.control.pid import PIDGains
-from hybridlab.control.shaker_compensation import closed_loop_simulation, gain_margins_db
+from hybridlab.control.shaker_compensation import (
+    closed_loop_response,
+    closed_loop_simulation,
+    gain_margins_db,
+)
 from hybridlab.control.tuning import tune_shaker_gains
 from hybridlab.errors import ConfigError
 
@@ -31,7 +35,7 @@ def _command(seconds: float = 6.0) -> np.ndarray:
 
 def test_tuning_lowers_the_error_and_keeps_the_gain_margin() -> None:
     command = _command()
-    result = tune_shaker_gains(command, DT, max_evaluations=32)
+    result = tune_shaker_gains(command, DT, max_evaluations=32, reference="prefiltered")
     assert result.evaluations <= 32
     assert result.stability.stable
     assert result.stability.gain_margin_db >= 2.5
@@ -55,10 +59,13 @@ def test_tuning_lowers_the_error_and_keeps_the_gain_margin() -> None:
 
 def test_tuning_against_the_raw_command() -> None:
     command = _command()
-    result = tune_shaker_gains(command, DT, max_evaluations=16, reference="raw")
+    result = tune_shaker_gains(command, DT, max_evaluations=16, max_peak_db=4.0)
     realised = closed_loop_simulation(command, result.gains, DT)[0]
     assert np.std(command - realised) == pytest.approx(result.velocity_error_std, rel=1e-9)
     assert result.velocity_error_std <= result.initial_error_std
+    f = np.geomspace(0.1, 450.0, 2000)
+    peak = np.max(np.abs(closed_loop_response(f, result.gains, DT)))
+    assert 20 * np.log10(peak) <= 4.0 + 0.05  # the resonant-peak constraint holds
 
 
 def test_tuning_rejects_bad_requests() -> None:

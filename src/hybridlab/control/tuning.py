@@ -27,6 +27,7 @@ from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import (
     Prefilter,
     StabilityReport,
+    closed_loop_response,
     closed_loop_simulation,
     gain_margins_db,
     resolve_prefilter,
@@ -105,17 +106,19 @@ def tune_shaker_gains(
     initial_step: float = 0.4,
     min_step: float = 0.01,
     prefilter: Prefilter | None = None,
-    reference: str = "prefiltered",
+    reference: str = "raw",
+    max_peak_db: float = 6.0,
 ) -> TuningResult:
     """Minimise the velocity tracking error of the shaker loop (000 §5.3).
 
     Objective: ``std(r_k - y_k)`` over the record, ``y_k`` the realised velocity of
     :func:`~hybridlab.control.shaker_compensation.closed_loop_simulation` (m/s) and ``r_k``
-    the velocity the loop is asked to track: by default the pre-filtered command
-    ``P v_cmd`` (the band-pass of Fig. 4.20 removes DC and drift, which no gain set can or
-    should follow — the tuning DSP block of 000 Fig. 5.3 eliminates DC from the command
-    too); ``reference="raw"`` uses ``v_cmd`` itself. Constraint: closed loop stable and gain
-    margin at the voltage ``>= min_gain_margin_db``.
+    the velocity the loop is asked to track: by default the command ``v_cmd`` itself, which
+    is what the hybrid test needs the shaker to realise; ``reference="prefiltered"`` uses
+    ``P v_cmd``, the command after the band-pass of Fig. 4.20 (DC and drift removed).
+    Constraints: closed loop stable, gain margin at the voltage ``>= min_gain_margin_db``, and
+    no resonant peak of the closed loop ``|H_io|`` above ``max_peak_db`` between 0.1 Hz and
+    0.45/dt (a lightly damped peak is an oscillation waiting for a disturbance).
 
     Parameters
     ----------
@@ -137,7 +140,9 @@ def tune_shaker_gains(
     prefilter
         ``(sos, gain)`` of the band-pass; default the Eq. (4.10) design at ``1/dt``.
     reference
-        ``"prefiltered"`` (track ``P v_cmd``) or ``"raw"`` (track ``v_cmd``).
+        ``"raw"`` (track ``v_cmd``) or ``"prefiltered"`` (track ``P v_cmd``).
+    max_peak_db
+        Largest accepted closed-loop gain ``max |H_io|`` (dB).
 
     Returns
     -------
@@ -174,9 +179,12 @@ def tune_shaker_gains(
         g = replace(start, **fields)
         return g if x.ndim == 2 else g.select(0)
 
+    grid = np.geomspace(0.1, 0.45 / dt, 400)
+
     def feasible(batch: PIDGains, size: int) -> NDArray[np.bool_]:
         margins = np.atleast_1d(gain_margins_db(batch, dt, prefilter))
-        ok = margins >= min_gain_margin_db
+        peaks = np.atleast_2d(np.abs(closed_loop_response(grid, batch, dt, prefilter)))
+        ok = (margins >= min_gain_margin_db) & (20 * np.log10(peaks.max(axis=-1)) <= max_peak_db)
         for i in np.nonzero(ok)[0]:
             ok[i] = spectral_radius(batch.select(int(i)), dt, prefilter) < 1.0
         return ok[:size]

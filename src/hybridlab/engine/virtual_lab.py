@@ -20,7 +20,7 @@ from hybridlab.engine.physical_side import Signals
 from hybridlab.engine.result import Event
 from hybridlab.errors import ConfigError
 from hybridlab.plants.ifdl import IFDLRig
-from hybridlab.plants.sensors import SensorSet
+from hybridlab.plants.sensors import SensorChannel, SensorSet
 from hybridlab.plants.shaker import VelocityModeShaker
 
 IFDL_MEASUREMENTS: dict[str, str] = {
@@ -33,6 +33,13 @@ IFDL_MEASUREMENTS: dict[str, str] = {
     "shaker_relative_velocity": "m/s",
     "shaker_relative_displacement": "m",
 }
+
+
+def rig_signals(rig: IFDLRig, current: np.ndarray) -> Signals:
+    """The true state of the rig as named signals (:data:`IFDL_MEASUREMENTS`)."""
+    signals = {name: getattr(rig, name) for name in IFDL_MEASUREMENTS if name != "damper_current"}
+    signals["damper_current"] = current
+    return signals
 
 
 class ForceDelay:
@@ -89,17 +96,7 @@ class IdealIFDLLab:
         self.delay = ForceDelay(delay, rig.dt)
 
     def _measure(self, current: np.ndarray) -> Signals:
-        r = self.rig
-        return {
-            "slab_displacement": r.slab_displacement,
-            "slab_velocity": r.slab_velocity,
-            "slab_acceleration": r.slab_acceleration,
-            "damper_force": r.damper_force,
-            "damper_current": current,
-            "shaker_force": r.shaker_force,
-            "shaker_relative_velocity": r.shaker_relative_velocity,
-            "shaker_relative_displacement": r.shaker_relative_displacement,
-        }
+        return rig_signals(self.rig, current)
 
     def reset(self, batch: int) -> Signals:
         self.rig.reset(batch)
@@ -134,6 +131,9 @@ class IFDLLab:
         Sensor models; ``None`` measures exactly.
     motor_force
         Saturation of the motor force (N); ``None`` for an unlimited motor.
+    dac
+        D/A conversion of the command voltage (sensitivity 1 V/V: saturation at the board's
+        range and quantisation, 000 Table 2.8); ``None`` passes the voltage exactly.
     """
 
     command_channels: ClassVar[dict[str, str]] = {
@@ -147,6 +147,7 @@ class IFDLLab:
         shaker: VelocityModeShaker,
         sensors: SensorSet | None = None,
         motor_force: float | None = None,
+        dac: SensorChannel | None = None,
     ) -> None:
         if motor_force is not None and not motor_force > 0:
             raise ConfigError("limits.motor_force", motor_force, "a positive force")
@@ -154,6 +155,7 @@ class IFDLLab:
         self.shaker = shaker
         self.sensors = sensors
         self.motor_force = motor_force
+        self.dac = dac
         self.measurement_channels = dict(IFDL_MEASUREMENTS)
         self.measurement_channels["shaker_command_voltage"] = "V"
         if sensors is not None:
@@ -163,18 +165,8 @@ class IFDLLab:
         self.events: list[Event] = []
 
     def _measure(self, current: np.ndarray, voltage: np.ndarray) -> Signals:
-        r = self.rig
-        truth = {
-            "slab_displacement": r.slab_displacement,
-            "slab_velocity": r.slab_velocity,
-            "slab_acceleration": r.slab_acceleration,
-            "damper_force": r.damper_force,
-            "damper_current": current,
-            "shaker_force": r.shaker_force,
-            "shaker_relative_velocity": r.shaker_relative_velocity,
-            "shaker_relative_displacement": r.shaker_relative_displacement,
-            "shaker_command_voltage": voltage,
-        }
+        truth = rig_signals(self.rig, current)
+        truth["shaker_command_voltage"] = voltage
         if self.sensors is not None:
             truth.update(self.sensors.read(truth))
         return truth
@@ -190,6 +182,8 @@ class IFDLLab:
 
     def exchange(self, k: int, command: Signals) -> Signals:
         voltage = command["shaker_command_voltage"]
+        if self.dac is not None:
+            voltage = self.dac.measure(voltage, self.sensors.rng if self.sensors else None)
         current = command["damper_current"]
         r = self.rig
         dt = r.dt

@@ -36,6 +36,7 @@ from hybridlab.engine.physical_side import PhysicalSide, Signals
 from hybridlab.engine.recorder import Recorder
 from hybridlab.engine.result import Event
 from hybridlab.engine.safety import LimitTrip, SafetyLimits, SafetyMonitor
+from hybridlab.engine.virtual_lab import IFDL_MEASUREMENTS
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.plants.ifdl import IFDLSlab
@@ -60,16 +61,10 @@ IFDL_SIGNALS: dict[str, str] = {
     "structure_displacement": "m",
     "structure_velocity": "m/s",
     "structure_acceleration": "m/s^2",
-    "slab_displacement": "m",
-    "slab_velocity": "m/s",
-    "slab_acceleration": "m/s^2",
-    "damper_force": "N",
-    "damper_current": "A",
-    "shaker_force": "N",
     "shaker_velocity_command": "m/s",
-    "shaker_relative_velocity": "m/s",
-    "shaker_relative_displacement": "m",
+    **IFDL_MEASUREMENTS,
 }
+"""Signals of an IFDL result: the structure at the damper, the command, the rig's state."""
 
 
 def shaker_force(

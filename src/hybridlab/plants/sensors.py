@@ -7,8 +7,11 @@ A measured channel goes through three stages, each optional::
     volts = LSB · round(volts / LSB),  LSB = 2·full_scale / 2^bits   (A/D quantisation)
     measured = volts / sensitivity
 
-Defaults follow the seed's hardware: 12-bit A/D boards over ±10 V (Table 2.8); the
-sensitivities are those of Tables 2.2–2.6 as set out in :data:`IFDL_SENSOR_SENSITIVITY`.
+Defaults follow the seed's hardware: 12-bit A/D and D/A boards (Table 2.8) over ±10 V (the
+DSP's range, Table 2.9); the sensitivities are those of Tables 2.2–2.5 as set out in
+:data:`IFDL_SENSOR_SENSITIVITY`. The seed gives no specification of the shaker's own sensors
+(an accelerometer in the mass and an LVDT, 000 §2.4.2); their ranges are chosen to cover
+the Table 5.1 limits with margin (±200 kine, ±60 cm over ±10 V).
 """
 
 from __future__ import annotations
@@ -28,9 +31,9 @@ IFDL_SENSOR_SENSITIVITY: dict[str, float] = {
     # velocity sensor VSE-15A: 0.1 V/kine, 5 mV/gal (Table 2.5)
     "slab_velocity": 0.1 / 0.01,  # V/(m/s)
     "slab_acceleration": 5e-3 / 0.01,  # V/(m/s²)
-    # shaker amplifier AV-200: ±10 V over 100 kine and 1000 mm (Table 2.6)
-    "shaker_relative_velocity": 10.0 / 1.00,  # V/(m/s)
-    "shaker_relative_displacement": 10.0 / 1.000,  # V/m
+    # shaker sensors (not specified by the seed): ±10 V over ±200 kine and ±60 cm
+    "shaker_relative_velocity": 10.0 / 2.00,  # V/(m/s)
+    "shaker_relative_displacement": 10.0 / 0.60,  # V/m
 }
 """Sensor sensitivity of each measured IFDL channel (V per SI unit)."""
 
@@ -46,7 +49,7 @@ class SensorChannel:
     noise_rms
         Standard deviation of additive Gaussian noise, in the quantity's SI unit (0: none).
     full_scale
-        A/D input range ``±full_scale`` (V), 000 Table 2.8: ±10 V.
+        A/D input range ``±full_scale`` (V), 000 Table 2.9: ±10 V.
     bits
         A/D resolution (bits), 000 Table 2.8: 12; 0 disables quantisation.
     """
@@ -68,14 +71,14 @@ class SensorChannel:
 
     @property
     def resolution(self) -> float:
-        """One A/D step in the quantity's SI unit (``inf`` means quantisation is off)."""
+        """One A/D step in the quantity's SI unit (0 when quantisation is off)."""
         if self.bits == 0:
             return 0.0
         return 2.0 * self.full_scale / 2**self.bits / self.sensitivity
 
-    def measure(self, value: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """What the DSP reads of ``value`` (SI in, SI out)."""
-        if self.noise_rms:
+    def measure(self, value: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+        """What the DSP reads of ``value`` (SI in, SI out); ``rng`` is needed for noise."""
+        if self.noise_rms and rng is not None:
             value = value + rng.normal(0.0, self.noise_rms, size=np.shape(value))
         volts = np.clip(value * self.sensitivity, -self.full_scale, self.full_scale)
         if self.bits:
