@@ -19,17 +19,17 @@ demo: $(STAMP)
 	$(BIN)/hybridlab report out/demo/ifdl_sdof_demo.h5 -o out/demo/report
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks docs/figures
+	$(BIN)/ruff format --check src tests benchmarks docs/figures
 	MPLBACKEND=Agg $(BIN)/pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks docs/figures
+	$(BIN)/ruff format --check src tests benchmarks docs/figures
 
 format: $(STAMP)
-	$(BIN)/ruff format src tests benchmarks
-	$(BIN)/ruff check --fix src tests benchmarks
+	$(BIN)/ruff format src tests benchmarks docs/figures
+	$(BIN)/ruff check --fix src tests benchmarks docs/figures
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/batch_speedup.py

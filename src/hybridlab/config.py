@@ -535,8 +535,8 @@ def build_lab(
         sensors = ifdl_sensors(sv["bits"], sv["full_scale"], noise, sv["seed"])
         v["sensors"] = {**sv, "noise": noise}
     dac = None
-    if sensors is not None:  # the D/A board of the same family (000 Table 2.8)
-        dac = SensorChannel(1.0, 0.0, v["sensors"]["full_scale"], v["sensors"]["bits"])
+    if sensors is not None:  # the DSP's D/A module: 16 bit over ±10 V (000 Table 2.9)
+        dac = SensorChannel(1.0, 0.0, full_scale=10.0, bits=16)
     lab = IFDLLab(
         rig, VelocityModeShaker(dt), sensors=sensors, motor_force=v["motor_force"], dac=dac
     )

@@ -115,3 +115,27 @@ def test_invalid_toml(tmp_path: Path) -> None:
 def test_missing_result_file(tmp_path: Path) -> None:
     proc = hybridlab("indices", str(tmp_path / "missing.h5"))
     assert proc.returncode == 2 and "no such result file" in proc.stderr
+
+
+def test_report_page_links_its_figures(sine_result: Path, tmp_path: Path) -> None:
+    from html.parser import HTMLParser
+
+    proc = hybridlab("report", str(sine_result), "-o", str(tmp_path / "rep"))
+    assert proc.returncode == 0, proc.stderr
+    page = tmp_path / "rep" / "index.html"
+
+    class Images(HTMLParser):
+        def __init__(self) -> None:
+            super().__init__()
+            self.sources: list[str] = []
+
+        def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+            if tag == "img":
+                self.sources.append(dict(attrs)["src"] or "")
+
+    parser = Images()
+    text = page.read_text()
+    parser.feed(text)
+    assert len(parser.sources) == 4
+    assert all((page.parent / src).is_file() for src in parser.sources)
+    assert "E_de" in text and "kJ" in text and "[run]" in text

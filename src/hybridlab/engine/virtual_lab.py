@@ -132,8 +132,9 @@ class IFDLLab:
     motor_force
         Saturation of the motor force (N); ``None`` for an unlimited motor.
     dac
-        D/A conversion of the command voltage (sensitivity 1 V/V: saturation at the board's
-        range and quantisation, 000 Table 2.8); ``None`` passes the voltage exactly.
+        D/A conversion of the command voltage (sensitivity 1 V/V: saturation at the module's
+        range and quantisation; the DSP's module is 16 bit over ±10 V, 000 Table 2.9);
+        ``None`` passes the voltage exactly.
     """
 
     command_channels: ClassVar[dict[str, str]] = {
