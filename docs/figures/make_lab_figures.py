@@ -5,7 +5,7 @@ Run it with the project's interpreter from the project root::
     .venv/bin/python docs/figures/make_lab_figures.py
 
 It writes ``plants_*.png``, ``tuning_*.png`` and ``analysis_*.png`` next to this file and
-prints the numbers quoted in the pages. It takes about two minutes: the closed-loop
+prints the numbers quoted in the pages. It takes one to two minutes: the closed-loop
 white-noise run of ``examples/ifdl_compensation_frf.toml`` (120 s of 1 ms ticks, two gain
 sets in one batch) and, when ``../shared/records/`` exists, the shaker-gain tuning of
 ``hybridlab tune examples/ifdl_sdof_elcentro.toml`` and the feasibility sweep of
@@ -64,8 +64,9 @@ KINE = 1e2  # kine per m/s
 GAL = 1e2  # gal per m/s²
 KN = 1e-3  # kN per N
 
-TUNED = PIDGains(kg1=-1.0, kg2=1.6405, kp=0.0150279, ki=0.815633, kd=0.00100018, kdi=0.8)
-"""Gains printed by ``hybridlab tune examples/ifdl_sdof_elcentro.toml`` (defaults)."""
+TUNED = PIDGains(kg1=-1.0, kg2=1.97883, kp=0.012, ki=0.488561, kd=0.000577052, kdi=0.8)
+"""Gains printed by ``hybridlab tune examples/ifdl_sdof_elcentro.toml`` (defaults: raw
+reference, gain margin >= 2.5 dB, closed-loop peak <= 6 dB, 120 simulations)."""
 
 
 def _save(fig: plt.Figure, name: str) -> Path:
@@ -191,7 +192,14 @@ def check_tuning() -> PIDGains:
     test = load_test(EXAMPLES / "ifdl_sdof_elcentro.toml")
     result = run_virtual(test.method, test.n_steps)
     command = result["shaker_velocity_command"][0]
-    tuned = tune_shaker_gains(command, result.dt, max_evaluations=120)
+    tuned = tune_shaker_gains(
+        command,
+        result.dt,
+        min_gain_margin_db=2.5,
+        max_evaluations=120,
+        reference="raw",
+        max_peak_db=6.0,
+    )
     g = tuned.gains
     print(
         f"tuning: {tuned.evaluations} simulations, error std "
@@ -208,8 +216,14 @@ def figure_tuning_response() -> Path:
     check_tuning()
     dt = 1e-3
     sets = {"Table 5.2": PIDGains.table_5_2(), "tuned (§5.3 search)": TUNED}
+    grid = np.geomspace(0.1, 0.45 / dt, 4000)  # the band of the tuner's peak limit
     for name, gains in sets.items():
         rep = stability_report(gains, dt)
+        peak = np.abs(closed_loop_response(grid, gains, dt))
+        print(
+            f"tuning: {name}: peak |H_io| {_db(peak.max()):.2f} dB at "
+            f"{grid[peak.argmax()]:.2f} Hz (0.1 Hz to 0.45/dt)"
+        )
         h1 = complex(closed_loop_response(np.array([1.0]), gains, dt)[0])
         t1 = complex(tracking_response(np.array([1.0]), gains, dt)[0])
         print(
