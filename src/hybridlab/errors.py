@@ -34,3 +34,14 @@ class ConfigError(HybridlabError):
 
 class DataFileError(HybridlabError):
     """A data file is missing, unreadable or not in the expected layout."""
+
+
+def require_positive(value: object, key: str, expected: str) -> float:
+    """``value`` as a finite positive float, or a :class:`ConfigError` naming ``key``."""
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ConfigError(key, value, expected) from None
+    if not (number > 0.0 and number != float("inf")):
+        raise ConfigError(key, value, expected)
+    return number

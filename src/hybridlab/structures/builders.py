@@ -20,21 +20,11 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
-from hybridlab.errors import ConfigError
+from hybridlab.errors import ConfigError, require_positive
 from hybridlab.structures.damping import modal_damping
 from hybridlab.structures.linear import LinearStructure
 
 FloatArray = NDArray[np.float64]
-
-
-def _positive(value: object, key: str, what: str) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigError(key, value, what) from None
-    if not math.isfinite(number) or number <= 0.0:
-        raise ConfigError(key, value, what)
-    return number
 
 
 def _positive_vector(value: ArrayLike, key: str, what: str) -> FloatArray:
@@ -130,8 +120,8 @@ def sdof(
     LinearStructure
         One degree of freedom named ``"x"``.
     """
-    m = _positive(mass, "mass", "a positive mass in kg")
-    f = _positive(frequency, "frequency", "a positive natural frequency in Hz")
+    m = require_positive(mass, "mass", "a positive mass in kg")
+    f = require_positive(frequency, "frequency", "a positive natural frequency in Hz")
     try:
         zeta = float(damping_ratio)
     except (TypeError, ValueError):
@@ -323,7 +313,7 @@ def story_stiffnesses_from_frequencies(floor_mass: float, frequencies_hz: ArrayL
         building with equal floor masses has them (an infeasible set, e.g. two floors with
         ``f₂/f₁ < 1 + √2``).
     """
-    m = _positive(floor_mass, "floor_mass", "a positive floor mass in kg")
+    m = require_positive(floor_mass, "floor_mass", "a positive floor mass in kg")
     freqs = _positive_vector(
         frequencies_hz, "frequencies_hz", "positive natural frequencies in Hz"
     )
@@ -380,7 +370,7 @@ def shear_building_from_frequencies(
         frequencies_hz, "frequencies_hz", "positive natural frequencies in Hz"
     )
     n = freqs.size
-    floor_mass = _positive(total_mass, "total_mass", "a positive total mass in kg") / n
+    floor_mass = require_positive(total_mass, "total_mass", "a positive total mass in kg") / n
     k = story_stiffnesses_from_frequencies(floor_mass, freqs)
     m = np.full(n, floor_mass)
     c = modal_damping(np.diag(m), shear_stiffness_matrix(k), damping_ratios)

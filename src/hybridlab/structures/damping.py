@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hybridlab.errors import ConfigError
+from hybridlab.errors import ConfigError, require_positive
 from hybridlab.structures.modal import eigen
 
 FloatArray = NDArray[np.float64]
@@ -25,16 +25,6 @@ def _ratio(value: object, key: str) -> float:
         ) from None
     if not math.isfinite(number) or number < 0.0:
         raise ConfigError(key, value, "a finite damping ratio >= 0 (fraction of critical)")
-    return number
-
-
-def _positive(value: object, key: str, what: str) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigError(key, value, what) from None
-    if not math.isfinite(number) or number <= 0.0:
-        raise ConfigError(key, value, what)
     return number
 
 
@@ -65,8 +55,8 @@ def rayleigh_coefficients(
         z1, z2 = _ratio(zeta[0], "zeta"), _ratio(zeta[1], "zeta")
     else:
         z1 = z2 = _ratio(zeta, "zeta")
-    w1 = 2.0 * math.pi * _positive(f1, "f1", "a positive frequency in Hz")
-    w2 = 2.0 * math.pi * _positive(f2, "f2", "a positive frequency in Hz")
+    w1 = 2.0 * math.pi * require_positive(f1, "f1", "a positive frequency in Hz")
+    w2 = 2.0 * math.pi * require_positive(f2, "f2", "a positive frequency in Hz")
     if math.isclose(w1, w2, rel_tol=1e-9):
         raise ConfigError("f2", f2, f"a frequency different from f1 = {f1} Hz")
     den = w2**2 - w1**2
