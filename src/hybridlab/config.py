@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -117,6 +118,17 @@ def read_table(
         else:
             out[name] = _parse_one(key, value, spec, base_dir)
     return out
+
+
+@contextmanager
+def _within(prefix: str) -> Iterator[None]:
+    """Give errors raised by a constructor the key of the table they came from."""
+    try:
+        yield
+    except ConfigError as err:
+        if err.key.split(".")[0] == prefix.split(".")[0]:
+            raise
+        raise ConfigError(f"{prefix}.{err.key}", err.value, err.expected) from None
 
 
 def _section(config: Mapping[str, Any], name: str, required: bool = True) -> dict[str, Any]:
@@ -560,15 +572,21 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
     }
     _check_tables(config, known)
     dt = run["dt"]
-    structure, s_values, index_floors = build_structure(_section(config, "structure"), base_dir)
-    ag, e_values = build_excitation(_section(config, "excitation"), dt, base_dir)
-    specimen, d_values = build_specimen(_section(config, "specimen"), base_dir)
+    with _within("structure"):
+        structure, s_values, index_floors = build_structure(
+            _section(config, "structure"), base_dir
+        )
+    with _within("excitation"):
+        ag, e_values = build_excitation(_section(config, "excitation"), dt, base_dir)
+    with _within("specimen"):
+        specimen, d_values = build_specimen(_section(config, "specimen"), base_dir)
     batch = _batch_size(d_values, "specimen")
     if ag.shape[0] > 1:
         if batch not in (1, ag.shape[0]):
             raise ConfigError("excitation", ag.shape[0], f"{batch} batch members as [specimen]")
         batch = ag.shape[0]
-    lab, slab, shaker_mass, lab_values = build_lab(config, specimen, dt, base_dir)
+    with _within("lab"):
+        lab, slab, shaker_mass, lab_values = build_lab(config, specimen, dt, base_dir)
     compensator, c_values = None, {}
     if isinstance(lab, IFDLLab):
         compensator, c_values = build_controller(
@@ -621,22 +639,25 @@ def _prepare_shaker(
         raise ConfigError("command.rms", "(missing)", "an RMS value such as '1 V' or '20 kine'")
     rms_given = command_table.pop("rms")
     command_values = read_table(command_table, "command", _COMMAND, base_dir)
-    specimen, d_values = build_specimen(
-        _section(config, "specimen", required=False) or {"type": "gavin"}, base_dir
-    )
-    lab, _, _, lab_values = build_lab(config, specimen, dt, base_dir)
+    with _within("specimen"):
+        specimen, d_values = build_specimen(
+            _section(config, "specimen", required=False) or {"type": "gavin"}, base_dir
+        )
+    with _within("lab"):
+        lab, _, _, lab_values = build_lab(config, specimen, dt, base_dir)
     if not isinstance(lab, IFDLLab):
         raise ConfigError("lab.type", "ideal", "'ifdl' (a lab with a shaker to characterise)")
     unit_kind = "voltage" if command_values["quantity"] == "voltage" else "velocity"
     rms = parse_quantity(rms_given, unit_kind, "command.rms")
-    noise = signals.band_limited_white_noise(
-        rms,
-        command_values["f_low"],
-        command_values["f_high"],
-        command_values["duration"],
-        dt,
-        seed=command_values["seed"],
-    )
+    with _within("command"):
+        noise = signals.band_limited_white_noise(
+            rms,
+            command_values["f_low"],
+            command_values["f_high"],
+            command_values["duration"],
+            dt,
+            seed=command_values["seed"],
+        )
     command_values["rms"] = rms
     compensator, c_values = None, {}
     if command_values["quantity"] == "velocity":

@@ -139,3 +139,10 @@ def test_report_page_links_its_figures(sine_result: Path, tmp_path: Path) -> Non
     assert len(parser.sources) == 4
     assert all((page.parent / src).is_file() for src in parser.sources)
     assert "E_de" in text and "kJ" in text and "[run]" in text
+
+
+def test_constructor_errors_name_the_table(tmp_path: Path) -> None:
+    proc = _bad(tmp_path, SINE.replace('mass = "248.53 t"', 'mass = "-5 t"'))
+    assert "structure.mass" in proc.stderr
+    proc = _bad(tmp_path, SINE.replace('duration = "10 s"', 'duration = "-1 s"'))
+    assert "excitation.duration" in proc.stderr
