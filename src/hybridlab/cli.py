@@ -24,6 +24,7 @@ from hybridlab.analysis.indices import (
     table_5_4_indices,
 )
 from hybridlab.config import load_test
+from hybridlab.control.pid import PIDGains
 from hybridlab.engine.result import Result
 from hybridlab.engine.virtual import run_virtual
 from hybridlab.errors import HybridlabError
@@ -284,7 +285,7 @@ _GAIN_SETS = ("table_5_2", "table_5_3_sdof", "table_5_3_jds")
 _GAIN_NAMES = ("kg1", "kg2", "kp", "ki", "kd", "kdi")
 
 
-def _loop_summary(gains: object, dt: float) -> dict[str, float | bool]:
+def _loop_summary(gains: PIDGains, dt: float) -> dict[str, float | bool]:
     from hybridlab.control import closed_loop_response, stability_report, tracking_response
 
     rep = stability_report(gains, dt)
@@ -304,7 +305,7 @@ def _loop_summary(gains: object, dt: float) -> dict[str, float | bool]:
     }
 
 
-def _print_loop(name: str, gains: object, info: dict[str, float | bool]) -> None:
+def _print_loop(name: str, gains: PIDGains, info: dict[str, float | bool]) -> None:
     g = gains
     print(
         f"{name}: Kg1 = {g.kg1:g}, Kg2 = {g.kg2:.4g}, Kp = {g.kp:.4g}, Ki = {g.ki:.4g}, "
@@ -324,8 +325,6 @@ def _print_loop(name: str, gains: object, info: dict[str, float | bool]) -> None
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
-    from hybridlab.control import PIDGains
-
     dt = args.dt * 1e-3
     if not dt > 0:
         raise HybridlabError(f"--dt {args.dt}: expected a positive sample time in ms")
@@ -349,7 +348,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    from hybridlab.control import PIDGains, tune_shaker_gains
+    from hybridlab.control import tune_shaker_gains
 
     test = load_test(args.file)
     method = test.method

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hybridlab.engine.result import Result
+from hybridlab.errors import DataFileError
 from hybridlab.identify import FRF, FittedTF
 from hybridlab.signals import fourier_amplitude_spectrum
 
@@ -122,14 +123,23 @@ def plot_shaker(result: Result, path: Path, b: int = 0) -> Path:
     return path
 
 
+_FIGURES = (
+    ("time_histories.png", plot_time_histories, ("structure_displacement", "slab_displacement")),
+    ("hysteresis.png", plot_hysteresis, ("damper_force", "slab_displacement")),
+    ("fourier_spectra.png", plot_fourier_spectra, ("structure_displacement", "slab_velocity")),
+    ("shaker_velocity.png", plot_shaker, ("shaker_velocity_command", "shaker_relative_velocity")),
+)
+
+
 def write_figures(result: Result, directory: Path, b: int = 0) -> list[Path]:
-    """Write every standard figure of an IFDL result into ``directory``; return the paths."""
+    """Write the standard figures whose signals the result has; return their paths."""
+    if not 0 <= b < result.batch:
+        raise DataFileError(f"batch member {b}: the result has members 0 to {result.batch - 1}")
     directory.mkdir(parents=True, exist_ok=True)
     return [
-        plot_time_histories(result, directory / "time_histories.png", b),
-        plot_hysteresis(result, directory / "hysteresis.png", b),
-        plot_fourier_spectra(result, directory / "fourier_spectra.png", b),
-        plot_shaker(result, directory / "shaker_velocity.png", b),
+        plot(result, directory / name, b)
+        for name, plot, needs in _FIGURES
+        if all(n in result.signals for n in needs)
     ]
 
 
