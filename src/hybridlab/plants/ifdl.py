@@ -146,46 +146,50 @@ class IFDLRig:
         for name, value in zip(RigState._fields, state, strict=True):
             setattr(self, name, value)
 
-    def _finish(self, y: np.ndarray, current: np.ndarray) -> None:
-        self.slab_displacement = y[:, 0]
-        self.slab_velocity = y[:, 1]
-        self.damper_force = self.specimen.force(y[:, 0], y[:, 1], current)
+    def _advance_slab(self, mass: float, load: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """RK4 over one sample of ``mass ẍ_s + c_s ẋ_s + k_s x_s + f_D = load``, load held.
+
+        Updates the slab displacement, velocity, acceleration and the specimen force; returns
+        the slab acceleration at the end of the sample (m/s²).
+        """
+        c_s, k_s, specimen = self.slab.damping, self.slab.stiffness, self.specimen
+
+        def rhs(y: np.ndarray) -> np.ndarray:
+            f_d = specimen.force(y[:, 0], y[:, 1], current)
+            return np.stack((y[:, 1], (load - c_s * y[:, 1] - k_s * y[:, 0] - f_d) / mass), axis=1)
+
+        y = rk4_ode_step(
+            rhs, np.stack((self.slab_displacement, self.slab_velocity), axis=1), self.dt
+        )
+        self.slab_displacement, self.slab_velocity = y[:, 0], y[:, 1]
+        self.damper_force = specimen.force(y[:, 0], y[:, 1], current)
+        self.slab_acceleration = (load - c_s * y[:, 1] - k_s * y[:, 0] - self.damper_force) / mass
+        return self.slab_acceleration
 
     def step_force(self, force: np.ndarray, current: np.ndarray) -> None:
         """Advance one sample with the motor force ``f`` (N) held (ideal transfer system).
 
-        Slab from Eq. (3.3a); shaker relative motion from Eq. (3.3b):
-        ``ẍ_e = f/m_e − ẍ_s``.
+        Slab from Eq. (3.3a); shaker relative motion from Eq. (3.3b), ``ẍ_e = f/m_e − ẍ_s``,
+        integrated exactly over the sample given the slab's motion:
+        ``Δẋ_e = f h/m_e − Δẋ_s`` and ``Δx_e = ẋ_e0 h + f h²/(2 m_e) − (Δx_s − ẋ_s0 h)``.
         """
-        s = self.slab
-        m_s, c_s, k_s, m_e = s.mass, s.damping, s.stiffness, self.shaker_mass
-
-        def rhs(y: np.ndarray) -> np.ndarray:
-            a_s = (
-                -c_s * y[:, 1]
-                - k_s * y[:, 0]
-                - self.specimen.force(y[:, 0], y[:, 1], current)
-                - force
-            ) / m_s
-            return np.stack((y[:, 1], a_s, y[:, 3], force / m_e - a_s), axis=1)
-
-        y = np.stack(
-            (
-                self.slab_displacement,
-                self.slab_velocity,
-                self.shaker_relative_displacement,
-                self.shaker_relative_velocity,
-            ),
-            axis=1,
+        h, m_e = self.dt, self.shaker_mass
+        force = np.broadcast_to(force, self.slab_displacement.shape)
+        x_s0, v_s0, v_e0 = (
+            self.slab_displacement,
+            self.slab_velocity,
+            self.shaker_relative_velocity,
         )
-        y = rk4_ode_step(rhs, y, self.dt)
-        dy = rhs(y)
-        self._finish(y, current)
-        self.slab_acceleration = dy[:, 1]
-        self.shaker_relative_displacement = y[:, 2]
-        self.shaker_relative_velocity = y[:, 3]
-        self.shaker_relative_acceleration = dy[:, 3]
-        self.shaker_force = np.broadcast_to(force, y[:, 0].shape).copy()
+        a_s = self._advance_slab(self.slab.mass, -force, current)
+        self.shaker_relative_displacement = (
+            self.shaker_relative_displacement
+            + v_e0 * h
+            + force * h**2 / (2.0 * m_e)
+            - (self.slab_displacement - x_s0 - v_s0 * h)
+        )
+        self.shaker_relative_velocity = v_e0 + force * h / m_e - (self.slab_velocity - v_s0)
+        self.shaker_relative_acceleration = force / m_e - a_s
+        self.shaker_force = force.copy()
 
     def step_shaker_acceleration(
         self,
@@ -201,21 +205,9 @@ class IFDLRig:
         ``f = m_e (ẍ_s + ā_e)`` (Eq. 3.3b). ``relative_velocity`` and
         ``relative_displacement`` are the shaker's state at the end of the sample.
         """
-        s = self.slab
-        m_tot = s.mass + self.shaker_mass
-        c_s, k_s, m_e = s.damping, s.stiffness, self.shaker_mass
-
-        def rhs(y: np.ndarray) -> np.ndarray:
-            f_d = self.specimen.force(y[:, 0], y[:, 1], current)
-            a_s = (-c_s * y[:, 1] - k_s * y[:, 0] - f_d - m_e * relative_acceleration) / m_tot
-            return np.stack((y[:, 1], a_s), axis=1)
-
-        y = np.stack((self.slab_displacement, self.slab_velocity), axis=1)
-        y = rk4_ode_step(rhs, y, self.dt)
-        dy = rhs(y)
-        self._finish(y, current)
-        self.slab_acceleration = dy[:, 1]
+        m_e = self.shaker_mass
+        a_s = self._advance_slab(self.slab.mass + m_e, -m_e * relative_acceleration, current)
         self.shaker_relative_displacement = relative_displacement
         self.shaker_relative_velocity = relative_velocity
         self.shaker_relative_acceleration = relative_acceleration
-        self.shaker_force = m_e * (dy[:, 1] + relative_acceleration)
+        self.shaker_force = m_e * (a_s + relative_acceleration)
