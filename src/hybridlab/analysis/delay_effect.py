@@ -56,8 +56,8 @@ _RESPONSE_POWER: dict[str, int] = {"displacement": 0, "velocity": 1, "accelerati
 FloatOrArray = float | NDArray[np.float64]
 
 
-def _param(key: str, value: ArrayLike, *, positive: bool, what: str) -> FloatOrArray:
-    """Validate a (possibly array-valued) parameter; return a float or a float array."""
+def checked_parameter(key: str, value: ArrayLike, *, positive: bool, what: str) -> FloatOrArray:
+    """A finite positive (or non-negative) parameter, float or array; else ``ConfigError``."""
     arr = np.asarray(value, dtype=float)
     ok = np.isfinite(arr) & ((arr > 0) if positive else (arr >= 0))
     if not np.all(ok):
@@ -107,7 +107,7 @@ class IFDLDelayModel:
             "c_d": (False, "damping in N*s/m"),
         }
         for name, (positive, what) in spec.items():
-            checked = _param(
+            checked = checked_parameter(
                 f"ifdl_delay.{name}", getattr(self, name), positive=positive, what=what
             )
             object.__setattr__(self, name, checked)
@@ -150,12 +150,12 @@ class IFDLDelayModel:
         -------
         IFDLDelayModel
         """
-        m_s_ = _param("ifdl_delay.m_s", m_s, positive=True, what="mass in kg")
-        f_s = _param("ifdl_delay.f_s", f_s_hz, positive=True, what="frequency in Hz")
-        h_s_ = _param("ifdl_delay.h_s", h_s, positive=False, what="damping ratio")
-        g = _param("ifdl_delay.gamma", gamma, positive=True, what="frequency ratio")
-        a = _param("ifdl_delay.alpha", alpha, positive=True, what="mass ratio")
-        z = _param("ifdl_delay.zeta", zeta, positive=False, what="damping-ratio ratio")
+        m_s_ = checked_parameter("ifdl_delay.m_s", m_s, positive=True, what="mass in kg")
+        f_s = checked_parameter("ifdl_delay.f_s", f_s_hz, positive=True, what="frequency in Hz")
+        h_s_ = checked_parameter("ifdl_delay.h_s", h_s, positive=False, what="damping ratio")
+        g = checked_parameter("ifdl_delay.gamma", gamma, positive=True, what="frequency ratio")
+        a = checked_parameter("ifdl_delay.alpha", alpha, positive=True, what="mass ratio")
+        z = checked_parameter("ifdl_delay.zeta", zeta, positive=False, what="damping-ratio ratio")
         omega_s = 2.0 * math.pi * np.asarray(f_s)
         omega_a = g * omega_s
         m_a = a * np.asarray(m_s_)

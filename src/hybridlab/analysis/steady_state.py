@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hybridlab.analysis.delay_effect import checked_parameter
 from hybridlab.errors import ConfigError
 
 FloatOrArray = float | NDArray[np.float64]
@@ -49,12 +50,7 @@ RESPONSE_KEYS: tuple[str, ...] = (
 
 
 def _arr(key: str, value: ArrayLike, *, positive: bool, what: str) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=float)
-    ok = np.isfinite(arr) & ((arr > 0) if positive else (arr >= 0))
-    if not np.all(ok):
-        sign = "positive" if positive else "non-negative"
-        raise ConfigError(key, value, f"a finite {sign} {what}")
-    return arr
+    return np.asarray(checked_parameter(key, value, positive=positive, what=what))
 
 
 def _out(x: NDArray) -> FloatOrArray | complex:
