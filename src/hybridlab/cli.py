@@ -26,11 +26,10 @@ from hybridlab.analysis.indices import (
 from hybridlab.config import load_test
 from hybridlab.control.pid import PIDGains
 from hybridlab.engine.result import Result
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import EXIT_INSTABILITY, EXIT_TRIP, exit_status, run_virtual
 from hybridlab.errors import HybridlabError
 
 EXIT_USAGE = 2
-EXIT_TRIP = 3
 
 
 def _progress(k: int, n: int) -> None:
@@ -49,13 +48,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     test = load_test(args.file)
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
     n = test.n_steps
-    every = n // 10 if n * test.method.batch >= 50_000 and not args.quiet else 0
+    show = n * test.method.batch >= 500_000 and not args.quiet
     result = run_virtual(
         test.method,
         n,
         config=test.config_text,
-        progress=_progress,
-        progress_every=every,
+        progress=_progress if show else None,
         record_every=test.record_every,
     )
     result.save(out)
@@ -76,7 +74,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     for e in result.events:
         print(f"  event at {e.time:.3f} s: {e.kind}: {e.message}")
     print(f"  wrote {out}")
-    if any(e.kind == "limit_trip" for e in result.events):
+    status = exit_status(result)
+    if status == EXIT_INSTABILITY:
+        print(
+            f"hybridlab: run stopped by a numerical instability after {result.n_steps} "
+            f"samples; every sample before it is in {out}",
+            file=sys.stderr,
+        )
+        return status
+    if status == EXIT_TRIP:
         print(
             f"hybridlab: run stopped by a limit trip after {result.n_steps} samples; "
             f"every sample up to it is in {out}",
@@ -348,27 +354,26 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    from hybridlab.control import tune_shaker_gains
+    from hybridlab.control.tuning import tune_shaker_gains, tuning_command
 
     test = load_test(args.file)
     method = test.method
-    if getattr(method, "voltage_driven", True) or method.batch != 1 or test.record_every != 1:
+    if method.batch != 1 or test.record_every != 1:
         raise HybridlabError(
-            f"{args.file}: tune needs a B = 1 IFDL test with the ideal lab, recorded at every "
-            "tick (its shaker velocity command is the idealised one, 000 §5.3)"
+            f"{args.file}: tune needs a B = 1 test recorded at every tick (batch "
+            f"{method.batch}, one sample every {test.record_every} ticks)"
         )
-    result = run_virtual(method, test.n_steps)
-    command = result["shaker_velocity_command"][0]
+    command = tuning_command(run_virtual(method, test.n_steps).signals, args.file)
     tuned = tune_shaker_gains(
         command,
-        result.dt,
+        method.dt,
         min_gain_margin_db=args.min_gain_margin,
         max_evaluations=args.max_evaluations,
         reference=args.reference,
         max_peak_db=args.max_peak,
     )
-    start = _loop_summary(PIDGains.table_5_2(), result.dt)
-    best = _loop_summary(tuned.gains, result.dt)
+    start = _loop_summary(PIDGains.table_5_2(), method.dt)
+    best = _loop_summary(tuned.gains, method.dt)
     if args.json:
         g = tuned.gains
         print(

@@ -28,13 +28,12 @@ from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import ShakerCompensator
 from hybridlab.devices import GavinMRDamper, LinearViscousDamper
-from hybridlab.engine.safety import SafetyLimits
-from hybridlab.engine.virtual_lab import IdealIFDLLab, IFDLLab
+from hybridlab.engine.virtual_lab import VirtualLab
 from hybridlab.errors import ConfigError, DataFileError
 from hybridlab.methods.ifdl import IFDLTest
 from hybridlab.methods.shaker_characterisation import ShakerCharacterisation
-from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, IFDLRig, IFDLSlab
-from hybridlab.plants.sensors import SensorChannel, ifdl_sensors
+from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, TABLE_5_1_LIMITS, IFDLRig, IFDLSlab
+from hybridlab.plants.sensors import IFDL_SENSOR_SENSITIVITY, SensorChannel
 from hybridlab.plants.shaker import VelocityModeShaker
 from hybridlab.units import parse_quantity
 
@@ -401,7 +400,7 @@ _LABS: dict[str, dict[str, Field]] = {
         "slab": Field("table", {}),
         "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
         "shaker": Field("str", "eq_4_7", choices=("eq_4_7",)),
-        "motor_force": Field("force", SafetyLimits.table_5_1().motor_force),
+        "motor_force": Field("force", TABLE_5_1_LIMITS["motor_force"]),
     },
 }
 _CONTROLLER = {
@@ -483,17 +482,21 @@ def _batch_size(values: Mapping[str, Any], prefix: str) -> int:
     return distinct.pop() if distinct else 1
 
 
-def build_limits(table: Mapping[str, Any], base_dir: Path) -> tuple[SafetyLimits | None, dict]:
-    """Safety limits from ``[limits]``: a preset and/or single limits; ``None`` if absent."""
+def build_limits(table: Mapping[str, Any], base_dir: Path) -> tuple[dict[str, float], dict]:
+    """Limit values from ``[limits]``: a preset and/or single limits (SI)."""
     if not table:
-        return None, {}
+        return {}, {}
     v = read_table(table, "limits", _LIMITS, base_dir)
-    base = SafetyLimits.table_5_1() if v["preset"] == "table_5_1" else SafetyLimits()
-    chosen = {
-        name: (v[name] if v[name] is not None else getattr(base, name))
-        for name in ("slab_stroke", "shaker_stroke", "shaker_velocity", "motor_force")
-    }
-    return SafetyLimits(**chosen, ramp_time=v["ramp_time"]), {**v, **chosen}
+    base = TABLE_5_1_LIMITS if v["preset"] == "table_5_1" else {}
+    chosen = {}
+    for name in ("slab_stroke", "shaker_stroke", "shaker_velocity", "motor_force"):
+        value = v[name] if v[name] is not None else base.get(name)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"limits.{name}", value, "a positive limit")
+        chosen[name] = value
+    if not v["ramp_time"] >= 0:
+        raise ConfigError("limits.ramp_time", v["ramp_time"], "a time of 0 s or more")
+    return {k: x for k, x in chosen.items() if x is not None}, {**v, **chosen}
 
 
 def build_controller(
@@ -520,7 +523,7 @@ def build_controller(
 
 def build_lab(
     config: Mapping[str, Any], specimen: Any, dt: float, base_dir: Path
-) -> tuple[Any, IFDLSlab, float, dict[str, Any]]:
+) -> tuple[VirtualLab, IFDLSlab, float, dict[str, Any]]:
     """The physical side from ``[lab]`` (and ``[sensors]`` for a lab with a shaker)."""
     table = _section(config, "lab", required=False) or {"type": "ideal"}
     kind = _typed(table, "lab", _LABS)
@@ -528,31 +531,32 @@ def build_lab(
     slab_values = read_table(v["slab"], "lab.slab", _SLAB, base_dir)
     slab = IFDLSlab(**slab_values)
     v["slab"] = slab_values
-    rig = IFDLRig(slab, v["shaker_mass"], specimen, dt)
     if kind == "ideal":
         if "sensors" in config:
             raise ConfigError("sensors", "(table)", "no [sensors] with the ideal lab")
-        return IdealIFDLLab(rig, delay=v["delay"]), slab, v["shaker_mass"], v
-    sensors_table = _section(config, "sensors", required=False)
-    sensors = None
-    if sensors_table:
-        sv = read_table(sensors_table, "sensors", _SENSORS, base_dir)
-        noise = {}
-        for name, value in sv["noise"].items():
-            if name not in _NOISE_KINDS:
-                raise ConfigError(
-                    f"sensors.noise.{name}", value, "one of " + ", ".join(_NOISE_KINDS)
-                )
-            noise[name] = parse_quantity(value, _NOISE_KINDS[name], f"sensors.noise.{name}")
-        sensors = ifdl_sensors(sv["bits"], sv["full_scale"], noise, sv["seed"])
-        v["sensors"] = {**sv, "noise": noise}
-    dac = None
-    if sensors is not None:  # the DSP's D/A module: 16 bit over ±10 V (000 Table 2.9)
-        dac = SensorChannel(1.0, 0.0, full_scale=10.0, bits=16)
-    lab = IFDLLab(
-        rig, VelocityModeShaker(dt), sensors=sensors, motor_force=v["motor_force"], dac=dac
+        rig = IFDLRig(slab, v["shaker_mass"], dt, delay=v["delay"])
+        return VirtualLab(rig, specimen), slab, v["shaker_mass"], v
+    rig = IFDLRig(
+        slab, v["shaker_mass"], dt, shaker=VelocityModeShaker(dt), motor_force=v["motor_force"]
     )
-    return lab, slab, v["shaker_mass"], v
+    sensors_table = _section(config, "sensors", required=False)
+    if not sensors_table:
+        return VirtualLab(rig, specimen), slab, v["shaker_mass"], v
+    sv = read_table(sensors_table, "sensors", _SENSORS, base_dir)
+    noise = {}
+    for name, value in sv["noise"].items():
+        if name not in _NOISE_KINDS:
+            raise ConfigError(f"sensors.noise.{name}", value, "one of " + ", ".join(_NOISE_KINDS))
+        noise[name] = parse_quantity(value, _NOISE_KINDS[name], f"sensors.noise.{name}")
+    with _within("sensors"):
+        sensors = {
+            name: SensorChannel(sens, noise.get(name, 0.0), sv["full_scale"], sv["bits"])
+            for name, sens in IFDL_SENSOR_SENSITIVITY.items()
+        }
+    v["sensors"] = {**sv, "noise": noise}
+    # the DSP's D/A module: 16 bit over ±10 V (000 Table 2.9)
+    dac = {"shaker_command_voltage": SensorChannel(1.0, 0.0, full_scale=10.0, bits=16)}
+    return VirtualLab(rig, specimen, sensors, dac, seed=sv["seed"]), slab, v["shaker_mass"], v
 
 
 def _n_samples(duration: float | None, dt: float, given: int) -> int:
@@ -588,20 +592,19 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
     with _within("lab"):
         lab, slab, shaker_mass, lab_values = build_lab(config, specimen, dt, base_dir)
     compensator, c_values = None, {}
-    if isinstance(lab, IFDLLab):
+    if lab.command_channels[0].unit == "V":  # a servo voltage: needs a tracking controller
         compensator, c_values = build_controller(
             _section(config, "controller", required=False), dt, base_dir
         )
         batch = max(batch, _batch_size(c_values, "controller"))
     elif "controller" in config:
         raise ConfigError("controller", "(table)", "no [controller] with the ideal lab")
-    limits, l_values = build_limits(_section(config, "limits", required=False), base_dir)
+    limit_values, l_values = build_limits(_section(config, "limits", required=False), base_dir)
     n = _n_samples(run["duration"], dt, ag.shape[1])
     ag = np.concatenate((ag, np.zeros((ag.shape[0], max(0, n - ag.shape[1])))), axis=1)[:, :n]
     integrator = _INTEGRATORS[run["integrator"]](structure, dt)
     method = IFDLTest(
-        structure,
-        integrator,
+        [integrator],
         ag,
         lab,
         slab,
@@ -609,7 +612,8 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
         batch=batch,
         damper_current=d_values["current"],
         compensator=compensator,
-        limits=limits,
+        limits=lab.limits(limit_values),
+        ramp_time=l_values.get("ramp_time", 0.2),
     )
     if index_floors:
         method.attributes["index_floors"] = index_floors
@@ -645,7 +649,7 @@ def _prepare_shaker(
         )
     with _within("lab"):
         lab, _, _, lab_values = build_lab(config, specimen, dt, base_dir)
-    if not isinstance(lab, IFDLLab):
+    if lab.command_channels[0].unit != "V":
         raise ConfigError("lab.type", "ideal", "'ifdl' (a lab with a shaker to characterise)")
     unit_kind = "voltage" if command_values["quantity"] == "voltage" else "velocity"
     rms = parse_quantity(rms_given, unit_kind, "command.rms")

@@ -23,10 +23,10 @@ import numpy as np
 import scipy.signal
 
 from hybridlab.engine.result import Result
-from hybridlab.engine.safety import SafetyLimits
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 from hybridlab.errors import ConfigError
 from hybridlab.methods.ifdl import IFDLTest
+from hybridlab.plants.ifdl import TABLE_5_1_LIMITS
 
 CONSTRAINTS: dict[str, str] = {
     "slab_stroke": "slab_displacement",
@@ -88,7 +88,7 @@ def _crossing(levels: np.ndarray, peaks: np.ndarray, limit: float) -> float:
 
 
 def feasibility_sweep(
-    method: IFDLTest, levels: np.ndarray, limits: SafetyLimits | None = None
+    method: IFDLTest, levels: np.ndarray, limits: dict[str, float] | None = None
 ) -> Feasibility:
     """Sweep the input level of an IFDL test in one batched run.
 
@@ -100,28 +100,27 @@ def feasibility_sweep(
     levels
         Peak ground accelerations to simulate (m/s²).
     limits
-        The hardware limits; default 000 Table 5.1.
+        The hardware limits by name (SI); default 000 Table 5.1.
     """
-    limits = limits or SafetyLimits.table_5_1()
+    limits = {**TABLE_5_1_LIMITS, **(limits or {})}
     levels = np.sort(np.asarray(levels, dtype=float))
     if levels.ndim != 1 or levels.size < 2 or np.any(levels <= 0):
         raise ConfigError("levels", levels, "two or more positive input levels")
-    if method.batch != 1 or method.voltage_driven:
+    if method.batch != 1 or method.compensator is not None:
         raise ConfigError("lab.type", "ifdl", "a B = 1 test with the ideal lab for the sweep")
-    ag = method.ground_acceleration[0]
+    ag = method.excitation[0]
     unit = ag / np.max(np.abs(ag))
     sweep = IFDLTest(
-        method.structure,
-        type(method.integrator)(method.structure, method.dt),
+        method.numerical.integrators,
         levels[:, None] * unit[None, :],
-        method.lab,
+        method.side,
         method.slab,
         method.shaker_mass,
         batch=levels.size,
         damper_current=method.damper_current[0],
     )
     peaks = _peaks(run_virtual(sweep, sweep.n_steps))
-    limit_values = {name: float(getattr(limits, name)) for name in CONSTRAINTS}
+    limit_values = {name: float(limits[name]) for name in CONSTRAINTS}
     at_limit = {name: _crossing(levels, peaks[name], limit_values[name]) for name in CONSTRAINTS}
     binding = min(at_limit, key=lambda n: at_limit[n])
     return Feasibility(levels, peaks, limit_values, at_limit, at_limit[binding], binding)

@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
+from numba import njit
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
@@ -351,3 +352,23 @@ class SOSFilter:
             )
         a, b, c, d = series(*blocks)
         return a, b, self.gain * c, self.gain * d
+
+
+@njit(cache=True)
+def sos_step(sos: np.ndarray, n_sections: int, gain: float, state: np.ndarray, x: float) -> float:
+    """One sample of a cascade of second-order sections (transposed direct form II).
+
+    ``sos`` holds ``n_sections`` rows ``[b0, b1, b2, 1, a1, a2]`` flattened; ``state`` the
+    ``(s0, s1)`` pair of each section, updated in place. Per section
+    ``y = b0 x + s0;  s0 = b1 x − a1 y + s1;  s1 = b2 x − a2 y``; returns ``gain · y`` of the
+    last section — the recursion of ``scipy.signal.sosfilt``, sample for sample.
+    """
+    cur = x
+    for k in range(n_sections):
+        b0, b1, b2 = sos[6 * k], sos[6 * k + 1], sos[6 * k + 2]
+        a1, a2 = sos[6 * k + 4], sos[6 * k + 5]
+        y = b0 * cur + state[2 * k]
+        state[2 * k] = b1 * cur - a1 * y + state[2 * k + 1]
+        state[2 * k + 1] = b2 * cur - a2 * y
+        cur = y
+    return gain * cur

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.control.lti import StateSpaceMatrices, unit_circle
@@ -208,3 +209,17 @@ class PID:
             np.array([[ki, 0.5 * ki * dt - kd / dt]]),
             np.array([[kp + 0.5 * ki * dt + kd / dt]]),
         )
+
+
+@njit(cache=True)
+def pid_step(
+    kp: float, ki: float, kd: float, dt: float, state: np.ndarray, e: float
+) -> float:
+    """One sample of the discrete PID of :class:`PID`; ``state = [I_{k−1}, e_{k−1}]``.
+
+    ``I_k = I_{k−1} + dt/2 (e_k + e_{k−1})``, ``u_k = K_p e_k + K_i I_k + K_d (e_k − e_{k−1})/dt``.
+    """
+    state[0] = state[0] + 0.5 * dt * (e + state[1])
+    u = kp * e + ki * state[0] + kd * (e - state[1]) / dt
+    state[1] = e
+    return u

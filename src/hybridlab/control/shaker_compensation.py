@@ -54,11 +54,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.optimize
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.control.filters import chebyshev_bandpass, chebyshev_bandpass_analog
-from hybridlab.control.lti import SOSFilter, StateSpaceMatrices, series, unit_circle
-from hybridlab.control.pid import PID, PIDGains
+from hybridlab.control.lti import SOSFilter, StateSpaceMatrices, series, sos_step, unit_circle
+from hybridlab.control.pid import PID, PIDGains, pid_step
 from hybridlab.errors import ConfigError
 from hybridlab.plants.shaker import EQ_4_7_DEN, EQ_4_7_NUM, KINE, VelocityModeShaker
 
@@ -129,6 +130,46 @@ class ShakerCompensator:
         stroke = np.asarray(measured_stroke, dtype=float) * scale
         error = self.pre.step(cmd) - vel - self._kdi * stroke
         return self._kg2 * self.post.step(self._kg1 * self.pid.step(error))
+
+
+    def parameters(self, batch: int) -> NDArray[np.float64]:
+        """Per-member parameter vectors ``(B, P)`` of :func:`compensator_step`."""
+        g = self.gains.broadcast(int(batch))
+        head = np.stack(
+            [g["kg1"], g["kg2"], g["kp"], g["ki"], g["kd"], g["kdi"]], axis=1
+        )
+        common = np.concatenate(
+            ([self.dt, self.pre.gain, self.pre.n_sections], self.pre.sos.ravel())
+        )
+        return np.concatenate((head, np.broadcast_to(common, (batch, common.size))), axis=1)
+
+    @property
+    def state_size(self) -> int:
+        """Length of one member's state in :func:`compensator_step`."""
+        return 4 * self.pre.n_sections + 2
+
+
+@njit(cache=True)
+def compensator_step(
+    p: NDArray[np.float64],
+    s: NDArray[np.float64],
+    velocity_command: float,
+    measured_velocity: float,
+    measured_stroke: float,
+) -> float:
+    """One tick of :class:`ShakerCompensator`: m/s, m/s, m in; volts out (Fig. 4.20).
+
+    ``e = P(100 v_cmd) − 100 v_meas − K_di · 100 x_meas``, ``u = K_g2 P(K_g1 C(e))``;
+    ``p = [K_g1, K_g2, K_p, K_i, K_d, K_di, dt, g, K, sos (K×6)]``, ``s`` the pre- and
+    post-filter states and the PID's ``[I, e_prev]``.
+    """
+    scale = CONTROLLER_UNITS_PER_SI
+    n = int(p[8])
+    sos = p[9 : 9 + 6 * n]
+    pre = sos_step(sos, n, p[7], s[: 2 * n], velocity_command * scale)
+    error = pre - measured_velocity * scale - p[5] * (measured_stroke * scale)
+    u = pid_step(p[2], p[3], p[4], p[6], s[4 * n : 4 * n + 2], error)
+    return p[1] * sos_step(sos, n, p[7], s[2 * n : 4 * n], p[0] * u)
 
 
 def _gain_columns(gains: PIDGains, ndim: int) -> dict[str, NDArray[np.float64]]:

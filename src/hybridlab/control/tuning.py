@@ -16,7 +16,7 @@ without simulation. The best improving neighbour is taken, otherwise ``h`` is ha
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -34,7 +34,7 @@ from hybridlab.control.shaker_compensation import (
     spectral_radius,
     stability_report,
 )
-from hybridlab.errors import ConfigError
+from hybridlab.errors import ConfigError, HybridlabError
 
 TUNABLE = ("kg2", "kp", "ki", "kd", "kdi")
 """Names of the gains that may be tuned (``kg1`` is the polarity and stays fixed)."""
@@ -231,3 +231,20 @@ def tune_shaker_gains(
         history=tuple(history),
         evaluations=evaluations,
     )
+
+
+def tuning_command(signals: Mapping[str, NDArray[np.float64]], source: str) -> NDArray[np.float64]:
+    """The idealised shaker velocity command of an IFDL run with the ideal lab (000 §5.3).
+
+    Raises
+    ------
+    HybridlabError
+        When the run's ``signals`` are not those of such a run (a shaker drive records its command voltage, and
+        its velocity command is then no longer the idealised one).
+    """
+    if "shaker_velocity_command" not in signals or "shaker_command_voltage" in signals:
+        raise HybridlabError(
+            f"{source}: tune needs an IFDL test with the ideal lab (its shaker velocity "
+            "command is the idealised one, 000 §5.3)"
+        )
+    return np.asarray(signals["shaker_velocity_command"][0])

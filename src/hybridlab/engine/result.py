@@ -27,19 +27,8 @@ import h5py
 import numpy as np
 
 from hybridlab import __version__
+from hybridlab.contracts import Event
 from hybridlab.errors import DataFileError
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something that happened during a run (a limit trip, an overrun, a saturation)."""
-
-    time: float
-    """Time from the start of the run (s)."""
-    kind: str
-    """Short machine-readable kind, e.g. ``"limit_trip"``."""
-    message: str
-    """One line for the user."""
 
 
 @dataclass

@@ -28,126 +28,71 @@ handled alike (§3.4.4).
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Sequence
 
 import numpy as np
+from numba import njit
 
-from hybridlab.engine.physical_side import PhysicalSide, Signals
-from hybridlab.engine.recorder import Recorder
-from hybridlab.engine.result import Event
-from hybridlab.engine.safety import LimitTrip, SafetyLimits, SafetyMonitor
-from hybridlab.engine.virtual_lab import IFDL_MEASUREMENTS
+from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.control.shaker_compensation import ShakerCompensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
+from hybridlab.integrators.substructure import (
+    NumericalSubstructure,
+    device_response,
+    dof_velocity,
+    substructure_advance,
+    substructure_reset,
+)
 from hybridlab.plants.ifdl import IFDLSlab
-from hybridlab.structures import LinearStructure
 
+FIELDS = (
+    "dt",
+    "slab_mass",
+    "slab_damping_ratio",
+    "slab_omega",
+    "shaker_mass",
+    "current",
+    "controller",
+    "damper_force",
+    "slab_acceleration",
+    "shaker_relative_velocity",
+    "shaker_relative_displacement",
+    "n_floors",
+    "structure",
+    "compensator",
+    "structure_state",
+    "compensator_state",
+)
+(P_DT, P_MS, P_HS, P_WS, P_ME, P_CURRENT, P_CONTROLLER) = range(7)
+(P_FD, P_AS, P_VE, P_XE, P_FLOORS, P_STRUCT, P_COMP, P_SSTATE, P_CSTATE) = range(7, 16)
+S_VCMD, S_VCMD_RUN, S_FORCE_RUN, S_DEVICE_FORCE = range(4)
+_HEAD = 4  # method state before the structure's block
 
-class Compensator(Protocol):
-    """Turns the shaker velocity command into a command voltage (000 Fig. 4.20)."""
-
-    def reset(self, batch: int) -> None: ...
-
-    def step(
-        self,
-        velocity_command: np.ndarray,
-        measured_velocity: np.ndarray,
-        measured_stroke: np.ndarray,
-    ) -> np.ndarray: ...
-
-
-IFDL_SIGNALS: dict[str, str] = {
-    "ground_acceleration": "m/s^2",
-    "structure_displacement": "m",
-    "structure_velocity": "m/s",
-    "structure_acceleration": "m/s^2",
-    "shaker_velocity_command": "m/s",
-    **IFDL_MEASUREMENTS,
-}
-"""Signals of an IFDL result: the structure at the damper, the command, the rig's state."""
-
-
-def shaker_force(
-    slab: IFDLSlab,
-    displacement: np.ndarray,
-    velocity: np.ndarray,
-    acceleration: np.ndarray,
-    damper_force: np.ndarray,
-) -> np.ndarray:
-    """Motor force that makes the slab replicate the structure, 000 Eq. (3.6).
-
-    ``f = −m_s (ẍ_a + 2 h_s ω_s ẋ_a + ω_s² x_a) − f_D``
-
-    Parameters
-    ----------
-    slab
-        The slab model the controller uses (``m_s``, ``h_s``, ``ω_s``).
-    displacement, velocity, acceleration
-        Structure response at the damper location ``x_a`` (m), ``ẋ_a`` (m/s), ``ẍ_a`` (m/s²).
-    damper_force
-        Specimen force ``f_D`` (N), the value measured one tick earlier.
-
-    Returns
-    -------
-    numpy.ndarray
-        Motor force ``f`` (N) acting on the shaker mass (the slab feels ``−f``).
-    """
-    w = slab.omega
-    return (
-        -slab.mass * (acceleration + 2.0 * slab.damping_ratio * w * velocity + w**2 * displacement)
-        - damper_force
-    )
-
-
-def shaker_velocity_command(
-    previous_command: np.ndarray,
-    slab_acceleration: np.ndarray,
-    force: np.ndarray,
-    shaker_mass: float,
-    dt: float,
-) -> np.ndarray:
-    """Shaker relative-velocity command, 000 Eq. (3.10).
-
-    Eq. (3.10) is Eq. (3.9) with ``ẍ_s(n)`` and ``f_D(n)`` replaced by the values of the
-    previous tick. Written with the force of Eq. (3.6) (which already carries ``f_D(n−1)``):
-    ``ẋ_e(n) = ẋ_e(n−1) + Δt (f(n)/m_e − ẍ_s(n−1))``, identical term by term to Eq. (3.10).
-
-    Parameters
-    ----------
-    previous_command
-        ``ẋ_e(n−1)`` (m/s).
-    slab_acceleration
-        Measured slab acceleration of the previous tick ``ẍ_s(n−1)`` (m/s²).
-    force
-        ``f(n)`` of Eq. (3.6) (N).
-    shaker_mass
-        ``m_e`` (kg).
-    dt
-        Sample time ``Δt`` (s).
-    """
-    return previous_command + dt * (force / shaker_mass - slab_acceleration)
-
-
-def sensor_reading(m: dict[str, np.ndarray], name: str) -> np.ndarray:
-    """What the controller reads of ``name``: the sensor value when the lab has sensors."""
-    return m.get(f"measured_{name}", m[name])
+OUTPUTS: tuple[Channel, ...] = (
+    Channel("ground_acceleration", "m/s^2"),
+    Channel("structure_displacement", "m"),
+    Channel("structure_velocity", "m/s"),
+    Channel("structure_acceleration", "m/s^2"),
+    Channel("shaker_velocity_command", "m/s"),
+)
+"""What the method records each tick, before the floor velocities of an MDOF structure."""
 
 
 class IFDLTest:
-    """The IFDL real-time hybrid test loop (000 §3.3 steps 1–7, §4.5).
+    """The IFDL real-time hybrid test loop (000 §3.3 steps 1–7, §4.5) as a compiled part.
 
     Parameters
     ----------
-    structure
-        Hypothetical structure; its first device is the specimen.
-    integrator
-        Fixed-step integrator built for ``structure`` and ``dt``.
+    integrators
+        Integrator of the hypothetical structure (one, or one per batch member); the
+        structure's first device is the specimen, its other device slots get no force.
     ground_acceleration
         ``(N,)`` or ``(B, N)`` ground acceleration ``z̈`` (m/s²) at the samples.
-    lab
-        Physical side. An ideal lab takes ``shaker_force``; a lab with a real shaker takes
-        ``shaker_command_voltage``, which the ``compensator`` makes from the Eq. (3.10)
-        velocity command (000 §4.5 step 5). Both take ``damper_current``.
+    side
+        The physical side; its channels must include the rig's ``damper_force``,
+        ``slab_acceleration``, ``shaker_relative_velocity`` and
+        ``shaker_relative_displacement``, and its first command is the drive.
     slab
         The controller's model of the slab (Eq. (3.6) parameters).
     shaker_mass
@@ -155,67 +100,52 @@ class IFDLTest:
     batch
         Number of parallel runs ``B``.
     damper_current
-        Constant current command of the specimen (A), ``(B,)`` or scalar (passive tests use 0 A).
+        Constant current command of the specimen (A), ``(B,)`` or scalar.
     compensator
-        Shaker compensation (000 Fig. 4.20): ``step(velocity_command, measured_velocity,
-        measured_stroke) -> voltage``; required when the lab takes a voltage.
+        Tracking compensator in the command path (000 Fig. 4.20): turns the Eq. (3.10)
+        velocity command into the drive; ``None`` sends the Eq. (3.6) force itself.
     limits
-        Safety limits checked on every measurement; a trip ramps the command to zero over
-        ``limits.ramp_time`` and ends the run, keeping every sample.
+        Trip limits the executor checks every tick; ``ramp_time`` the time over which a
+        trip ramps the command to zero.
     """
 
     name = "ifdl"
+    kernel = ("hybridlab.methods.ifdl", "ifdl_step", "ifdl_reset")
 
     def __init__(
         self,
-        structure: LinearStructure,
-        integrator: StructureIntegrator,
+        integrators: Sequence[StructureIntegrator],
         ground_acceleration: np.ndarray,
-        lab: PhysicalSide,
+        side: PhysicalSide,
         slab: IFDLSlab,
         shaker_mass: float,
         batch: int = 1,
         damper_current: float | np.ndarray = 0.0,
-        compensator: Compensator | None = None,
-        limits: SafetyLimits | None = None,
+        compensator: ShakerCompensator | None = None,
+        limits: Sequence[Limit] = (),
+        ramp_time: float = 0.2,
     ) -> None:
+        self.numerical = NumericalSubstructure(integrators, batch)
+        structure = self.numerical.structure
         if structure.n_devices < 1:
             raise ConfigError("structure", structure.device_names, "a structure with a damper")
         ag = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
         if ag.shape[0] not in (1, batch):
             raise ConfigError("excitation", ag.shape, f"1 or {batch} ground motions")
-        self.voltage_driven = "shaker_command_voltage" in lab.command_channels
-        if self.voltage_driven and compensator is None:
-            raise ConfigError("controller", "(missing)", "a [controller] for a lab with a shaker")
-        self.structure = structure
-        self.integrator = integrator
-        self.dt = integrator.dt
-        self.ground_acceleration = np.broadcast_to(ag, (batch, ag.shape[1]))
+        self.excitation = np.ascontiguousarray(ag)
         self.n_steps = ag.shape[1]
-        self.lab = lab
+        self.dt = self.numerical.dt
+        self.side = side
         self.slab = slab
         self.shaker_mass = shaker_mass
         self.batch = batch
-        self.damper_current = np.broadcast_to(np.asarray(damper_current, float), (batch,)).copy()
+        self.damper_current = np.broadcast_to(np.asarray(damper_current, float), (batch,))
         self.compensator = compensator
-        self.monitor = (
-            SafetyMonitor(limits, motor_force_trips=not self.voltage_driven)
-            if limits is not None
-            else None
-        )
-        self.ramp_ticks = max(1, round(limits.ramp_time / self.dt)) if limits else 1
-        self.gamma = structure.devices[:, 0].copy()
+        self.limits = list(limits)
+        self.ramp_time = ramp_time
         n = structure.n_dof
-        self.signal_units = dict(IFDL_SIGNALS)
-        extra = {k: v for k, v in lab.measurement_channels.items() if k not in IFDL_SIGNALS}
-        self.signal_units.update(extra)
-        self.lab_signals = [
-            name
-            for name in self.signal_units
-            if name in lab.measurement_channels and name != "shaker_velocity_command"
-        ]
-        self.floor_signals = [f"floor_velocity_{i + 1}" for i in range(n)] if n > 1 else []
-        self.signal_units.update(dict.fromkeys(self.floor_signals, "m/s"))
+        floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
+        self.output_channels = OUTPUTS + tuple(floors)
         self.attributes: dict[str, object] = {
             "dof_names": list(structure.dof_names),
             "slab_mass": slab.mass,
@@ -225,97 +155,119 @@ class IFDLTest:
     @property
     def title(self) -> str:
         """One line saying what this test is."""
-        lab = "shaker + compensation" if self.voltage_driven else "ideal transfer system"
-        return f"IFDL hybrid test, {self.structure.n_dof}-DOF structure, {lab}"
+        lab = getattr(self.side, "title", "remote physical side")
+        return f"IFDL hybrid test, {self.numerical.n}-DOF structure, {lab}"
 
-    @property
-    def events(self) -> list[Event]:
-        """Events of the physical side (saturation, …) after a run."""
-        events = list(getattr(self.lab, "events", []))
-        if hasattr(self.lab, "summary_events"):
-            events += self.lab.summary_events(self.ticks, self.dt)
-        return events
+    def compiled(self) -> tuple[np.ndarray, int]:
+        """Packed parameters ``(B, P)`` and state size of :func:`ifdl_step`."""
+        b = self.batch
+        pack = Pack(FIELDS, b)
+        slab = self.slab
+        pack.add("dt", self.dt)
+        pack.add("slab_mass", slab.mass)
+        pack.add("slab_damping_ratio", slab.damping_ratio)
+        pack.add("slab_omega", slab.omega)
+        pack.add("shaker_mass", self.shaker_mass)
+        pack.add("current", self.damper_current)
+        pack.add("controller", 0.0 if self.compensator is None else 1.0)
+        channels = self.side.measurement_channels
+        for name in (
+            "damper_force",
+            "slab_acceleration",
+            "shaker_relative_velocity",
+            "shaker_relative_displacement",
+        ):
+            try:
+                pack.add(name, channel_index(channels, name))
+            except KeyError as err:
+                raise ConfigError("lab", name, f"a physical side that measures it ({err})")
+        pack.add("n_floors", len(self.output_channels) - len(OUTPUTS))
+        pack.add_block("structure", self.numerical.parameters)
+        comp = self.compensator
+        pack.add_block("compensator", comp.parameters(b) if comp else np.zeros((b, 1)))
+        size_struct = self.numerical.state_size
+        pack.add("structure_state", _HEAD)
+        pack.add("compensator_state", _HEAD + size_struct)
+        n_dev = self.numerical.n_devices
+        # the device-force vector of the structure sits in the method state's head
+        size = _HEAD + size_struct + (comp.state_size if comp else 0) + n_dev
+        return pack.array(), size
 
-    def reset(self) -> None:
-        """Structure at rest, rig at rest, no force measured yet."""
-        self.integrator.reset(self.batch, ag=self.ground_acceleration[:, 0])
-        self.measurement = self.lab.reset(self.batch)
-        self.velocity_command = np.zeros(self.batch)
-        self.command: dict[str, np.ndarray] = {}
-        if self.compensator is not None:
-            self.compensator.reset(self.batch)
-        self.trip: str | None = None
-        self.trip_tick = 0
-        self.safe = False
-        self.ticks = 0
 
-    def _ramp_down(self, k: int) -> dict[str, np.ndarray]:
-        """After a trip: the last command scaled linearly to zero (the safe state)."""
-        scale = max(0.0, 1.0 - (k - self.trip_tick) / self.ramp_ticks)
-        command = dict(self.command)
-        if self.voltage_driven:
-            m = self.measurement
-            self.velocity_command = self.trip_velocity_command * scale
-            command["shaker_command_voltage"] = self.compensator.step(
-                self.velocity_command,
-                sensor_reading(m, "shaker_relative_velocity"),
-                sensor_reading(m, "shaker_relative_displacement"),
-            )
-        else:
-            command["shaker_force"] = self.command["shaker_force"] * scale
-        self.safe = scale == 0.0
-        return command
+@njit(cache=True)
+def shaker_force(
+    m_s: float, h_s: float, w_s: float, x_a: float, v_a: float, a_a: float, f_d: float
+) -> float:
+    """Motor force that makes the slab replicate the structure, 000 Eq. (3.6) (N).
 
-    def _command(self, k: int, x_a: np.ndarray, v_a: np.ndarray, a_a: np.ndarray) -> Signals:
-        """000 §3.3 step 4 (and §4.5 step 5): the command of tick ``k``."""
-        m = self.measurement
-        f_d = sensor_reading(m, "damper_force")
-        f = shaker_force(self.slab, x_a, v_a, a_a, f_d)  # Eq. (3.6)
-        self.velocity_command = shaker_velocity_command(
-            self.velocity_command,
-            sensor_reading(m, "slab_acceleration"),
-            f,
-            self.shaker_mass,
-            self.dt,
-        )  # Eq. (3.10)
-        command = {"shaker_force": f, "damper_current": self.damper_current}
-        if self.voltage_driven:  # PID + band-pass compensation, Fig. 4.20
-            command["shaker_command_voltage"] = self.compensator.step(
-                self.velocity_command,
-                sensor_reading(m, "shaker_relative_velocity"),
-                sensor_reading(m, "shaker_relative_displacement"),
-            )
-        self.command = command
-        return command
+    ``f = −m_s (ẍ_a + 2 h_s ω_s ẋ_a + ω_s² x_a) − f_D``, with the structure's response at
+    the damper ``x_a`` (m), ``ẋ_a`` (m/s), ``ẍ_a`` (m/s²) and the specimen force ``f_D``
+    (N) measured one tick earlier; ``m_s`` (kg), ``h_s`` (–), ``ω_s`` (rad/s) are the
+    controller's slab model.
+    """
+    return -m_s * (a_a + 2.0 * h_s * w_s * v_a + w_s**2 * x_a) - f_d
 
-    def step(self, k: int, recorder: Recorder) -> None:
-        """Tick ``k``: 000 §3.3 steps 1–5 (see the module docstring)."""
-        ag = self.ground_acceleration
-        integ = self.integrator
-        if self.trip is None and k > 0:
-            # steps 1–2: integrate t_{k−1} → t_k with the force measured at tick k−1 held
-            f_d = sensor_reading(self.measurement, "damper_force")
-            integ.step(ag[:, k - 1], ag[:, k], f_d[:, None])
-        x_a = integ.displacement @ self.gamma  # step 3: response at the damper location
-        v_a = integ.velocity @ self.gamma
-        a_a = integ.acceleration @ self.gamma
-        command = self._command(k, x_a, v_a, a_a) if self.trip is None else self._ramp_down(k)
-        self.measurement = m = self.lab.exchange(k, command)  # step 5
-        sample = {
-            "ground_acceleration": ag[:, k],
-            "structure_displacement": x_a,
-            "structure_velocity": v_a,
-            "structure_acceleration": a_a,
-            "shaker_velocity_command": self.velocity_command,
-        }
-        sample.update({name: m[name] for name in self.lab_signals})
-        for i, name in enumerate(self.floor_signals):
-            sample[name] = integ.velocity[:, i]
-        recorder.record(k, sample)
-        self.ticks = k + 1
-        if self.safe:  # the command has reached zero: the loop stops here
-            raise LimitTrip(self.trip, time=self.trip_tick * self.dt)
-        if self.monitor is not None and self.trip is None:
-            self.trip = self.monitor.check(m)
-            self.trip_tick = k
-            self.trip_velocity_command = self.velocity_command
+
+@njit(cache=True)
+def shaker_velocity_command(
+    previous: float, slab_acceleration: float, force: float, shaker_mass: float, dt: float
+) -> float:
+    """Shaker relative-velocity command, 000 Eq. (3.10) (m/s).
+
+    Eq. (3.10) is Eq. (3.9) with ``ẍ_s(n)`` and ``f_D(n)`` replaced by the values of the
+    previous tick. Written with the force of Eq. (3.6) (which already carries ``f_D(n−1)``):
+    ``ẋ_e(n) = ẋ_e(n−1) + Δt (f(n)/m_e − ẍ_s(n−1))``, identical term by term to Eq. (3.10);
+    ``ẍ_s(n−1)`` the measured slab acceleration (m/s²), ``m_e`` (kg), ``Δt`` (s).
+    """
+    return previous + dt * (force / shaker_mass - slab_acceleration)
+
+
+@njit(cache=True)
+def ifdl_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
+    """Structure at rest, no command yet, no force measured."""
+    s[:] = 0.0
+    substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+
+
+@njit(cache=True)
+def ifdl_step(
+    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` of 000 §3.3 (module docstring); ``measured`` is the exchange of ``k − 1``.
+
+    ``scale = 1`` in a running test; after a limit trip the executor passes the ramp
+    ``1 → 0`` and the last command is ramped down instead (the structure is held).
+    """
+    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
+    n_dev = int(ps[1])
+    f_dev = s[s.size - n_dev :]
+    f_d = measured[int(p[P_FD])]
+    if scale == 1.0 and k > 0:
+        # steps 1–2: integrate t_{k−1} → t_k with the force measured at tick k−1 held;
+        # the specimen's force goes into its own device slot only
+        f_dev[0] = f_d
+        substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
+    x_a, v_a, a_a = device_response(ps, ss, 0)  # step 3: response at the damper
+    controlled = p[P_CONTROLLER] > 0.0
+    pc, sc = p[int(p[P_COMP]) :], s[int(p[P_CSTATE]) :]
+    if scale == 1.0:  # step 4: Eq. (3.6) and (3.10)
+        f = shaker_force(p[P_MS], p[P_HS], p[P_WS], x_a, v_a, a_a, f_d)
+        s[S_VCMD] = shaker_velocity_command(
+            s[S_VCMD], measured[int(p[P_AS])], f, p[P_ME], p[P_DT]
+        )
+        s[S_VCMD_RUN], s[S_FORCE_RUN] = s[S_VCMD], f
+        drive = f
+    else:  # after a trip: the last command scaled linearly to zero
+        if controlled:
+            s[S_VCMD] = s[S_VCMD_RUN] * scale
+        drive = s[S_FORCE_RUN] * scale
+    if controlled:  # PID + band-pass compensation, Fig. 4.20 (000 §4.5 step 5)
+        drive = compensator_step(
+            pc, sc, s[S_VCMD], measured[int(p[P_VE])], measured[int(p[P_XE])]
+        )
+    command[0] = drive
+    command[1] = p[P_CURRENT]
+    out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
+    for i in range(int(p[P_FLOORS])):
+        out[5 + i] = dof_velocity(ps, ss, i)

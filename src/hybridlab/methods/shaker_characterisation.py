@@ -14,17 +14,13 @@ attached, no numerical structure):
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from hybridlab.engine.physical_side import PhysicalSide
-from hybridlab.engine.recorder import Recorder
-from hybridlab.engine.result import Event
+from hybridlab.contracts import Channel, Pack, PhysicalSide, channel_index
+from hybridlab.control.shaker_compensation import ShakerCompensator, compensator_step
 from hybridlab.errors import ConfigError
-from hybridlab.methods.ifdl import Compensator, sensor_reading
 
-CHARACTERISATION_SIGNALS: dict[str, str] = {
-    "shaker_velocity_command": "m/s",
-    "shaker_command_voltage": "V",
-}
+FIELDS = ("controller", "shaker_relative_velocity", "shaker_relative_displacement", "compensator")
 
 
 class ShakerCharacterisation:
@@ -32,8 +28,8 @@ class ShakerCharacterisation:
 
     Parameters
     ----------
-    lab
-        A lab that takes ``shaker_command_voltage``.
+    side
+        A physical side whose first command is the shaker's servo voltage.
     command
         ``(N,)`` or ``(B, N)``: the command voltage (V) in open loop, the velocity command
         (m/s) in closed loop.
@@ -46,25 +42,27 @@ class ShakerCharacterisation:
     """
 
     name = "shaker_characterisation"
+    kernel = ("hybridlab.methods.shaker_characterisation", "characterisation_step", "characterisation_reset")
+    output_channels = (Channel("shaker_velocity_command", "m/s"),)
+    limits: list = []  # noqa: RUF012 - no trip limits in a characterisation test
+    ramp_time = 0.2
 
     def __init__(
         self,
-        lab: PhysicalSide,
+        side: PhysicalSide,
         command: np.ndarray,
         dt: float,
-        compensator: Compensator | None = None,
+        compensator: ShakerCompensator | None = None,
         batch: int = 1,
     ) -> None:
-        if "shaker_command_voltage" not in lab.command_channels:
+        if side.command_channels[0].unit != "V":
             raise ConfigError("lab.type", "ideal", "a lab with a shaker ('ifdl')")
-        cmd = np.atleast_2d(np.asarray(command, dtype=float))
-        self.lab = lab
-        self.command_signal = np.broadcast_to(cmd, (batch, cmd.shape[1]))
-        self.n_steps = cmd.shape[1]
+        self.side = side
+        self.excitation = np.ascontiguousarray(np.atleast_2d(np.asarray(command, dtype=float)))
+        self.n_steps = self.excitation.shape[1]
         self.dt = dt
         self.compensator = compensator
         self.batch = batch
-        self.signal_units = {**CHARACTERISATION_SIGNALS, **lab.measurement_channels}
         self.attributes: dict[str, object] = {"loop": "open" if compensator is None else "closed"}
 
     @property
@@ -73,35 +71,36 @@ class ShakerCharacterisation:
         loop = "open loop (command voltage)" if self.compensator is None else "closed loop"
         return f"IFDL shaker characterisation, {loop}"
 
-    @property
-    def events(self) -> list[Event]:
-        """Events of the physical side (saturation, …)."""
-        return list(getattr(self.lab, "events", []))
+    def compiled(self) -> tuple[np.ndarray, int]:
+        """Packed parameters ``(B, P)`` and state size of :func:`characterisation_step`."""
+        b = self.batch
+        pack = Pack(FIELDS, b)
+        comp = self.compensator
+        pack.add("controller", 0.0 if comp is None else 1.0)
+        for name in ("shaker_relative_velocity", "shaker_relative_displacement"):
+            pack.add(name, channel_index(self.side.measurement_channels, name))
+        pack.add_block("compensator", comp.parameters(b) if comp else np.zeros((b, 1)))
+        return pack.array(), comp.state_size if comp else 1
 
-    def reset(self) -> None:
-        """Rig and shaker at rest."""
-        self.measurement = self.lab.reset(self.batch)
-        if self.compensator is not None:
-            self.compensator.reset(self.batch)
 
-    def step(self, k: int, recorder: Recorder) -> None:
-        """Tick ``k``: command → (compensation) → voltage → shaker → measurement."""
-        m = self.measurement
-        command = self.command_signal[:, k]
-        if self.compensator is None:
-            voltage = command
-            velocity_command = np.zeros(self.batch)
-        else:
-            velocity_command = command
-            voltage = self.compensator.step(
-                command,
-                sensor_reading(m, "shaker_relative_velocity"),
-                sensor_reading(m, "shaker_relative_displacement"),
-            )
-        zero = np.zeros(self.batch)
-        self.measurement = m = self.lab.exchange(
-            k, {"shaker_command_voltage": voltage, "damper_current": zero}
+@njit(cache=True)
+def characterisation_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
+    """Compensator at rest."""
+    s[:] = 0.0
+
+
+@njit(cache=True)
+def characterisation_step(
+    k: int, scale: float, p: np.ndarray, s: np.ndarray, x: np.ndarray,
+    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k``: command → (compensation) → voltage; no current in the damper."""
+    if p[0] > 0.0:
+        out[0] = x[k] * scale
+        command[0] = compensator_step(
+            p[int(p[3]) :], s, out[0], measured[int(p[1])], measured[int(p[2])]
         )
-        sample = {"shaker_velocity_command": velocity_command, "shaker_command_voltage": voltage}
-        sample.update({k2: v for k2, v in m.items() if k2 in self.signal_units})
-        recorder.record(k, sample)
+    else:
+        out[0] = 0.0
+        command[0] = x[k] * scale
+    command[1] = 0.0

@@ -20,24 +20,26 @@ Two ways of driving it are modelled:
 
 Both integrate the slab with classical RK4 over one sample with the input held, the
 specimen force evaluated at every stage (the specimen is physical, hence continuous).
+
+:class:`IFDLRig` is the transfer system as a compiled part of a virtual lab
+(:mod:`hybridlab.engine.virtual_lab`): with ``shaker=None`` the motor force is commanded
+directly (the ideal transfer system of 000 §5.4, optionally delayed by ``δt``, §3.5
+Eq. (3.11)); with a :class:`~hybridlab.plants.shaker.VelocityModeShaker` the command is
+the servo voltage and the motor force saturates at ``motor_force`` (000 Table 5.1).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
 
 import numpy as np
+from numba import njit
 
+from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.integrators import rk4_ode_step
-
-
-class Specimen(Protocol):
-    """A memoryless specimen model: force (N) from stroke (m), velocity (m/s), current (A)."""
-
-    def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray: ...
+from hybridlab.plants.shaker import VelocityModeShaker
 
 
 @dataclass(frozen=True)
@@ -87,127 +89,287 @@ class IFDLSlab:
         return 2.0 * self.damping_ratio * self.omega * self.mass
 
 
-class RigState(NamedTuple):
-    """Everything the rig knows at one sample, each ``(B,)`` (SI)."""
-
-    slab_displacement: np.ndarray
-    slab_velocity: np.ndarray
-    slab_acceleration: np.ndarray
-    shaker_relative_displacement: np.ndarray
-    shaker_relative_velocity: np.ndarray
-    shaker_relative_acceleration: np.ndarray
-    shaker_force: np.ndarray
-    damper_force: np.ndarray
-
-    def where(self, mask: np.ndarray, other: RigState) -> RigState:
-        """Members where ``mask`` is true from ``self``, the others from ``other``."""
-        return RigState(*(np.where(mask, a, b) for a, b in zip(self, other, strict=True)))
-
 
 SHAKER_MASS_TABLE_2_7 = 2.0e3
 """Moving mass of the shaker, 000 Table 2.7: 2.0 t (kg)."""
 
+TABLE_5_1_LIMITS: dict[str, float] = {
+    "slab_stroke": 0.10,
+    "shaker_stroke": 0.50,
+    "shaker_velocity": 1.50,
+    "motor_force": 15.68e3,
+}
+"""000 Table 5.1: slab 10 cm, shaker 50 cm and 150 kine, motor 15.68 kN (SI)."""
+
+IFDL_TRUTH: tuple[Channel, ...] = (
+    Channel("slab_displacement", "m"),
+    Channel("slab_velocity", "m/s"),
+    Channel("slab_acceleration", "m/s^2"),
+    Channel("damper_force", "N"),
+    Channel("damper_current", "A"),
+    Channel("shaker_force", "N"),
+    Channel("shaker_relative_velocity", "m/s"),
+    Channel("shaker_relative_displacement", "m"),
+)
+"""What the rig's state is at each sample, in this slot order."""
+
+# parameter layout of the rig kernel
+(R_DT, R_MS, R_CS, R_KS, R_ME, R_SHAKER, R_MOTOR, R_DELAY, R_WHOLE, R_FRAC, R_LEN, R_NS) = range(12)
+R_MATRICES = 12
+# state layout: rig state, saturation counters, shaker, delay line
+(X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, SH_V, D_HEAD) = range(12)
+RIG_STATE = 12
+
 
 class IFDLRig:
-    """Slab + specimen + shaker mass, stepped one sample at a time (batch axis ``B``).
+    """Slab + shaker mass (+ the specimen between slab and wall), a transfer system.
 
     Parameters
     ----------
     slab
-        Slab properties.
+        Slab properties (000 Table 4.1).
     shaker_mass
-        Moving mass of the shaker ``m_e`` (kg).
-    specimen
-        Specimen between slab and reaction wall.
+        Moving mass of the shaker ``m_e`` (kg), 000 Table 2.7.
     dt
         Sample time (s).
+    shaker
+        The velocity-mode servo shaker of 000 Eq. (4.7); ``None`` for the ideal transfer
+        system whose command is the motor force itself.
+    delay
+        Pure delay ``δt`` (s) of the commanded force (ideal transfer system only, 000 §3.5),
+        linearly interpolated between samples.
+    motor_force
+        Saturation of the motor force (N) of the shaker drive; ``None`` for none.
     """
 
-    def __init__(self, slab: IFDLSlab, shaker_mass: float, specimen: Specimen, dt: float) -> None:
-        if not shaker_mass > 0:
-            raise ConfigError("lab.shaker_mass", shaker_mass, "a positive mass")
+    def __init__(
+        self,
+        slab: IFDLSlab,
+        shaker_mass: float,
+        dt: float,
+        shaker: VelocityModeShaker | None = None,
+        delay: float = 0.0,
+        motor_force: float | None = None,
+    ) -> None:
+        if not (math.isfinite(shaker_mass) and shaker_mass > 0):
+            raise ConfigError("shaker_mass", shaker_mass, "a positive mass")
+        if not (math.isfinite(delay) and delay >= 0):
+            raise ConfigError("delay", delay, "a delay of 0 s or more")
+        if shaker is not None and delay:
+            raise ConfigError("delay", delay, "0 s (a delay is a property of the ideal lab)")
+        if motor_force is not None and not motor_force > 0:
+            raise ConfigError("motor_force", motor_force, "a positive force")
         self.slab = slab
         self.shaker_mass = shaker_mass
-        self.specimen = specimen
         self.dt = dt
-        self.reset(1)
-
-    def reset(self, batch: int) -> None:
-        """Put the rig at rest: slab and shaker mass at their centres."""
-        zeros = np.zeros(batch)
-        self.restore(RigState(*([zeros] * len(RigState._fields))))
-
-    def state(self) -> RigState:
-        """The rig's present state."""
-        return RigState(*(getattr(self, name) for name in RigState._fields))
-
-    def restore(self, state: RigState) -> None:
-        """Set the rig to ``state``."""
-        for name, value in zip(RigState._fields, state, strict=True):
-            setattr(self, name, value)
-
-    def _advance_slab(self, mass: float, load: np.ndarray, current: np.ndarray) -> np.ndarray:
-        """RK4 over one sample of ``mass ẍ_s + c_s ẋ_s + k_s x_s + f_D = load``, load held.
-
-        Updates the slab displacement, velocity, acceleration and the specimen force; returns
-        the slab acceleration at the end of the sample (m/s²).
-        """
-        c_s, k_s, specimen = self.slab.damping, self.slab.stiffness, self.specimen
-
-        def rhs(y: np.ndarray) -> np.ndarray:
-            f_d = specimen.force(y[:, 0], y[:, 1], current)
-            return np.stack((y[:, 1], (load - c_s * y[:, 1] - k_s * y[:, 0] - f_d) / mass), axis=1)
-
-        y = rk4_ode_step(
-            rhs, np.stack((self.slab_displacement, self.slab_velocity), axis=1), self.dt
+        self.shaker = shaker
+        self.delay = delay
+        self.motor_force = motor_force
+        drive = "shaker_force" if shaker is None else "shaker_command_voltage"
+        self.command_channels = (
+            Channel(drive, "N" if shaker is None else "V"),
+            Channel("damper_current", "A"),
         )
-        self.slab_displacement, self.slab_velocity = y[:, 0], y[:, 1]
-        self.damper_force = specimen.force(y[:, 0], y[:, 1], current)
-        self.slab_acceleration = (load - c_s * y[:, 1] - k_s * y[:, 0] - self.damper_force) / mass
-        return self.slab_acceleration
-
-    def step_force(self, force: np.ndarray, current: np.ndarray) -> None:
-        """Advance one sample with the motor force ``f`` (N) held (ideal transfer system).
-
-        Slab from Eq. (3.3a); shaker relative motion from Eq. (3.3b), ``ẍ_e = f/m_e − ẍ_s``,
-        integrated exactly over the sample given the slab's motion:
-        ``Δẋ_e = f h/m_e − Δẋ_s`` and ``Δx_e = ẋ_e0 h + f h²/(2 m_e) − (Δx_s − ẋ_s0 h)``.
-        """
-        h, m_e = self.dt, self.shaker_mass
-        force = np.broadcast_to(force, self.slab_displacement.shape)
-        x_s0, v_s0, v_e0 = (
-            self.slab_displacement,
-            self.slab_velocity,
-            self.shaker_relative_velocity,
+        self.truth_channels = IFDL_TRUTH + (
+            (Channel("shaker_command_voltage", "V"),) if shaker is not None else ()
         )
-        a_s = self._advance_slab(self.slab.mass, -force, current)
-        self.shaker_relative_displacement = (
-            self.shaker_relative_displacement
-            + v_e0 * h
-            + force * h**2 / (2.0 * m_e)
-            - (self.slab_displacement - x_s0 - v_s0 * h)
-        )
-        self.shaker_relative_velocity = v_e0 + force * h / m_e - (self.slab_velocity - v_s0)
-        self.shaker_relative_acceleration = force / m_e - a_s
-        self.shaker_force = force.copy()
+        samples = delay / dt
+        self._delay = (samples, math.floor(samples), samples - math.floor(samples))
+        self._delay_length = math.floor(samples) + 2
+        n_states = 0 if shaker is None else shaker.A.shape[0]
+        self.state_size = RIG_STATE + n_states + self._delay_length
 
-    def step_shaker_acceleration(
-        self,
-        relative_acceleration: np.ndarray,
-        relative_velocity: np.ndarray,
-        relative_displacement: np.ndarray,
-        current: np.ndarray,
-    ) -> None:
-        """Advance one sample with the shaker's mean relative acceleration ``ā_e`` held.
+    @property
+    def title(self) -> str:
+        """What drives the slab, in a few words."""
+        return "ideal transfer system" if self.shaker is None else "shaker + compensation"
 
-        The velocity-mode shaker imposes its relative motion; the slab obeys
-        ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ā_e`` and the motor force is
-        ``f = m_e (ẍ_s + ā_e)`` (Eq. 3.3b). ``relative_velocity`` and
-        ``relative_displacement`` are the shaker's state at the end of the sample.
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """Trip limits on the rig's channels (000 Table 5.1) from ``{name: value}``.
+
+        The motor force trips an ideal transfer system; with the shaker drive it saturates
+        instead (``motor_force``), so it is no trip limit there.
         """
-        m_e = self.shaker_mass
-        a_s = self._advance_slab(self.slab.mass + m_e, -m_e * relative_acceleration, current)
-        self.shaker_relative_displacement = relative_displacement
-        self.shaker_relative_velocity = relative_velocity
-        self.shaker_relative_acceleration = relative_acceleration
-        self.shaker_force = m_e * (a_s + relative_acceleration)
+        known = {
+            "slab_stroke": ("slab_displacement", "cm", 1e2),
+            "shaker_stroke": ("shaker_relative_displacement", "cm", 1e2),
+            "shaker_velocity": ("shaker_relative_velocity", "kine", 1e2),
+        }
+        if self.shaker is None:
+            known["motor_force"] = ("shaker_force", "kN", 1e-3)
+        return [
+            Limit(name, channel, given[name], unit, scale)
+            for name, (channel, unit, scale) in known.items()
+            if given.get(name) is not None
+        ]
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """The rig's parameter vector (common to all members), see ``R_*``."""
+        s = self.slab
+        head = np.zeros(R_MATRICES)
+        head[R_DT] = self.dt
+        head[R_MS], head[R_CS], head[R_KS] = s.mass, s.damping, s.stiffness
+        head[R_ME] = self.shaker_mass
+        head[R_SHAKER] = 0.0 if self.shaker is None else 1.0
+        head[R_MOTOR] = math.inf if self.motor_force is None else self.motor_force
+        head[R_DELAY], head[R_WHOLE], head[R_FRAC] = self._delay
+        head[R_LEN] = self._delay_length
+        if self.shaker is None:
+            return np.broadcast_to(head, (batch, head.size)).copy()
+        sh = self.shaker
+        head[R_NS] = sh.A.shape[0]
+        row = np.concatenate((head, sh.A.ravel(), sh.B, sh.C, [sh.D]))
+        return np.broadcast_to(row, (batch, row.size)).copy()
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """Motor-force saturation of the shaker drive, from the final states ``(B, S)``."""
+        ticks = state[:, SAT_TICKS]
+        if self.motor_force is None or not np.any(ticks > 0):
+            return []
+        dt = self.dt
+        first = float(np.min(state[ticks > 0, SAT_FIRST]))
+        worst = int(np.max(ticks))
+        limit = f"{self.motor_force / 1e3:.2f} kN"
+        return [
+            Event(first * dt, "saturation", f"motor force saturated at {limit}"),
+            Event(
+                n_ticks * dt,
+                "saturation",
+                f"motor force saturated during {worst} ticks ({worst * dt:.3f} s, "
+                f"{100 * worst / max(n_ticks, 1):.1f} % of the run)",
+            ),
+        ]
+
+
+@njit(cache=True)
+def _slab_rhs(
+    x: float, v: float, mass: float, load: float, c_s: float, k_s: float, f_d: float
+) -> float:
+    return (load - c_s * v - k_s * x - f_d) / mass
+
+
+@njit(cache=True)
+def _advance_slab(
+    p: np.ndarray, s: np.ndarray, mass: float, load: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
+) -> float:  # fmt: skip
+    """RK4 over one sample of ``mass ẍ_s + c_s ẋ_s + k_s x_s + f_D = load``, load held
+    (Eq. 3.3a, or its shaker-driven form); returns the end-of-sample slab acceleration."""
+    h, c_s, k_s = p[R_DT], p[R_CS], p[R_KS]
+    x, v = s[X_S], s[V_S]
+    k1x = v
+    k1v = _slab_rhs(x, v, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x, v, current))
+    x2, v2 = x + (0.5 * h) * k1x, v + (0.5 * h) * k1v
+    k2x = v2
+    k2v = _slab_rhs(x2, v2, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x2, v2, current))
+    x3, v3 = x + (0.5 * h) * k2x, v + (0.5 * h) * k2v
+    k3x = v3
+    k3v = _slab_rhs(x3, v3, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x3, v3, current))
+    x4, v4 = x + h * k3x, v + h * k3v
+    k4x = v4
+    k4v = _slab_rhs(x4, v4, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x4, v4, current))
+    x = x + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+    v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    s[X_S], s[V_S] = x, v
+    s[F_D] = specimen_force(kind, sp, ss, x, v, current)
+    s[A_S] = _slab_rhs(x, v, mass, load, c_s, k_s, s[F_D])
+    return s[A_S]
+
+
+@njit(cache=True)
+def _step_force(
+    p: np.ndarray, s: np.ndarray, force: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
+) -> None:  # fmt: skip
+    """One sample with the motor force ``f`` (N) held: slab by Eq. (3.3a); shaker relative
+    motion from Eq. (3.3b), ``ẍ_e = f/m_e − ẍ_s``, integrated exactly over the sample:
+    ``Δẋ_e = f h/m_e − Δẋ_s``, ``Δx_e = ẋ_e0 h + f h²/(2 m_e) − (Δx_s − ẋ_s0 h)``."""
+    h, m_e = p[R_DT], p[R_ME]
+    x_s0, v_s0, v_e0 = s[X_S], s[V_S], s[V_E]
+    a_s = _advance_slab(p, s, p[R_MS], -force, kind, sp, ss, current)
+    s[X_E] = s[X_E] + v_e0 * h + force * h**2 / (2.0 * m_e) - (s[X_S] - x_s0 - v_s0 * h)
+    s[V_E] = v_e0 + force * h / m_e - (s[V_S] - v_s0)
+    s[A_E] = force / m_e - a_s
+    s[F_M] = force
+
+
+@njit(cache=True)
+def _step_shaker_acceleration(
+    p: np.ndarray, s: np.ndarray, a_e: float, v_e: float, x_e: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
+) -> None:  # fmt: skip
+    """One sample with the shaker's mean relative acceleration ``ā_e`` held: the slab obeys
+    ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ā_e``; ``f = m_e (ẍ_s + ā_e)``."""
+    m_e = p[R_ME]
+    a_s = _advance_slab(p, s, p[R_MS] + m_e, -m_e * a_e, kind, sp, ss, current)
+    s[X_E], s[V_E], s[A_E] = x_e, v_e, a_e
+    s[F_M] = m_e * (a_s + a_e)
+
+
+@njit(cache=True)
+def _delayed(p: np.ndarray, s: np.ndarray, value: float) -> float:
+    """``f(t_k − δt)`` by linear interpolation in a delay line; zero before it fills."""
+    if p[R_DELAY] == 0.0:
+        return value
+    whole, frac, length = int(p[R_WHOLE]), p[R_FRAC], int(p[R_LEN])
+    base = RIG_STATE + int(p[R_NS])
+    head = int(s[D_HEAD])
+    s[base + head] = value
+    i0 = (head - whole) % length
+    i1 = (head - whole - 1) % length
+    s[D_HEAD] = (head + 1) % length
+    return (1.0 - frac) * s[base + i0] + frac * s[base + i1]
+
+
+@njit(cache=True)
+def ifdl_rig_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` of the rig: apply ``command = [drive, current]`` over one sample and
+    write the rig's state at the end of it into ``truth`` (:data:`IFDL_TRUTH` order).
+
+    Ideal drive: the (delayed) motor force is held. Shaker drive: the servo voltage is
+    held; Eq. (4.7) discretised with ZOH gives the shaker's velocity ``v_{k+1}``, its mean
+    relative acceleration ``ā_e = (v_{k+1} − v_k)/dt`` drives the slab; when the motor
+    force that takes exceeds the saturation, the sample is redone with the force clipped.
+    """
+    current = command[1]
+    if p[R_SHAKER] == 0.0:
+        _step_force(p, s, _delayed(p, s, command[0]), kind, sp, ss, current)
+    else:
+        u = command[0]
+        ns = int(p[R_NS])
+        a_m = R_MATRICES
+        b_m = a_m + ns * ns
+        c_m = b_m + ns
+        x0 = RIG_STATE
+        nxt = np.empty(ns)
+        for i in range(ns):
+            total = 0.0
+            for j in range(ns):
+                total += p[a_m + i * ns + j] * s[x0 + j]
+            nxt[i] = total + p[b_m + i] * u
+        v_new = p[c_m + ns] * u
+        for i in range(ns):
+            s[x0 + i] = nxt[i]
+            v_new += nxt[i] * p[c_m + i]
+        a_e = (v_new - s[SH_V]) / p[R_DT]
+        s[SH_V] = v_new
+        before = s[:RIG_STATE].copy()
+        v_e = before[V_E] + a_e * p[R_DT]
+        x_e = before[X_E] + 0.5 * p[R_DT] * (before[V_E] + v_e)
+        _step_shaker_acceleration(p, s, a_e, v_e, x_e, kind, sp, ss, current)
+        limit = p[R_MOTOR]
+        if abs(s[F_M]) > limit:  # the motor cannot give that force: saturate it
+            free = s[F_M]
+            s[:RIG_STATE] = before
+            _step_force(p, s, min(max(free, -limit), limit), kind, sp, ss, current)
+            if s[SAT_TICKS] == 0.0:
+                s[SAT_FIRST] = k
+            s[SAT_TICKS] += 1.0
+        truth[8] = u
+    specimen_commit(kind, sp, ss, s[X_S], s[V_S], current, p[R_DT])
+    truth[0], truth[1], truth[2] = s[X_S], s[V_S], s[A_S]
+    truth[3], truth[4], truth[5] = s[F_D], current, s[F_M]
+    truth[6], truth[7] = s[V_E], s[X_E]

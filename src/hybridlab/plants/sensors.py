@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from hybridlab.errors import ConfigError
 
@@ -85,6 +86,30 @@ class SensorChannel:
             lsb = 2.0 * self.full_scale / 2**self.bits
             volts = lsb * np.round(volts / lsb)
         return volts / self.sensitivity
+
+    def row(self) -> tuple[float, float, float, float]:
+        """``(sensitivity, noise_rms, full_scale, bits)`` for :func:`sensor_read`."""
+        return (self.sensitivity, self.noise_rms, self.full_scale, float(self.bits))
+
+
+SENSOR_FIELDS = 4
+"""Parameters of one channel for :func:`sensor_read`: sensitivity, noise, range, bits."""
+
+
+@njit(cache=True)
+def sensor_read(p: np.ndarray, value: float) -> float:
+    """What the DSP reads of ``value`` (SI in, SI out), the three stages of the module
+    docstring; ``p = [sensitivity (V/unit), noise_rms (unit), full_scale (V), bits]``.
+
+    The noise is drawn from numba's generator, seeded once per batch member at reset.
+    """
+    if p[1] > 0.0:
+        value = value + np.random.normal(0.0, p[1])
+    volts = min(max(value * p[0], -p[2]), p[2])
+    if p[3] > 0.0:
+        lsb = 2.0 * p[2] / 2.0 ** p[3]
+        volts = lsb * np.round(volts / lsb)
+    return volts / p[0]
 
 
 class SensorSet:

@@ -1,0 +1,91 @@
+"""Specimens as compiled parts: the physical substructure inside a virtual lab.
+
+A specimen is stepped once per tick by the transfer system that loads it. Its contract
+(DESIGN "PhysicalSide"): parameters ``p`` and an internal state ``s`` per batch member,
+
+- ``specimen_force(kind, p, s, x, v, current) -> f``: the force (N) at stroke ``x`` (m),
+  stroke velocity ``v`` (m/s) and coil current (A) with the internal state as it stands
+  (a transfer system may evaluate it at several stages of one sample);
+- ``specimen_commit(kind, p, s, x, v, current, dt)``: advance the internal state over the
+  sample that ends at ``(x, v)`` (nothing for a memoryless model).
+
+Each model registers its ``type`` here, with its kernel beside its code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+GAVIN, VISCOUS, LINEAR_SPRING = 0, 1, 2
+SPECIMEN_KINDS: dict[str, int] = {"gavin": GAVIN, "viscous": VISCOUS, "linear_spring": LINEAR_SPRING}
+"""Configuration ``type`` → kernel code of every specimen model."""
+
+PARAMETER_SIZE: dict[int, int] = {GAVIN: 6, VISCOUS: 1, LINEAR_SPRING: 1}
+STATE_SIZE: dict[int, int] = {GAVIN: 0, VISCOUS: 0, LINEAR_SPRING: 0}
+
+
+@njit(cache=True)
+def gavin_force(p: np.ndarray, x: float, v: float, current: float) -> float:
+    """000 §4.3.2 Eq. (4.1) with (4.3): ``(α I + β) tanh(x/d0 + ẋ/v0) + k0 x + c0 ẋ`` (N).
+
+    ``p = [α (N/A), β (N), d0 (m), v0 (m/s), k0 (N/m), c0 (N·s/m)]``.
+    """
+    return (p[0] * current + p[1]) * math.tanh(x / p[2] + v / p[3]) + p[4] * x + p[5] * v
+
+
+@njit(cache=True)
+def specimen_force(
+    kind: int, p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """Force of specimen ``kind`` (N); see the module docstring."""
+    if kind == GAVIN:
+        return gavin_force(p, x, v, current)
+    if kind == VISCOUS:  # f = c ẋ
+        return p[0] * v
+    return p[0] * x  # LINEAR_SPRING: f = k x
+
+
+@njit(cache=True)
+def specimen_commit(
+    kind: int, p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
+) -> None:
+    """Advance the internal state of specimen ``kind`` over one sample (memoryless: none)."""
+    return None
+
+
+class LinearSpring:
+    """Linear elastic specimen, ``f = k x``.
+
+    Parameters
+    ----------
+    stiffness
+        ``k`` (N/m); a float or ``(B,)`` values.
+    """
+
+    def __init__(self, stiffness: float | np.ndarray) -> None:
+        self.stiffness = stiffness
+
+    def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """``f = k x`` (N)."""
+        return np.asarray(self.stiffness) * np.asarray(x)
+
+
+def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
+    """Kernel code and per-member parameters ``(B, P)`` of a specimen model."""
+    from hybridlab.devices.mr_damper import GavinMRDamper
+    from hybridlab.devices.viscous import LinearViscousDamper
+
+    if isinstance(model, GavinMRDamper):
+        kind = GAVIN
+        values = [model.f0_a, model.f0_b, model.d0, model.v0, model.k0, model.c0]
+    elif isinstance(model, LinearViscousDamper):
+        kind, values = VISCOUS, [model.c]
+    elif isinstance(model, LinearSpring):
+        kind, values = LINEAR_SPRING, [model.stiffness]
+    else:
+        raise TypeError(f"{type(model).__name__} has no compiled kernel")
+    columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in values]
+    return kind, np.ascontiguousarray(np.stack(columns, axis=1))

@@ -1,0 +1,62 @@
+"""A scripted physical side: it returns pre-set measurements, whatever it is commanded.
+
+For tests of a method's timing: row ``k`` of the script is what the side returns from
+``exchange(k, ·)``, so a method that uses it at tick ``k + 1`` shows exactly one sample of
+lag (DESIGN "Time and the clock").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Event, Limit
+
+
+class ScriptedSide:
+    """Transfer system whose measurements are a table ``(N, n)``, one row per tick.
+
+    Parameters
+    ----------
+    channels
+        The measured channels (one column each).
+    script
+        ``(N, n)`` values (SI); common to every member.
+    commands
+        The command channels it accepts (and ignores).
+    """
+
+    title = "scripted physical side"
+
+    def __init__(
+        self, channels: tuple[Channel, ...], script: np.ndarray, commands: tuple[Channel, ...]
+    ) -> None:
+        table = np.asarray(script, dtype=float)
+        if table.ndim != 2 or table.shape[1] != len(channels):
+            raise ValueError(f"script of shape {table.shape}: expected (N, {len(channels)})")
+        self.script = table
+        self.truth_channels = channels
+        self.command_channels = commands
+        self.state_size = 0
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """A script has no limits."""
+        return []
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """``[N, n, table…]`` for every member."""
+        row = np.concatenate((self.script.shape, self.script.ravel()))
+        return np.broadcast_to(row, (batch, row.size)).copy()
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """A script reports nothing."""
+        return []
+
+
+@njit(cache=True)
+def scripted_step(k: int, p: np.ndarray, truth: np.ndarray) -> None:
+    """Row ``k`` of the script (the last row once it runs out)."""
+    rows, n = int(p[0]), int(p[1])
+    r = min(k, rows - 1)
+    for i in range(n):
+        truth[i] = p[2 + r * n + i]

@@ -1,0 +1,40 @@
+"""Transfer systems as compiled parts: one dispatch over every registered kind.
+
+Each transfer system registers its kind here, with its kernel beside its code. A kernel
+applies the (D/A-converted) command over one sample, loads the specimen and writes its
+true state at the end of the sample into ``truth`` (DESIGN "Time and the clock").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from hybridlab.plants.actuator import IdealActuator, ideal_actuator_step
+from hybridlab.plants.ifdl import IFDLRig, ifdl_rig_step
+from hybridlab.plants.scripted import ScriptedSide, scripted_step
+
+IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED = 0, 1, 2
+TRANSFER_KINDS: dict[type, int] = {
+    IFDLRig: IFDL_RIG,
+    IdealActuator: IDEAL_ACTUATOR,
+    ScriptedSide: SCRIPTED,
+}
+"""Python class → kernel code of every transfer system."""
+
+TransferSystem = IFDLRig | IdealActuator | ScriptedSide
+
+
+@njit(cache=True)
+def transfer_step(
+    kind: int, k: int, p: np.ndarray, s: np.ndarray,
+    specimen: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` of transfer system ``kind`` with specimen ``specimen``."""
+    if kind == IFDL_RIG:
+        ifdl_rig_step(k, p, s, specimen, sp, ss, command, truth)
+    elif kind == IDEAL_ACTUATOR:
+        ideal_actuator_step(p, s, specimen, sp, ss, command, truth)
+    else:
+        scripted_step(k, p, truth)
