@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "methods"
 from test_methods_batch import damper_batch_config
 
 from hybridlab.config import prepare
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 
 BATCH = 64
 DURATION = 10.0  # s of the 000 §5.5 sine test at dt = 1 ms

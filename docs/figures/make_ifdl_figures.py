@@ -19,7 +19,7 @@ from matplotlib.patches import FancyBboxPatch
 
 from hybridlab.analysis.indices import INDEX_UNITS, relative_errors, table_5_4_indices
 from hybridlab.config import load_test, prepare
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 from hybridlab.signals import fourier_amplitude_spectrum
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -119,7 +119,7 @@ def jds_figure() -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     for label, specimen in (
         ("with MR damper", None),
-        ("uncoupled", {"type": "viscous", "damping": 0.0}),
+        ("uncoupled", {"type": "viscous", "damping": "0 N*s/m"}),
     ):
         c = dict(config)
         if specimen:

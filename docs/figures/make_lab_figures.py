@@ -48,7 +48,7 @@ from hybridlab.control import (
     tracking_response,
     tune_shaker_gains,
 )
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 from hybridlab.identify import estimate_frf
 from hybridlab.methods.shaker_characterisation import ShakerCharacterisation
 from hybridlab.plants.shaker import EQ_4_7_DEN, EQ_4_7_NUM, VelocityModeShaker

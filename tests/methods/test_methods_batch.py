@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from hybridlab.config import prepare
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 
 
 def damper_batch_config(batch: int, duration: float, seed: int = 7) -> dict:
@@ -15,16 +15,26 @@ def damper_batch_config(batch: int, duration: float, seed: int = 7) -> dict:
     rng = np.random.default_rng(seed)
     scale = rng.uniform(0.6, 1.4, size=(4, batch))
     return {
-        "run": {"dt": 1e-3},
-        "structure": {"type": "sdof", "mass": 248.53e3, "frequency": 1.0, "damping_ratio": 0.02},
-        "excitation": {"type": "sine", "amplitude": 0.05, "frequency": 1.0, "duration": duration},
+        "run": {"dt": "1 ms"},
+        "structure": {
+            "type": "sdof",
+            "mass": "248.53e3 kg",
+            "frequency": "1.0 Hz",
+            "damping_ratio": 0.02,
+        },
+        "excitation": {
+            "type": "sine",
+            "amplitude": "0.05 m/s^2",
+            "frequency": "1.0 Hz",
+            "duration": f"{duration} s",
+        },
         "specimen": {
             "type": "gavin",
             "parameters": "eq_4_6",
-            "f0_b": list(1125.0 * scale[0]),
-            "d0": list(0.002324 * scale[1]),
-            "v0": list(0.013151 * scale[2]),
-            "c0": list(87380.0 * scale[3]),
+            "f0_b": [f"{v} N" for v in 1125.0 * scale[0]],
+            "d0": [f"{v} m" for v in 0.002324 * scale[1]],
+            "v0": [f"{v} m/s" for v in 0.013151 * scale[2]],
+            "c0": [f"{v} N*s/m" for v in 87380.0 * scale[3]],
         },
         "lab": {"type": "ideal"},
     }

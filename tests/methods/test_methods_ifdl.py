@@ -10,7 +10,7 @@ import pytest
 
 from hybridlab.analysis.indices import relative_errors, table_5_4_indices
 from hybridlab.config import load_test, prepare
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 from hybridlab.errors import ConfigError
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -64,7 +64,7 @@ def test_record_examples_match_tables_5_8_5_9_needs_shared_records(
 
 def _sine_config(dt: float, duration: float = 10.0) -> dict:
     return {
-        "run": {"dt": dt},
+        "run": {"dt": f"{dt} s"},
         "structure": {
             "type": "sdof",
             "mass": "248.53 t",
@@ -75,7 +75,7 @@ def _sine_config(dt: float, duration: float = 10.0) -> dict:
             "type": "sine",
             "amplitude": "5 gal",
             "frequency": "1 Hz",
-            "duration": duration,
+            "duration": f"{duration} s",
         },
         "specimen": {"type": "gavin", "parameters": "eq_4_6"},
         "lab": {"type": "ideal"},

@@ -8,7 +8,7 @@ import numpy as np
 
 from hybridlab.analysis.delay_effect import IFDLDelayModel, transfer_with_delay
 from hybridlab.config import prepare
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 
 # 000 §3.5: γ = 1.8182, α = 20, ζ = 0 (undamped structure), C_D = 200 kN·s/m, slab of
 # Table 4.1. (The text also gives m_a = 248.53 t, which is α = 10 with this slab; α = 20 as
@@ -22,21 +22,21 @@ FREQS = np.arange(2, 61, 2) / T_WINDOW  # 0.1 … 3 Hz, whole cycles in the anal
 def simulated_transfer(delay: float, dt: float) -> np.ndarray:
     """Steady-state slab displacement over ground acceleration, one sine per batch member."""
     config = {
-        "run": {"dt": dt, "duration": T_TOTAL},
+        "run": {"dt": f"{dt} s", "duration": f"{T_TOTAL} s"},
         "structure": {
             "type": "sdof",
-            "mass": ALPHA * M_S,
-            "frequency": GAMMA * F_S,
+            "mass": f"{ALPHA * M_S} kg",
+            "frequency": f"{GAMMA * F_S} Hz",
             "damping_ratio": 0.0,
         },
         "excitation": {
             "type": "sine",
-            "amplitude": 0.1,
-            "frequency": list(FREQS),
-            "duration": T_TOTAL,
+            "amplitude": "0.1 m/s^2",
+            "frequency": [f"{f} Hz" for f in FREQS],
+            "duration": f"{T_TOTAL} s",
         },
-        "specimen": {"type": "viscous", "damping": C_D},
-        "lab": {"type": "ideal", "delay": delay},
+        "specimen": {"type": "viscous", "damping": f"{C_D} N*s/m"},
+        "lab": {"type": "ideal", "delay": f"{delay} s"},
     }
     test = prepare(config, Path("."))
     assert test.method.batch == FREQS.size

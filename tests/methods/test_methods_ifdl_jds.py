@@ -10,7 +10,7 @@ import pytest
 
 from hybridlab.analysis.indices import table_5_4_indices
 from hybridlab.config import build_structure, load_test, prepare
-from hybridlab.engine.virtual import run_virtual
+from hybridlab.engine.executor import run_virtual
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.structures import eigen
 
@@ -55,7 +55,7 @@ def test_coupling_moves_spectral_peaks_together_needs_shared_records(records_dir
     config = tomllib.loads((EXAMPLES / "ifdl_jds_elcentro.toml").read_text())
     coupled = prepare(config, EXAMPLES)
     uncoupled_cfg = dict(config)
-    uncoupled_cfg["specimen"] = {"type": "viscous", "damping": 0.0}
+    uncoupled_cfg["specimen"] = {"type": "viscous", "damping": "0 N*s/m"}
     uncoupled = prepare(uncoupled_cfg, EXAMPLES)
     gaps = []
     for test in (uncoupled, coupled):

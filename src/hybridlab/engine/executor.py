@@ -113,7 +113,8 @@ def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, o
 @njit(cache=True, parallel=True)
 def run_batch(k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
               rec, sensed, limit_channel, limit_value, ramp_ticks, status):
-    for b in prange(mp.shape[0]):
+    for i in prange(mp.shape[0]):
+        b = np.int64(i)
         if status[b, 0] < 0.0:
             run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
                        rec, sensed, limit_channel, limit_value, ramp_ticks, status)
