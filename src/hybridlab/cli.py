@@ -46,6 +46,8 @@ _SUMMARY = {
 
 def cmd_run(args: argparse.Namespace) -> int:
     test = load_test(args.file)
+    for warning in test.warnings:
+        print(f"hybridlab: warning: {warning}", file=sys.stderr)
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
     n = test.n_steps
     show = n * test.method.batch >= 500_000 and not args.quiet

@@ -28,6 +28,14 @@ from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import ShakerCompensator
 from hybridlab.devices import GavinMRDamper, LinearViscousDamper
+from hybridlab.engine.guards import (
+    check_memory,
+    check_time_step,
+    excitation_frequency_warning,
+    highest_frequency,
+    nyquist_warning,
+    samples_per_period_warning,
+)
 from hybridlab.engine.virtual_lab import VirtualLab
 from hybridlab.errors import ConfigError, DataFileError
 from hybridlab.methods.ifdl import IFDLTest
@@ -467,6 +475,8 @@ class PreparedTest:
     resolved: dict[str, dict[str, Any]] = field(default_factory=dict)
     record_every: int = 1
     """Ticks between recorded samples (``run.log_interval / run.dt``)."""
+    warnings: list[str] = field(default_factory=list)
+    """Things the user should know before the run (sampling, aliasing)."""
 
     @property
     def config_text(self) -> str:
@@ -603,6 +613,9 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
     n = _n_samples(run["duration"], dt, ag.shape[1])
     ag = np.concatenate((ag, np.zeros((ag.shape[0], max(0, n - ag.shape[1])))), axis=1)[:, :n]
     integrator = _INTEGRATORS[run["integrator"]](structure, dt)
+    check_time_step(integrator)
+    warnings = [samples_per_period_warning(highest_frequency(structure), dt)]
+    warnings.append(_excitation_warning(e_values, ag, dt))
     method = IFDLTest(
         [integrator],
         ag,
@@ -630,7 +643,34 @@ def _prepare_ifdl(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path
         resolved["controller"] = c_values
     if l_values:
         resolved["limits"] = l_values
-    return PreparedTest(method=method, n_steps=int(ag.shape[1]), resolved=resolved)
+    return PreparedTest(
+        method=method,
+        n_steps=int(ag.shape[1]),
+        resolved=resolved,
+        warnings=[w for w in warnings if w],
+    )
+
+
+def _excitation_warning(values: Mapping[str, Any], ag: np.ndarray, dt: float) -> str | None:
+    """Aliasing: a declared frequency at or above Nyquist, or a record with content there."""
+    declared = [values.get(k) for k in ("frequency", "f_end", "f_high")]
+    highest = max((float(np.max(f)) for f in declared if f is not None), default=None)
+    if highest is not None:
+        return excitation_frequency_warning(highest, dt)
+    return nyquist_warning(ag, dt)
+
+
+_TYPICAL_VALUES = 16
+"""Values per tick assumed by the memory check made before the test is built."""
+
+
+def _estimated_samples(config: Mapping[str, Any], run: dict[str, Any], base_dir: Path) -> int:
+    """Ticks of the run from ``run.duration`` or ``excitation.duration``, before building."""
+    duration = run["duration"]
+    table = config.get("excitation")
+    if duration is None and isinstance(table, dict) and "duration" in table:
+        duration = parse_quantity(table["duration"], "time", "excitation.duration")
+    return 0 if duration is None else _n_samples(duration, run["dt"], 0)
 
 
 def _prepare_shaker(
@@ -704,11 +744,23 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
                 run["log_interval"],
                 f"a whole multiple of run.dt = {run['dt']}",
             )
+    # refuse a run that cannot fit before its excitation is even built (an estimate: the
+    # excitation and its intermediates, and a dozen recorded signals)
+    check_memory(
+        _estimated_samples(config, run, base_dir),
+        1,
+        _TYPICAL_VALUES,
+        run["dt"],
+        log_interval=run["log_interval"],
+    )
     if run["method"] == "shaker_characterisation":
         test = _prepare_shaker(config, run, base_dir)
     else:
         test = _prepare_ifdl(config, run, base_dir)
     test.record_every = every
+    m = test.method
+    n_values = len(m.output_channels) + len(m.side.truth_channels) + len(m.side.sensed)
+    check_memory(test.n_steps, m.batch, n_values, run["dt"], log_interval=run["log_interval"])
     return test
 
 

@@ -134,9 +134,7 @@ def test_field_units_match_their_definitions() -> None:
         (0.0, "damping", "kN*s/m"),
     ],
 )
-def test_bare_number_refused_for_a_dimensional_kind(
-    value: object, kind: str, needle: str
-) -> None:
+def test_bare_number_refused_for_a_dimensional_kind(value: object, kind: str, needle: str) -> None:
     with pytest.raises(ConfigError) as err:
         parse_quantity(value, kind, key="structure.mass")
     message = str(err.value)

@@ -1,0 +1,512 @@
+"""Core speed: the compiled IFDL kernels against a plain-Python loop of the same model.
+
+Every figure is measured in this one process run and printed as a ratio against a
+baseline measured in the same run; the script prints, it asserts nothing. Goals are
+printed next to the figures with ``[met]`` or ``[MISSED]``.
+
+What is measured
+----------------
+1. **Baseline** — the idealised IFDL test of ``examples/ifdl_sdof_sine.toml`` written here
+   as a plain Python loop over Python floats with numpy's scalar functions (``np.tanh``):
+   the SDOF structure (248.53 t, 1 Hz, 2 %) integrated by RK4 with the measured damper
+   force held, the shaker force of 000 Eq. (3.6) and the velocity command of Eq. (3.10),
+   and an ideal transfer system — the slab of Table 4.1 (24.853 t, 0.55 Hz, 3.86 %) with
+   the 2 t shaker, integrated by RK4 with the motor force held and the Gavin damper of
+   Eq. (4.6) evaluated at every stage. 10 s at 1 ms; every tick records the same 13
+   values the executor records. Its ticks/s is the reference of every ratio below, and
+   its response is compared with the compiled run's (same model, so they agree to
+   rounding).
+2. **Ideal lab, B = 1** — ``run_virtual`` on ``examples/ifdl_sdof_sine.toml``: ticks/s
+   from ``timing["wall_time"]`` (median of several runs after a warm-up run), the time of
+   the first run in this process (kernels loaded from numba's on-disk cache, or compiled
+   when it is cold) and the time of a cold first run (compilation from scratch, measured
+   in a subprocess with an empty ``HYBRIDLAB_CACHE``).
+3. **Shaker lab with sensors** — ``examples/ifdl_sdof_sine_lab.toml``, ticks/s.
+4. **Larger structures** — the JDS 8-DOF of ``examples/ifdl_jds_elcentro.toml`` (a sine
+   excitation replaces the El Centro record when the record is missing) and a 100-story
+   shear building built here, ticks/s.
+5. **One tick from Python** — the compiled ``tick`` of the generated run loop called
+   from a Python loop, each call timed with ``time.perf_counter_ns``: p50 and p99 (µs),
+   next to the same figures for an empty ``@njit`` function of the same 12 arguments
+   (the floor set by numba's dispatcher).
+6. **Batch** — B = 1, 8, 64, 256, 1000 members of the ideal lab (``specimen.f0_b`` spread
+   over 1.0–1.2 kN): member-ticks/s, the ratio of the B = 1000 rate to
+   ``os.cpu_count()`` × the B = 1 rate, and, in one subprocess per batch size (its own
+   ``ru_maxrss``), the peak memory against the recorded data (sum of the result's signal
+   ``nbytes``) plus the baseline of a subprocess that imports hybridlab and prepares the
+   B = 1 test without running it.
+
+Run with ``make bench`` or ``python benchmarks/core_speed.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from hybridlab._kernel_cache import kernel_dir
+from hybridlab.config import load_test, prepare
+from hybridlab.devices import GavinMRDamper
+from hybridlab.engine.executor import prepare_run, run_virtual
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+IDEAL = EXAMPLES / "ifdl_sdof_sine.toml"
+SHAKER_LAB = EXAMPLES / "ifdl_sdof_sine_lab.toml"
+JDS = EXAMPLES / "ifdl_jds_elcentro.toml"
+BATCHES = (1, 8, 64, 256, 1000)
+BATCH_DURATION = 10.0  # s of the sine test for every batch size
+STORIES = 100
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _fmt(value: float) -> str:
+    """A rate with an SI prefix: 954 k, 1.23 M."""
+    for scale, prefix in ((1e9, "G"), (1e6, "M"), (1e3, "k")):
+        if abs(value) >= scale:
+            return f"{value / scale:.3g} {prefix}"
+    return f"{value:.3g} "
+
+
+def _goal(ok: bool) -> str:
+    return "[met]" if ok else "[MISSED]"
+
+
+def _read(path: Path) -> dict[str, Any]:
+    return tomllib.loads(path.read_text(encoding="utf-8"))
+
+
+def _rates(method: Any, repeats: int) -> list[float]:
+    """Ticks/s (member-ticks/s for a batch) of ``repeats`` runs of ``run_virtual``."""
+    rates = []
+    for _ in range(repeats):
+        result = run_virtual(method)
+        rates.append(result.timing["member_ticks"] / result.timing["wall_time"])
+    return rates
+
+
+def _spread(rates: list[float]) -> str:
+    return f"median of {len(rates)}; min {_fmt(min(rates))}, max {_fmt(max(rates))}"
+
+
+def batch_config(batch: int, duration: float = BATCH_DURATION) -> dict[str, Any]:
+    """The ideal lab with ``batch`` Gavin dampers, ``f0_b`` spread over 1.0–1.2 kN."""
+    config = _read(IDEAL)
+    config["specimen"]["f0_b"] = [f"{v:.6f} kN" for v in np.linspace(1.0, 1.2, batch)]
+    config["excitation"]["duration"] = f"{duration} s"
+    return config
+
+
+def shear_building_config(stories: int) -> dict[str, Any]:
+    """A uniform ``stories``-story shear building, 0.5 Hz fundamental, damper in story 1."""
+    mass = 500e3  # kg per floor
+    omega_1 = 2.0 * math.pi * 0.5
+    # uniform shear building: ω_j = 2 √(k/m) sin((2j − 1) π / (2 (2n + 1)))
+    root = omega_1 / (2.0 * math.sin(math.pi / (2.0 * (2 * stories + 1))))
+    stiffness = mass * root**2
+    config = _read(IDEAL)
+    config["structure"] = {
+        "type": "shear_building",
+        "masses": [f"{mass / 1e3} t"] * stories,
+        "stiffnesses": [f"{stiffness / 1e3:.9g} kN/m"] * stories,
+        "damping_ratios": ["2 %"] * stories,
+        "damper_story": 1,
+    }
+    config["excitation"] = {
+        "type": "sine",
+        "amplitude": "5 gal",
+        "frequency": "0.5 Hz",
+        "duration": "10 s",
+    }
+    return config
+
+
+# ----------------------------------------------------------------------------- 1. baseline
+
+
+def python_baseline(ag: list[float], dt: float) -> tuple[float, list[tuple[float, ...]]]:
+    """The idealised IFDL SDOF test as a plain Python loop; returns (wall time, records).
+
+    Tick ``k`` as in :func:`hybridlab.methods.ifdl.ifdl_step` and the ideal rig: the
+    structure is advanced ``t_{k−1} → t_k`` by RK4 with the damper force measured at tick
+    ``k − 1`` held (ground acceleration linearly interpolated), Eq. (3.6) and (3.10) give
+    the shaker force and velocity command, and the slab is advanced by RK4 with that force
+    held. Records the executor's 13 channels per tick.
+    """
+    damper = GavinMRDamper.eq_4_6()
+    f0_a, f0_b = float(damper.f0_a), float(damper.f0_b)
+    d0, v0, k0, c0 = float(damper.d0), float(damper.v0), float(damper.k0), float(damper.c0)
+    current = 0.0
+    # structure, 000 Table 5.5
+    m = 248.53e3
+    w = 2.0 * math.pi * 1.0
+    k = m * w * w
+    c = 2.0 * 0.02 * m * w
+    # slab (000 Table 4.1) and shaker mass (Table 2.7)
+    m_s = 24.853e3
+    w_s = 2.0 * math.pi * 0.55
+    h_s = 0.0386
+    k_s = m_s * w_s * w_s
+    c_s = 2.0 * h_s * w_s * m_s
+    m_e = 2.0e3
+    h = dt
+    y0 = f0_a * current + f0_b
+
+    def damper_force(x: float, v: float) -> float:  # 000 Eq. (4.1) with (4.3)
+        return y0 * np.tanh(x / d0 + v / v0) + k0 * x + c0 * v
+
+    def slab_acc(x: float, v: float, load: float) -> float:  # 000 Eq. (3.3a)
+        return (load - c_s * v - k_s * x - damper_force(x, v)) / m_s
+
+    x = v = 0.0
+    a = -ag[0]
+    x_s = v_s = a_s = x_e = v_e = f_m = f_d = 0.0
+    v_cmd = 0.0
+    rows: list[tuple[float, ...]] = []
+    append = rows.append
+    start = time.perf_counter()
+    for n in range(len(ag)):
+        g1 = ag[n]
+        if n > 0:  # structure t_{n−1} → t_n, f_d(n−1) held
+            g0 = ag[n - 1]
+            gm = 0.5 * (g0 + g1)
+            k1x = v
+            k1v = -(c * v + k * x + f_d) / m - g0
+            x2, v2 = x + 0.5 * h * k1x, v + 0.5 * h * k1v
+            k2x = v2
+            k2v = -(c * v2 + k * x2 + f_d) / m - gm
+            x3, v3 = x + 0.5 * h * k2x, v + 0.5 * h * k2v
+            k3x = v3
+            k3v = -(c * v3 + k * x3 + f_d) / m - gm
+            x4, v4 = x + h * k3x, v + h * k3v
+            k4x = v4
+            k4v = -(c * v4 + k * x4 + f_d) / m - g1
+            x = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+            v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+            a = -(c * v + k * x + f_d) / m - g1
+        f = -m_s * (a + 2.0 * h_s * w_s * v + w_s * w_s * x) - f_d  # Eq. (3.6)
+        v_cmd = v_cmd + h * (f / m_e - a_s)  # Eq. (3.10), a_s measured at n − 1
+        # ideal transfer system: slab RK4 with the motor force held (load −f)
+        load = -f
+        xs0, vs0 = x_s, v_s
+        k1x = v_s
+        k1v = slab_acc(x_s, v_s, load)
+        x2, v2 = x_s + 0.5 * h * k1x, v_s + 0.5 * h * k1v
+        k2x = v2
+        k2v = slab_acc(x2, v2, load)
+        x3, v3 = x_s + 0.5 * h * k2x, v_s + 0.5 * h * k2v
+        k3x = v3
+        k3v = slab_acc(x3, v3, load)
+        x4, v4 = x_s + h * k3x, v_s + h * k3v
+        k4x = v4
+        k4v = slab_acc(x4, v4, load)
+        x_s = x_s + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+        v_s = v_s + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        f_d = damper_force(x_s, v_s)
+        a_s = (load - c_s * v_s - k_s * x_s - f_d) / m_s
+        # shaker relative motion, Eq. (3.3b) integrated over the sample
+        x_e = x_e + v_e * h + f * h * h / (2.0 * m_e) - (x_s - xs0 - vs0 * h)
+        v_e = v_e + f * h / m_e - (v_s - vs0)
+        f_m = f
+        append((g1, x, v, a, v_cmd, x_s, v_s, a_s, f_d, current, f_m, v_e, x_e))
+    return time.perf_counter() - start, rows
+
+
+# ----------------------------------------------------------------------------- 5. one tick
+
+
+@njit
+def _empty_tick(k, scale, b, mp, ms, ag, lp, ls, command, measured, truth, out):
+    """Does nothing: the dispatch cost of a 12-argument call from Python."""
+    return None
+
+
+def tick_latencies(method: Any, function: Any = None) -> np.ndarray:
+    """Nanoseconds of each call of the compiled tick (or ``function``) from Python."""
+    prep = prepare_run(method)
+    mp, ms, ag, lp, ls, command, measured, truth, out = prep.arrays[:9]
+    tick = prep.loop.tick if function is None else function
+    tick(0, 1.0, 0, mp, ms, ag, lp, ls, command, measured, truth, out)  # load / compile
+    prep = prepare_run(method)  # back to rest
+    mp, ms, ag, lp, ls, command, measured, truth, out = prep.arrays[:9]
+    n = method.n_steps
+    times = np.empty(n, dtype=np.int64)
+    clock = time.perf_counter_ns
+    for k in range(n):
+        t0 = clock()
+        tick(k, 1.0, 0, mp, ms, ag, lp, ls, command, measured, truth, out)
+        times[k] = clock() - t0
+    return times
+
+
+# ----------------------------------------------------------------------------- subprocesses
+
+
+def _maxrss() -> int:
+    """Peak resident set of this process (bytes; Linux reports kB)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak if sys.platform == "darwin" else peak * 1024
+
+
+def _member_run(batch: int) -> None:
+    """Subprocess: one run of ``batch`` members (0: prepare B = 1 only); print JSON."""
+    if batch == 0:
+        prepare(batch_config(1), EXAMPLES)
+        print(json.dumps({"maxrss": _maxrss()}))
+        return
+    test = prepare(batch_config(batch), EXAMPLES)
+    result = run_virtual(test.method)
+    recorded = sum(v.nbytes for v in result.signals.values())
+    print(
+        json.dumps(
+            {
+                "maxrss": _maxrss(),
+                "recorded": recorded,
+                "rate": result.timing["member_ticks"] / result.timing["wall_time"],
+            }
+        )
+    )
+
+
+def _cold_compile() -> None:
+    """Subprocess with an empty kernel cache: time of the first and second B = 1 run."""
+    test = load_test(IDEAL)
+    t0 = time.perf_counter()
+    run_virtual(test.method)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run_virtual(test.method)
+    second = time.perf_counter() - t0
+    print(json.dumps({"first": first, "second": second}))
+
+
+def _subprocess(*args: str, env: dict[str, str] | None = None) -> dict[str, Any]:
+    done = subprocess.run(
+        [sys.executable, __file__, *args], capture_output=True, text=True, env=env, check=False
+    )
+    if done.returncode != 0:
+        return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "failed"}
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+# ----------------------------------------------------------------------------- main
+
+
+def main() -> None:
+    t_script = time.perf_counter()
+    cpus = os.cpu_count() or 1
+    print(f"hybridlab core speed — {cpus} CPUs, numba threads as configured, 1 ms ticks")
+    print("(every ratio is against the plain-Python baseline of section 1, this run)")
+
+    # ---- 2a. first run in this process (cache load or compile), then warm-up is done
+    cache_entries = sum(1 for _ in (kernel_dir() / "numba").rglob("*.nbi"))
+    ideal = load_test(IDEAL)
+    t0 = time.perf_counter()
+    first_result = run_virtual(ideal.method)
+    first_run = time.perf_counter() - t0
+
+    # ---- 1. baseline
+    ag = ideal.method.excitation[0].tolist()
+    dt = ideal.method.dt
+    base_walls = []
+    rows: list[tuple[float, ...]] = []
+    for _ in range(3):
+        wall, rows = python_baseline(ag, dt)
+        base_walls.append(wall)
+    base_wall = statistics.median(base_walls)
+    base_rate = len(ag) / base_wall
+    base_tick_us = 1e6 / base_rate
+    ref = np.array(rows).T
+    names = ("structure_displacement", "slab_displacement", "damper_force")
+    columns = {"structure_displacement": 1, "slab_displacement": 5, "damper_force": 8}
+    worst = max(
+        float(
+            np.max(np.abs(first_result[n][0] - ref[columns[n]])) / np.max(np.abs(ref[columns[n]]))
+        )
+        for n in names
+    )
+    print()
+    print("1. Baseline: plain Python loop, idealised IFDL SDOF (ifdl_sdof_sine), 10 s at 1 ms")
+    print(
+        f"   {_fmt(base_rate)}ticks/s ({base_tick_us:.2f} µs/tick, median of 3; {len(ag)} ticks)"
+    )
+    print(
+        f"   agreement with the compiled run: max |Δ|/peak = {worst:.1e} over the structure "
+        "and slab displacements and the damper force"
+    )
+
+    # ---- 2. ideal lab B = 1
+    rates = _rates(ideal.method, 15)
+    ideal_rate = statistics.median(rates)
+    print()
+    print("2. Ideal lab, B = 1 (examples/ifdl_sdof_sine.toml), run_virtual")
+    ok = ideal_rate / base_rate >= 10 and ideal_rate >= 1e6
+    print(
+        f"   {_fmt(ideal_rate)}ticks/s ({_spread(rates)}) = {ideal_rate / base_rate:.1f}× "
+        f"the baseline  (goal ≥ 10× and ≥ 1 M ticks/s) {_goal(ok)}"
+    )
+    state = f"{cache_entries} cached kernels found" if cache_entries else "cache was empty"
+    print(
+        f"   first run in this process: {first_run:.2f} s ({state}) = "
+        f"{first_run / (len(ag) / ideal_rate):.0f}× a warm run"
+    )
+    with tempfile.TemporaryDirectory(prefix="hybridlab-cold-") as folder:
+        env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+        env["HYBRIDLAB_CACHE"] = folder
+        cold = _subprocess("--cold-compile", env=env)
+    if "error" in cold:
+        print(f"   cold compile: subprocess failed ({cold['error']})")
+    else:
+        print(
+            f"   cold first run (empty kernel cache, subprocess): {cold['first']:.2f} s "
+            f"compile + run; its second run {cold['second'] * 1e3:.1f} ms "
+            f"(compile = {cold['first'] / cold['second']:.0f}× a run)"
+        )
+
+    # ---- 3. shaker lab with sensors
+    lab = load_test(SHAKER_LAB)
+    run_virtual(lab.method)
+    rates = _rates(lab.method, 15)
+    lab_rate = statistics.median(rates)
+    print()
+    print("3. Shaker lab with sensors (examples/ifdl_sdof_sine_lab.toml), B = 1, run_virtual")
+    print(
+        f"   {_fmt(lab_rate)}ticks/s ({_spread(rates)}) = {lab_rate / base_rate:.1f}× the "
+        f"baseline  (goal ≥ 4×) {_goal(lab_rate / base_rate >= 4)}"
+    )
+
+    # ---- 4. larger structures
+    print()
+    print("4. Larger structures, ideal lab, B = 1, run_virtual")
+    config = _read(JDS)
+    record = (JDS.parent / config["excitation"]["path"]).resolve()
+    if record.is_file():
+        what = f"El Centro record {record.name}"
+    else:
+        what = f"a 1.75 Hz, 30 gal, 30 s sine (record {record} is missing)"
+        config["excitation"] = {
+            "type": "sine",
+            "amplitude": "30 gal",
+            "frequency": "1.75 Hz",
+            "duration": "30 s",
+        }
+    jds = prepare(config, JDS.parent)
+    run_virtual(jds.method)
+    rates = _rates(jds.method, 7)
+    jds_rate = statistics.median(rates)
+    print(
+        f"   JDS 8-DOF (ifdl_jds_elcentro.toml, {what}, {jds.n_steps} ticks): "
+        f"{_fmt(jds_rate)}ticks/s ({_spread(rates)}) = {jds_rate / base_rate:.1f}× the "
+        "SDOF baseline  (no goal)"
+    )
+    tall = prepare(shear_building_config(STORIES), EXAMPLES)
+    run_virtual(tall.method, 10)
+    tall_runs = [run_virtual(tall.method) for _ in range(3)]
+    rates = [r.timing["ticks"] / r.timing["wall_time"] for r in tall_runs]
+    tall_rate = statistics.median(rates)
+    stopped = [e.message for e in tall_runs[0].events]
+    note = f"; events: {stopped}" if stopped else ""
+    print(
+        f"   {STORIES}-story shear building (0.5 Hz, 2 %, damper in story 1, 5 gal 0.5 Hz "
+        f"sine, 10 s, {tall.n_steps} ticks): {_fmt(tall_rate)}ticks/s ({_spread(rates)}) = "
+        f"{tall_rate / base_rate:.2f}× the SDOF baseline  (no goal){note}"
+    )
+
+    # ---- 5. one compiled tick called from Python
+    print()
+    print("5. One compiled tick called from Python (perf_counter_ns around each call)")
+    floor = tick_latencies(ideal.method, _empty_tick)
+    p50, p99 = np.percentile(floor, [50, 99]) / 1e3
+    print(
+        f"   empty @njit function, same 12 arguments (dispatch floor): p50 {p50:.2f} µs, "
+        f"p99 {p99:.2f} µs ({floor.size} calls)"
+    )
+    for label, test, goal in (("ideal lab", ideal, None), ("shaker lab", lab, 20.0)):
+        times = tick_latencies(test.method)
+        p50, p99 = np.percentile(times, [50, 99]) / 1e3
+        text = f"(goal p99 ≤ {goal:.0f} µs) {_goal(p99 <= goal)}" if goal else "(no goal)"
+        print(
+            f"   {label}: p50 {p50:.2f} µs, p99 {p99:.2f} µs, max {times.max() / 1e3:.0f} µs "
+            f"= p50 {p50 / base_tick_us:.2f}× the baseline's {base_tick_us:.2f} µs/tick "
+            f"{text}"
+        )
+
+    # ---- 6. batch
+    print()
+    print(
+        f"6. Batch over specimen.f0_b (1.0–1.2 kN), ideal lab, {BATCH_DURATION:g} s each, "
+        "run_virtual"
+    )
+    warm = prepare(batch_config(8, 0.1), EXAMPLES)
+    t0 = time.perf_counter()
+    run_virtual(warm.method)
+    first_batch = time.perf_counter() - t0
+    print(f"   first batched run in this process (parallel loop loaded): {first_batch:.2f} s")
+    batch_rates: dict[int, float] = {}
+    for batch in BATCHES:
+        test = prepare(batch_config(batch), EXAMPLES)
+        repeats = 9 if batch <= 8 else (3 if batch <= 256 else 2)
+        rates = _rates(test.method, repeats)
+        batch_rates[batch] = statistics.median(rates)
+        print(
+            f"   B = {batch:4d}: {_fmt(batch_rates[batch])}member-ticks/s ({_spread(rates)}) "
+            f"= {batch_rates[batch] / base_rate:.1f}× the baseline, "
+            f"{batch_rates[batch] / batch_rates[1]:.2f}× B = 1"
+        )
+        del test
+    scaling = batch_rates[1000] / (cpus * batch_rates[1])
+    print(
+        f"   B = 1000 rate / ({cpus} CPUs × B = 1 rate) = {scaling:.2f}  (goal ≥ 0.7) "
+        f"{_goal(scaling >= 0.7)}"
+    )
+    base = _subprocess("--member-run", "0")
+    if "error" in base:
+        print(f"   memory: baseline subprocess failed ({base['error']})")
+        return
+    mib = 2.0**20
+    print(
+        f"   memory, one subprocess each (ru_maxrss): interpreter baseline (import + "
+        f"prepare B = 1, no run) {base['maxrss'] / mib:.0f} MiB"
+    )
+    for batch in BATCHES:
+        got = _subprocess("--member-run", str(batch))
+        if "error" in got:
+            print(f"   B = {batch:4d}: subprocess failed ({got['error']})")
+            continue
+        budget = 1.3 * got["recorded"] + base["maxrss"]
+        line = (
+            f"   B = {batch:4d}: peak {got['maxrss'] / mib:7.1f} MiB, recorded data "
+            f"{got['recorded'] / mib:7.1f} MiB; peak / (recorded + baseline) = "
+            f"{got['maxrss'] / (got['recorded'] + base['maxrss']):.2f}, "
+            f"(peak − baseline) / recorded = "
+            f"{(got['maxrss'] - base['maxrss']) / got['recorded']:.2f}"
+        )
+        if batch == 1000:
+            line += f"  (goal peak ≤ 1.3 × recorded + baseline) {_goal(got['maxrss'] <= budget)}"
+        print(line)
+    print()
+    print(f"whole benchmark: {time.perf_counter() - t_script:.0f} s")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--member-run":
+        _member_run(int(sys.argv[2]))
+    elif len(sys.argv) == 2 and sys.argv[1] == "--cold-compile":
+        _cold_compile()
+    else:
+        main()
