@@ -25,8 +25,8 @@ from hybridlab.analysis.indices import (
 )
 from hybridlab.config import load_test
 from hybridlab.control.pid import PIDGains
-from hybridlab.engine.result import Result
 from hybridlab.engine.executor import EXIT_INSTABILITY, EXIT_TRIP, exit_status, run_virtual
+from hybridlab.engine.result import Result
 from hybridlab.errors import HybridlabError
 
 EXIT_USAGE = 2

@@ -670,7 +670,9 @@ def _estimated_samples(config: Mapping[str, Any], run: dict[str, Any], base_dir:
     table = config.get("excitation")
     if duration is None and isinstance(table, dict) and "duration" in table:
         duration = parse_quantity(table["duration"], "time", "excitation.duration")
-    return 0 if duration is None else _n_samples(duration, run["dt"], 0)
+    if duration is None or not duration > 0:
+        return 0  # the part that reads it reports a bad duration
+    return _n_samples(duration, run["dt"], 0)
 
 
 def _prepare_shaker(

@@ -88,8 +88,9 @@ class Pack:
     scalar field writes its value into its slot (a kernel reads ``p[FIELD]``); of an array
     field it appends the values and writes their offset into the slot (a kernel reads
     ``p[int(p[FIELD]) + i]``). Values are broadcast to the batch. The result of
-    :meth:`array` is ``(B, P)``: row ``b`` is member ``b``'s vector. A sub-part is added as its own packed block (:meth:`add_block`), whose
-    offsets are relative to its own start, so that its kernel steps on ``p[offset:]``.
+    :meth:`array` is ``(B, P)``: row ``b`` is member ``b``'s vector. A sub-part is added
+    as its own packed block (:meth:`add_block`), whose offsets are relative to its own
+    start, so that its kernel steps on ``p[offset:]``.
 
     Parameters
     ----------

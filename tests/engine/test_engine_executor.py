@@ -32,7 +32,9 @@ def test_non_finite_measurement_stops_with_event_and_keeps_samples() -> None:
     assert exit_status(result) == EXIT_INSTABILITY
     # the samples kept are those of an untroubled run up to there
     clean = VirtualLab(
-        ScriptedSide((Channel("specimen_force", "N"),), np.full((n, 1), 10.0), (Channel("c", "m"),))
+        ScriptedSide(
+            (Channel("specimen_force", "N"),), np.full((n, 1), 10.0), (Channel("c", "m"),)
+        )
     )
     full = run_virtual(RTHSTest([RK4(structure, dt)], ag, clean))
     np.testing.assert_array_equal(

@@ -12,8 +12,8 @@ import pytest
 from hybridlab.analysis.indices import relative_errors, table_5_4_indices
 from hybridlab.config import load_test, prepare
 from hybridlab.control import PIDGains, closed_loop_response
-from hybridlab.engine.result import Result
 from hybridlab.engine.executor import run_virtual
+from hybridlab.engine.result import Result
 from hybridlab.identify import estimate_frf, fit_transfer_function, poles_match
 from hybridlab.plants.shaker import EQ_4_7_DEN
 

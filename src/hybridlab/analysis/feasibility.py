@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from hybridlab.engine.result import Result
 from hybridlab.engine.executor import run_virtual
+from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError
 from hybridlab.methods.ifdl import IFDLTest
 from hybridlab.plants.ifdl import TABLE_5_1_LIMITS

@@ -19,8 +19,8 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from numba import njit
 import scipy.signal
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.errors import ConfigError

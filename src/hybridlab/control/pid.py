@@ -212,9 +212,7 @@ class PID:
 
 
 @njit(cache=True)
-def pid_step(
-    kp: float, ki: float, kd: float, dt: float, state: np.ndarray, e: float
-) -> float:
+def pid_step(kp: float, ki: float, kd: float, dt: float, state: np.ndarray, e: float) -> float:
     """One sample of the discrete PID of :class:`PID`; ``state = [I_{k−1}, e_{k−1}]``.
 
     ``I_k = I_{k−1} + dt/2 (e_k + e_{k−1})``, ``u_k = K_p e_k + K_i I_k + K_d (e_k − e_{k−1})/dt``.

@@ -131,13 +131,10 @@ class ShakerCompensator:
         error = self.pre.step(cmd) - vel - self._kdi * stroke
         return self._kg2 * self.post.step(self._kg1 * self.pid.step(error))
 
-
     def parameters(self, batch: int) -> NDArray[np.float64]:
         """Per-member parameter vectors ``(B, P)`` of :func:`compensator_step`."""
         g = self.gains.broadcast(int(batch))
-        head = np.stack(
-            [g["kg1"], g["kg2"], g["kp"], g["ki"], g["kd"], g["kdi"]], axis=1
-        )
+        head = np.stack([g["kg1"], g["kg2"], g["kp"], g["ki"], g["kd"], g["kdi"]], axis=1)
         common = np.concatenate(
             ([self.dt, self.pre.gain, self.pre.n_sections], self.pre.sos.ravel())
         )

@@ -239,7 +239,8 @@ def tuning_command(signals: Mapping[str, NDArray[np.float64]], source: str) -> N
     Raises
     ------
     HybridlabError
-        When the run's ``signals`` are not those of such a run (a shaker drive records its command voltage, and
+        When the run's ``signals`` are not those of such a run (a shaker drive records
+        its command voltage, and
         its velocity command is then no longer the idealised one).
     """
     if "shaker_velocity_command" not in signals or "shaker_command_voltage" in signals:

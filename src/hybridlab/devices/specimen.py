@@ -20,7 +20,11 @@ import numpy as np
 from numba import njit
 
 GAVIN, VISCOUS, LINEAR_SPRING = 0, 1, 2
-SPECIMEN_KINDS: dict[str, int] = {"gavin": GAVIN, "viscous": VISCOUS, "linear_spring": LINEAR_SPRING}
+SPECIMEN_KINDS: dict[str, int] = {
+    "gavin": GAVIN,
+    "viscous": VISCOUS,
+    "linear_spring": LINEAR_SPRING,
+}
 """Configuration ``type`` → kernel code of every specimen model."""
 
 PARAMETER_SIZE: dict[int, int] = {GAVIN: 6, VISCOUS: 1, LINEAR_SPRING: 1}

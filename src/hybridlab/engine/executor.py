@@ -65,7 +65,8 @@ def reset_member(b, mp, ms, ag, lp, ls, measured, truth, status):
 
 @njit(cache=True)
 def tick(k, scale, b, mp, ms, ag, lp, ls, command, measured, truth, out):
-    method_step(k, scale, mp[b], ms[b], ag[min(b, ag.shape[0] - 1)], measured[b], command[b], out[b])
+    x = ag[min(b, ag.shape[0] - 1)]
+    method_step(k, scale, mp[b], ms[b], x, measured[b], command[b], out[b])
     side_exchange(k, lp[b], ls[b], command[b], measured[b], truth[b])
 
 
@@ -336,7 +337,11 @@ def _result(
             )
     if interrupted_at is not None:
         events.append(
-            Event(interrupted_at * dt, "interrupted", f"stopped by the user after {interrupted_at} ticks")
+            Event(
+                interrupted_at * dt,
+                "interrupted",
+                f"stopped by the user after {interrupted_at} ticks",
+            )
         )
     events.extend(method.side.events(run.lab_state, int(stop.max()) if stop.size else 0))
     events.sort(key=lambda e: e.time)
@@ -369,5 +374,3 @@ def exit_status(result: Result) -> int:
     if "limit_trip" in kinds:
         return EXIT_TRIP
     return 0
-
-

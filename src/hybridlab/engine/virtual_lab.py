@@ -126,7 +126,7 @@ class VirtualLab:
 def lab_reset(p: np.ndarray, s: np.ndarray, measurement: np.ndarray, truth: np.ndarray) -> None:
     """Everything at rest; the sensors' first reading of the rig at rest."""
     s[:] = 0.0
-    np.random.seed(int(p[L_SEED]))
+    np.random.seed(int(p[L_SEED]))  # noqa: NPY002 - numba's generator has this API only
     truth[:] = 0.0
     _measure(p, measurement, truth)
 

@@ -180,7 +180,9 @@ class IFDLTest:
             try:
                 pack.add(name, channel_index(channels, name))
             except KeyError as err:
-                raise ConfigError("lab", name, f"a physical side that measures it ({err})")
+                raise ConfigError(
+                    "lab", name, f"a physical side that measures it ({err})"
+                ) from None
         pack.add("n_floors", len(self.output_channels) - len(OUTPUTS))
         pack.add_block("structure", self.numerical.parameters)
         comp = self.compensator
@@ -253,9 +255,7 @@ def ifdl_step(
     pc, sc = p[int(p[P_COMP]) :], s[int(p[P_CSTATE]) :]
     if scale == 1.0:  # step 4: Eq. (3.6) and (3.10)
         f = shaker_force(p[P_MS], p[P_HS], p[P_WS], x_a, v_a, a_a, f_d)
-        s[S_VCMD] = shaker_velocity_command(
-            s[S_VCMD], measured[int(p[P_AS])], f, p[P_ME], p[P_DT]
-        )
+        s[S_VCMD] = shaker_velocity_command(s[S_VCMD], measured[int(p[P_AS])], f, p[P_ME], p[P_DT])
         s[S_VCMD_RUN], s[S_FORCE_RUN] = s[S_VCMD], f
         drive = f
     else:  # after a trip: the last command scaled linearly to zero
@@ -263,9 +263,7 @@ def ifdl_step(
             s[S_VCMD] = s[S_VCMD_RUN] * scale
         drive = s[S_FORCE_RUN] * scale
     if controlled:  # PID + band-pass compensation, Fig. 4.20 (000 §4.5 step 5)
-        drive = compensator_step(
-            pc, sc, s[S_VCMD], measured[int(p[P_VE])], measured[int(p[P_XE])]
-        )
+        drive = compensator_step(pc, sc, s[S_VCMD], measured[int(p[P_VE])], measured[int(p[P_XE])])
     command[0] = drive
     command[1] = p[P_CURRENT]
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]

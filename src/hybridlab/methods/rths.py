@@ -99,10 +99,10 @@ class RTHSTest:
         self.ramp_time = ramp_time
         n = self.numerical.n
         self.output_channels = (
-            (Channel("ground_acceleration", "m/s^2"),)
-            + tuple(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n))
-            + tuple(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n))
-            + tuple(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev))
+            Channel("ground_acceleration", "m/s^2"),
+            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
+            *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
+            *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
         )
         self.attributes: dict[str, object] = {
             "dof_names": list(self.numerical.structure.dof_names)

@@ -42,7 +42,11 @@ class ShakerCharacterisation:
     """
 
     name = "shaker_characterisation"
-    kernel = ("hybridlab.methods.shaker_characterisation", "characterisation_step", "characterisation_reset")
+    kernel = (
+        "hybridlab.methods.shaker_characterisation",
+        "characterisation_step",
+        "characterisation_reset",
+    )
     output_channels = (Channel("shaker_velocity_command", "m/s"),)
     limits: list = []  # noqa: RUF012 - no trip limits in a characterisation test
     ramp_time = 0.2

@@ -89,7 +89,6 @@ class IFDLSlab:
         return 2.0 * self.damping_ratio * self.omega * self.mass
 
 
-
 SHAKER_MASS_TABLE_2_7 = 2.0e3
 """Moving mass of the shaker, 000 Table 2.7: 2.0 t (kg)."""
 
@@ -114,7 +113,9 @@ IFDL_TRUTH: tuple[Channel, ...] = (
 """What the rig's state is at each sample, in this slot order."""
 
 # parameter layout of the rig kernel
-(R_DT, R_MS, R_CS, R_KS, R_ME, R_SHAKER, R_MOTOR, R_DELAY, R_WHOLE, R_FRAC, R_LEN, R_NS) = range(12)
+(R_DT, R_MS, R_CS, R_KS, R_ME, R_SHAKER, R_MOTOR, R_DELAY, R_WHOLE, R_FRAC, R_LEN, R_NS) = range(
+    12
+)
 R_MATRICES = 12
 # state layout: rig state, saturation counters, shaker, delay line
 (X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, SH_V, D_HEAD) = range(12)

@@ -104,7 +104,7 @@ def sensor_read(p: np.ndarray, value: float) -> float:
     The noise is drawn from numba's generator, seeded once per batch member at reset.
     """
     if p[1] > 0.0:
-        value = value + np.random.normal(0.0, p[1])
+        value = value + np.random.normal(0.0, p[1])  # noqa: NPY002 - numba's API
     volts = min(max(value * p[0], -p[2]), p[2])
     if p[3] > 0.0:
         lsb = 2.0 * p[2] / 2.0 ** p[3]
