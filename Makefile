@@ -33,6 +33,7 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/batch_speedup.py
+	$(BIN)/python benchmarks/core_speed.py
 
 clean:
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info

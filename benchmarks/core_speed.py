@@ -2,7 +2,9 @@
 
 Every figure is measured in this one process run and printed as a ratio against a
 baseline measured in the same run; the script prints, it asserts nothing. Goals are
-printed next to the figures with ``[met]`` or ``[MISSED]``.
+printed next to the figures with ``[met]`` or ``[MISSED]``. The machine may be shared, so
+a rate is the best of several runs (timeit's convention: interference only slows a run
+down), with the median printed beside it; the load average is printed at both ends.
 
 What is measured
 ----------------
@@ -17,10 +19,12 @@ What is measured
    its response is compared with the compiled run's (same model, so they agree to
    rounding).
 2. **Ideal lab, B = 1** — ``run_virtual`` on ``examples/ifdl_sdof_sine.toml``: ticks/s
-   from ``timing["wall_time"]`` (median of several runs after a warm-up run), the time of
+   from ``timing["wall_time"]`` (after a warm-up run), the time of
    the first run in this process (kernels loaded from numba's on-disk cache, or compiled
    when it is cold) and the time of a cold first run (compilation from scratch, measured
-   in a subprocess with an empty ``HYBRIDLAB_CACHE``).
+   in a subprocess with an empty ``HYBRIDLAB_CACHE``); and, to see where B = 1 time goes,
+   the generated ``run_serial`` (what ``run_virtual`` uses for B = 1) and ``run_batch``
+   called directly over the same B = 1 arrays.
 3. **Shaker lab with sensors** — ``examples/ifdl_sdof_sine_lab.toml``, ticks/s.
 4. **Larger structures** — the JDS 8-DOF of ``examples/ifdl_jds_elcentro.toml`` (a sine
    excitation replaces the El Centro record when the record is missing) and a 100-story
@@ -31,10 +35,13 @@ What is measured
    (the floor set by numba's dispatcher).
 6. **Batch** — B = 1, 8, 64, 256, 1000 members of the ideal lab (``specimen.f0_b`` spread
    over 1.0–1.2 kN): member-ticks/s, the ratio of the B = 1000 rate to
-   ``os.cpu_count()`` × the B = 1 rate, and, in one subprocess per batch size (its own
-   ``ru_maxrss``), the peak memory against the recorded data (sum of the result's signal
-   ``nbytes``) plus the baseline of a subprocess that imports hybridlab and prepares the
-   B = 1 test without running it.
+   ``os.cpu_count()`` × the B = 1 rate, the B = 1000 rate once the recording is paged in
+   (a second pass of ``run_batch`` over the same arrays: what the first touch of a fresh
+   recording costs), and, in one subprocess per batch size (its own ``ru_maxrss``), the
+   peak memory against the recorded data (sum of the result's signal ``nbytes``) plus the
+   baseline of a subprocess that imports hybridlab and prepares the B = 1 test without
+   running it. The subprocesses are started through ``sh`` so that they do not inherit
+   this process's ``ru_maxrss`` (Linux keeps it over ``fork`` and ``exec``).
 
 Run with ``make bench`` or ``python benchmarks/core_speed.py``.
 """
@@ -101,7 +108,7 @@ def _rates(method: Any, repeats: int) -> list[float]:
 
 
 def _spread(rates: list[float]) -> str:
-    return f"median of {len(rates)}; min {_fmt(min(rates))}, max {_fmt(max(rates))}"
+    return f"best of {len(rates)}; median {_fmt(statistics.median(rates))}"
 
 
 def batch_config(batch: int, duration: float = BATCH_DURATION) -> dict[str, Any]:
@@ -258,29 +265,31 @@ def tick_latencies(method: Any, function: Any = None) -> np.ndarray:
 
 
 def _maxrss() -> int:
-    """Peak resident set of this process (bytes; Linux reports kB)."""
+    """Peak resident set of this process, ``ru_maxrss`` (bytes; Linux reports kB)."""
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak if sys.platform == "darwin" else peak * 1024
+
+
+def _vmhwm() -> int:
+    """The kernel's high-water mark of this process's own memory map (bytes; 0 if unknown)."""
+    try:
+        text = Path("/proc/self/status").read_text()
+    except OSError:
+        return 0
+    return int(text.split("VmHWM:")[1].split()[0]) * 1024 if "VmHWM:" in text else 0
 
 
 def _member_run(batch: int) -> None:
     """Subprocess: one run of ``batch`` members (0: prepare B = 1 only); print JSON."""
     if batch == 0:
         prepare(batch_config(1), EXAMPLES)
-        print(json.dumps({"maxrss": _maxrss()}))
+        print(json.dumps({"maxrss": _maxrss(), "vmhwm": _vmhwm()}))
         return
     test = prepare(batch_config(batch), EXAMPLES)
     result = run_virtual(test.method)
     recorded = sum(v.nbytes for v in result.signals.values())
-    print(
-        json.dumps(
-            {
-                "maxrss": _maxrss(),
-                "recorded": recorded,
-                "rate": result.timing["member_ticks"] / result.timing["wall_time"],
-            }
-        )
-    )
+    rate = result.timing["member_ticks"] / result.timing["wall_time"]
+    print(json.dumps({"maxrss": _maxrss(), "vmhwm": _vmhwm(), "recorded": recorded, "rate": rate}))
 
 
 def _cold_compile() -> None:
@@ -296,74 +305,94 @@ def _cold_compile() -> None:
 
 
 def _subprocess(*args: str, env: dict[str, str] | None = None) -> dict[str, Any]:
-    done = subprocess.run(
-        [sys.executable, __file__, *args], capture_output=True, text=True, env=env, check=False
-    )
+    """Run this file with ``args`` in a fresh interpreter; its last stdout line as JSON.
+
+    Started through ``sh``, which forks it: Linux carries ``ru_maxrss`` over ``fork`` and
+    ``exec``, so a direct child of this (large) process would report this process's peak.
+    """
+    command = ["/bin/sh", "-c", '"$0" "$@"; exit $?', sys.executable, __file__, *args]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
     if done.returncode != 0:
         return {"error": done.stderr.strip().splitlines()[-1] if done.stderr else "failed"}
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def _loop_rates(method: Any, loops: tuple[str, ...], repeats: int = 1) -> list[float]:
+    """Member-ticks/s of each generated loop (``"run_serial"``, ``"run_batch"``) called
+    directly over one ``prepare_run``'s arrays, after a first pass that pages the recording
+    in; best of ``repeats``, the loops taking turns so that they share the conditions."""
+    prep = prepare_run(method)
+    mp, ms, ag, lp, ls, _, measured, truth, _ = prep.arrays[:9]
+    runs = [getattr(prep.loop, name) for name in loops]
+    n = method.n_steps
+    runs[0](0, n, 1, *prep.arrays)  # touches every page of the recording
+    best = [math.inf] * len(runs)
+    for _ in range(repeats):
+        for i, run in enumerate(runs):
+            for b in range(method.batch):
+                prep.loop.reset_member(b, mp, ms, ag, lp, ls, measured, truth, prep.status)
+            t0 = time.perf_counter()
+            run(0, n, 1, *prep.arrays)
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return [method.batch * n / t for t in best]
+
+
 # ----------------------------------------------------------------------------- main
 
 
-def main() -> None:
-    t_script = time.perf_counter()
-    cpus = os.cpu_count() or 1
-    print(f"hybridlab core speed — {cpus} CPUs, numba threads as configured, 1 ms ticks")
-    print("(every ratio is against the plain-Python baseline of section 1, this run)")
-
-    # ---- 2a. first run in this process (cache load or compile), then warm-up is done
-    cache_entries = sum(1 for _ in (kernel_dir() / "numba").rglob("*.nbi"))
-    ideal = load_test(IDEAL)
-    t0 = time.perf_counter()
-    first_result = run_virtual(ideal.method)
-    first_run = time.perf_counter() - t0
-
-    # ---- 1. baseline
+def section_baseline(ideal: Any, compiled: Any) -> tuple[float, float]:
+    """1. The plain-Python baseline; returns (ticks/s, µs per tick)."""
     ag = ideal.method.excitation[0].tolist()
-    dt = ideal.method.dt
-    base_walls = []
+    walls = []
     rows: list[tuple[float, ...]] = []
-    for _ in range(3):
-        wall, rows = python_baseline(ag, dt)
-        base_walls.append(wall)
-    base_wall = statistics.median(base_walls)
-    base_rate = len(ag) / base_wall
-    base_tick_us = 1e6 / base_rate
+    for _ in range(5):
+        wall, rows = python_baseline(ag, ideal.method.dt)
+        walls.append(wall)
+    rates = [len(ag) / w for w in walls]
+    rate = max(rates)
     ref = np.array(rows).T
-    names = ("structure_displacement", "slab_displacement", "damper_force")
     columns = {"structure_displacement": 1, "slab_displacement": 5, "damper_force": 8}
     worst = max(
-        float(
-            np.max(np.abs(first_result[n][0] - ref[columns[n]])) / np.max(np.abs(ref[columns[n]]))
-        )
-        for n in names
+        float(np.max(np.abs(compiled[name][0] - ref[j])) / np.max(np.abs(ref[j])))
+        for name, j in columns.items()
     )
     print()
     print("1. Baseline: plain Python loop, idealised IFDL SDOF (ifdl_sdof_sine), 10 s at 1 ms")
+    print(f"   {_fmt(rate)}ticks/s ({1e6 / rate:.2f} µs/tick; {_spread(rates)}; {len(ag)} ticks)")
     print(
-        f"   {_fmt(base_rate)}ticks/s ({base_tick_us:.2f} µs/tick, median of 3; {len(ag)} ticks)"
-    )
-    print(
-        f"   agreement with the compiled run: max |Δ|/peak = {worst:.1e} over the structure "
+        f"   same model as the compiled run: max |Δ|/peak = {worst:.1e} over the structure "
         "and slab displacements and the damper force"
     )
+    return rate, 1e6 / rate
 
-    # ---- 2. ideal lab B = 1
+
+def section_single(ideal: Any, first_run: float, cache_entries: int, base: float) -> float:
+    """2. The ideal lab, B = 1; returns its ticks/s."""
     rates = _rates(ideal.method, 15)
-    ideal_rate = statistics.median(rates)
+    rate = max(rates)
     print()
     print("2. Ideal lab, B = 1 (examples/ifdl_sdof_sine.toml), run_virtual")
-    ok = ideal_rate / base_rate >= 10 and ideal_rate >= 1e6
+    ok = rate / base >= 10 and rate >= 1e6
     print(
-        f"   {_fmt(ideal_rate)}ticks/s ({_spread(rates)}) = {ideal_rate / base_rate:.1f}× "
-        f"the baseline  (goal ≥ 10× and ≥ 1 M ticks/s) {_goal(ok)}"
+        f"   {_fmt(rate)}ticks/s ({_spread(rates)}) = {rate / base:.1f}× the baseline  "
+        f"(goal ≥ 10× and ≥ 1 M ticks/s) {_goal(ok)}"
+    )
+    eight = prepare(batch_config(8, 0.1), EXAMPLES)
+    t0 = time.perf_counter()
+    run_virtual(eight.method)
+    first_batch = time.perf_counter() - t0
+    serial, parallel = _loop_rates(ideal.method, ("run_serial", "run_batch"), 15)
+    print(
+        "   the generated loops called directly on the same B = 1 arrays, in turns: "
+        f"run_serial (run_virtual's B = 1 path) {_fmt(serial)}ticks/s, run_batch (parallel) "
+        f"{_fmt(parallel)}ticks/s = {parallel / serial:.2f}× run_serial "
+        f"= {parallel / base:.1f}× the baseline"
     )
     state = f"{cache_entries} cached kernels found" if cache_entries else "cache was empty"
+    warm = ideal.n_steps / rate
     print(
-        f"   first run in this process: {first_run:.2f} s ({state}) = "
-        f"{first_run / (len(ag) / ideal_rate):.0f}× a warm run"
+        f"   first run in this process: {first_run:.2f} s ({state}) = {first_run / warm:.0f}× "
+        f"a warm run; first B = 8 run (the parallel loop): {first_batch:.2f} s"
     )
     with tempfile.TemporaryDirectory(prefix="hybridlab-cold-") as folder:
         env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
@@ -374,23 +403,27 @@ def main() -> None:
     else:
         print(
             f"   cold first run (empty kernel cache, subprocess): {cold['first']:.2f} s "
-            f"compile + run; its second run {cold['second'] * 1e3:.1f} ms "
-            f"(compile = {cold['first'] / cold['second']:.0f}× a run)"
+            f"compile + run = {cold['first'] / warm:.0f}× a warm run (its second run: "
+            f"{cold['second'] * 1e3:.1f} ms)"
         )
+    return rate
 
-    # ---- 3. shaker lab with sensors
-    lab = load_test(SHAKER_LAB)
+
+def section_lab(lab: Any, base: float) -> None:
+    """3. The shaker lab with sensors."""
     run_virtual(lab.method)
     rates = _rates(lab.method, 15)
-    lab_rate = statistics.median(rates)
+    rate = max(rates)
     print()
     print("3. Shaker lab with sensors (examples/ifdl_sdof_sine_lab.toml), B = 1, run_virtual")
     print(
-        f"   {_fmt(lab_rate)}ticks/s ({_spread(rates)}) = {lab_rate / base_rate:.1f}× the "
-        f"baseline  (goal ≥ 4×) {_goal(lab_rate / base_rate >= 4)}"
+        f"   {_fmt(rate)}ticks/s ({_spread(rates)}) = {rate / base:.1f}× the baseline  "
+        f"(goal ≥ 4×) {_goal(rate / base >= 4)}"
     )
 
-    # ---- 4. larger structures
+
+def section_structures(base: float) -> None:
+    """4. JDS 8-DOF and a 100-story shear building."""
     print()
     print("4. Larger structures, ideal lab, B = 1, run_virtual")
     config = _read(JDS)
@@ -408,26 +441,28 @@ def main() -> None:
     jds = prepare(config, JDS.parent)
     run_virtual(jds.method)
     rates = _rates(jds.method, 7)
-    jds_rate = statistics.median(rates)
+    rate = max(rates)
     print(
         f"   JDS 8-DOF (ifdl_jds_elcentro.toml, {what}, {jds.n_steps} ticks): "
-        f"{_fmt(jds_rate)}ticks/s ({_spread(rates)}) = {jds_rate / base_rate:.1f}× the "
-        "SDOF baseline  (no goal)"
+        f"{_fmt(rate)}ticks/s ({_spread(rates)}) = {rate / base:.1f}× the SDOF baseline  "
+        "(no goal)"
     )
     tall = prepare(shear_building_config(STORIES), EXAMPLES)
     run_virtual(tall.method, 10)
-    tall_runs = [run_virtual(tall.method) for _ in range(3)]
-    rates = [r.timing["ticks"] / r.timing["wall_time"] for r in tall_runs]
-    tall_rate = statistics.median(rates)
-    stopped = [e.message for e in tall_runs[0].events]
-    note = f"; events: {stopped}" if stopped else ""
+    runs = [run_virtual(tall.method) for _ in range(3)]
+    rates = [r.timing["ticks"] / r.timing["wall_time"] for r in runs]
+    rate = max(rates)
+    events = [e.message for e in runs[0].events]
+    note = f"; events: {events}" if events else ""
     print(
         f"   {STORIES}-story shear building (0.5 Hz, 2 %, damper in story 1, 5 gal 0.5 Hz "
-        f"sine, 10 s, {tall.n_steps} ticks): {_fmt(tall_rate)}ticks/s ({_spread(rates)}) = "
-        f"{tall_rate / base_rate:.2f}× the SDOF baseline  (no goal){note}"
+        f"sine, 10 s, {tall.n_steps} ticks): {_fmt(rate)}ticks/s ({_spread(rates)}) = "
+        f"{rate / base:.2f}× the SDOF baseline  (no goal){note}"
     )
 
-    # ---- 5. one compiled tick called from Python
+
+def section_tick(ideal: Any, lab: Any, base_tick_us: float) -> None:
+    """5. One compiled tick called from Python."""
     print()
     print("5. One compiled tick called from Python (perf_counter_ns around each call)")
     floor = tick_latencies(ideal.method, _empty_tick)
@@ -441,66 +476,101 @@ def main() -> None:
         p50, p99 = np.percentile(times, [50, 99]) / 1e3
         text = f"(goal p99 ≤ {goal:.0f} µs) {_goal(p99 <= goal)}" if goal else "(no goal)"
         print(
-            f"   {label}: p50 {p50:.2f} µs, p99 {p99:.2f} µs, max {times.max() / 1e3:.0f} µs "
-            f"= p50 {p50 / base_tick_us:.2f}× the baseline's {base_tick_us:.2f} µs/tick "
+            f"   {label}: p50 {p50:.2f} µs, p99 {p99:.2f} µs, max {times.max() / 1e3:.0f} µs; "
+            f"p50 = {p50 / base_tick_us:.2f}× the baseline's {base_tick_us:.2f} µs/tick "
             f"{text}"
         )
 
-    # ---- 6. batch
+
+def section_batch(base: float) -> None:
+    """6. Batch sizes: member-ticks/s, scaling over the CPUs, peak memory."""
+    cpus = os.cpu_count() or 1
     print()
     print(
         f"6. Batch over specimen.f0_b (1.0–1.2 kN), ideal lab, {BATCH_DURATION:g} s each, "
         "run_virtual"
     )
-    warm = prepare(batch_config(8, 0.1), EXAMPLES)
-    t0 = time.perf_counter()
-    run_virtual(warm.method)
-    first_batch = time.perf_counter() - t0
-    print(f"   first batched run in this process (parallel loop loaded): {first_batch:.2f} s")
-    batch_rates: dict[int, float] = {}
+    rates_of: dict[int, float] = {}
     for batch in BATCHES:
         test = prepare(batch_config(batch), EXAMPLES)
         repeats = 9 if batch <= 8 else (3 if batch <= 256 else 2)
         rates = _rates(test.method, repeats)
-        batch_rates[batch] = statistics.median(rates)
+        rates_of[batch] = max(rates)
         print(
-            f"   B = {batch:4d}: {_fmt(batch_rates[batch])}member-ticks/s ({_spread(rates)}) "
-            f"= {batch_rates[batch] / base_rate:.1f}× the baseline, "
-            f"{batch_rates[batch] / batch_rates[1]:.2f}× B = 1"
+            f"   B = {batch:4d}: {_fmt(rates_of[batch])}member-ticks/s ({_spread(rates)}) "
+            f"= {rates_of[batch] / base:.1f}× the baseline, "
+            f"{rates_of[batch] / rates_of[1]:.2f}× B = 1"
         )
+        if batch == BATCHES[-1]:
+            (paged,) = _loop_rates(test.method, ("run_batch",))
+            print(
+                f"   B = {batch:4d}, recording already paged in (2nd pass of run_batch over "
+                f"the same arrays): {_fmt(paged)}member-ticks/s = "
+                f"{paged / rates_of[batch]:.2f}× the run_virtual rate"
+            )
         del test
-    scaling = batch_rates[1000] / (cpus * batch_rates[1])
+    big = BATCHES[-1]
+    scaling = rates_of[big] / (cpus * rates_of[1])
     print(
-        f"   B = 1000 rate / ({cpus} CPUs × B = 1 rate) = {scaling:.2f}  (goal ≥ 0.7) "
+        f"   B = {big} rate / ({cpus} CPUs × B = 1 rate) = {scaling:.2f}  (goal ≥ 0.7) "
         f"{_goal(scaling >= 0.7)}"
     )
-    base = _subprocess("--member-run", "0")
-    if "error" in base:
-        print(f"   memory: baseline subprocess failed ({base['error']})")
+    base_mem = _subprocess("--member-run", "0")
+    if "error" in base_mem:
+        print(f"   memory: baseline subprocess failed ({base_mem['error']})")
         return
     mib = 2.0**20
+    floor = base_mem["maxrss"]
     print(
-        f"   memory, one subprocess each (ru_maxrss): interpreter baseline (import + "
-        f"prepare B = 1, no run) {base['maxrss'] / mib:.0f} MiB"
+        "   peak memory, one subprocess each (ru_maxrss): interpreter baseline (import + "
+        f"prepare B = 1, no run) {floor / mib:.0f} MiB"
     )
     for batch in BATCHES:
         got = _subprocess("--member-run", str(batch))
         if "error" in got:
             print(f"   B = {batch:4d}: subprocess failed ({got['error']})")
             continue
-        budget = 1.3 * got["recorded"] + base["maxrss"]
+        peak, recorded = got["maxrss"], got["recorded"]
+        check = "" if abs(got["vmhwm"] - peak) <= 0.02 * peak else f" (VmHWM {got['vmhwm']})"
         line = (
-            f"   B = {batch:4d}: peak {got['maxrss'] / mib:7.1f} MiB, recorded data "
-            f"{got['recorded'] / mib:7.1f} MiB; peak / (recorded + baseline) = "
-            f"{got['maxrss'] / (got['recorded'] + base['maxrss']):.2f}, "
-            f"(peak − baseline) / recorded = "
-            f"{(got['maxrss'] - base['maxrss']) / got['recorded']:.2f}"
+            f"   B = {batch:4d}: peak {peak / mib:6.0f} MiB{check}, recorded {recorded / mib:6.1f}"
+            f" MiB; peak − baseline = {(peak - floor) / mib:6.1f} MiB = "
+            f"{(peak - floor) / recorded:5.2f}× recorded"
         )
-        if batch == 1000:
-            line += f"  (goal peak ≤ 1.3 × recorded + baseline) {_goal(got['maxrss'] <= budget)}"
+        if batch == big:
+            budget = 1.3 * recorded + floor
+            line += (
+                f"; peak / (1.3 × recorded + baseline) = {peak / budget:.2f}  (goal ≤ 1) "
+                f"{_goal(peak <= budget)}"
+            )
         print(line)
+
+
+def main() -> None:
+    t_script = time.perf_counter()
+    print(
+        f"hybridlab core speed — {os.cpu_count()} CPUs, 1 ms ticks; load average at start "
+        f"{os.getloadavg()[0]:.2f}"
+    )
+    print("(every ratio is against the plain-Python baseline of section 1 of this run; rates")
+    print(" are the best of several runs, the medians beside them, as the machine is shared)")
+    cache_entries = sum(1 for _ in (kernel_dir() / "numba").rglob("*.nbi"))
+    ideal = load_test(IDEAL)
+    t0 = time.perf_counter()
+    compiled = run_virtual(ideal.method)  # the warm-up run: kernels loaded or compiled
+    first_run = time.perf_counter() - t0
+    base, base_tick_us = section_baseline(ideal, compiled)
+    section_single(ideal, first_run, cache_entries, base)
+    lab = load_test(SHAKER_LAB)
+    section_lab(lab, base)
+    section_structures(base)
+    section_tick(ideal, lab, base_tick_us)
+    section_batch(base)
     print()
-    print(f"whole benchmark: {time.perf_counter() - t_script:.0f} s")
+    print(
+        f"whole benchmark: {time.perf_counter() - t_script:.0f} s; load average at the end "
+        f"{os.getloadavg()[0]:.2f}"
+    )
 
 
 if __name__ == "__main__":

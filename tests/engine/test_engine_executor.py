@@ -6,7 +6,7 @@ import numpy as np
 
 from hybridlab.contracts import Channel
 from hybridlab.engine.executor import EXIT_INSTABILITY, exit_status, run_virtual
-from hybridlab.engine.virtual_lab import VirtualLab
+from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.integrators import RK4
 from hybridlab.methods.rths import RTHSTest
 from hybridlab.plants.scripted import ScriptedSide

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from hybridlab.analysis.indices import table_5_4_indices
-from hybridlab.config import build_structure, load_test, prepare
+from hybridlab.config import load_test, prepare
+from hybridlab.registry import Context
 from hybridlab.engine.executor import run_virtual
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.structures import eigen
@@ -21,7 +22,9 @@ TABLE_5_11 = [2.41, 7.23, 13.91]  # Hz, 3-story frame
 
 def test_uncoupled_frequencies_match_tables_5_10_5_11() -> None:
     config = tomllib.loads((EXAMPLES / "ifdl_jds_sine175.toml").read_text())
-    structure, _, floors = build_structure(config["structure"], EXAMPLES)
+    ctx = Context(config, EXAMPLES)
+    structure = ctx.build("structure")
+    floors = ctx.attributes["index_floors"]
     assert structure.n_dof == 8 and floors == {"5R": "floor_velocity_5", "3R": "floor_velocity_8"}
     frequencies, _ = eigen(structure)  # the damper does not stiffen: the union of both
     expected = np.sort(TABLE_5_10 + TABLE_5_11)

@@ -8,7 +8,7 @@ import scipy.signal
 from hybridlab.contracts import Channel
 from hybridlab.devices.specimen import LinearSpring
 from hybridlab.engine.executor import run_virtual
-from hybridlab.engine.virtual_lab import VirtualLab
+from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.integrators import RK4
 from hybridlab.methods.rths import RTHSTest
 from hybridlab.plants.actuator import IdealActuator

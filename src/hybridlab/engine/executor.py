@@ -35,7 +35,8 @@ import numpy as np
 
 from hybridlab._kernel_cache import kernel_dir
 from hybridlab.contracts import Channel, Event, Limit, channel_index
-from hybridlab.engine.result import Result
+from hybridlab.engine.batch import Batch
+from hybridlab.engine.result import Result, vector_groups
 
 RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE, INTERRUPTED = -1, 0, 1, 2, 3
 (ST_STOP, ST_REASON, ST_TRIP_TICK, ST_LIMIT, ST_VALUE) = range(5)
@@ -104,7 +105,7 @@ def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, o
         if status[b, 2] < 0.0:
             for m in range(limit_channel.size):
                 value = truth[b, limit_channel[m]]
-                if abs(value) > limit_value[m]:
+                if abs(value) > limit_value[b, m]:
                     status[b, 2] = k
                     status[b, 3] = m
                     status[b, 4] = value
@@ -181,7 +182,7 @@ def run_loop_module(method_kernel: tuple[str, str, str], side_kernel: tuple[str,
     return module
 
 
-LAB_KERNEL = ("hybridlab.engine.virtual_lab", "lab_exchange", "lab_reset")
+LAB_KERNEL = ("hybridlab.plants.virtual_lab", "lab_exchange", "lab_reset")
 
 
 @dataclass
@@ -224,7 +225,9 @@ def prepare_run(method: CompiledMethod, record_every: int = 1) -> Prepared:
         [channel_index(side.truth_channels, lim.channel) for lim in method.limits],
         dtype=np.int64,
     )
-    limit_value = np.array([lim.value for lim in method.limits], dtype=float)
+    limit_value = np.array(
+        [[lim.value for lim in limits] for limits in member_limits(method)], dtype=float
+    ).reshape(b, len(method.limits))
     ramp_ticks = float(max(1, round(method.ramp_time / method.dt)))
     status = np.empty((b, 5))
     loop = run_loop_module(method.kernel, LAB_KERNEL)
@@ -239,6 +242,13 @@ def prepare_run(method: CompiledMethod, record_every: int = 1) -> Prepared:
 
 
 Progress = Callable[[int, int], None]
+
+
+def member_limits(method: CompiledMethod) -> list[list[Limit]]:
+    """The limits of each member (a :class:`~hybridlab.engine.batch.Batch` has its own)."""
+    if isinstance(method, Batch):
+        return method.member_limits
+    return [method.limits] * method.batch
 
 
 def run_virtual(
@@ -315,7 +325,7 @@ def _result(
         member = f" (batch member {b})" if batch > 1 else ""
         reason = status[b, ST_REASON]
         if reason == LIMIT_TRIP:
-            lim = method.limits[int(status[b, ST_LIMIT])]
+            lim = member_limits(method)[b][int(status[b, ST_LIMIT])]
             value = abs(status[b, ST_VALUE]) * lim.display_scale
             events.append(
                 Event(
@@ -347,6 +357,10 @@ def _result(
     events.sort(key=lambda e: e.time)
     signals = {ch.name: run.rec[j, :, :kept] for j, ch in enumerate(run.names)}
     units = {ch.name: ch.unit for ch in run.names}
+    vectors = vector_groups(
+        ((ch.name, ch.unit) for ch in method.output_channels),
+        method.attributes.get("dof_names"),
+    )
     ticks = int(stop.max()) if stop.size else 0
     return Result(
         dt=dt * run.every,
@@ -362,6 +376,7 @@ def _result(
             "member_ticks": float(stop.sum()),
         },
         attributes=dict(method.attributes),
+        vectors=vectors,
     )
 
 

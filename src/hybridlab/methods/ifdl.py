@@ -45,6 +45,13 @@ from hybridlab.integrators.substructure import (
     substructure_reset,
 )
 from hybridlab.plants.ifdl import IFDLSlab
+from hybridlab.registry import (
+    Context,
+    excitation_samples,
+    integrator_for,
+    method,
+    read_limits,
+)
 
 FIELDS = (
     "dt",
@@ -146,6 +153,7 @@ class IFDLTest:
         n = structure.n_dof
         floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
         self.output_channels = OUTPUTS + tuple(floors)
+        self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(structure.dof_names),
             "slab_mass": slab.mass,
@@ -269,3 +277,37 @@ def ifdl_step(
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
     for i in range(int(p[P_FLOORS])):
         out[5 + i] = dof_velocity(ps, ss, i)
+
+
+@method(
+    "ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits")
+)
+def _from_toml(ctx: Context) -> IFDLTest:
+    """``[run] method = "ifdl"``: one batch member of an IFDL test from its tables."""
+    structure = ctx.build("structure")
+    integrator = integrator_for(ctx, structure)
+    ag = excitation_samples(ctx, ctx.build("excitation"))
+    specimen = ctx.build("specimen")
+    current = ctx.resolved["specimen"].get("current", 0.0)
+    lab = ctx.build("lab", default={"type": "ideal"}).with_specimen(specimen)
+    plant = lab.plant
+    compensator = None
+    if plant.controller_default is not None:  # a drive that needs a tracking controller
+        compensator = ctx.build("controller", default=plant.controller_default)
+    elif ctx.table("controller", required=False):
+        raise ConfigError("controller", "(table)", f"no [controller] with the {plant.title}")
+    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    ramp_time = limits.pop("ramp_time")
+    test = IFDLTest(
+        [integrator],
+        ag,
+        lab,
+        plant.slab,
+        plant.shaker_mass,
+        damper_current=current,
+        compensator=compensator,
+        limits=lab.limits(limits),
+        ramp_time=ramp_time,
+    )
+    test.attributes.update(ctx.attributes)
+    return test

@@ -104,6 +104,7 @@ class RTHSTest:
             *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
             *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
         )
+        self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(self.numerical.structure.dof_names)
         }

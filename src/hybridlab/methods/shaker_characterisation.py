@@ -19,6 +19,8 @@ from numba import njit
 from hybridlab.contracts import Channel, Pack, PhysicalSide, channel_index
 from hybridlab.control.shaker_compensation import ShakerCompensator, compensator_step
 from hybridlab.errors import ConfigError
+from hybridlab.registry import Context, Field, method
+from hybridlab.signals.generators import band_limited_white_noise
 
 FIELDS = ("controller", "shaker_relative_velocity", "shaker_relative_displacement", "compensator")
 
@@ -67,6 +69,7 @@ class ShakerCharacterisation:
         self.dt = dt
         self.compensator = compensator
         self.batch = batch
+        self.integrators: list = []
         self.attributes: dict[str, object] = {"loop": "open" if compensator is None else "closed"}
 
     @property
@@ -108,3 +111,40 @@ def characterisation_step(
         out[0] = 0.0
         command[0] = x[k] * scale
     command[1] = 0.0
+
+
+_COMMAND = {
+    "type": Field("str", "white_noise", choices=("white_noise",)),
+    "quantity": Field("str", choices=("voltage", "velocity")),
+    "f_low": Field("frequency"),
+    "f_high": Field("frequency"),
+    "duration": Field("time"),
+    "seed": Field("int", 0),
+}
+
+
+@method("shaker_characterisation", ("command", "specimen", "lab", "controller", "sensors"))
+def _from_toml(ctx: Context) -> ShakerCharacterisation:
+    """``[run] method = "shaker_characterisation"``: the shaker alone, open or closed loop."""
+    table = dict(ctx.table("command"))
+    if "rms" not in table:
+        raise ConfigError("command.rms", "(missing)", "an RMS value such as '1 V' or '20 kine'")
+    rms_given = table.pop("rms")  # its unit depends on the quantity
+    v = ctx.read(table, "command", _COMMAND)
+    kind = "voltage" if v["quantity"] == "voltage" else "velocity"
+    v["rms"] = ctx.quantity(rms_given, kind, "command.rms")
+    ctx.resolved["command"] = v
+    ctx.excitation_frequency = v["f_high"]
+    specimen = ctx.build("specimen", default={"type": "gavin"})
+    lab = ctx.build("lab").with_specimen(specimen)
+    if lab.command_channels[0].unit != "V":
+        raise ConfigError("lab.type", "ideal", "'ifdl' (a lab with a shaker to characterise)")
+    noise = band_limited_white_noise(
+        v["rms"], v["f_low"], v["f_high"], v["duration"], ctx.dt, seed=v["seed"]
+    )
+    compensator = None
+    if v["quantity"] == "velocity":
+        compensator = ctx.build("controller", default={"type": "pid"})
+    elif ctx.table("controller", required=False):
+        raise ConfigError("controller", "(table)", "no [controller] for an open-loop voltage test")
+    return ShakerCharacterisation(lab, noise.acceleration, ctx.dt, compensator=compensator)

@@ -11,6 +11,8 @@ servo-valve and oil-column dynamics.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from numba import njit
 
@@ -33,6 +35,10 @@ class IdealActuator:
         Sample time (s).
     """
 
+    limit_kinds: ClassVar[dict[str, str]] = {"actuator_stroke": "length", "actuator_force": "force"}
+    controller_default: dict | None = None
+    """The ``[controller]`` a drive needs when none is given (``None``: it takes none)."""
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {}
     title = "ideal actuator"
 
     def __init__(self, dt: float) -> None:

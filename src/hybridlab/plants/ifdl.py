@@ -22,7 +22,7 @@ Both integrate the slab with classical RK4 over one sample with the input held, 
 specimen force evaluated at every stage (the specimen is physical, hence continuous).
 
 :class:`IFDLRig` is the transfer system as a compiled part of a virtual lab
-(:mod:`hybridlab.engine.virtual_lab`): with ``shaker=None`` the motor force is commanded
+(:mod:`hybridlab.plants.virtual_lab`): with ``shaker=None`` the motor force is commanded
 directly (the ideal transfer system of 000 §5.4, optionally delayed by ``δt``, §3.5
 Eq. (3.11)); with a :class:`~hybridlab.plants.shaker.VelocityModeShaker` the command is
 the servo voltage and the motor force saturates at ``motor_force`` (000 Table 5.1).
@@ -31,6 +31,7 @@ the servo voltage and the motor force saturates at ``motor_force`` (000 Table 5.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,6 +126,9 @@ RIG_STATE = 12
 class IFDLRig:
     """Slab + shaker mass (+ the specimen between slab and wall), a transfer system.
 
+    Its limits (``[limits]`` keys): ``slab_stroke``, ``shaker_stroke``, ``shaker_velocity``
+    and ``motor_force``; ``preset = "table_5_1"`` gives those of 000 Table 5.1.
+
     Parameters
     ----------
     slab
@@ -142,6 +146,16 @@ class IFDLRig:
     motor_force
         Saturation of the motor force (N) of the shaker drive; ``None`` for none.
     """
+
+    limit_kinds: ClassVar[dict[str, str]] = {
+        "slab_stroke": "length",
+        "shaker_stroke": "length",
+        "shaker_velocity": "velocity",
+        "motor_force": "force",
+    }
+    controller_default: dict | None = None
+    """The ``[controller]`` a drive needs when none is given (``None``: it takes none)."""
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {"table_5_1": TABLE_5_1_LIMITS}
 
     def __init__(
         self,
@@ -166,6 +180,8 @@ class IFDLRig:
         self.shaker = shaker
         self.delay = delay
         self.motor_force = motor_force
+        # the servo voltage of the shaker is made by the tracking compensator of Fig. 4.20
+        self.controller_default = None if shaker is None else {"type": "pid"}
         drive = "shaker_force" if shaker is None else "shaker_command_voltage"
         self.command_channels = (
             Channel(drive, "N" if shaker is None else "V"),

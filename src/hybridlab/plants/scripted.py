@@ -7,6 +7,8 @@ lag (DESIGN "Time and the clock").
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from numba import njit
 
@@ -26,6 +28,10 @@ class ScriptedSide:
         The command channels it accepts (and ignores).
     """
 
+    limit_kinds: ClassVar[dict[str, str]] = {}
+    controller_default: dict | None = None
+    """The ``[controller]`` a drive needs when none is given (``None``: it takes none)."""
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {}
     title = "scripted physical side"
 
     def __init__(

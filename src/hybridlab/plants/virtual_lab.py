@@ -85,6 +85,10 @@ class VirtualLab:
         """What the lab is, in a few words."""
         return self.plant.title
 
+    def with_specimen(self, specimen: object) -> VirtualLab:
+        """The same lab loading ``specimen``."""
+        return VirtualLab(self.plant, specimen, self.sensors, self.dac, self.seed)
+
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """The trip limits its transfer system declares, from ``{name: value}``."""
         return self.plant.limits(given)

@@ -1,0 +1,61 @@
+"""TOML types of the specimen: ``[specimen] type = …``.
+
+``gavin`` (000 Eq. 4.1–4.6, the parameter sets of Eq. 4.5 or 4.6 or custom values),
+``viscous`` (``f = c ẋ``) and ``linear_spring`` (``f = k x``). ``current`` is the constant
+coil current commanded to an MR damper (A).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hybridlab.devices.mr_damper import GavinMRDamper
+from hybridlab.devices.specimen import LinearSpring
+from hybridlab.devices.viscous import LinearViscousDamper
+from hybridlab.errors import ConfigError
+from hybridlab.registry import Context, Field, part
+
+_CURRENT = {"current": Field("current", 0.0)}
+
+
+@part(
+    "specimen",
+    "gavin",
+    {
+        "parameters": Field("str", "eq_4_6", choices=("eq_4_5", "eq_4_6", "custom")),
+        "f0_a": Field("dimensionless", None),
+        "f0_b": Field("force", None),
+        "d0": Field("length", None),
+        "v0": Field("velocity", None),
+        "k0": Field("stiffness", None),
+        "c0": Field("damping", None),
+        **_CURRENT,
+    },
+)
+def _gavin(v: dict[str, Any], ctx: Context) -> GavinMRDamper:
+    base = GavinMRDamper.eq_4_5() if v["parameters"] == "eq_4_5" else GavinMRDamper.eq_4_6()
+    params = {}
+    for name in ("f0_a", "f0_b", "d0", "v0", "k0", "c0"):
+        given = v[name]
+        if given is None:
+            if v["parameters"] == "custom":
+                raise ConfigError(name, "(missing)", "a value (parameters='custom')")
+            given = float(getattr(base, name))
+        params[name] = given
+        v[name] = given
+    for name in ("d0", "v0"):
+        if not np.all(np.asarray(params[name]) > 0):
+            raise ConfigError(name, params[name], "a positive value")
+    return GavinMRDamper(**params)
+
+
+@part("specimen", "viscous", {"damping": Field("damping"), **_CURRENT})
+def _viscous(v: dict[str, Any], ctx: Context) -> LinearViscousDamper:
+    return LinearViscousDamper(v["damping"])
+
+
+@part("specimen", "linear_spring", {"stiffness": Field("stiffness")})
+def _spring(v: dict[str, Any], ctx: Context) -> LinearSpring:
+    return LinearSpring(v["stiffness"])

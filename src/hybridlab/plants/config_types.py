@@ -1,0 +1,104 @@
+"""TOML types of the physical side: ``[lab] type = …`` (a virtual lab of this package).
+
+- ``ideal``: the IFDL rig driven by an ideal, optionally delayed force (000 §5.4, §3.5);
+- ``ifdl``: the IFDL rig with the velocity-mode shaker of 000 Eq. (4.7), its motor-force
+  saturation, the D/A of the command (16 bit, ±10 V, 000 Table 2.9) and, with a
+  ``[sensors]`` table, the sensors of 000 §2.3 with the A/D of Table 2.8;
+- ``actuator``: an ideal displacement-controlled actuator (actuator RTHS).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hybridlab.errors import ConfigError
+from hybridlab.plants.actuator import IdealActuator
+from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, TABLE_5_1_LIMITS, IFDLRig, IFDLSlab
+from hybridlab.plants.sensors import IFDL_SENSOR_SENSITIVITY, SensorChannel
+from hybridlab.plants.shaker import VelocityModeShaker
+from hybridlab.plants.virtual_lab import VirtualLab
+from hybridlab.registry import Context, Field, part
+
+_SLAB = {
+    "mass": Field("mass", 24.853e3),
+    "frequency": Field("frequency", 0.55),
+    "damping_ratio": Field("ratio", 0.0386),
+}
+_SENSORS = {
+    "bits": Field("int", 12),
+    "full_scale": Field("voltage", 10.0),
+    "noise": Field("table", {}),
+    "seed": Field("int", 0),
+}
+_NOISE_KINDS = {
+    "damper_force": "force",
+    "slab_displacement": "length",
+    "slab_velocity": "velocity",
+    "slab_acceleration": "acceleration",
+    "shaker_relative_velocity": "velocity",
+    "shaker_relative_displacement": "length",
+}
+
+
+def _slab(v: dict[str, Any], ctx: Context) -> IFDLSlab:
+    values = ctx.read(v["slab"], "lab.slab", _SLAB)
+    v["slab"] = values
+    return IFDLSlab(**values)
+
+
+@part(
+    "lab",
+    "ideal",
+    {
+        "slab": Field("table", {}),
+        "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
+        "delay": Field("time", 0.0),
+    },
+    pure=False,
+)
+def _ideal(v: dict[str, Any], ctx: Context) -> VirtualLab:
+    if ctx.table("sensors", required=False):
+        raise ConfigError("sensors", "(table)", "no [sensors] with the ideal lab")
+    rig = IFDLRig(_slab(v, ctx), v["shaker_mass"], ctx.dt, delay=v["delay"])
+    return VirtualLab(rig)
+
+
+@part(
+    "lab",
+    "ifdl",
+    {
+        "slab": Field("table", {}),
+        "shaker_mass": Field("mass", SHAKER_MASS_TABLE_2_7),
+        "shaker": Field("str", "eq_4_7", choices=("eq_4_7",)),
+        "motor_force": Field("force", TABLE_5_1_LIMITS["motor_force"]),
+    },
+    pure=False,
+)
+def _ifdl(v: dict[str, Any], ctx: Context) -> VirtualLab:
+    rig = IFDLRig(
+        _slab(v, ctx),
+        v["shaker_mass"],
+        ctx.dt,
+        shaker=VelocityModeShaker(ctx.dt),
+        motor_force=v["motor_force"],
+    )
+    if not ctx.table("sensors", required=False):
+        return VirtualLab(rig)
+    sv = ctx.values("sensors", _SENSORS)
+    noise = {}
+    for name, value in sv["noise"].items():
+        if name not in _NOISE_KINDS:
+            raise ConfigError(f"sensors.noise.{name}", value, "one of " + ", ".join(_NOISE_KINDS))
+        noise[name] = ctx.quantity(value, _NOISE_KINDS[name], f"sensors.noise.{name}")
+    sv["noise"] = noise
+    sensors = {
+        name: SensorChannel(sens, noise.get(name, 0.0), sv["full_scale"], sv["bits"])
+        for name, sens in IFDL_SENSOR_SENSITIVITY.items()
+    }
+    dac = {"shaker_command_voltage": SensorChannel(1.0, 0.0, full_scale=10.0, bits=16)}
+    return VirtualLab(rig, None, sensors, dac, seed=sv["seed"])
+
+
+@part("lab", "actuator", {}, pure=False)
+def _actuator(v: dict[str, Any], ctx: Context) -> VirtualLab:
+    return VirtualLab(IdealActuator(ctx.dt))

@@ -1,0 +1,109 @@
+"""TOML types of the numerical substructure: ``[structure] type = …``.
+
+``sdof`` (000 Table 5.5), ``shear_building`` (masses, story stiffnesses, modal damping
+ratios), ``from_frequencies`` (a shear building with given natural frequencies, 000
+Tables 5.10/5.11) and ``jds`` (two such frames joined by a damper, 000 §5.6). The damper
+(the experimental device) sits at ``damper_story``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from hybridlab.errors import ConfigError
+from hybridlab.registry import Context, Field, part
+from hybridlab.structures.builders import (
+    couple,
+    sdof,
+    shear_building,
+    shear_building_from_frequencies,
+)
+from hybridlab.structures.damping import modal_damping
+from hybridlab.structures.linear import LinearStructure
+
+_FRAME = {
+    "total_mass": Field("mass"),
+    "frequencies": Field("frequency", many=True),
+    "damping_ratios": Field("ratio", many=True),
+}
+
+
+def _floor(key: str, floor: int, n: int) -> int:
+    if not 1 <= floor <= n:
+        raise ConfigError(key, floor, f"a floor number from 1 to {n}")
+    return floor - 1
+
+
+def _frame(v: Mapping[str, Any], key: str, device_floors: list[int] | None) -> LinearStructure:
+    n = len(v["frequencies"])
+    if len(v["damping_ratios"]) != n:
+        raise ConfigError(
+            f"{key}.damping_ratios", list(v["damping_ratios"]), f"{n} ratios (one per mode)"
+        )
+    return shear_building_from_frequencies(
+        v["total_mass"], v["frequencies"], v["damping_ratios"], device_floors=device_floors
+    )
+
+
+@part(
+    "structure",
+    "sdof",
+    {"mass": Field("mass"), "frequency": Field("frequency"), "damping_ratio": Field("ratio")},
+)
+def _sdof(v: dict[str, Any], ctx: Context) -> LinearStructure:
+    return sdof(v["mass"], v["frequency"], v["damping_ratio"])
+
+
+@part(
+    "structure",
+    "shear_building",
+    {
+        "masses": Field("mass", many=True),
+        "stiffnesses": Field("stiffness", many=True),
+        "damping_ratios": Field("ratio", many=True),
+        "damper_story": Field("int"),
+    },
+)
+def _shear(v: dict[str, Any], ctx: Context) -> LinearStructure:
+    n = len(v["masses"])
+    for name in ("stiffnesses", "damping_ratios"):
+        if len(v[name]) != n:
+            raise ConfigError(name, list(v[name]), f"{n} values (one a floor)")
+    story = _floor("damper_story", v["damper_story"], n) + 1
+    base = shear_building(v["masses"], v["stiffnesses"])
+    c = modal_damping(base.mass, base.stiffness, v["damping_ratios"])
+    return shear_building(v["masses"], v["stiffnesses"], damping=c, device_floors=[story])
+
+
+@part("structure", "from_frequencies", {**_FRAME, "damper_story": Field("int")})
+def _from_frequencies(v: dict[str, Any], ctx: Context) -> LinearStructure:
+    story = _floor("damper_story", v["damper_story"], len(v["frequencies"])) + 1
+    return _frame(v, "structure", [story])
+
+
+@part(
+    "structure",
+    "jds",
+    {
+        "frame_a": Field("table"),
+        "frame_b": Field("table"),
+        "floor_a": Field("int"),
+        "floor_b": Field("int"),
+    },
+)
+def _jds(v: dict[str, Any], ctx: Context) -> LinearStructure:
+    fa = ctx.read(v["frame_a"], "structure.frame_a", _FRAME)
+    fb = ctx.read(v["frame_b"], "structure.frame_b", _FRAME)
+    a = _frame(fa, "structure.frame_a", None)
+    b = _frame(fb, "structure.frame_b", None)
+    ia = _floor("structure.floor_a", v["floor_a"], a.n_dof)
+    ib = _floor("structure.floor_b", v["floor_b"], b.n_dof)
+    v["frame_a"], v["frame_b"] = fa, fb
+    # the top floors of both frames, which the indices of 000 Tables 5.13–5.16 read
+    n_a, n_b = a.n_dof, b.n_dof
+    ctx.attributes["index_floors"] = {
+        f"{n_a}R": f"floor_velocity_{n_a}",
+        f"{n_b}R": f"floor_velocity_{n_a + n_b}",
+    }
+    return couple(a, b, ia, ib)
