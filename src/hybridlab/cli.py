@@ -36,14 +36,6 @@ def _progress(k: int, n: int) -> None:
     print(f"  … {k}/{n} steps ({100 * k / n:.0f} %)", file=sys.stderr, flush=True)
 
 
-_SUMMARY = {
-    "slab_displacement": (1e2, "cm"),
-    "damper_force": (1e-3, "kN"),
-    "shaker_force": (1e-3, "kN"),
-    "shaker_relative_velocity": (1e2, "kine"),
-}
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     test = load_test(args.file)
     for warning in test.warnings:
@@ -61,18 +53,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     result.save(out)
     m = test.method
     wall = result.timing["wall_time"]
+    duration = (result.n_steps - 1) * result.dt if result.n_steps else 0.0
     print(
         f"{args.file}: {m.title}, {result.n_steps} samples at dt = {result.dt * 1e3:g} ms "
-        f"({result.n_steps * result.dt:.2f} s), batch {result.batch}"
+        f"({duration:.2f} s), batch {result.batch}"
     )
-    rate = result.n_steps * result.batch / max(wall, 1e-9)
-    print(f"  ran in {wall:.2f} s ({rate:,.0f} steps/s)")
+    ticks = result.timing["member_ticks"]
+    print(f"  ran in {wall:.2f} s ({ticks / max(wall, 1e-9):,.0f} ticks/s)")
     peaks = []
-    for name, (scale, unit) in _SUMMARY.items():
+    for name, scale, unit in m.summary:
         if name in result.signals and result.n_steps:
-            value = float(np.max(np.abs(result[name]))) * scale
+            value = float(np.nanmax(np.abs(result[name]))) * scale
             peaks.append(f"{name.replace('_', ' ')} {value:.3f} {unit}")
-    print("  peaks: " + ", ".join(peaks))
+    over = f" (largest over the {result.batch} members)" if result.batch > 1 else ""
+    print(f"  peaks{over}: " + ", ".join(peaks))
     for e in result.events:
         print(f"  event at {e.time:.3f} s: {e.kind}: {e.message}")
     print(f"  wrote {out}")

@@ -38,19 +38,11 @@ from hybridlab.errors import ConfigError, DataFileError
 from hybridlab.registry import METHODS, Context, Field
 from hybridlab.units import parse_quantity
 
-PART_MODULES = (
-    "hybridlab.structures.config_types",
-    "hybridlab.signals.config_types",
-    "hybridlab.devices.config_types",
-    "hybridlab.plants.config_types",
-    "hybridlab.control.config_types",
-    "hybridlab.methods.ifdl",
-    "hybridlab.methods.shaker_characterisation",
-)
-"""Modules whose import registers their TOML types and methods."""
+FAMILIES = ("structures", "signals", "devices", "plants", "control", "methods")
+"""Packages whose import registers their TOML types and test methods."""
 
-for _module in PART_MODULES:
-    importlib.import_module(_module)
+for _family in FAMILIES:
+    importlib.import_module(f"hybridlab.{_family}")
 
 RUN_FIELDS = {
     "method": Field("str", "ifdl", choices=tuple(METHODS)),

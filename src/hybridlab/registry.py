@@ -241,7 +241,9 @@ class Context:
             if spec.many:
                 if not isinstance(value, list) or not value:
                     raise ConfigError(key, value, "a non-empty list")
-                items = [_parse_one(f"{key}[{i}]", v, spec, self.base_dir) for i, v in enumerate(value)]
+                items = [
+                    _parse_one(f"{key}[{i}]", v, spec, self.base_dir) for i, v in enumerate(value)
+                ]
                 out[name] = np.array(items) if spec.kind not in _PLAIN else items
             else:
                 out[name] = _parse_one(key, value, spec, self.base_dir)

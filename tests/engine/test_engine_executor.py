@@ -6,10 +6,10 @@ import numpy as np
 
 from hybridlab.contracts import Channel
 from hybridlab.engine.executor import EXIT_INSTABILITY, exit_status, run_virtual
-from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.integrators import RK4
 from hybridlab.methods.rths import RTHSTest
 from hybridlab.plants.scripted import ScriptedSide
+from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.structures import sdof
 
 

@@ -10,8 +10,8 @@ import pytest
 
 from hybridlab.analysis.indices import table_5_4_indices
 from hybridlab.config import load_test, prepare
-from hybridlab.registry import Context
 from hybridlab.engine.executor import run_virtual
+from hybridlab.registry import Context
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.structures import eigen
 

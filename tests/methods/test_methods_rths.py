@@ -8,11 +8,11 @@ import scipy.signal
 from hybridlab.contracts import Channel
 from hybridlab.devices.specimen import LinearSpring
 from hybridlab.engine.executor import run_virtual
-from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.integrators import RK4
 from hybridlab.methods.rths import RTHSTest
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.scripted import ScriptedSide
+from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.structures import LinearStructure, modal_damping
 
 MASS = 2000.0  # kg per floor

@@ -51,6 +51,8 @@ class DynamicDevice(Protocol):
         ...
 
 
+from hybridlab.devices import config_types as config_types  # registers the TOML types
+
 __all__ = [
     "POLE_EQ_6_18",
     "BinghamMRDamper",

@@ -117,6 +117,13 @@ class IFDLTest:
     """
 
     name = "ifdl"
+    summary = (
+        ("slab_displacement", 1e2, "cm"),
+        ("damper_force", 1e-3, "kN"),
+        ("shaker_force", 1e-3, "kN"),
+        ("shaker_relative_velocity", 1e2, "kine"),
+    )
+    """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.ifdl", "ifdl_step", "ifdl_reset")
 
     def __init__(
@@ -279,9 +286,7 @@ def ifdl_step(
         out[5 + i] = dof_velocity(ps, ss, i)
 
 
-@method(
-    "ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits")
-)
+@method("ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits"))
 def _from_toml(ctx: Context) -> IFDLTest:
     """``[run] method = "ifdl"``: one batch member of an IFDL test from its tables."""
     structure = ctx.build("structure")

@@ -64,6 +64,11 @@ class RTHSTest:
     """
 
     name = "rths"
+    summary = (
+        ("floor_displacement_1", 1e3, "mm"),
+        ("specimen_force", 1e-3, "kN"),
+    )
+    """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.rths", "rths_step", "rths_reset")
 
     def __init__(

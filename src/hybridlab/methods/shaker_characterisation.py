@@ -44,6 +44,11 @@ class ShakerCharacterisation:
     """
 
     name = "shaker_characterisation"
+    summary = (
+        ("shaker_relative_velocity", 1e2, "kine"),
+        ("shaker_command_voltage", 1.0, "V"),
+    )
+    """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = (
         "hybridlab.methods.shaker_characterisation",
         "characterisation_step",

@@ -35,7 +35,10 @@ class IdealActuator:
         Sample time (s).
     """
 
-    limit_kinds: ClassVar[dict[str, str]] = {"actuator_stroke": "length", "actuator_force": "force"}
+    limit_kinds: ClassVar[dict[str, str]] = {
+        "actuator_stroke": "length",
+        "actuator_force": "force",
+    }
     controller_default: dict | None = None
     """The ``[controller]`` a drive needs when none is given (``None``: it takes none)."""
     limit_presets: ClassVar[dict[str, dict[str, float]]] = {}

@@ -31,8 +31,8 @@ the servo voltage and the motor force saturates at ``motor_force`` (000 Table 5.
 from __future__ import annotations
 
 import math
-from typing import ClassVar
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit

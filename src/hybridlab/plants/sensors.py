@@ -77,16 +77,6 @@ class SensorChannel:
             return 0.0
         return 2.0 * self.full_scale / 2**self.bits / self.sensitivity
 
-    def measure(self, value: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
-        """What the DSP reads of ``value`` (SI in, SI out); ``rng`` is needed for noise."""
-        if self.noise_rms and rng is not None:
-            value = value + rng.normal(0.0, self.noise_rms, size=np.shape(value))
-        volts = np.clip(value * self.sensitivity, -self.full_scale, self.full_scale)
-        if self.bits:
-            lsb = 2.0 * self.full_scale / 2**self.bits
-            volts = lsb * np.round(volts / lsb)
-        return volts / self.sensitivity
-
     def row(self) -> tuple[float, float, float, float]:
         """``(sensitivity, noise_rms, full_scale, bits)`` for :func:`sensor_read`."""
         return (self.sensitivity, self.noise_rms, self.full_scale, float(self.bits))
@@ -97,65 +87,40 @@ SENSOR_FIELDS = 4
 
 
 @njit(cache=True)
-def sensor_read(p: np.ndarray, value: float) -> float:
+def _splitmix64(x: np.uint64) -> np.uint64:
+    """SplitMix64 finaliser (Steele, Lea & Flood 2014): a 64-bit hash with full avalanche."""
+    x = x + np.uint64(0x9E3779B97F4A7C15)
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+@njit(cache=True)
+def standard_normal(seed: int, counter: int) -> float:
+    """The ``counter``-th draw of a standard normal sequence ``seed`` (counter-based).
+
+    Two uniforms from SplitMix64 hashes of ``(seed, counter)``, then Box–Muller:
+    ``z = √(−2 ln u₁) cos(2π u₂)``. The draw depends only on ``(seed, counter)``, so a run
+    gives the same noise on any thread, in chunks or in a batch.
+    """
+    h1 = _splitmix64(_splitmix64(np.uint64(seed)) ^ np.uint64(counter))
+    h2 = _splitmix64(h1)
+    u1 = (float(h1 >> np.uint64(11)) + 1.0) * 2.0**-53
+    u2 = float(h2 >> np.uint64(11)) * 2.0**-53
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit(cache=True)
+def sensor_read(p: np.ndarray, value: float, seed: int, counter: int) -> float:
     """What the DSP reads of ``value`` (SI in, SI out), the three stages of the module
     docstring; ``p = [sensitivity (V/unit), noise_rms (unit), full_scale (V), bits]``.
 
-    The noise is drawn from numba's generator, seeded once per batch member at reset.
+    The noise is draw ``counter`` of the normal sequence ``seed`` (:func:`standard_normal`).
     """
     if p[1] > 0.0:
-        value = value + np.random.normal(0.0, p[1])  # noqa: NPY002 - numba's API
+        value = value + p[1] * standard_normal(seed, counter)
     volts = min(max(value * p[0], -p[2]), p[2])
     if p[3] > 0.0:
         lsb = 2.0 * p[2] / 2.0 ** p[3]
         volts = lsb * np.round(volts / lsb)
     return volts / p[0]
-
-
-class SensorSet:
-    """The measured channels of a lab, read together once per tick.
-
-    Parameters
-    ----------
-    channels
-        Measurement name → channel model.
-    seed
-        Seed of the noise generator (reproducible runs).
-    """
-
-    def __init__(self, channels: dict[str, SensorChannel], seed: int = 0) -> None:
-        self.channels = dict(channels)
-        self.seed = seed
-        self.rng = np.random.default_rng(seed)
-
-    def reset(self) -> None:
-        """Restart the noise sequence."""
-        self.rng = np.random.default_rng(self.seed)
-
-    def read(self, truth: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """``measured_<name>`` for every channel, from the true values."""
-        return {
-            f"measured_{name}": ch.measure(truth[name], self.rng)
-            for name, ch in self.channels.items()
-        }
-
-
-def ifdl_sensors(
-    bits: int = 12, full_scale: float = 10.0, noise: dict[str, float] | None = None, seed: int = 0
-) -> SensorSet:
-    """The IFDL sensors of 000 §2.3 with the A/D of Table 2.8 (noise in SI per channel)."""
-    noise = noise or {}
-    unknown = sorted(set(noise) - set(IFDL_SENSOR_SENSITIVITY))
-    if unknown:
-        raise ConfigError(
-            f"sensors.noise.{unknown[0]}",
-            noise[unknown[0]],
-            "one of the channels " + ", ".join(IFDL_SENSOR_SENSITIVITY),
-        )
-    return SensorSet(
-        {
-            name: SensorChannel(sens, noise.get(name, 0.0), full_scale, bits)
-            for name, sens in IFDL_SENSOR_SENSITIVITY.items()
-        },
-        seed=seed,
-    )

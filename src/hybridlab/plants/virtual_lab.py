@@ -55,7 +55,7 @@ class VirtualLab:
     dac
         Command channel → D/A conversion (as a sensor of sensitivity 1 V/V).
     seed
-        Seed of the sensor noise; every member starts the same sequence.
+        Seed of the sensor noise (a counter-based sequence: the same in every member).
     """
 
     def __init__(
@@ -130,18 +130,20 @@ class VirtualLab:
 def lab_reset(p: np.ndarray, s: np.ndarray, measurement: np.ndarray, truth: np.ndarray) -> None:
     """Everything at rest; the sensors' first reading of the rig at rest."""
     s[:] = 0.0
-    np.random.seed(int(p[L_SEED]))  # noqa: NPY002 - numba's generator has this API only
     truth[:] = 0.0
-    _measure(p, measurement, truth)
+    _measure(p, -1, measurement, truth)
 
 
 @njit(cache=True)
-def _measure(p: np.ndarray, measurement: np.ndarray, truth: np.ndarray) -> None:
+def _measure(p: np.ndarray, k: int, measurement: np.ndarray, truth: np.ndarray) -> None:
+    """Sensor readings of tick ``k`` (``k = −1``: at rest, before the first tick)."""
     bank = int(p[L_SENSORS])
-    for i in range(int(p[L_NCH])):
+    n = int(p[L_NCH])
+    seed = int(p[L_SEED])
+    for i in range(n):
         row = bank + i * 5
         if p[row] > 0.0:
-            measurement[i] = sensor_read(p[row + 1 : row + 5], truth[i])
+            measurement[i] = sensor_read(p[row + 1 : row + 5], truth[i], seed, (k + 1) * n + i)
         else:
             measurement[i] = truth[i]
 
@@ -159,10 +161,12 @@ def lab_exchange(
     dac = int(p[L_DAC])
     for i in range(n_cmd):
         row = dac + i * 5
-        applied[i] = sensor_read(p[row + 1 : row + 5], command[i]) if p[row] > 0 else command[i]
+        applied[i] = command[i]
+        if p[row] > 0.0:  # a D/A converter adds no noise
+            applied[i] = sensor_read(p[row + 1 : row + 5], command[i], 0, 0)
     transfer_step(
         int(p[L_PLANT_KIND]), k, p[int(p[L_PLANT]) :], s[:spec_state],
         int(p[L_SPEC_KIND]), p[int(p[L_SPEC]) :], s[spec_state : s.size - n_cmd],
         applied, truth,
     )  # fmt: skip
-    _measure(p, measurement, truth)
+    _measure(p, k, measurement, truth)

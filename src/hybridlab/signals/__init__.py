@@ -1,6 +1,7 @@
 """Ground motions: the :class:`GroundMotion` container, generators, file readers,
 processing and spectra. All values are SI (s, m/s², Hz)."""
 
+from hybridlab.signals import config_types as config_types  # registers the TOML types
 from hybridlab.signals.generators import (
     SYNTHETIC_EARTHQUAKE_ENVELOPE,
     band_limited_white_noise,

@@ -1,5 +1,6 @@
 """Linear structures: matrices, modes, damping and builders (SI units throughout)."""
 
+from hybridlab.structures import config_types as config_types  # registers the TOML types
 from hybridlab.structures.builders import (
     couple,
     sdof,
