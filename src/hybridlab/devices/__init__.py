@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hybridlab.devices import config_types as config_types  # registers the TOML types
 from hybridlab.devices.current_driver import POLE_EQ_6_18, FirstOrderCurrentDriver
 from hybridlab.devices.mr_damper import (
     BinghamMRDamper,
@@ -50,8 +51,6 @@ class DynamicDevice(Protocol):
         """Force (N) at the present sample; then advance the state by ``dt``."""
         ...
 
-
-from hybridlab.devices import config_types as config_types  # registers the TOML types
 
 __all__ = [
     "POLE_EQ_6_18",
