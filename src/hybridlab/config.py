@@ -14,6 +14,7 @@ expected.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import math
 import tomllib
@@ -200,7 +201,13 @@ def load_test(path: str | Path) -> PreparedTest:
         raise DataFileError(f"{path}: not valid TOML ({err})") from None
     except UnicodeDecodeError:
         raise DataFileError(f"{path}: not a text file") from None
-    return prepare(config, path.parent)
+    test = prepare(config, path.parent)
+    # the configuration as the user wrote it, for the report
+    text = path.read_text(encoding="utf-8")
+    test.method.attributes["source_file"] = str(path)
+    test.method.attributes["source_text"] = text
+    test.method.attributes["source_sha256"] = hashlib.sha256(text.encode()).hexdigest()
+    return test
 
 
 # ----------------------------------------------------------------------------- TOML out

@@ -40,3 +40,31 @@ def test_non_finite_measurement_stops_with_event_and_keeps_samples() -> None:
     np.testing.assert_array_equal(
         result["floor_displacement_1"], full["floor_displacement_1"][:, :bad]
     )
+
+
+def test_interrupt_between_chunks_keeps_every_sample_so_far() -> None:
+    dt, n = 1e-3, 5000
+    ag = 0.5 * np.sin(2 * np.pi * 2.0 * np.arange(n) * dt)
+    structure = sdof(1000.0, 2.0, 0.02, device_names=("specimen",))
+    script = np.full((n, 1), 10.0)
+
+    def side() -> VirtualLab:
+        chans = (Channel("specimen_force", "N"),)
+        return VirtualLab(ScriptedSide(chans, script, (Channel("command", "m"),)))
+
+    calls = []
+
+    def ctrl_c_after_three(k: int, total: int) -> None:
+        calls.append(k)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    test = RTHSTest([RK4(structure, dt)], ag, side())
+    result = run_virtual(test, progress=ctrl_c_after_three, chunk=700)
+    assert [e.kind for e in result.events] == ["interrupted"]
+    assert result.n_steps == 3 * 700
+    full = run_virtual(RTHSTest([RK4(structure, dt)], ag, side()))
+    np.testing.assert_array_equal(
+        result["floor_displacement_1"], full["floor_displacement_1"][:, : 3 * 700]
+    )
+    assert exit_status(result) == 130

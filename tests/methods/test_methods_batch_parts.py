@@ -69,3 +69,20 @@ def test_batch_lists_of_different_lengths_are_refused() -> None:
     except Exception as err:
         text = str(err)
     assert "structure.mass (2)" in text and "specimen.f0_b (3)" in text and "common length" in text
+
+
+def test_batched_delays_equal_separate_runs() -> None:
+    config = tomllib.loads((EXAMPLES / "ifdl_sdof_sine.toml").read_text())
+    config["excitation"]["duration"] = "4 s"
+    delays = ["0 ms", "7.5 ms", "20 ms"]
+    config["lab"]["delay"] = delays
+    together = run_virtual(prepare(config, EXAMPLES).method)
+    for b, delay in enumerate(delays):
+        one = copy.deepcopy(config)
+        one["lab"]["delay"] = delay
+        alone = run_virtual(prepare(one, EXAMPLES).method)["slab_displacement"][0]
+        assert np.max(np.abs(together["slab_displacement"][b] - alone)) <= 1e-12 * np.max(
+            np.abs(alone)
+        )
+    peaks = np.max(np.abs(together["slab_displacement"]), axis=1)
+    assert np.ptp(peaks) > 1e-5
