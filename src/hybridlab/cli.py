@@ -146,8 +146,17 @@ def cmd_report(args: argparse.Namespace) -> int:
     from hybridlab.report.html import write_report
 
     result = Result.load(args.result)
+    reference = Result.load(args.reference) if args.reference else None
     out = Path(args.output) if args.output else Path(args.result).with_suffix("")
-    print(f"wrote {write_report(result, out, source=Path(args.result).name)}")
+    page = write_report(
+        result,
+        out,
+        source=Path(args.result),
+        reference=reference,
+        reference_path=Path(args.reference) if args.reference else None,
+        member=args.member,
+    )
+    print(f"wrote {page}")
     return 0
 
 
@@ -433,9 +442,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--member", type=int, default=0, help="batch member to plot")
     p.set_defaults(func=cmd_plot)
 
-    p = sub.add_parser("report", help="write an HTML report (indices, figures, config)")
+    p = sub.add_parser(
+        "report", help="write a self-contained HTML report (indices, figures, config)"
+    )
     p.add_argument("result", help="result file (HDF5)")
-    p.add_argument("-o", "--output", help="directory; default next to the result")
+    p.add_argument("-o", "--output", help="directory of index.html; default next to the result")
+    p.add_argument("--reference", help="reference result to compute index errors against")
+    p.add_argument("--member", type=int, default=0, help="batch member of the figures")
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("frf", help="frequency response between two signals of a result")

@@ -278,6 +278,7 @@ class SOSFilter:
         self.dt = float(dt)
         self.gain = float(gain)
         self._rows = [tuple(float(v) for v in row) for row in s]
+        self._flat = np.ascontiguousarray(s.ravel())
         self.reset(1)
 
     @property
@@ -288,31 +289,25 @@ class SOSFilter:
     @property
     def state(self) -> NDArray[np.float64]:
         """Current section states ``(B, K, 2)``, ``[:, k] = (s0, s1)`` of section k (a copy)."""
-        return np.stack(
-            [np.stack([s0, s1], axis=-1) for s0, s1 in zip(self._s0, self._s1, strict=True)],
-            axis=1,
-        )
+        return self._state.reshape(self._batch, -1, 2).copy()
 
     def reset(self, batch: int) -> None:
         """Set the state of ``batch`` copies to zero."""
         if int(batch) != batch or batch < 1:
             raise ConfigError("batch", batch, "a positive integer")
         self._batch = int(batch)
-        self._s0 = [np.zeros(self._batch) for _ in self._rows]
-        self._s1 = [np.zeros(self._batch) for _ in self._rows]
+        self._state = np.zeros((self._batch, 2 * len(self._rows)))
 
     def step(self, x: ArrayLike) -> NDArray[np.float64]:
         """Filter one sample ``x_k`` of shape ``(B,)``; return ``y_k``, shape ``(B,)``."""
         cur = np.asarray(x, dtype=float)
         if cur.shape != (self._batch,):
             raise ConfigError("x", cur.shape, f"shape ({self._batch},)")
-        s0, s1 = self._s0, self._s1
-        for k, (b0, b1, b2, _a0, a1, a2) in enumerate(self._rows):
-            y = b0 * cur + s0[k]
-            s0[k] = b1 * cur - a1 * y + s1[k]
-            s1[k] = b2 * cur - a2 * y
-            cur = y
-        return self.gain * cur
+        flat = self._flat
+        n = len(self._rows)
+        return np.array(
+            [sos_step(flat, n, self.gain, self._state[b], cur[b]) for b in range(cur.size)]
+        )
 
     def frequency_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """``gain * prod_k (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`` on the unit circle.

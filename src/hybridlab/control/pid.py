@@ -168,23 +168,28 @@ class PID:
             g = getattr(self, name)
             if g.ndim == 1 and g.size not in (1, batch):
                 raise ConfigError(name, g.size, f"a float or an array of length {batch}")
-        self._integral = np.zeros(int(batch))
-        self._previous = np.zeros(int(batch))
+        self._state = np.zeros((int(batch), 2))  # [I_{k−1}, e_{k−1}] per member
+        self._gains = np.stack(
+            [np.broadcast_to(g, (int(batch),)) for g in (self.kp, self.ki, self.kd)], axis=1
+        )
 
     @property
     def integral(self) -> NDArray[np.float64]:
         """``I_{k-1}``, the trapezoidal integral of the error up to the last step (B,)."""
-        return self._integral.copy()
+        return self._state[:, 0].copy()
 
     def step(self, e: ArrayLike) -> NDArray[np.float64]:
-        """One sample: error ``e_k`` (B,) → ``u_k`` (B,)."""
+        """One sample: error ``e_k`` (B,) → ``u_k`` (B,), by :func:`pid_step` per member."""
         e_a = np.asarray(e, dtype=float)
-        if e_a.shape != self._previous.shape:
-            raise ConfigError("e", e_a.shape, f"shape {self._previous.shape}")
-        self._integral = self._integral + 0.5 * self.dt * (e_a + self._previous)
-        u = self.kp * e_a + self.ki * self._integral + self.kd * (e_a - self._previous) / self.dt
-        self._previous = e_a.copy()
-        return u
+        if e_a.shape != (self._state.shape[0],):
+            raise ConfigError("e", e_a.shape, f"shape ({self._state.shape[0]},)")
+        g = self._gains
+        return np.array(
+            [
+                pid_step(g[b, 0], g[b, 1], g[b, 2], self.dt, self._state[b], e_a[b])
+                for b in range(e_a.size)
+            ]
+        )
 
     def frequency_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """``C(z)`` on ``z = exp(j 2 pi f dt)``; shape ``f.shape`` (or ``(B,) + f.shape``)."""

@@ -61,7 +61,13 @@ from hybridlab.control.filters import chebyshev_bandpass, chebyshev_bandpass_ana
 from hybridlab.control.lti import SOSFilter, StateSpaceMatrices, series, sos_step, unit_circle
 from hybridlab.control.pid import PID, PIDGains, pid_step
 from hybridlab.errors import ConfigError
-from hybridlab.plants.shaker import EQ_4_7_DEN, EQ_4_7_NUM, KINE, VelocityModeShaker
+from hybridlab.plants.shaker import (
+    EQ_4_7_DEN,
+    EQ_4_7_NUM,
+    KINE,
+    VelocityModeShaker,
+    shaker_step,
+)
 
 CONTROLLER_UNITS_PER_SI: float = 1.0 / KINE
 """Kine per m/s and cm per m (100): the conversion at the compensator input."""
@@ -110,11 +116,8 @@ class ShakerCompensator:
 
     def reset(self, batch: int) -> None:
         """Zero all filter and PID states for ``batch`` copies."""
-        g = self.gains.broadcast(int(batch))
-        self._kg1, self._kg2, self._kdi = g["kg1"], g["kg2"], g["kdi"]
-        self.pre.reset(batch)
-        self.post.reset(batch)
-        self.pid.reset(batch)
+        self._p = self.parameters(int(batch))
+        self._s = np.zeros((int(batch), self.state_size))
 
     def step(
         self, velocity_command: ArrayLike, measured_velocity: ArrayLike, measured_stroke: ArrayLike
@@ -122,14 +125,17 @@ class ShakerCompensator:
         """One tick: command (m/s), measured velocity (m/s) and stroke (m) → voltage (V).
 
         All arguments and the result have shape ``(B,)``. The measurements are those at the
-        start of the tick (returned by the plant at the previous tick).
+        start of the tick (returned by the plant at the previous tick). One
+        :func:`compensator_step` per member — the step the compiled test loop runs.
         """
-        scale = CONTROLLER_UNITS_PER_SI
-        cmd = np.asarray(velocity_command, dtype=float) * scale
-        vel = np.asarray(measured_velocity, dtype=float) * scale
-        stroke = np.asarray(measured_stroke, dtype=float) * scale
-        error = self.pre.step(cmd) - vel - self._kdi * stroke
-        return self._kg2 * self.post.step(self._kg1 * self.pid.step(error))
+        b = self._s.shape[0]
+        cmd, vel, stroke = (
+            np.broadcast_to(np.asarray(a, dtype=float), (b,))
+            for a in (velocity_command, measured_velocity, measured_stroke)
+        )
+        return np.array(
+            [compensator_step(self._p[i], self._s[i], cmd[i], vel[i], stroke[i]) for i in range(b)]
+        )
 
     def parameters(self, batch: int) -> NDArray[np.float64]:
         """Per-member parameter vectors ``(B, P)`` of :func:`compensator_step`."""
@@ -319,13 +325,34 @@ def closed_loop_simulation(
     shaker = VelocityModeShaker(dt) if plant is None else plant
     if shaker.dt != float(dt):
         raise ConfigError("plant.dt", shaker.dt, f"the loop sample interval {dt} s")
-    comp.reset(batch)
-    shaker.reset(batch)
     out = np.empty((batch, cmd.shape[1]))
-    for k in range(cmd.shape[1]):
-        voltage = comp.step(cmd[:, k], shaker.velocity, shaker.stroke)
-        out[:, k] = shaker.step(voltage)
+    _closed_loop(
+        comp.parameters(batch),
+        comp.state_size,
+        shaker.parameters(),
+        shaker.state_size,
+        np.ascontiguousarray(cmd),
+        out,
+    )
     return out
+
+
+@njit(cache=True)
+def _closed_loop(
+    pc: NDArray[np.float64],
+    n_comp: int,
+    ps: NDArray[np.float64],
+    n_shaker: int,
+    command: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:
+    """Compensator and shaker kernels in closed loop, every member from rest."""
+    for b in range(command.shape[0]):
+        sc = np.zeros(n_comp)
+        ss = np.zeros(n_shaker)
+        for k in range(command.shape[1]):
+            voltage = compensator_step(pc[b], sc, command[b, k], ss[0], ss[1])
+            out[b, k] = shaker_step(ps, ss, voltage)
 
 
 def _fir_times_pid(gains: PIDGains, dt: float) -> StateSpaceMatrices:

@@ -40,7 +40,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.plants.shaker import VelocityModeShaker
+from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
 
 
 @dataclass(frozen=True)
@@ -118,9 +118,9 @@ IFDL_TRUTH: tuple[Channel, ...] = (
     12
 )
 R_MATRICES = 12
-# state layout: rig state, saturation counters, shaker, delay line
-(X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, SH_V, D_HEAD) = range(12)
-RIG_STATE = 12
+# state layout: rig state, saturation counters, delay head; the shaker's state; delay line
+(X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, D_HEAD) = range(11)
+RIG_STATE = 11
 
 
 class IFDLRig:
@@ -193,8 +193,8 @@ class IFDLRig:
         samples = delay / dt
         self._delay = (samples, math.floor(samples), samples - math.floor(samples))
         self._delay_length = math.floor(samples) + 2
-        n_states = 0 if shaker is None else shaker.A.shape[0]
-        self.state_size = RIG_STATE + n_states + self._delay_length
+        self._shaker_state = 0 if shaker is None else shaker.state_size
+        self.state_size = RIG_STATE + self._shaker_state + self._delay_length
 
     @property
     def title(self) -> str:
@@ -231,11 +231,8 @@ class IFDLRig:
         head[R_MOTOR] = math.inf if self.motor_force is None else self.motor_force
         head[R_DELAY], head[R_WHOLE], head[R_FRAC] = self._delay
         head[R_LEN] = self._delay_length
-        if self.shaker is None:
-            return np.broadcast_to(head, (batch, head.size)).copy()
-        sh = self.shaker
-        head[R_NS] = sh.A.shape[0]
-        row = np.concatenate((head, sh.A.ravel(), sh.B, sh.C, [sh.D]))
+        head[R_NS] = self._shaker_state
+        row = head if self.shaker is None else np.concatenate((head, self.shaker.parameters()))
         return np.broadcast_to(row, (batch, row.size)).copy()
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
@@ -356,23 +353,9 @@ def ifdl_rig_step(
         _step_force(p, s, _delayed(p, s, command[0]), kind, sp, ss, current)
     else:
         u = command[0]
-        ns = int(p[R_NS])
-        a_m = R_MATRICES
-        b_m = a_m + ns * ns
-        c_m = b_m + ns
-        x0 = RIG_STATE
-        nxt = np.empty(ns)
-        for i in range(ns):
-            total = 0.0
-            for j in range(ns):
-                total += p[a_m + i * ns + j] * s[x0 + j]
-            nxt[i] = total + p[b_m + i] * u
-        v_new = p[c_m + ns] * u
-        for i in range(ns):
-            s[x0 + i] = nxt[i]
-            v_new += nxt[i] * p[c_m + i]
-        a_e = (v_new - s[SH_V]) / p[R_DT]
-        s[SH_V] = v_new
+        shaker = s[RIG_STATE : RIG_STATE + int(p[R_NS])]
+        shaker_step(p[R_MATRICES:], shaker, u)
+        a_e = shaker[2]  # the servo's mean relative acceleration over the sample
         before = s[:RIG_STATE].copy()
         v_e = before[V_E] + a_e * p[R_DT]
         x_e = before[X_E] + 0.5 * p[R_DT] * (before[V_E] + v_e)

@@ -27,6 +27,7 @@ import functools
 
 import numpy as np
 import scipy.signal
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.errors import ConfigError
@@ -75,14 +76,7 @@ class VelocityModeShaker:
     output_scale
         m/s per output unit of ``num/den`` (default 0.01, kine → m/s).
 
-    Attributes
-    ----------
-    velocity
-        Current relative velocity ``v_k`` (m/s), (B,).
-    stroke
-        Current stroke ``s_k`` (m), (B,).
-    acceleration
-        Mean relative acceleration over the last step (m/s^2), (B,).
+    The step itself is the compiled :func:`shaker_step`, the same the virtual lab runs.
     """
 
     def __init__(
@@ -117,31 +111,53 @@ class VelocityModeShaker:
         self.D = self.output_scale * float(dd[0, 0])
         self.reset(1)
 
+    @property
+    def n_states(self) -> int:
+        """Order of the discretised transfer function."""
+        return self.A.shape[0]
+
+    def parameters(self) -> NDArray[np.float64]:
+        """``[dt, n, A (n×n), B (n), C (n), D]`` for :func:`shaker_step`."""
+        n = self.n_states
+        return np.concatenate(([self.dt, n], self.A.ravel(), self.B, self.C, [self.D]))
+
+    @property
+    def state_size(self) -> int:
+        """``[v_k, s_k, a, x (n)]``: the state :func:`shaker_step` advances."""
+        return 3 + self.n_states
+
     def reset(self, batch: int) -> None:
         """Shaker at rest: zero state, velocity, stroke and acceleration for ``batch`` copies."""
         if int(batch) != batch or batch < 1:
             raise ConfigError("batch", batch, "a positive integer")
-        n = int(batch)
-        self._x = np.zeros((n, self.A.shape[0]))
-        self.velocity = np.zeros(n)
-        self.stroke = np.zeros(n)
-        self.acceleration = np.zeros(n)
+        self._p = self.parameters()
+        self._s = np.zeros((int(batch), self.state_size))
+
+    @property
+    def velocity(self) -> NDArray[np.float64]:
+        """Current relative velocity ``v_k`` (m/s), (B,)."""
+        return self._s[:, 0].copy()
+
+    @property
+    def stroke(self) -> NDArray[np.float64]:
+        """Current stroke ``s_k`` (m), (B,)."""
+        return self._s[:, 1].copy()
+
+    @property
+    def acceleration(self) -> NDArray[np.float64]:
+        """Mean relative acceleration over the last step (m/s^2), (B,)."""
+        return self._s[:, 2].copy()
 
     def step(self, voltage: ArrayLike) -> NDArray[np.float64]:
         """Hold ``voltage`` (V, shape (B,)) over one sample; return ``v_{k+1}`` (m/s, (B,)).
 
-        Afterwards :attr:`velocity` is ``v_{k+1}``, :attr:`stroke` is ``s_{k+1}`` (m) and
-        :attr:`acceleration` is ``(v_{k+1} - v_k) / dt`` (m/s^2).
+        One :func:`shaker_step` per member: afterwards :attr:`velocity` is ``v_{k+1}``,
+        :attr:`stroke` is ``s_{k+1}`` (m) and :attr:`acceleration` is ``(v_{k+1} − v_k)/dt``.
         """
         u = np.asarray(voltage, dtype=float)
-        if u.shape != self.velocity.shape:
-            raise ConfigError("voltage", u.shape, f"shape {self.velocity.shape}")
-        self._x = self._x @ self.A.T + u[:, None] * self.B
-        v_new = self._x @ self.C + self.D * u
-        self.stroke = self.stroke + 0.5 * self.dt * (self.velocity + v_new)
-        self.acceleration = (v_new - self.velocity) / self.dt
-        self.velocity = v_new
-        return v_new.copy()
+        if u.shape != (self._s.shape[0],):
+            raise ConfigError("voltage", u.shape, f"shape ({self._s.shape[0]},)")
+        return np.array([shaker_step(self._p, self._s[b], u[b]) for b in range(u.size)])
 
     def frequency_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """Response of the discrete map ``u_k -> v_{k+1}`` ((m/s)/V) at ``f_hz`` (Hz).
@@ -186,3 +202,31 @@ class VelocityModeShaker:
         c[0, n] = 1.0
         c[1, n + 1] = 1.0
         return a, b, c, np.zeros((2, 1))
+
+
+@njit(cache=True)
+def shaker_step(p: NDArray[np.float64], s: NDArray[np.float64], u: float) -> float:
+    """One sample of the ZOH shaker (class docstring): voltage ``u`` (V) held over it.
+
+    ``p = [dt, n, A, B, C, D]`` (:meth:`VelocityModeShaker.parameters`),
+    ``s = [v_k, s_k, ā, x]`` updated in place; returns ``v_{k+1}`` (m/s).
+    """
+    dt = p[0]
+    n = int(p[1])
+    a0, b0 = 2, 2 + n * n
+    c0 = b0 + n
+    x = s[3 : 3 + n]
+    nxt = np.empty(n)
+    for i in range(n):
+        total = 0.0
+        for j in range(n):
+            total += p[a0 + i * n + j] * x[j]
+        nxt[i] = total + p[b0 + i] * u
+    v_new = p[c0 + n] * u
+    for i in range(n):
+        x[i] = nxt[i]
+        v_new += nxt[i] * p[c0 + i]
+    s[1] = s[1] + 0.5 * dt * (s[0] + v_new)
+    s[2] = (v_new - s[0]) / dt
+    s[0] = v_new
+    return v_new
