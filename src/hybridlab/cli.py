@@ -3,16 +3,27 @@
 Sub-commands: ``run``, ``indices``, ``plot``, ``report``, ``frf``, ``feasibility``,
 ``stability``, ``tune`` (``hybridlab COMMAND --help`` for each).
 A user mistake prints one line ``hybridlab: error: …`` and exits with status 2; a run stopped
-by a safety-limit trip keeps its result file and exits with status 3.
+by a safety-limit trip keeps its result file and exits with status 3, one stopped by a
+numerical instability with status 4. When the reader of the output goes away
+(``hybridlab indices OUT.h5 | head -1``) the command stops quietly with status 141, the
+status of a program ended by SIGPIPE (128 + 13), as ``cat`` or ``grep`` would.
+
+Only light modules are imported here; the test builder and the compiled parts are imported
+by the commands that need them, so that a mistake on the command line (an unwritable
+``-o``) is reported at once.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+import os
 import sys
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,53 +34,235 @@ from hybridlab.analysis.indices import (
     relative_errors,
     table_5_4_indices,
 )
-from hybridlab.config import load_test
-from hybridlab.control.pid import PIDGains
 from hybridlab.engine.executor import EXIT_INSTABILITY, EXIT_TRIP, exit_status, run_virtual
 from hybridlab.engine.result import Result
 from hybridlab.errors import HybridlabError
 
+if TYPE_CHECKING:
+    from hybridlab.control.pid import PIDGains
+
 EXIT_USAGE = 2
+EXIT_BROKEN_PIPE = 141
+"""Exit status when stdout is closed by its reader (128 + SIGPIPE, as a shell reports it)."""
 
 
-def _progress(k: int, n: int) -> None:
-    print(f"  … {k}/{n} steps ({100 * k / n:.0f} %)", file=sys.stderr, flush=True)
+def load_test(path: str | Path) -> Any:
+    """:func:`hybridlab.config.load_test`, imported on first use (it imports every part)."""
+    from hybridlab.config import load_test as load
+
+    return load(path)
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    test = load_test(args.file)
-    for warning in test.warnings:
-        print(f"hybridlab: warning: {warning}", file=sys.stderr)
-    out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
-    n = test.n_steps
-    show = n * test.method.batch >= 500_000 and not args.quiet
-    result = run_virtual(
-        test.method,
-        n,
-        config=test.config_text,
-        progress=_progress if show else None,
-        record_every=test.record_every,
-    )
-    result.save(out)
+def _check_output(out: Path) -> None:
+    """Refuse an output path that cannot be written, before anything is run.
+
+    A probe file is created (and removed) in the folder of ``out``, or, when that folder
+    does not exist yet, in its nearest existing ancestor (``Result.save`` creates the rest).
+    """
+    flag = "-o"
+    if out.is_dir():
+        raise HybridlabError(f"{flag} {out}: is a directory; expected a result file name")
+    folder = out.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise HybridlabError(f"{flag} {out}: {folder} is not a directory")
+    probe = folder / f".{out.name}.{os.getpid()}.probe"
+    try:
+        with open(probe, "xb"):
+            pass
+        probe.unlink()
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise HybridlabError(f"{flag} {out}: cannot write a file in {folder} ({reason})") from None
+
+
+def _megabytes(n_bytes: float) -> str:
+    for unit, size in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:.1f} {unit}"
+    return f"{n_bytes:.0f} B"
+
+
+def recording_bytes(method: Any, n_steps: int, record_every: int = 1) -> tuple[int, int, int]:
+    """``(signals, samples, bytes)`` of the recording of a run: signals × B × samples × 8 B.
+
+    The signals are the method's outputs, the side's truth channels and its sensed channels
+    (what :func:`hybridlab.engine.executor.prepare_run` allocates); the samples are
+    ``ceil(n_steps / record_every)``.
+    """
+    side = method.side
+    signals = len(method.output_channels) + len(side.truth_channels) + len(side.sensed)
+    samples = -(-n_steps // record_every)
+    return signals, samples, signals * method.batch * samples * 8
+
+
+class RunProgress:
+    """Progress callback of :func:`~hybridlab.engine.executor.run_virtual`: a rich bar.
+
+    After the first chunk of ticks the run's duration is estimated from the time since
+    :meth:`start`; a bar (ticks/s, time left) is shown only when that estimate exceeds
+    ``min_seconds`` and the console is a terminal. :meth:`close` removes it.
+    """
+
+    def __init__(
+        self,
+        console: Any = None,
+        *,
+        min_seconds: float = 3.0,
+        batch: int = 1,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
+        self.console = console
+        self.min_seconds = min_seconds
+        self.batch = batch
+        self.clock = clock
+        self.started = clock()
+        self.estimate: float | None = None
+        self.bar: Any = None
+        self.task: Any = None
+
+    def start(self) -> None:
+        """Mark the start of the run (the first chunk is timed from here)."""
+        self.started = self.clock()
+
+    def __call__(self, k: int, n: int) -> None:
+        if self.estimate is None:
+            elapsed = self.clock() - self.started
+            self.estimate = elapsed * n / max(k, 1)
+            if self.estimate > self.min_seconds and k < n and self._terminal():
+                self._open(k, n)
+            return
+        if self.bar is not None:
+            self.bar.update(self.task, completed=k)
+            speed = self.bar.tasks[0].speed
+            rate = f"{speed * self.batch:,.0f} ticks/s" if speed else ""
+            self.bar.update(self.task, rate=rate)
+
+    def _terminal(self) -> bool:
+        return self.console is not None and bool(self.console.is_terminal)
+
+    def _open(self, k: int, n: int) -> None:
+        from rich.progress import (
+            BarColumn,
+            Progress,
+            TaskProgressColumn,
+            TextColumn,
+            TimeRemainingColumn,
+        )
+
+        members = f" {self.batch} members" if self.batch > 1 else ""
+        self.bar = Progress(
+            TextColumn(f"running{members}"),
+            BarColumn(),
+            TaskProgressColumn(),
+            TextColumn("{task.fields[rate]}"),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=self.console,
+            transient=True,
+        )
+        self.task = self.bar.add_task("run", total=n, completed=k, rate="")
+        self.bar.start()
+
+    def close(self) -> None:
+        """Stop and remove the bar, if one was shown."""
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
+
+
+def _peaks(result: Result, summary: Sequence[tuple[str, float, str]]) -> list[np.ndarray]:
+    """Per summary signal, the peak ``|value|`` of each member in display units (NaN: none)."""
+    peaks = []
+    for name, scale, _unit in summary:
+        values = np.abs(np.asarray(result[name])) if name in result.signals else None
+        if values is None or not values.size or np.all(np.isnan(values)):
+            peaks.append(np.full(result.batch, np.nan))
+            continue
+        with np.errstate(invalid="ignore"):
+            member = np.array(
+                [np.nanmax(v) if np.any(np.isfinite(v)) else np.nan for v in values]
+            )
+        peaks.append(member * scale)
+    return peaks
+
+
+_MEMBER_LINES = 10
+"""Members of a batch listed one per line in the run summary (then "…")."""
+
+
+def _print_run_summary(args: argparse.Namespace, test: Any, result: Result, out: Path) -> None:
     m = test.method
     wall = result.timing["wall_time"]
+    every = int(result.timing.get("record_every", 1))
     duration = (result.n_steps - 1) * result.dt if result.n_steps else 0.0
+    sampling = f"dt = {result.dt * 1e3:g} ms"
+    if every > 1:
+        sampling = f"every {result.dt * 1e3:g} ms (run.dt = {m.dt * 1e3:g} ms)"
     print(
-        f"{args.file}: {m.title}, {result.n_steps} samples at dt = {result.dt * 1e3:g} ms "
+        f"{args.file}: {m.title}, {result.n_steps} samples {sampling} "
         f"({duration:.2f} s), batch {result.batch}"
     )
     ticks = result.timing["member_ticks"]
-    print(f"  ran in {wall:.2f} s ({ticks / max(wall, 1e-9):,.0f} ticks/s)")
-    peaks = []
-    for name, scale, unit in m.summary:
-        if name in result.signals and result.n_steps:
-            value = float(np.nanmax(np.abs(result[name]))) * scale
-            peaks.append(f"{name.replace('_', ' ')} {value:.3f} {unit}")
-    over = f" (largest over the {result.batch} members)" if result.batch > 1 else ""
-    print(f"  peaks{over}: " + ", ".join(peaks))
+    rate = f"{ticks / max(wall, 1e-9):,.0f} ticks/s"
+    if result.batch > 1:
+        rate += f" over the {result.batch} members"
+    print(f"  ran in {wall:.2f} s ({rate})")
+    peaks = _peaks(result, m.summary)
+    shown = [i for i, p in enumerate(peaks) if np.any(np.isfinite(p))]
+
+    def text(values: Sequence[float]) -> str:
+        return ", ".join(
+            f"{m.summary[i][0].replace('_', ' ')} {values[i]:.3f} {m.summary[i][2]}"
+            for i in shown
+        )
+
+    if result.batch == 1:
+        print("  peaks: " + text([float(p[0]) for p in peaks]))
+    else:
+        with np.errstate(invalid="ignore"):
+            largest = [float(np.nanmax(p)) if np.any(np.isfinite(p)) else np.nan for p in peaks]
+        print(f"  peaks (largest over the {result.batch} members): " + text(largest))
+        for b in range(min(result.batch, _MEMBER_LINES)):
+            print(f"    member {b}: " + text([float(p[b]) for p in peaks]))
+        if result.batch > _MEMBER_LINES:
+            print(f"    … ({result.batch - _MEMBER_LINES} more members)")
     for e in result.events:
         print(f"  event at {e.time:.3f} s: {e.kind}: {e.message}")
     print(f"  wrote {out}")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
+    _check_output(out)
+    test = load_test(args.file)
+    for warning in test.warnings:
+        print(f"hybridlab: warning: {warning}", file=sys.stderr)
+    n = test.n_steps
+    m = test.method
+    signals, samples, size = recording_bytes(m, n, test.record_every)
+    print(
+        f"{args.file}: recording {signals} signals × {m.batch} member"
+        f"{'s' if m.batch > 1 else ''} × {samples:,} samples × 8 B = {_megabytes(size)}",
+        flush=True,
+    )
+    progress = None
+    if not args.quiet and sys.stderr.isatty():
+        from rich.console import Console
+
+        progress = RunProgress(Console(file=sys.stderr), batch=m.batch)
+    try:
+        if progress is not None:
+            progress.start()
+        result = run_virtual(
+            m, n, config=test.config_text, progress=progress, record_every=test.record_every
+        )
+    finally:
+        if progress is not None:
+            progress.close()
+    result.save(out)
+    _print_run_summary(args, test, result, out)
     status = exit_status(result)
     if status == EXIT_INSTABILITY:
         print(
@@ -101,10 +294,16 @@ def cmd_indices(args: argparse.Namespace) -> int:
         reference = table_5_4_indices(Result.load(args.reference))
         errors = relative_errors(values, reference)
     if args.json:
-        out: dict[str, object] = {k: _scalar_or_list(v) for k, v in values.items()}
+
+        def quantity(v: np.ndarray, unit: str) -> dict[str, object]:
+            return {"value": _scalar_or_list(v), "unit": unit}
+
+        out: dict[str, object] = {k: quantity(v, INDEX_UNITS[k]) for k, v in values.items()}
         if args.reference:
-            out.update({f"reference_{k}": _scalar_or_list(v) for k, v in reference.items()})
-            out.update({f"error_{k}": _scalar_or_list(v) for k, v in errors.items()})
+            out.update(
+                {f"reference_{k}": quantity(v, INDEX_UNITS[k]) for k, v in reference.items()}
+            )
+            out.update({f"error_{k}": quantity(v, "%") for k, v in errors.items()})
         print(json.dumps(out, indent=2))
         return 0
     b = args.member
@@ -257,6 +456,14 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
                     "level_at_limit_gal": {k: v * 100 for k, v in feas.level_at_limit.items()},
                     "levels_gal": (feas.levels * 100).tolist(),
                     "peaks_si": {k: v.tolist() for k, v in feas.peaks.items()},
+                    "limits_si": {k: float(v) for k, v in feas.limits.items()},
+                    "units": {
+                        "max_level_gal": "gal",
+                        "level_at_limit_gal": "gal",
+                        "levels_gal": "gal",
+                        "peaks_si": {k: _SI_UNITS[k] for k in feas.peaks},
+                        "limits_si": {k: _SI_UNITS[k] for k in feas.limits},
+                    },
                 },
                 indent=2,
             )
@@ -292,8 +499,27 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
     return 0
 
 
+_SI_UNITS = {"slab_stroke": "m", "shaker_stroke": "m"}
+_SI_UNITS |= {"shaker_velocity": "m/s", "motor_force": "N"}
+"""SI units of the feasibility peaks and limits (``--json``)."""
+
 _GAIN_SETS = ("table_5_2", "table_5_3_sdof", "table_5_3_jds")
 _GAIN_NAMES = ("kg1", "kg2", "kp", "ki", "kd", "kdi")
+GAIN_UNITS = {"kg1": "1", "kg2": "1", "kp": "V/kine", "ki": "V/cm", "kd": "V*s/kine"}
+GAIN_UNITS |= {"kdi": "1/s"}
+"""Units of the shaker gains (:mod:`hybridlab.control.pid`; ``"1"``: dimensionless)."""
+LOOP_UNITS = {
+    "max_pole_modulus": "1",
+    "gain_margin_db": "dB",
+    "phase_crossover_hz": "Hz",
+    "phase_margin_deg": "deg",
+    "critical_kp": "V/kine",
+    "h_io_1hz_db": "dB",
+    "h_io_1hz_deg": "deg",
+    "tracking_1hz_db": "dB",
+    "tracking_1hz_deg": "deg",
+}
+"""Units of the fields of a loop summary (``stable`` is a flag and has none)."""
 
 
 def _loop_summary(gains: PIDGains, dt: float) -> dict[str, float | bool]:
@@ -336,6 +562,8 @@ def _print_loop(name: str, gains: PIDGains, info: dict[str, float | bool]) -> No
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
+    from hybridlab.control.pid import PIDGains
+
     dt = args.dt * 1e-3
     if not dt > 0:
         raise HybridlabError(f"--dt {args.dt}: expected a positive sample time in ms")
@@ -350,7 +578,12 @@ def cmd_stability(args: argparse.Namespace) -> int:
         sets[name + (" (modified)" if overrides else "")] = PIDGains(**values)
     report = {name: _loop_summary(gains, dt) for name, gains in sets.items()}
     if args.json:
-        print(json.dumps(report, indent=2))
+        data: dict[str, Any] = {
+            name: {**info, "gains": {n: float(getattr(sets[name], n)) for n in _GAIN_NAMES}}
+            for name, info in report.items()
+        }
+        data["units"] = {name: {**LOOP_UNITS, "gains": GAIN_UNITS} for name in report}
+        print(json.dumps(data, indent=2))
         return 0
     print(f"Shaker loop of 000 Fig. 4.20 on the Eq. (4.7) model, dt = {args.dt:g} ms")
     for name, gains in sets.items():
@@ -359,6 +592,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    from hybridlab.control.pid import PIDGains
     from hybridlab.control.tuning import tune_shaker_gains, tuning_command
 
     test = load_test(args.file)
@@ -392,6 +626,13 @@ def cmd_tune(args: argparse.Namespace) -> int:
                     "evaluations": tuned.evaluations,
                     "tuned": best,
                     "table_5_2": start,
+                    "units": {
+                        "gains": GAIN_UNITS,
+                        "velocity_error_std": "m/s",
+                        "initial_error_std": "m/s",
+                        "tuned": LOOP_UNITS,
+                        "table_5_2": LOOP_UNITS,
+                    },
                 },
                 indent=2,
             )
