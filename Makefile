@@ -4,12 +4,13 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format bench clean
+.PHONY: demo test test-fast lint format bench clean
 
 $(STAMP): pyproject.toml
+	@echo "installing hybridlab and its pinned dependencies into $(VENV) (first time only, about a minute)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test]"
+	$(BIN)/pip install --progress-bar on -e ".[test]"
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -22,6 +23,10 @@ test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures
 	$(BIN)/ruff format --check src tests benchmarks docs/figures
 	MPLBACKEND=Agg $(BIN)/pytest -q
+
+# the quick loop while editing: every test but those marked slow (record-based, long runs)
+test-fast: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures

@@ -137,7 +137,7 @@ class RunProgress:
             self.bar.update(self.task, completed=k)
             speed = self.bar.tasks[0].speed
             rate = f"{speed * self.batch:,.0f} ticks/s" if speed else ""
-            self.bar.update(self.task, rate=rate)
+            self.bar.update(self.task, rate=rate, refresh=True)
 
     def _terminal(self) -> bool:
         return self.console is not None and bool(self.console.is_terminal)
@@ -161,6 +161,7 @@ class RunProgress:
             TimeRemainingColumn(),
             console=self.console,
             transient=True,
+            get_time=self.clock,
         )
         self.task = self.bar.add_task("run", total=n, completed=k, rate="")
         self.bar.start()
@@ -181,9 +182,7 @@ def _peaks(result: Result, summary: Sequence[tuple[str, float, str]]) -> list[np
             peaks.append(np.full(result.batch, np.nan))
             continue
         with np.errstate(invalid="ignore"):
-            member = np.array(
-                [np.nanmax(v) if np.any(np.isfinite(v)) else np.nan for v in values]
-            )
+            member = np.array([np.nanmax(v) if np.any(np.isfinite(v)) else np.nan for v in values])
         peaks.append(member * scale)
     return peaks
 
@@ -197,12 +196,13 @@ def _print_run_summary(args: argparse.Namespace, test: Any, result: Result, out:
     wall = result.timing["wall_time"]
     every = int(result.timing.get("record_every", 1))
     duration = (result.n_steps - 1) * result.dt if result.n_steps else 0.0
-    sampling = f"dt = {result.dt * 1e3:g} ms"
+    sampling = f"at dt = {result.dt * 1e3:g} ms"
     if every > 1:
-        sampling = f"every {result.dt * 1e3:g} ms (run.dt = {m.dt * 1e3:g} ms)"
+        sampling = f"every {result.dt * 1e3:g} ms"
+    ticks_of = f"; run.dt = {m.dt * 1e3:g} ms" if every > 1 else ""
     print(
         f"{args.file}: {m.title}, {result.n_steps} samples {sampling} "
-        f"({duration:.2f} s), batch {result.batch}"
+        f"({duration:.2f} s{ticks_of}), batch {result.batch}"
     )
     ticks = result.timing["member_ticks"]
     rate = f"{ticks / max(wall, 1e-9):,.0f} ticks/s"
@@ -214,8 +214,7 @@ def _print_run_summary(args: argparse.Namespace, test: Any, result: Result, out:
 
     def text(values: Sequence[float]) -> str:
         return ", ".join(
-            f"{m.summary[i][0].replace('_', ' ')} {values[i]:.3f} {m.summary[i][2]}"
-            for i in shown
+            f"{m.summary[i][0].replace('_', ' ')} {values[i]:.3f} {m.summary[i][2]}" for i in shown
         )
 
     if result.batch == 1:
@@ -336,8 +335,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     result = Result.load(args.result)
     out = Path(args.output) if args.output else Path(args.result).with_suffix("")
-    for path in write_figures(result, out, args.member):
+    figures = write_figures(result, out, args.member)
+    for path in figures:
         print(f"wrote {path}")
+    for note in figures.notes:
+        print(f"note: {note}")
     return 0
 
 
@@ -383,10 +385,18 @@ def _fit_orders(text: str) -> tuple[int, int]:
 
 def cmd_frf(args: argparse.Namespace) -> int:
     from hybridlab.identify import estimate_frf, fit_transfer_function
+    from hybridlab.report.figures import (
+        analytic_overlay,
+        excited_band,
+        parse_band,
+        ratio_unit,
+    )
 
     result = Result.load(args.result)
     x, y = result[args.input][args.member], result[args.output][args.member]
     freqs = _frequencies(args.frequencies)
+    if not 0.0 <= args.min_coherence <= 1.0:
+        raise HybridlabError(f"--min-coherence {args.min_coherence}: expected 0 to 1")
     nperseg = args.nperseg or min(x.size, max(256, round(10.0 / result.dt)))
     frf = estimate_frf(x, y, result.dt, nperseg=nperseg)
     if np.any(freqs < frf.frequency[0]) or np.any(freqs > frf.frequency[-1]):
@@ -394,10 +404,28 @@ def cmd_frf(args: argparse.Namespace) -> int:
             f"--frequencies: the estimate covers {frf.frequency[0]:.3g} to "
             f"{frf.frequency[-1]:.3g} Hz"
         )
+    if args.band:
+        band = parse_band(args.band)
+        band_source = "set with --band"
+        if band[1] < frf.frequency[0] or band[0] > frf.frequency[-1]:
+            raise HybridlabError(
+                f"--band {args.band}: the estimate covers {frf.frequency[0]:.3g} to "
+                f"{frf.frequency[-1]:.3g} Hz"
+            )
+    else:
+        band = excited_band(x, result.dt)
+        band_source = "input PSD within 20 dB of its peak"
+    unit = ratio_unit(result.units.get(args.output, ""), result.units.get(args.input, ""))
     h = frf.at(freqs)
     mag = 20 * np.log10(np.abs(h))
     phase = np.degrees(frf.phase_at(freqs))
     coh = np.interp(freqs, frf.frequency, np.atleast_2d(frf.coherence)[0])
+    analytic = analytic_overlay(result, args.input, args.output, args.member)
+    if analytic is not None:
+        ha = analytic.response(freqs)
+        mag_a = 20 * np.log10(np.abs(ha))
+        phase_a = np.degrees(np.angle(ha))
+        phase_a += 360.0 * np.round((phase - phase_a) / 360.0)  # the estimate's branch
     fit = None
     if args.fit:
         n_num, n_den = _fit_orders(args.fit)
@@ -405,16 +433,37 @@ def cmd_frf(args: argparse.Namespace) -> int:
     if args.plot:
         from hybridlab.report.figures import plot_bode
 
-        plot_bode(frf, Path(args.plot), args.input, args.output, fit=fit)
+        plot_bode(
+            frf,
+            Path(args.plot),
+            args.input,
+            args.output,
+            fit=fit,
+            input_unit=result.units.get(args.input, ""),
+            output_unit=result.units.get(args.output, ""),
+            band=band,
+            band_source=band_source,
+            min_coherence=args.min_coherence,
+            analytic=analytic,
+        )
     if args.json:
         out: dict[str, object] = {
             "input": args.input,
             "output": args.output,
+            "ratio": f"{args.output} / {args.input}",
+            "unit": unit,
+            "band_hz": list(band),
             "frequency_hz": freqs.tolist(),
             "magnitude_db": mag.tolist(),
             "phase_deg": phase.tolist(),
             "coherence": coh.tolist(),
         }
+        if analytic is not None:
+            out["analytic"] = {
+                "label": analytic.label,
+                "magnitude_db": mag_a.tolist(),
+                "phase_deg": phase_a.tolist(),
+            }
         if fit is not None:
             out["fit"] = {
                 "numerator": list(map(float, fit.num)),
@@ -423,10 +472,29 @@ def cmd_frf(args: argparse.Namespace) -> int:
             }
         print(json.dumps(out, indent=2))
         return 0
-    print(f"FRF {args.output} / {args.input} of {args.result} (H1, {nperseg}-sample segments)")
-    print(f"{'f (Hz)':>8} {'gain (dB)':>10} {'phase (deg)':>12} {'coherence':>10}")
-    for f, g, p, c in zip(freqs, mag, phase, coh, strict=True):
-        print(f"{f:>8.3f} {g:>10.3f} {p:>12.2f} {c:>10.3f}")
+    ratio = f"{args.output} / {args.input}" + (f" ({unit})" if unit else "")
+    print(f"FRF {ratio} of {args.result} (H1, {nperseg}-sample segments)")
+    print(f"  band {band[0]:.3g} to {band[1]:.3g} Hz ({band_source})")
+    gain_head = f"gain (dB of {unit})" if unit else "gain (dB)"
+    header = f"{'f (Hz)':>8} {gain_head:>{max(10, len(gain_head))}} {'phase (deg)':>12}"
+    header += f" {'coherence':>10}"
+    if analytic is not None:
+        header += f" {'H_io (dB)':>10} {'H_io (deg)':>11}"
+    print(header)
+    width = max(10, len(gain_head))
+    for i, (f, g, p, c) in enumerate(zip(freqs, mag, phase, coh, strict=True)):
+        mark = "" if c >= args.min_coherence else "  (low coherence)"
+        line = f"{f:>8.3f} {g:>{width}.3f} {p:>12.2f} {c:>10.3f}"
+        if analytic is not None:
+            line += f" {mag_a[i]:>10.3f} {phase_a[i]:>11.2f}"
+        print(line + mark)
+    print(
+        "gain (dB) = 20 log10 |output/input|"
+        + (f", in dB of {unit}" if unit else "")
+        + "; phase of the output against the input (negative: it lags)"
+    )
+    if analytic is not None:
+        print(f"H_io: {analytic.label}")
     if fit is not None:
         print(f"fitted {len(fit.num) - 1}/{len(fit.den) - 1} transfer function, poles (rad/s):")
         for p in fit.poles:
@@ -508,6 +576,14 @@ _GAIN_NAMES = ("kg1", "kg2", "kp", "ki", "kd", "kdi")
 GAIN_UNITS = {"kg1": "1", "kg2": "1", "kp": "V/kine", "ki": "V/cm", "kd": "V*s/kine"}
 GAIN_UNITS |= {"kdi": "1/s"}
 """Units of the shaker gains (:mod:`hybridlab.control.pid`; ``"1"``: dimensionless)."""
+_GAIN_HELP = {
+    "kg1": ("the polarity gain K_g1", "dimensionless"),
+    "kg2": ("the overall gain K_g2", "dimensionless"),
+    "kp": ("the proportional gain K_p", "V/kine"),
+    "ki": ("the integral gain K_i", "V/cm"),
+    "kd": ("the derivative gain K_d", "V·s/kine"),
+    "kdi": ("the stroke feedback gain K_di", "1/s"),
+}
 LOOP_UNITS = {
     "max_pole_modulus": "1",
     "gain_margin_db": "dB",
@@ -656,25 +732,67 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``argparse.ArgumentDefaultsHelpFormatter``: every option's help ends with
+    ``(default: …)``, except a flag's (``False``), an option's whose default is worked out
+    at run time (``None``; its help says how) and one whose help already names its
+    default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+
+_SUB_PARSER = functools.partial(argparse.ArgumentParser, formatter_class=HelpFormatter)
+"""Every sub-parser shows the defaults (:class:`HelpFormatter`)."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hybridlab`` command."""
     parser = argparse.ArgumentParser(
-        prog="hybridlab", description="Real-time hybrid tests: run, evaluate, plot."
+        prog="hybridlab",
+        description="Real-time hybrid tests: run, evaluate, plot.",
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"hybridlab {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_SUB_PARSER)
 
     p = sub.add_parser("run", help="run a test described by a TOML file")
     p.add_argument("file", help="test file (TOML)")
-    p.add_argument("-o", "--output", help="result file (HDF5); default out/<name>.h5")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    p.add_argument(
+        "-o",
+        "--output",
+        help="result file (HDF5), checked for writing before the run starts "
+        "(default: out/<name of FILE>.h5)",
+    )
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress bar (one is shown on stderr only when it is a terminal and the run "
+        "is estimated to take over 3 s)",
+    )
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("indices", help="evaluation indices of 000 Table 5.4")
     p.add_argument("result", help="result file (HDF5)")
-    p.add_argument("--reference", help="reference result to compute errors against")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--member", type=int, default=0, help="batch member for the table")
+    p.add_argument(
+        "--reference",
+        help="reference result file (HDF5): adds its indices and the relative errors (%%)",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help='print one JSON object: each index {"value": …, "unit": …} (a list for a batch)',
+    )
+    p.add_argument(
+        "--member",
+        metavar="B",
+        type=int,
+        default=0,
+        help="batch member shown in the table (index from 0)",
+    )
     p.set_defaults(func=cmd_indices)
 
     p = sub.add_parser("plot", help="write PNG figures of a result")
@@ -702,33 +820,98 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fit-min", type=float, default=0.5, help="fit band start (Hz)")
     p.add_argument("--fit-max", type=float, default=20.0, help="fit band end (Hz)")
     p.add_argument("--plot", help="write a Bode plot (PNG) here")
+    p.add_argument(
+        "--band", help="Hz, LOW,HIGH: the band the plot shows; default the excited band"
+    )
+    p.add_argument(
+        "--min-coherence",
+        type=float,
+        default=0.8,
+        help="points of lower coherence are greyed out in the plot (default 0.8)",
+    )
     p.add_argument("--member", type=int, default=0, help="batch member")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_frf)
 
+    json_help = 'print one JSON object, with a "units" object of the same shape'
     p = sub.add_parser("feasibility", help="largest input level within the Table 5.1 limits")
     p.add_argument("file", help="test file (TOML) with the ideal lab")
-    p.add_argument("--min-level", type=float, default=5.0, help="lowest level (gal)")
-    p.add_argument("--max-level", type=float, default=100.0, help="highest level (gal)")
-    p.add_argument("--levels", type=int, default=20, help="number of levels")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--min-level",
+        metavar="GAL",
+        type=float,
+        default=5.0,
+        help="lowest peak input level (gal = cm/s²)",
+    )
+    p.add_argument(
+        "--max-level",
+        metavar="GAL",
+        type=float,
+        default=100.0,
+        help="highest peak input level (gal = cm/s²)",
+    )
+    p.add_argument(
+        "--levels",
+        metavar="N",
+        type=int,
+        default=20,
+        help="number of levels, evenly spaced (count)",
+    )
+    p.add_argument("--json", action="store_true", help=json_help)
     p.set_defaults(func=cmd_feasibility)
 
     p = sub.add_parser("stability", help="stability of the compensated shaker loop")
-    p.add_argument("--gains", default="all", choices=(*_GAIN_SETS, "all"), help="gain set")
-    p.add_argument("--dt", type=float, default=1.0, help="sample time (ms)")
+    p.add_argument(
+        "--gains",
+        default="all",
+        choices=(*_GAIN_SETS, "all"),
+        help="gain set of 000 Table 5.2/5.3 to report; the default, all, reports every set",
+    )
+    p.add_argument(
+        "--dt", metavar="MS", type=float, default=1.0, help="sample time of the loop (ms)"
+    )
     for name in _GAIN_NAMES:
-        p.add_argument(f"--{name}", type=float, help=f"override {name} of the chosen set")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+        label, unit = _GAIN_HELP[name]
+        p.add_argument(
+            f"--{name}",
+            metavar="X",
+            type=float,
+            help=f"replace {label} of the --gains set ({unit}; default: the set's value)",
+        )
+    p.add_argument("--json", action="store_true", help=json_help)
     p.set_defaults(func=cmd_stability)
 
     p = sub.add_parser("tune", help="tune the shaker PID gains on a test's velocity command")
     p.add_argument("file", help="test file (TOML) with the ideal lab")
-    p.add_argument("--min-gain-margin", type=float, default=2.5, help="dB")
-    p.add_argument("--max-evaluations", type=int, default=120, help="loop simulations")
-    p.add_argument("--reference", default="raw", choices=("raw", "prefiltered"))
-    p.add_argument("--max-peak", type=float, default=6.0, help="closed-loop peak (dB)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--min-gain-margin",
+        metavar="DB",
+        type=float,
+        default=2.5,
+        help="smallest gain margin a tuned set may have (dB)",
+    )
+    p.add_argument(
+        "--max-evaluations",
+        metavar="N",
+        type=int,
+        default=120,
+        help="loop simulations the search may spend (count)",
+    )
+    p.add_argument(
+        "--reference",
+        default="raw",
+        choices=("raw", "prefiltered"),
+        help="velocity the shaker must track (m/s): raw = the test's velocity command, "
+        "prefiltered = the command after the band-pass P of 000 Fig. 4.20 (no DC, no drift)",
+    )
+    p.add_argument(
+        "--max-peak",
+        metavar="DB",
+        type=float,
+        default=6.0,
+        help="largest closed-loop gain |H_io| allowed from 0.1 Hz to 0.45/dt (dB)",
+    )
+    p.add_argument("--json", action="store_true", help=json_help)
     p.set_defaults(func=cmd_tune)
     return parser
 
@@ -738,13 +921,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return status
+    except BrokenPipeError:
+        _discard_stdout()
+        return EXIT_BROKEN_PIPE
     except HybridlabError as err:
         print(f"hybridlab: error: {err}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("hybridlab: interrupted", file=sys.stderr)
         return 130
+
+
+def _discard_stdout() -> None:
+    """Point stdout at the null device, so that Python's final flush of the output still
+    buffered for the closed pipe raises nothing (Python docs, "Note on SIGPIPE")."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # stdout replaced (tests) or closed
+        pass
 
 
 if __name__ == "__main__":

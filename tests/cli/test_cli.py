@@ -41,7 +41,7 @@ def test_indices_json_has_every_table_5_4_key(sine_result: Path) -> None:
     expected = ["E_s", "Nr_s", "E_sv", "Nr_sv", "E_f", "Nr_f"]
     expected += ["E_ev", "Nr_ev", "E_ef", "Nr_ef", "E_de"]
     assert list(values) == expected
-    assert 1.0 < values["E_s"] < 1.2  # cm
+    assert 1.0 < values["E_s"]["value"] < 1.2 and values["E_s"]["unit"] == "cm"
 
 
 def test_indices_table_with_reference(sine_result: Path) -> None:
@@ -50,7 +50,7 @@ def test_indices_table_with_reference(sine_result: Path) -> None:
     assert "E_de" in proc.stdout and "kJ" in proc.stdout
     assert "mean error 0.00 %" in proc.stdout
     proc = hybridlab("indices", str(sine_result), "--reference", str(sine_result), "--json")
-    assert json.loads(proc.stdout)["error_E_s"] == 0.0
+    assert json.loads(proc.stdout)["error_E_s"] == {"value": 0.0, "unit": "%"}
 
 
 def test_plot_writes_labelled_pngs(sine_result: Path, tmp_path: Path) -> None:

@@ -88,6 +88,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return {"single": single, "batch": batch}
 
 
+@pytest.mark.slow
 def test_report_is_one_file_with_data_uris_only(runs: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "rep"
     proc = hybridlab("report", str(runs["single"]), "-o", str(out))
@@ -115,26 +116,28 @@ def test_report_is_one_file_with_data_uris_only(runs: dict[str, Path], tmp_path:
         assert "does not store the test file as written" in text
 
 
+@pytest.mark.slow
 def test_batch_table_has_every_member_mean_and_std(runs: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "rep"
     proc = hybridlab("report", str(runs["batch"]), "-o", str(out), "--member", "1")
     assert proc.returncode == 0, proc.stderr
     page = Page((out / "index.html").read_text(encoding="utf-8"))
     table = page.table_with("index", "mean")
-    assert table[0][:6] == ["index", "unit", "member 0", "member 1", "mean", "std"]
+    assert table[0] == ["index", "unit", "mean", "std", "member 0", "member 1", "description"]
     expected = table_5_4_indices(Result.load(runs["batch"]))
     assert [row[0] for row in table[1:]] == list(expected)
     for row in table[1:]:
         v = expected[row[0]]
         assert v.shape == (2,)
         shown = [float(x) for x in row[2:6]]
-        want = [v[0], v[1], np.mean(v), np.std(v)]
+        want = [np.mean(v), np.std(v), v[0], v[1]]
         np.testing.assert_allclose(shown, want, rtol=1e-3, atol=1e-12)
     e_s = expected["E_s"]
     assert e_s[0] != e_s[1]  # the members differ
     assert "Figures of batch member 1" in (out / "index.html").read_text(encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_reference_errors_per_member(runs: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "rep"
     proc = hybridlab(
@@ -144,16 +147,18 @@ def test_reference_errors_per_member(runs: dict[str, Path], tmp_path: Path) -> N
     text = (out / "index.html").read_text(encoding="utf-8")
     assert f"Against the reference {runs['single'].name}" in text
     table = Page(text).table_with("index", "reference")
-    assert table[0][2:5] == ["reference", "error % 0", "error % 1"]
+    assert table[0][2:] == ["mean error %", "std error %", "reference", "error % 0", "error % 1"]
     ref = table_5_4_indices(Result.load(runs["single"]))
     mine = table_5_4_indices(Result.load(runs["batch"]))
     row = next(r for r in table if r[0] == "E_f")
-    np.testing.assert_allclose(float(row[2]), ref["E_f"][0], rtol=1e-3)
+    np.testing.assert_allclose(float(row[4]), ref["E_f"][0], rtol=1e-3)
     errors = 100 * np.abs(mine["E_f"] - ref["E_f"]) / ref["E_f"]
-    np.testing.assert_allclose([float(row[3]), float(row[4])], errors, rtol=1e-3)
+    shown = [float(x) for x in (row[5], row[6], row[2], row[3])]
+    np.testing.assert_allclose(shown, [*errors, np.mean(errors), np.std(errors)], rtol=1e-3)
     assert table[-1][0] == "mean"
 
 
+@pytest.mark.slow
 def test_reference_to_itself_has_zero_errors(runs: dict[str, Path], tmp_path: Path) -> None:
     single = str(runs["single"])
     proc = hybridlab("report", single, "-o", str(tmp_path), "--reference", single)
@@ -164,6 +169,7 @@ def test_reference_to_itself_has_zero_errors(runs: dict[str, Path], tmp_path: Pa
     assert all(float(row[3]) == 0.0 for row in table[1:])
 
 
+@pytest.mark.slow
 def test_bad_member_is_a_one_line_error(runs: dict[str, Path], tmp_path: Path) -> None:
     proc = hybridlab("report", str(runs["single"]), "-o", str(tmp_path), "--member", "3")
     assert proc.returncode == 2

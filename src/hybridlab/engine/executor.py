@@ -38,7 +38,13 @@ from hybridlab.contracts import Channel, Event, Limit, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.result import Result, vector_groups
 
-RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE, INTERRUPTED = -1, 0, 1, 2, 3
+RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
+STOP_INTERRUPT, STOP_OVERRUNS = -1, -2
+STOPS = {
+    STOP_INTERRUPT: ("interrupted", "stopped by the user; the command was ramped down"),
+    STOP_OVERRUNS: ("overrun_abort", "too many consecutive overruns; the command was ramped down"),
+}
+"""Stops the real-time executor asks for (in the limit slot of the status, < 0)."""
 (ST_STOP, ST_REASON, ST_TRIP_TICK, ST_LIMIT, ST_VALUE, ST_DONE) = range(6)
 
 EXIT_TRIP = 3
@@ -315,6 +321,8 @@ def _result(
     wall: float,
     config: str,
     interrupted_at: int | None,
+    timing: dict[str, float] | None = None,
+    tick_timing: dict[str, np.ndarray] | None = None,
 ) -> Result:
     """The recorded samples as views, with every event of the run."""
     status = run.status
@@ -330,7 +338,10 @@ def _result(
     for b in range(batch):
         member = f" (batch member {b})" if batch > 1 else ""
         reason = status[b, ST_REASON]
-        if reason == LIMIT_TRIP:
+        if reason == LIMIT_TRIP and status[b, ST_LIMIT] < 0:  # a stop asked for, ramped down
+            kind, why = STOPS[int(status[b, ST_LIMIT])]
+            events.append(Event(status[b, ST_TRIP_TICK] * dt, kind, why + member))
+        elif reason == LIMIT_TRIP:
             lim = member_limits(method)[b][int(status[b, ST_LIMIT])]
             value = abs(status[b, ST_VALUE]) * lim.display_scale
             events.append(
@@ -377,8 +388,10 @@ def _result(
             "ticks": float(ticks),
             "record_every": float(run.every),
             "member_ticks": float(stop.sum()),
+            **(timing or {}),
         },
         attributes=dict(method.attributes),
+        tick_timing=dict(tick_timing or {}),
         vectors=vectors,
     )
 
@@ -387,7 +400,7 @@ def exit_status(result: Result) -> int:
     """0; :data:`EXIT_INTERRUPTED` after Ctrl-C; :data:`EXIT_INSTABILITY` after a
     non-finite state; :data:`EXIT_TRIP` after a limit trip (in that order of precedence)."""
     kinds = {e.kind for e in result.events}
-    if "interrupted" in kinds:
+    if "interrupted" in kinds or "overrun_abort" in kinds:
         return EXIT_INTERRUPTED
     if "numerical_instability" in kinds:
         return EXIT_INSTABILITY

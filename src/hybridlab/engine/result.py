@@ -23,7 +23,8 @@ HDF5 layout (other tools read it)::
     /events/time      float64 (E,)  seconds from the start of the run
     /events/kind      str (E,)
     /events/message   str (E,)
-    /timing           attrs: wall_time (s), ticks (ticks run), record_every
+    /timing           attrs: wall_time (s), ticks (ticks run), record_every; in a real-time
+                      run also datasets lateness, compute (s, one per tick)
 
 Files written before /time, /vectors, n_ticks and stored_as existed load the same way.
 """
@@ -171,6 +172,9 @@ class Result:
     timing: dict[str, float] = field(default_factory=dict)
     attributes: dict[str, object] = field(default_factory=dict)
     vectors: dict[str, VectorSpec] = field(default_factory=dict)
+    tick_timing: dict[str, np.ndarray] = field(default_factory=dict)
+    """Per-tick timing of a real-time run (s), ``(ticks,)`` each: ``lateness`` of the tick's
+    start after its deadline, ``compute`` time of the tick (step + exchange + record)."""
 
     def __post_init__(self) -> None:
         self.vectors = {
@@ -321,6 +325,9 @@ class Result:
                 timing = h5.create_group("timing")
                 for key, value in self.timing.items():
                     timing.attrs[key] = float(value)
+                for key, series in self.tick_timing.items():
+                    ds = timing.create_dataset(key, data=np.asarray(series, dtype=np.float64))
+                    ds.attrs["units"] = "s"
             os.replace(tmp, path)
         finally:
             if tmp.exists():
@@ -365,6 +372,11 @@ class Result:
                 timing = (
                     {k: float(v) for k, v in h5["timing"].attrs.items()} if "timing" in h5 else {}
                 )
+                tick_timing = (
+                    {k: np.array(v[...], dtype=float) for k, v in h5["timing"].items()}
+                    if "timing" in h5
+                    else {}
+                )
                 if "n_ticks" in h5.attrs and "ticks" not in timing:
                     timing["ticks"] = float(h5.attrs["n_ticks"])
                 result = cls(
@@ -377,6 +389,7 @@ class Result:
                     timing=timing,
                     attributes=json.loads(str(h5.attrs.get("attributes", "{}"))),
                     vectors=vectors,
+                    tick_timing=tick_timing,
                 )
         except OSError as err:
             raise DataFileError(f"{path}: cannot be read as HDF5 ({err})") from None

@@ -49,15 +49,17 @@ img{max-width:100%;height:auto;display:block}
 figure{margin:1em 0}figcaption{color:#555;font-size:.9em}
 .scroll{max-width:100%;overflow-x:auto;margin:.5em 0}
 table{border-collapse:collapse;font-size:.92em}
-td,th{border:1px solid #ccc;padding:3px 8px;vertical-align:top}
+td,th{border:1px solid #ccc;padding:3px 8px;vertical-align:top;overflow-wrap:normal}
 th{background:#f2f2f2;text-align:left}
 td.num,th.num{text-align:right;white-space:nowrap;font-variant-numeric:tabular-nums}
 td.key{white-space:nowrap;font-family:ui-monospace,monospace}
+td.label{white-space:nowrap}
+td.text{overflow-wrap:anywhere;min-width:16em}
+td.mono{font-family:ui-monospace,monospace;overflow-wrap:anywhere;min-width:12em}
 pre{background:#f6f6f6;padding:.8em;white-space:pre-wrap;overflow-wrap:anywhere;
   max-width:100%;font-size:.88em}
 code{overflow-wrap:anywhere}
 .note{color:#555;font-size:.9em}
-details>summary{cursor:pointer;font-weight:600}
 """.strip()
 
 _MAX_EVENTS = 500
@@ -77,7 +79,7 @@ def _e(value: object) -> str:
 
 def _num(value: float) -> str:
     v = float(value)
-    return "—" if np.isnan(v) else f"{v:.4g}"
+    return "NaN" if np.isnan(v) else f"{v:.4g}"
 
 
 def _sha256_file(path: Path) -> str:
@@ -121,27 +123,39 @@ def _member_header(batch: int) -> list[tuple[str, str]]:
     return [("num", f"member {b}") for b in range(batch)]
 
 
+def _stats(values: np.ndarray) -> list[tuple[str, str]]:
+    """Mean and (population) standard deviation cells."""
+    return [("num", _num(np.mean(values))), ("num", _num(np.std(values)))]
+
+
 def indices_table(indices: Mapping[str, np.ndarray]) -> str:
-    """Table 5.4 indices, one column per batch member, mean and std columns for a batch."""
+    """Table 5.4 indices, one column per batch member; mean and std columns for a batch.
+
+    The columns are index, unit, mean and std (batches only), the members, description.
+    """
     batch = max((np.asarray(v).size for v in indices.values()), default=1)
-    header = [("", "index"), ("", "unit"), *_member_header(batch)]
+    header = [("", "index"), ("", "unit")]
     if batch > 1:
         header += [("num", "mean"), ("num", "std")]
-    header.append(("", "description"))
+    header += [*_member_header(batch), ("", "description")]
     rows = []
     for name, values in indices.items():
         v = np.asarray(values, dtype=float).reshape(-1)
         row = [("key", _e(name)), ("key", _e(INDEX_UNITS.get(name, "")))]
-        row += [("num", _num(x)) for x in v]
         if batch > 1:
-            row += [("num", _num(np.mean(v))), ("num", _num(np.std(v)))]
-        row.append(("", _e(INDEX_DESCRIPTIONS.get(name, ""))))
+            row += _stats(v)
+        row += [("num", _num(x)) for x in v]
+        row.append(("label", _e(INDEX_DESCRIPTIONS.get(name, ""))))
         rows.append(row)
     return _table(header, rows)
 
 
 def reference_table(indices: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray]) -> str:
     """Reference values and relative errors (%) per index and batch member.
+
+    The columns are index, unit, mean and std of the error over the batch (batches only),
+    the reference value (one column a reference member), the error of each member. The last
+    row is the mean error over the indices.
 
     Raises
     ------
@@ -155,42 +169,42 @@ def reference_table(indices: Mapping[str, np.ndarray], reference: Mapping[str, n
             f"--reference: the reference has {ref_batch} batch members, the result {batch}; "
             "expected one member or as many as the result"
         )
-    errors = relative_errors(
-        {k: np.asarray(v, float) for k, v in indices.items()},
-        {k: np.asarray(v, float) for k, v in reference.items()},
-    )
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero reference: inf or NaN
+        raw = relative_errors(
+            {k: np.asarray(v, float) for k, v in indices.items()},
+            {k: np.asarray(v, float) for k, v in reference.items()},
+        )
+    errors = {k: np.broadcast_to(np.asarray(v).reshape(-1), (batch,)) for k, v in raw.items()}
     header = [("", "index"), ("", "unit")]
+    if batch > 1:
+        header += [("num", "mean error %"), ("num", "std error %")]
     if ref_batch == 1:
         header.append(("num", "reference"))
     else:
         header += [("num", f"reference {b}") for b in range(ref_batch)]
-    header += (
-        [("num", "error %")] if batch == 1 else [("num", f"error % {b}") for b in range(batch)]
-    )
-    if batch > 1:
-        header += [("num", "mean error %"), ("num", "std error %")]
+    if batch == 1:
+        header.append(("num", "error %"))
+    else:
+        header += [("num", f"error % {b}") for b in range(batch)]
     rows = []
     for name in indices:
         row = [("key", _e(name)), ("key", _e(INDEX_UNITS.get(name, "")))]
         if name in errors:
-            ref = np.asarray(reference[name], float).reshape(-1)
-            err = np.broadcast_to(np.asarray(errors[name], float).reshape(-1), (batch,))
-            row += [("num", _num(x)) for x in ref]
-            row += [("num", _num(x)) for x in err]
+            err = errors[name]
             if batch > 1:
-                row += [("num", _num(np.mean(err))), ("num", _num(np.std(err)))]
+                row += _stats(err)
+            row += [("num", _num(x)) for x in np.asarray(reference[name], float).reshape(-1)]
+            row += [("num", _num(x)) for x in err]
         else:
             row += [("num", "—")] * (ref_batch + batch + (2 if batch > 1 else 0))
         rows.append(row)
     if errors:
-        stacked = np.array(
-            [np.broadcast_to(np.asarray(e, float).reshape(-1), (batch,)) for e in errors.values()]
-        )
-        mean = stacked.mean(axis=0)
-        row = [("", "<b>mean</b>"), ("key", "%")] + [("num", "")] * ref_batch
-        row += [("num", f"<b>{_num(x)}</b>") for x in mean]
+        mean = np.mean(list(errors.values()), axis=0)
+        row = [("", "<b>mean</b>"), ("key", "%")]
         if batch > 1:
-            row += [("num", _num(np.mean(mean))), ("num", _num(np.std(mean)))]
+            row += _stats(mean)
+        row += [("num", "")] * ref_batch
+        row += [("num", f"<b>{_num(x)}</b>") for x in mean]
         rows.append(row)
     return _table(header, rows)
 
@@ -201,15 +215,16 @@ def _events_html(result: Result) -> str:
     kinds: dict[str, int] = {}
     for e in result.events:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
-    summary = ", ".join(f"{_e(k)} × {n}" for k, n in kinds.items())
+    summary = ", ".join(f"<code>{_e(k)}</code> × {n}" for k, n in kinds.items())
     rows = [
-        [("num", f"{e.time:.4f}"), ("key", _e(e.kind)), ("", _e(e.message))]
+        [("num", f"{e.time:.4f}"), ("mono", _e(e.kind)), ("text", _e(e.message))]
         for e in result.events[:_MAX_EVENTS]
     ]
     more = len(result.events) - _MAX_EVENTS
     tail = f'<p class="note">… and {more} more events, not listed.</p>' if more > 0 else ""
     table = _table([("num", "time [s]"), ("", "kind"), ("", "message")], rows)
-    return f"<p>{len(result.events)} events: {summary}.</p>{table}{tail}"
+    n = len(result.events)
+    return f"<p>{n} event{'s' if n != 1 else ''}: {summary}.</p>{table}{tail}"
 
 
 def _timing_html(result: Result) -> str:
@@ -259,8 +274,8 @@ def _figures_html(result: Result, member: int) -> str:
             )
     if not parts:
         return "<p>The result has none of the signals of the standard figures.</p>"
-    which = f" of batch member {member}" if result.batch > 1 else ""
-    return f'<p class="note">Figures{which}.</p>' + "\n".join(parts)
+    which = f'<p class="note">Figures of batch member {member}.</p>' if result.batch > 1 else ""
+    return which + "\n".join(parts)
 
 
 def _provenance_html(
@@ -268,31 +283,33 @@ def _provenance_html(
 ) -> tuple[str, str]:
     """The provenance table and a note on the user's configuration text."""
     rows: list[list[tuple[str, str]]] = [
-        [("", "report written"), ("key", _e(now.strftime("%Y-%m-%d %H:%M:%S %Z")))],
-        [("", "hybridlab version (report)"), ("key", _e(__version__))],
+        [("label", "report written"), ("mono", _e(now.strftime("%Y-%m-%d %H:%M:%S %Z")))],
+        [("label", "hybridlab version (report)"), ("mono", _e(__version__))],
     ]
     stored = _stored_version(result_path)
     if stored:
-        rows.append([("", "hybridlab version (run)"), ("key", _e(stored))])
+        rows.append([("label", "hybridlab version (run)"), ("mono", _e(stored))])
     if result_path is not None:
-        rows.append([("", "result file"), ("key", _e(result_path.name))])
+        rows.append([("label", "result file"), ("mono", _e(result_path.name))])
         if result_path.is_file():
-            rows.append([("", "result file SHA-256"), ("key", _e(_sha256_file(result_path)))])
+            rows.append(
+                [("label", "result file SHA-256"), ("mono", _e(_sha256_file(result_path)))]
+            )
     attrs = result.attributes
     source_file = attrs.get("source_file")
     source_text = attrs.get("source_text")
     if isinstance(source_file, str) and source_file:
-        rows.append([("", "test file"), ("key", _e(source_file))])
+        rows.append([("label", "test file"), ("mono", _e(source_file))])
     sha = attrs.get("source_sha256")
     if not isinstance(sha, str) and isinstance(source_text, str):
         sha = hashlib.sha256(source_text.encode()).hexdigest()
     if isinstance(sha, str) and sha:
-        rows.append([("", "test file text SHA-256"), ("key", _e(sha))])
+        rows.append([("label", "test file text SHA-256"), ("mono", _e(sha))])
     if reference_path is not None:
-        rows.append([("", "reference file"), ("key", _e(reference_path.name))])
+        rows.append([("label", "reference file"), ("mono", _e(reference_path.name))])
         if reference_path.is_file():
             rows.append(
-                [("", "reference file SHA-256"), ("key", _e(_sha256_file(reference_path)))]
+                [("label", "reference file SHA-256"), ("mono", _e(_sha256_file(reference_path)))]
             )
     if isinstance(source_text, str):
         user = f"<pre>{_e(source_text)}</pre>"
@@ -367,9 +384,9 @@ def render_report(
         indices_table(indices),
     ]
     if reference is not None:
-        ref_name = refpath.name if refpath is not None else "the reference run"
+        ref_name = f" {refpath.name}" if refpath is not None else " run"
         sections += [
-            f"<h2>Against the reference {_e(ref_name)}</h2>",
+            f"<h2>Against the reference{_e(ref_name)}</h2>",
             '<p class="note">Error 100·|v − v<sub>ref</sub>| / |v<sub>ref</sub>| in %, '
             "as in 000 Tables 5.7–5.9.</p>",
             reference_table(indices, table_5_4_indices(reference)),

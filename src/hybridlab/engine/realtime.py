@@ -1,0 +1,213 @@
+"""The real-time executor: the same compiled tick, paced by the wall clock.
+
+Each tick ``k`` has a deadline ``t₀ + k·dt`` on ``time.perf_counter_ns``. The loop sleeps
+until shortly before it (``time.sleep`` wakes late by tens of µs, so it stops
+``spin`` early) and then spins to the deadline, runs the tick — the executor's own
+compiled member loop for one tick: method step, exchange, record, limits — and records
+
+- **lateness**: how far after its deadline the tick started (s);
+- **compute**: how long the tick took (s).
+
+A tick that ends after the next deadline is an *overrun*. Policy ``"log"`` counts them;
+``"abort"`` stops the test after ``max_overruns`` consecutive ones. Every stop that is
+not the end of the record — Ctrl-C (SIGINT), an overrun abort — ramps the command down
+over the method's ramp time first, exactly like a limit trip, and keeps every sample.
+SIGINT and SIGTERM are caught between ticks, never inside one. Garbage collection is off
+during the loop. CPU affinity and a real-time scheduling class
+are applied when asked for and when the OS grants them; the result says whether it did.
+
+The clock contract is the virtual one (DESIGN "Time and the clock"): the measurement a
+tick returns is the one sampled for the next deadline, so a real-time run of an
+in-process virtual lab equals the virtual run sample for sample.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from hybridlab.engine.executor import (
+    ST_LIMIT,
+    ST_STOP,
+    ST_TRIP_TICK,
+    STOP_INTERRUPT,
+    STOP_OVERRUNS,
+    CompiledMethod,
+    _result,
+    prepare_run,
+)
+from hybridlab.engine.result import Result
+from hybridlab.errors import ConfigError
+
+Monitor = Callable[[int, int, float, int], None]
+"""``monitor(k, n, lateness_s, overruns)``, called about ten times a second."""
+
+
+def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, float]:
+    """Apply CPU affinity and SCHED_FIFO when asked for; 1.0 where granted, 0.0 where not."""
+    granted: dict[str, float] = {}
+    if affinity is not None:
+        try:
+            os.sched_setaffinity(0, {affinity})
+            granted["affinity_granted"] = 1.0
+        except (OSError, AttributeError, ValueError):
+            granted["affinity_granted"] = 0.0
+    if realtime_priority is not None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(realtime_priority))
+            granted["realtime_granted"] = 1.0
+        except (OSError, AttributeError, PermissionError):
+            granted["realtime_granted"] = 0.0
+    return granted
+
+
+def _restore_scheduler(granted: dict[str, float]) -> None:
+    if granted.get("realtime_granted"):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+def timing_summary(lateness: np.ndarray, compute: np.ndarray, dt: float) -> dict[str, float]:
+    """p50/p99/p99.9/max lateness and compute time (s), overruns (ticks ending late)."""
+    if lateness.size == 0:
+        return {}
+    overruns = int(np.count_nonzero(lateness + compute > dt))
+    out = {"overruns": float(overruns)}
+    for name, series in (("lateness", lateness), ("compute", compute)):
+        p50, p99, p999 = np.percentile(series, [50, 99, 99.9])
+        out |= {
+            f"{name}_p50": float(p50),
+            f"{name}_p99": float(p99),
+            f"{name}_p999": float(p999),
+            f"{name}_max": float(series.max()),
+        }
+    return out
+
+
+def run_realtime(
+    method: CompiledMethod,
+    n_steps: int | None = None,
+    *,
+    config: str = "",
+    record_every: int = 1,
+    overrun: str = "log",
+    max_overruns: int = 10,
+    spin: float = 200e-6,
+    affinity: int | None = None,
+    realtime_priority: int | None = None,
+    monitor: Monitor | None = None,
+) -> Result:
+    """Run ``method`` at its own rate ``1/dt`` against the wall clock.
+
+    Parameters
+    ----------
+    method
+        A ``B = 1`` test method (a lab has one test at a time).
+    n_steps
+        Ticks to run; default the method's own.
+    config
+        Resolved configuration text stored with the result.
+    record_every
+        Record every ``record_every``-th tick.
+    overrun
+        ``"log"`` (count overruns) or ``"abort"`` (ramp down and stop after
+        ``max_overruns`` consecutive ones).
+    spin
+        How long before a deadline the loop stops sleeping and spins (s).
+    affinity
+        Pin the process to this CPU (when permitted).
+    realtime_priority
+        Ask for SCHED_FIFO at this priority (1–99; when permitted). Under SCHED_FIFO the
+        kernel's real-time throttling stalls a loop that only spins for ~50 ms each second
+        unless ``/proc/sys/kernel/sched_rt_runtime_us`` is raised: sleep between ticks.
+    monitor
+        Called about ten times a second with progress, lateness and overruns.
+    """
+    if method.batch != 1:
+        raise ConfigError("batch", method.batch, "one member for a real-time run")
+    if overrun not in ("log", "abort"):
+        raise ConfigError("overrun", overrun, "'log' or 'abort'")
+    n = method.n_steps if n_steps is None else n_steps
+    run = prepare_run(method, record_every)
+    step = run.loop.run_member
+    args = run.arrays
+    status = run.status
+    dt_ns = round(method.dt * 1e9)
+    spin_ns = round(spin * 1e9)
+    lateness = np.zeros(n)
+    compute = np.zeros(n)
+    step(0, 0, 0, record_every, *args)  # compile or load before the clock starts
+    granted = _grant(affinity, realtime_priority)
+    every_monitor = max(1, round(0.1 / method.dt))
+    consecutive = 0
+    k = 0
+    gc_was_enabled = gc.isenabled()
+    stop_asked: list[int] = []
+    handlers = _catch_stop_signals(stop_asked)
+    gc.disable()
+    start = time.perf_counter_ns()
+    try:
+        while k < n and status[0, ST_STOP] < 0:
+            if stop_asked:
+                _ask_stop(status, k, STOP_INTERRUPT)
+            deadline = start + k * dt_ns
+            wait = deadline - time.perf_counter_ns() - spin_ns
+            if wait > 0:
+                time.sleep(wait * 1e-9)
+            now = time.perf_counter_ns()
+            while now < deadline:
+                now = time.perf_counter_ns()
+            step(0, k, k + 1, record_every, *args)
+            end = time.perf_counter_ns()
+            lateness[k] = (now - deadline) * 1e-9
+            compute[k] = (end - now) * 1e-9
+            late = end > deadline + dt_ns
+            consecutive = consecutive + 1 if late else 0
+            if overrun == "abort" and consecutive >= max_overruns:
+                _ask_stop(status, k, STOP_OVERRUNS)
+            if monitor is not None and k % every_monitor == 0:
+                overruns = int(np.count_nonzero(lateness[:k] + compute[:k] > method.dt))
+                monitor(k, n, lateness[k], overruns)
+            k += 1
+    finally:
+        wall = (time.perf_counter_ns() - start) * 1e-9
+        if gc_was_enabled:
+            gc.enable()
+        _restore_scheduler(granted)
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+    ticks = k
+    extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
+    extra["realtime"] = 1.0
+    return _result(
+        method,
+        run,
+        wall,
+        config,
+        None,
+        timing=extra,
+        tick_timing={"lateness": lateness[:ticks], "compute": compute[:ticks]},
+    )
+
+
+def _catch_stop_signals(flag: list[int]) -> dict[int, object]:
+    """SIGINT and SIGTERM set ``flag`` instead of raising mid-tick (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+
+    def ask(signum: int, frame: object) -> None:
+        flag.append(signum)
+
+    return {sig: signal.signal(sig, ask) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _ask_stop(status: np.ndarray, k: int, why: int) -> None:
+    """Start the ramp-down at tick ``k`` (as a limit trip does), unless one runs already."""
+    if status[0, ST_TRIP_TICK] < 0:
+        status[0, ST_TRIP_TICK] = k
+        status[0, ST_LIMIT] = why

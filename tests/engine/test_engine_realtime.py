@@ -1,0 +1,65 @@
+"""The real-time executor: paced by the wall clock, the same samples as the virtual run."""
+
+from __future__ import annotations
+
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from hybridlab.config import prepare
+from hybridlab.engine.executor import run_virtual
+from hybridlab.engine.realtime import run_realtime, timing_summary
+from hybridlab.engine.result import Result
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def sine(duration: str, limits: dict | None = None) -> dict:
+    config = tomllib.loads((EXAMPLES / "ifdl_sdof_sine_lab.toml").read_text())
+    config["excitation"]["duration"] = duration
+    if limits is not None:
+        config["limits"] = limits
+    return config
+
+
+def test_realtime_run_is_paced_and_equals_the_virtual_run(tmp_path: Path) -> None:
+    test = prepare(sine("1.5 s"), EXAMPLES)
+    virtual = run_virtual(test.method)
+    t0 = time.perf_counter()
+    real = run_realtime(test.method)
+    wall = time.perf_counter() - t0
+    assert 1.5 <= wall < 2.5  # 1501 ticks of 1 ms (plus setup), never faster than the clock
+    for name in virtual.signals:
+        np.testing.assert_array_equal(real[name], virtual[name])
+    timing = real.timing
+    assert timing["realtime"] == 1.0 and timing["ticks"] == 1501
+    for key in ("lateness_p50", "lateness_p99", "lateness_p999", "lateness_max", "overruns"):
+        assert key in timing
+    assert real.tick_timing["lateness"].shape == (1501,)
+    assert np.all(real.tick_timing["lateness"] >= 0) and np.all(real.tick_timing["compute"] > 0)
+    loaded = Result.load(real.save(tmp_path / "rt.h5"))
+    np.testing.assert_array_equal(loaded.tick_timing["compute"], real.tick_timing["compute"])
+
+
+def test_limit_trip_in_real_time_ramps_down_within_the_ramp_time() -> None:
+    limits = {"preset": "table_5_1", "shaker_velocity": "40 kine", "ramp_time": "0.1 s"}
+    test = prepare(sine("4 s", limits), EXAMPLES)
+    result = run_realtime(test.method)
+    trips = [e for e in result.events if e.kind == "limit_trip"]
+    assert len(trips) == 1
+    k_trip = round(trips[0].time / result.dt)
+    assert result.n_steps == k_trip + 100 + 1  # the 0.1 s ramp is recorded, then it stops
+    command = result["shaker_velocity_command"][0]
+    assert command[-1] == 0.0
+    assert np.all(np.abs(command[k_trip + 1 :]) <= np.abs(command[k_trip]) + 1e-12)
+    assert result.timing["wall_time"] < 4.0
+
+
+def test_timing_summary_counts_ticks_that_end_after_the_next_deadline() -> None:
+    lateness = np.array([0.0, 1e-4, 0.0, 5e-4])
+    compute = np.array([1e-4, 1e-4, 1.2e-3, 6e-4])
+    summary = timing_summary(lateness, compute, 1e-3)
+    assert summary["overruns"] == 2.0
+    assert summary["lateness_max"] == 5e-4 and summary["compute_max"] == 1.2e-3
