@@ -195,18 +195,20 @@ def load_test(path: str | Path) -> PreparedTest:
     path = Path(path)
     if not path.is_file():
         raise DataFileError(f"{path}: no such test file")
+    raw = path.read_bytes()
     try:
-        config = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = raw.decode("utf-8")
+        config = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise DataFileError(f"{path}: not valid TOML ({err})") from None
     except UnicodeDecodeError:
         raise DataFileError(f"{path}: not a text file") from None
     test = prepare(config, path.parent)
-    # the configuration as the user wrote it, for the report
-    text = path.read_text(encoding="utf-8")
-    test.method.attributes["source_file"] = str(path)
+    # the configuration as the user wrote it, for the report (the file's name only: a
+    # report may be mailed; the hash is that of the file's bytes, as sha256sum gives it)
+    test.method.attributes["source_file"] = path.name
     test.method.attributes["source_text"] = text
-    test.method.attributes["source_sha256"] = hashlib.sha256(text.encode()).hexdigest()
+    test.method.attributes["source_sha256"] = hashlib.sha256(raw).hexdigest()
     return test
 
 

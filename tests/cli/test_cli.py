@@ -117,7 +117,7 @@ def test_missing_result_file(tmp_path: Path) -> None:
     assert proc.returncode == 2 and "no such result file" in proc.stderr
 
 
-def test_report_page_links_its_figures(sine_result: Path, tmp_path: Path) -> None:
+def test_report_page_embeds_its_figures(sine_result: Path, tmp_path: Path) -> None:
     from html.parser import HTMLParser
 
     proc = hybridlab("report", str(sine_result), "-o", str(tmp_path / "rep"))
@@ -137,7 +137,8 @@ def test_report_page_links_its_figures(sine_result: Path, tmp_path: Path) -> Non
     text = page.read_text()
     parser.feed(text)
     assert len(parser.sources) == 4
-    assert all((page.parent / src).is_file() for src in parser.sources)
+    assert all(src.startswith("data:image/png;base64,") for src in parser.sources)
+    assert [p.name for p in page.parent.iterdir()] == ["index.html"]
     assert "E_de" in text and "kJ" in text and "[run]" in text
 
 
