@@ -34,7 +34,13 @@ from hybridlab.analysis.indices import (
     relative_errors,
     table_5_4_indices,
 )
-from hybridlab.engine.executor import EXIT_INSTABILITY, EXIT_TRIP, exit_status, run_virtual
+from hybridlab.engine.executor import (
+    EXIT_INSTABILITY,
+    EXIT_INTERRUPTED,
+    EXIT_TRIP,
+    exit_status,
+    run_virtual,
+)
 from hybridlab.engine.result import Result
 from hybridlab.errors import HybridlabError
 
@@ -277,6 +283,13 @@ def cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_TRIP
+    if status == EXIT_INTERRUPTED:
+        print(
+            f"hybridlab: run stopped before its end after {result.n_steps} samples; every "
+            f"sample so far is in {out}",
+            file=sys.stderr,
+        )
+        return status
     return 0
 
 

@@ -45,14 +45,19 @@ def short_sine(folder: Path, duration: str = "2 s") -> Path:
 
 
 @pytest.fixture(scope="module")
-def short_result(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def short_run(tmp_path_factory: pytest.TempPathFactory) -> SimpleNamespace:
     """A 2 s run written into a folder that does not exist yet (the -o check allows it)."""
     folder = tmp_path_factory.mktemp("first_hour")
     out = folder / "new" / "folder" / "short.h5"
-    proc = hybridlab("run", "-q", str(short_sine(folder)), "-o", str(out))
+    proc = hybridlab("run", str(short_sine(folder)), "-o", str(out))
     assert proc.returncode == 0, proc.stderr
     assert out.is_file() and not list(folder.rglob("*.probe"))
-    return out
+    return SimpleNamespace(path=out, proc=proc)
+
+
+@pytest.fixture(scope="module")
+def short_result(short_run: SimpleNamespace) -> Path:
+    return short_run.path
 
 
 # --- 1. an output path that cannot be written is refused before the run --------------------
@@ -268,13 +273,13 @@ def test_recording_estimate_is_what_the_run_records(short_test, every: int) -> N
     assert size == sum(np.asarray(v).nbytes for v in result.signals.values())
 
 
-def test_run_prints_the_estimate_before_the_summary(short_result: Path) -> None:
-    out = short_result.parent / "again.h5"
-    proc = hybridlab("run", str(short_sine(short_result.parent)), "-o", str(out))
-    assert proc.returncode == 0, proc.stderr
-    first = proc.stdout.splitlines()[0]
-    assert "recording 13 signals × 1 member × 2,001 samples × 8 B = 203.2 KiB" in first
-    assert "━" not in proc.stderr  # stderr is a pipe here: no progress bar
+def test_run_prints_the_estimate_before_the_summary(short_run: SimpleNamespace) -> None:
+    lines = short_run.proc.stdout.splitlines()
+    assert "recording 13 signals × 1 member × 2,001 samples × 8 B = 203.2 KiB" in lines[0]
+    assert "2001 samples at dt = 1 ms (2.00 s), batch 1" in lines[1]
+    assert lines[2].startswith("  ran in ") and lines[2].endswith(" ticks/s)")
+    assert lines[3].startswith("  peaks: slab displacement ")
+    assert "━" not in short_run.proc.stderr  # stderr is a pipe here: no progress bar
 
 
 # --- 6. the progress bar -------------------------------------------------------------------

@@ -14,6 +14,7 @@ from hybridlab.engine.result import Result
 from hybridlab.plants.shaker import EQ_4_7_DEN
 
 
+@pytest.mark.slow
 def test_stability_reports_critical_kp_and_table_5_3_instability() -> None:
     proc = hybridlab("stability", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -28,6 +29,7 @@ def test_stability_reports_critical_kp_and_table_5_3_instability() -> None:
     assert "UNSTABLE" in text and "critical Kp" in text
 
 
+@pytest.mark.slow
 def test_frf_command_with_fit_recovers_eq_4_7(tmp_path: Path) -> None:
     out = tmp_path / "id.h5"
     proc = hybridlab(
@@ -51,6 +53,7 @@ def test_frf_command_with_fit_recovers_eq_4_7(tmp_path: Path) -> None:
     assert bad.returncode == 2 and "no signal 'nope'" in bad.stderr
 
 
+@pytest.mark.slow
 def test_feasibility_sdof_elcentro_binds_on_motor_force_needs_shared_records(
     records_dir: Path,
 ) -> None:
@@ -64,6 +67,7 @@ def test_feasibility_sdof_elcentro_binds_on_motor_force_needs_shared_records(
     assert "binding constraint: motor force" in text
 
 
+@pytest.mark.slow
 def test_tuning_on_sdof_elcentro_needs_shared_records(records_dir: Path) -> None:
     """000 §5.3 on the SDOF/ECNS 30 gal velocity command."""
     proc = hybridlab("tune", str(EXAMPLES / "ifdl_sdof_elcentro.toml"), "--json")

@@ -9,6 +9,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -41,6 +42,7 @@ def run_with(jit: bool, tmp_path: Path) -> np.ndarray:
     return np.load(out)
 
 
+@pytest.mark.slow
 def test_interpreted_kernels_equal_compiled_ones(tmp_path: Path) -> None:
     compiled = run_with(True, tmp_path)
     interpreted = run_with(False, tmp_path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from hybridlab.analysis.delay_effect import IFDLDelayModel, transfer_with_delay
 from hybridlab.config import prepare
@@ -49,6 +50,7 @@ def simulated_transfer(delay: float, dt: float) -> np.ndarray:
     return x / a
 
 
+@pytest.mark.slow
 def test_simulated_delay_matches_eq_3_17_and_distorts_near_slab_frequency() -> None:
     model = IFDLDelayModel.from_ratios(M_S, F_S, H_S, GAMMA, ALPHA, 0.0, C_D)
     s = 2j * np.pi * FREQS

@@ -107,7 +107,7 @@ def test_difference_panel_only_where_the_traces_overlap() -> None:
 
 def _vertical_at(ax: Axes, t: float) -> bool:
     return any(
-        np.allclose(np.asarray(ln.get_xdata(), float), t) and "limit trip" in str(ln.get_label())
+        np.allclose(np.asarray(ln.get_xdata(), float), t) and ln.get_color() == "crimson"
         for ln in ax.get_lines()
     )
 
@@ -129,6 +129,8 @@ def test_trip_marker_and_limit_lines_from_the_message() -> None:
     fig = time_histories_figure(result)
     assert "limit trip (slab stroke) at 7.250 s" in fig.get_suptitle()
     assert all(_vertical_at(ax, 7.25) for ax in fig.axes)
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "limit trip (slab stroke) at 7.250 s" in labels  # in the top panel's legend
     (disp,) = _axes_with_ylabel(fig, "displacement")
     assert _horizontal_levels(disp) == {0.8, -0.8}  # cm
     (vel,) = _axes_with_ylabel(fig, "velocity")

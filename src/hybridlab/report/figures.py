@@ -155,7 +155,7 @@ def limit_trips(result: Result, b: int = 0) -> list[Trip]:
             continue
         match = _TRIP_MESSAGE.fullmatch(event.message.strip())
         if match is None:
-            trips.append(Trip(event.time, event.message, None, None))
+            trips.append(Trip(event.time, "", None, None))  # a message of another form
             continue
         if match["member"] is not None and int(match["member"]) != b:
             continue
@@ -172,10 +172,19 @@ def limit_trips(result: Result, b: int = 0) -> list[Trip]:
     return trips
 
 
+def _named(trip: Trip) -> str:
+    return f" ({trip.name.replace('_', ' ')})" if trip.name else ""
+
+
 def _mark_trips(
-    ax: Axes, result: Result, trips: Sequence[Trip], channels: Iterable[str] = ()
+    ax: Axes,
+    result: Result,
+    trips: Sequence[Trip],
+    channels: Iterable[str] = (),
+    legend: bool = True,
 ) -> None:
-    """Vertical trip markers; ± limit lines for the tripped channels drawn on ``ax``."""
+    """Vertical trip markers (in the legend if ``legend``); ± limit lines for the tripped
+    channels drawn on ``ax``."""
     shown = set(channels)
     for trip in trips:
         ax.axvline(
@@ -183,7 +192,7 @@ def _mark_trips(
             color=_TRIP_COLOUR,
             ls=":",
             lw=1.4,
-            label=f"limit trip ({trip.name.replace('_', ' ')}) at {trip.time:.3f} s",
+            label=f"limit trip{_named(trip)} at {trip.time:.3f} s" if legend else None,
         )
         if trip.channel in shown and trip.limit is not None:
             scale, unit = _scale(result, trip.channel)
@@ -225,8 +234,8 @@ def _member_suffix(result: Result, b: int) -> str:
 def _trip_suffix(trips: Sequence[Trip]) -> str:
     if not trips:
         return ""
-    t = trips[0]
-    return f" — stopped by a limit trip ({t.name.replace('_', ' ')}) at {t.time:.3f} s"
+    first = min(trips, key=lambda trip: trip.time)
+    return f" — stopped by a limit trip{_named(first)} at {first.time:.3f} s"
 
 
 def _difference_panel(
@@ -276,7 +285,8 @@ def time_histories_figure(result: Result, b: int = 0) -> Figure:
     if not layout:
         raise DataFileError("time histories: the result has none of the signals they show")
     fig, axes = _rows([0.55 if kind == "diff" else 1.0 for kind, _ in layout])
-    for ax, (kind, names) in zip(axes, layout, strict=True):
+    for i, (ax, (kind, names)) in enumerate(zip(axes, layout, strict=True)):
+        first = i == 0
         if kind == "pair":
             title, target, slab = names
             y, unit = _display(result, target, b)
@@ -284,26 +294,26 @@ def time_histories_figure(result: Result, b: int = 0) -> Figure:
             y, _ = _display(result, slab, b)
             ax.plot(t, y, "--", label="slab (realised)", lw=1.0)
             ax.set_ylabel(f"{title} [{unit}]")
-            _mark_trips(ax, result, trips, (target, slab))
+            _mark_trips(ax, result, trips, (target, slab), legend=first)
         elif kind == "diff":
             title, target, slab = names
             y0, unit = _display(result, target, b)
             y1, _ = _display(result, slab, b)
             _difference_panel(ax, t, y0, y1, unit, title)
-            _mark_trips(ax, result, trips)
+            _mark_trips(ax, result, trips, legend=False)
         elif kind == "forces":
             unit = ""
             for name in names:
                 y, unit = _display(result, name, b)
                 ax.plot(t, y, label=name.replace("_", " "), lw=1.0)
             ax.set_ylabel(f"force [{unit}]")
-            _mark_trips(ax, result, trips, names)
+            _mark_trips(ax, result, trips, names, legend=first)
         else:
             (name,) = names
             y, unit = _display(result, name, b)
             ax.plot(t, y, color="C4", lw=1.0, label=name.replace("_", " "))
             ax.set_ylabel(f"{name.replace('_', ' ')}\n[{unit}]")
-            _mark_trips(ax, result, trips, names)
+            _mark_trips(ax, result, trips, names, legend=first)
         ax.grid(alpha=0.3)
         _legend(ax)
     axes[-1].set_xlabel("time [s]")
@@ -402,7 +412,7 @@ def shaker_figure(result: Result, b: int = 0) -> Figure:
     _mark_trips(ax, result, trips, (real,))
     if overlap:
         _difference_panel(axes[1], t, y0, y1, unit, "velocity")
-        _mark_trips(axes[1], result, trips)
+        _mark_trips(axes[1], result, trips, legend=False)
     for ax in axes:
         ax.grid(alpha=0.3)
         _legend(ax)
