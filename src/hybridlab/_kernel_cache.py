@@ -2,7 +2,8 @@
 
 numba invalidates a cached function only when its own source file changes, not when a
 function it calls changes in another file. So that an edited part never runs stale
-machine code, the cache lives in a folder named after a hash of the package's source:
+machine code, the cache lives in a folder named after a hash of the package's compiled
+sources:
 ``$HYBRIDLAB_CACHE`` (default ``~/.cache/hybridlab``) ``/kernels/<hash>/``. This must be
 set before the first compiled part is imported, hence here, at package import.
 """
@@ -21,12 +22,19 @@ def cache_root() -> Path:
 
 
 def source_hash() -> str:
-    """SHA-256 (16 hex digits) over the package's Python sources, in path order."""
+    """SHA-256 (16 hex digits) over the package's compiled sources, in path order.
+
+    Only files that define compiled functions count (every function a kernel calls is
+    compiled, so it lives in such a file): editing the command line or the reports does
+    not recompile the kernels.
+    """
     package = Path(__file__).parent
     digest = hashlib.sha256()
     for path in sorted(package.rglob("*.py")):
-        digest.update(str(path.relative_to(package)).encode())
-        digest.update(path.read_bytes())
+        text = path.read_bytes()
+        if b"@njit" in text:
+            digest.update(str(path.relative_to(package)).encode())
+            digest.update(text)
     return digest.hexdigest()[:16]
 
 

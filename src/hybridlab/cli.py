@@ -521,13 +521,12 @@ def cmd_frf(args: argparse.Namespace) -> int:
 
 
 def cmd_feasibility(args: argparse.Namespace) -> int:
-    from hybridlab.analysis.feasibility import feasibility_sweep
+    from hybridlab.analysis.feasibility import DISPLAY, feasibility_sweep
 
     test = load_test(args.file)
     levels = np.linspace(args.min_level, args.max_level, args.levels) * 1e-2  # gal → m/s²
     feas = feasibility_sweep(test.method, levels)
-    units = {"slab_stroke": (1e2, "cm"), "shaker_stroke": (1e2, "cm")}
-    units |= {"shaker_velocity": (1e2, "kine"), "motor_force": (1e-3, "kN")}
+    units = {name: (scale, unit) for name, (scale, unit, _) in DISPLAY.items()}
     if args.json:
         print(
             json.dumps(
@@ -542,8 +541,8 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
                         "max_level_gal": "gal",
                         "level_at_limit_gal": "gal",
                         "levels_gal": "gal",
-                        "peaks_si": {k: _SI_UNITS[k] for k in feas.peaks},
-                        "limits_si": {k: _SI_UNITS[k] for k in feas.limits},
+                        "peaks_si": {k: DISPLAY[k][2] for k in feas.peaks},
+                        "limits_si": {k: DISPLAY[k][2] for k in feas.limits},
                     },
                 },
                 indent=2,
@@ -579,10 +578,6 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
     )
     return 0
 
-
-_SI_UNITS = {"slab_stroke": "m", "shaker_stroke": "m"}
-_SI_UNITS |= {"shaker_velocity": "m/s", "motor_force": "N"}
-"""SI units of the feasibility peaks and limits (``--json``)."""
 
 _GAIN_SETS = ("table_5_2", "table_5_3_sdof", "table_5_3_jds")
 _GAIN_NAMES = ("kg1", "kg2", "kp", "ki", "kd", "kdi")

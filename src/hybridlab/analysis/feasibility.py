@@ -36,6 +36,14 @@ CONSTRAINTS: dict[str, str] = {
 }
 """Table 5.1 limit name → the signal whose peak it bounds."""
 
+DISPLAY: dict[str, tuple[float, str, str]] = {
+    "slab_stroke": (1e2, "cm", "m"),
+    "shaker_stroke": (1e2, "cm", "m"),
+    "shaker_velocity": (1e2, "kine", "m/s"),
+    "motor_force": (1e-3, "kN", "N"),
+}
+"""Limit name → (scale from SI, display unit, SI unit) for tables and JSON."""
+
 
 @dataclass(frozen=True)
 class Feasibility:

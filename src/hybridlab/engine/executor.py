@@ -297,6 +297,7 @@ def run_virtual(
     run = prepare_run(method, record_every)
     loop = run.loop.run_batch if method.batch > 1 else run.loop.run_serial
     step = chunk or (max(1, n // 50) if progress is not None else CHUNK)
+    loop(0, 0, record_every, *run.arrays)  # compile or load the loop before the clock starts
     start = time.perf_counter()
     interrupted_at = None
     k = 0
