@@ -288,8 +288,7 @@ def _member_run(batch: int) -> None:
     test = prepare(batch_config(batch), EXAMPLES)
     result = run_virtual(test.method)
     recorded = sum(v.nbytes for v in result.signals.values())
-    rate = result.timing["member_ticks"] / result.timing["wall_time"]
-    print(json.dumps({"maxrss": _maxrss(), "vmhwm": _vmhwm(), "recorded": recorded, "rate": rate}))
+    print(json.dumps({"maxrss": _maxrss(), "vmhwm": _vmhwm(), "recorded": recorded}))
 
 
 def _cold_compile() -> None:
@@ -358,7 +357,10 @@ def section_baseline(ideal: Any, compiled: Any) -> tuple[float, float]:
     )
     print()
     print("1. Baseline: plain Python loop, idealised IFDL SDOF (ifdl_sdof_sine), 10 s at 1 ms")
-    print(f"   {_fmt(rate)}ticks/s ({1e6 / rate:.2f} µs/tick; {_spread(rates)}; {len(ag)} ticks)")
+    print(
+        f"   {_fmt(rate)}ticks/s ({1e6 / rate:.2f} µs/tick; {_spread(rates)}; {len(ag)} ticks)"
+        "  (the reference of every ratio)"
+    )
     print(
         f"   same model as the compiled run: max |Δ|/peak = {worst:.1e} over the structure "
         "and slab displacements and the damper force"
@@ -537,12 +539,12 @@ def section_batch(base: float) -> None:
             f" MiB; peak − baseline = {(peak - floor) / mib:6.1f} MiB = "
             f"{(peak - floor) / recorded:5.2f}× recorded"
         )
+        budget = 1.3 * recorded + floor
+        line += f"; peak / (1.3 × recorded + baseline) = {peak / budget:.2f}"
         if batch == big:
-            budget = 1.3 * recorded + floor
-            line += (
-                f"; peak / (1.3 × recorded + baseline) = {peak / budget:.2f}  (goal ≤ 1) "
-                f"{_goal(peak <= budget)}"
-            )
+            line += f"  (goal ≤ 1) {_goal(peak <= budget)}"
+        else:
+            line += "  (goal only at B = 1000)"
         print(line)
 
 

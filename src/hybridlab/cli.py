@@ -52,11 +52,11 @@ EXIT_BROKEN_PIPE = 141
 """Exit status when stdout is closed by its reader (128 + SIGPIPE, as a shell reports it)."""
 
 
-def load_test(path: str | Path) -> Any:
+def load_test(path: str | Path, overrides: dict | None = None) -> Any:
     """:func:`hybridlab.config.load_test`, imported on first use (it imports every part)."""
     from hybridlab.config import load_test as load
 
-    return load(path)
+    return load(path, overrides)
 
 
 def _check_output(out: Path) -> None:
@@ -241,7 +241,7 @@ def _print_run_summary(args: argparse.Namespace, test: Any, result: Result, out:
 def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
     _check_output(out)
-    test = load_test(args.file)
+    test = load_test(args.file, {"run": {"dt": args.dt}} if args.dt else None)
     for warning in test.warnings:
         print(f"hybridlab: warning: {warning}", file=sys.stderr)
     n = test.n_steps
@@ -252,20 +252,23 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"{'s' if m.batch > 1 else ''} × {samples:,} samples × 8 B = {_megabytes(size)}",
         flush=True,
     )
-    progress = None
-    if not args.quiet and sys.stderr.isatty():
-        from rich.console import Console
+    if args.realtime:
+        result = _run_realtime(args, test)
+    else:
+        progress = None
+        if not args.quiet and sys.stderr.isatty():
+            from rich.console import Console
 
-        progress = RunProgress(Console(file=sys.stderr), batch=m.batch)
-    try:
-        if progress is not None:
-            progress.start()
-        result = run_virtual(
-            m, n, config=test.config_text, progress=progress, record_every=test.record_every
-        )
-    finally:
-        if progress is not None:
-            progress.close()
+            progress = RunProgress(Console(file=sys.stderr), batch=m.batch)
+        try:
+            if progress is not None:
+                progress.start()
+            result = run_virtual(
+                m, n, config=test.config_text, progress=progress, record_every=test.record_every
+            )
+        finally:
+            if progress is not None:
+                progress.close()
     result.save(out)
     _print_run_summary(args, test, result, out)
     status = exit_status(result)
@@ -291,6 +294,54 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
         return status
     return 0
+
+
+def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
+    """The test paced at its own rate; a live status line on a terminal; the timing."""
+    from hybridlab.engine.realtime import run_realtime
+
+    m = test.method
+    live = not args.quiet and sys.stderr.isatty()
+
+    def monitor(k: int, n: int, lateness: float, overruns: int) -> None:
+        print(
+            f"\r  {k * m.dt:8.2f} s of {n * m.dt:.2f} s   lateness {lateness * 1e6:7.1f} µs   "
+            f"overruns {overruns}",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    print(f"  real time at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
+    result = run_realtime(
+        m,
+        test.n_steps,
+        config=test.config_text,
+        record_every=test.record_every,
+        overrun=args.overrun,
+        max_overruns=args.max_overruns,
+        affinity=args.cpu,
+        realtime_priority=args.rt_priority,
+        monitor=monitor if live else None,
+    )
+    if live:
+        print(file=sys.stderr)
+    t = result.timing
+    if "lateness_p50" in t:
+        print(
+            "  timing: lateness p50 {:.1f} µs, p99 {:.1f} µs, p99.9 {:.1f} µs, max {:.1f} µs; "
+            "compute p50 {:.1f} µs, p99 {:.1f} µs; {:.0f} overruns".format(
+                *(t[k] * 1e6 for k in ("lateness_p50", "lateness_p99", "lateness_p999")),
+                t["lateness_max"] * 1e6,
+                t["compute_p50"] * 1e6,
+                t["compute_p99"] * 1e6,
+                t["overruns"],
+            )
+        )
+    for key, label in (("affinity_granted", "CPU affinity"), ("realtime_granted", "SCHED_FIFO")):
+        if key in t:
+            print(f"  {label}: {'granted' if t[key] else 'not granted by the OS'}")
+    return result
 
 
 def _scalar_or_list(values: np.ndarray) -> float | list[float]:
@@ -780,6 +831,34 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="no progress bar (one is shown on stderr only when it is a terminal and the run "
         "is estimated to take over 3 s)",
+    )
+    p.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the loop by the wall clock at the test's own rate 1/dt",
+    )
+    p.add_argument(
+        "--dt", metavar="TIME", help="sample time with its unit, e.g. '0.25 ms' (replaces run.dt)"
+    )
+    p.add_argument(
+        "--overrun",
+        choices=("log", "abort"),
+        default="log",
+        help="real time: count ticks that end after the next deadline, or ramp down and stop",
+    )
+    p.add_argument(
+        "--max-overruns",
+        type=int,
+        default=10,
+        metavar="N",
+        help="real time, --overrun abort: consecutive overruns that stop the test",
+    )
+    p.add_argument("--cpu", type=int, metavar="N", help="real time: pin the loop to CPU N")
+    p.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="P",
+        help="real time: ask for SCHED_FIFO at priority P (1-99) when the OS permits",
     )
     p.set_defaults(func=cmd_run)
 

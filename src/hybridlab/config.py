@@ -182,8 +182,11 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
     return PreparedTest(test, test.n_steps, _merged(resolved), every, warnings, ctx.schemas)
 
 
-def load_test(path: str | Path) -> PreparedTest:
-    """Read a TOML test file and build it.
+def load_test(
+    path: str | Path, overrides: Mapping[str, Mapping[str, Any]] | None = None
+) -> PreparedTest:
+    """Read a TOML test file and build it; ``overrides`` replace keys of its tables
+    (``{"run": {"dt": "0.25 ms"}}``) as if the file said so.
 
     Raises
     ------
@@ -203,6 +206,8 @@ def load_test(path: str | Path) -> PreparedTest:
         raise DataFileError(f"{path}: not valid TOML ({err})") from None
     except UnicodeDecodeError:
         raise DataFileError(f"{path}: not a text file") from None
+    for table, values in (overrides or {}).items():
+        config.setdefault(table, {}).update(values)
     test = prepare(config, path.parent)
     # the configuration as the user wrote it, for the report (the file's name only: a
     # report may be mailed; the hash is that of the file's bytes, as sha256sum gives it)

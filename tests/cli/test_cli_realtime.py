@@ -1,0 +1,104 @@
+"""``hybridlab run --realtime`` and Ctrl-C: paced runs, graceful stops, samples kept."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridlab.engine.result import Result
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+HYBRIDLAB = [sys.executable, "-m", "hybridlab.cli"]
+
+
+def variant(tmp_path: Path, example: str, *edits: tuple[str, str]) -> Path:
+    text = (EXAMPLES / example).read_text()
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / f"{len(list(tmp_path.glob('*.toml')))}_{example}"
+    path.write_text(text)
+    return path
+
+
+def test_realtime_run_takes_its_duration_and_equals_the_virtual_run(tmp_path: Path) -> None:
+    path = variant(tmp_path, "ifdl_sdof_sine.toml", ('duration = "10 s"', 'duration = "2 s"'))
+    virtual = tmp_path / "v.h5"
+    subprocess.run([*HYBRIDLAB, "run", str(path), "-o", str(virtual)], check=True, timeout=300)
+    real = tmp_path / "r.h5"
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [*HYBRIDLAB, "run", str(path), "--realtime", "-o", str(real)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    wall = time.perf_counter() - t0
+    assert proc.returncode == 0, proc.stderr
+    assert "timing: lateness p50" in proc.stdout
+    assert 2.0 < wall < 6.0
+    a, b = Result.load(virtual), Result.load(real)
+    assert b.timing["realtime"] == 1.0 and 1.9 < b.timing["wall_time"] < 2.2
+    for name in a.signals:
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+def _interrupt(cmd: list[str], after: float) -> tuple[int, str]:
+    """SIGINT ``after`` s once the run has started (its "recording …" line is out)."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    first = proc.stdout.readline()
+    assert "recording" in first, first
+    time.sleep(after)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    return proc.returncode, first + out + err
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_real_time_ramps_down_and_keeps_every_sample(tmp_path: Path) -> None:
+    path = variant(
+        tmp_path,
+        "ifdl_sdof_sine.toml",
+        ('duration = "10 s"', 'duration = "60 s"'),
+    )
+    warm = tmp_path / "warm.h5"
+    short = variant(tmp_path, "ifdl_sdof_sine.toml", ('duration = "10 s"', 'duration = "0.1 s"'))
+    subprocess.run([*HYBRIDLAB, "run", str(short), "-o", str(warm)], check=True, timeout=300)
+    out = tmp_path / "r.h5"
+    code, err = _interrupt([*HYBRIDLAB, "run", str(path), "--realtime", "-o", str(out)], 2.0)
+    assert code == 130, (code, err[-2000:])
+    result = Result.load(out)
+    kinds = [e.kind for e in result.events]
+    assert kinds == ["interrupted"]
+    k_stop = round(result.events[0].time / result.dt)
+    assert 0 < k_stop < 59_000
+    assert result.n_steps == k_stop + 200 + 1  # the default 0.2 s ramp-down is recorded
+    assert abs(result["shaker_force"][0, -1]) == 0.0
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_a_virtual_run_keeps_every_sample_so_far(tmp_path: Path) -> None:
+    path = variant(
+        tmp_path,
+        "ifdl_sdof_sine_lab.toml",
+        ('duration = "10 s"', 'duration = "20000 s"'),
+        ('dt = "1 ms"', 'dt = "1 ms"\nlog_interval = "100 ms"'),
+    )
+    short = variant(
+        tmp_path, "ifdl_sdof_sine_lab.toml", ('duration = "10 s"', 'duration = "0.1 s"')
+    )
+    subprocess.run([*HYBRIDLAB, "run", str(short), "-o", str(tmp_path / "w.h5")], check=True)
+    out = tmp_path / "v.h5"
+    code, err = _interrupt([*HYBRIDLAB, "run", str(path), "-o", str(out)], 1.5)
+    assert code == 130, (code, err[-2000:])
+    result = Result.load(out)
+    assert [e.kind for e in result.events if e.kind == "interrupted"] == ["interrupted"]
+    assert 0 < result.n_steps < 200_001
+    assert np.all(np.isfinite(result["slab_displacement"]))
