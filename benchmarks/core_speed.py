@@ -22,9 +22,7 @@ What is measured
    from ``timing["wall_time"]`` (after a warm-up run), the time of
    the first run in this process (kernels loaded from numba's on-disk cache, or compiled
    when it is cold) and the time of a cold first run (compilation from scratch, measured
-   in a subprocess with an empty ``HYBRIDLAB_CACHE``); and, to see where B = 1 time goes,
-   the generated ``run_serial`` (what ``run_virtual`` uses for B = 1) and ``run_batch``
-   called directly over the same B = 1 arrays.
+   in a subprocess with an empty ``HYBRIDLAB_CACHE``).
 3. **Shaker lab with sensors** — ``examples/ifdl_sdof_sine_lab.toml``, ticks/s.
 4. **Larger structures** — the JDS 8-DOF of ``examples/ifdl_jds_elcentro.toml`` (a sine
    excitation replaces the El Centro record when the record is missing) and a 100-story
@@ -35,9 +33,8 @@ What is measured
    (the floor set by numba's dispatcher).
 6. **Batch** — B = 1, 8, 64, 256, 1000 members of the ideal lab (``specimen.f0_b`` spread
    over 1.0–1.2 kN): member-ticks/s, the ratio of the B = 1000 rate to
-   ``os.cpu_count()`` × the B = 1 rate, the B = 1000 rate once the recording is paged in
-   (a second pass of ``run_batch`` over the same arrays: what the first touch of a fresh
-   recording costs), and, in one subprocess per batch size (its own ``ru_maxrss``), the
+   ``os.cpu_count()`` × the B = 1 rate, and, in one subprocess per batch size (its own
+   ``ru_maxrss``), the
    peak memory against the recorded data (sum of the result's signal ``nbytes``) plus the
    baseline of a subprocess that imports hybridlab and prepares the B = 1 test without
    running it. The subprocesses are started through ``sh`` so that they do not inherit
@@ -316,29 +313,6 @@ def _subprocess(*args: str, env: dict[str, str] | None = None) -> dict[str, Any]
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def _loop_rates(method: Any, loops: tuple[str, ...], repeats: int = 1) -> list[float]:
-    """Member-ticks/s of each generated loop (``"run_serial"``, ``"run_batch"``) called
-    directly over one ``prepare_run``'s arrays, after a first pass that pages the recording
-    in; best of ``repeats``, the loops taking turns so that they share the conditions."""
-    prep = prepare_run(method)
-    mp, ms, ag, lp, ls, _, measured, truth, _ = prep.arrays[:9]
-    runs = [getattr(prep.loop, name) for name in loops]
-    n = method.n_steps
-    runs[0](0, n, 1, *prep.arrays)  # touches every page of the recording
-    best = [math.inf] * len(runs)
-    for _ in range(repeats):
-        for i, run in enumerate(runs):
-            for b in range(method.batch):
-                prep.loop.reset_member(b, mp, ms, ag, lp, ls, measured, truth, prep.status)
-            t0 = time.perf_counter()
-            run(0, n, 1, *prep.arrays)
-            best[i] = min(best[i], time.perf_counter() - t0)
-    return [method.batch * n / t for t in best]
-
-
-# ----------------------------------------------------------------------------- main
-
-
 def section_baseline(ideal: Any, compiled: Any) -> tuple[float, float]:
     """1. The plain-Python baseline; returns (ticks/s, µs per tick)."""
     ag = ideal.method.excitation[0].tolist()
@@ -383,13 +357,6 @@ def section_single(ideal: Any, first_run: float, cache_entries: int, base: float
     t0 = time.perf_counter()
     run_virtual(eight.method)
     first_batch = time.perf_counter() - t0
-    serial, parallel = _loop_rates(ideal.method, ("run_serial", "run_batch"), 15)
-    print(
-        "   the generated loops called directly on the same B = 1 arrays, in turns: "
-        f"run_serial (run_virtual's B = 1 path) {_fmt(serial)}ticks/s, run_batch (parallel) "
-        f"{_fmt(parallel)}ticks/s = {parallel / serial:.2f}× run_serial "
-        f"= {parallel / base:.1f}× the baseline"
-    )
     state = f"{cache_entries} cached kernels found" if cache_entries else "cache was empty"
     warm = ideal.n_steps / rate
     print(
@@ -503,13 +470,6 @@ def section_batch(base: float) -> None:
             f"= {rates_of[batch] / base:.1f}× the baseline, "
             f"{rates_of[batch] / rates_of[1]:.2f}× B = 1"
         )
-        if batch == BATCHES[-1]:
-            (paged,) = _loop_rates(test.method, ("run_batch",))
-            print(
-                f"   B = {batch:4d}, recording already paged in (2nd pass of run_batch over "
-                f"the same arrays): {_fmt(paged)}member-ticks/s = "
-                f"{paged / rates_of[batch]:.2f}× the run_virtual rate"
-            )
         del test
     big = BATCHES[-1]
     scaling = rates_of[big] / (cpus * rates_of[1])

@@ -130,15 +130,6 @@ def run_batch(k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
         if status[b, 0] < 0.0:
             run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
                        rec, sensed, limit_channel, limit_value, ramp_ticks, status)
-
-
-@njit(cache=True)
-def run_serial(k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-               rec, sensed, limit_channel, limit_value, ramp_ticks, status):
-    for b in range(mp.shape[0]):
-        if status[b, 0] < 0.0:
-            run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-                       rec, sensed, limit_channel, limit_value, ramp_ticks, status)
 '''
 
 
@@ -230,7 +221,7 @@ def prepare_run(method: CompiledMethod, record_every: int = 1) -> Prepared:
         + [Channel(f"measured_{c.name}", c.unit) for c in side.sensed]
     )
     n_rec = -(-method.n_steps // record_every)
-    rec = np.empty((len(names), b, n_rec))
+    rec = np.full((len(names), b, n_rec), np.nan)  # touched here, not inside the timed loop
     limit_channel = np.array(
         [channel_index(side.truth_channels, lim.channel) for lim in method.limits],
         dtype=np.int64,
@@ -295,7 +286,7 @@ def run_virtual(
     """
     n = method.n_steps if n_steps is None else n_steps
     run = prepare_run(method, record_every)
-    loop = run.loop.run_batch if method.batch > 1 else run.loop.run_serial
+    loop = run.loop.run_batch  # the parallel build is also the faster one at B = 1
     step = chunk or (max(1, n // 50) if progress is not None else CHUNK)
     loop(0, 0, record_every, *run.arrays)  # compile or load the loop before the clock starts
     start = time.perf_counter()

@@ -8,6 +8,8 @@ structure itself may differ from member to member, and stepped by a numba kernel
     z⁺   = Sᵀ w,      S = [Φᵀ; g0; g1; Ψᵀ]                          (one step)
     ẍ⁺   = Aᵀ w,      A = [−(M⁻¹K)ᵀ; −(M⁻¹C)ᵀ; 0; −ι; −(M⁻¹Γ)ᵀ]      (relative acceleration)
 
+(``Sᵀ`` and ``Aᵀ`` are packed row by row, so each output is one contiguous dot product).
+
 and the response at the experimental DOFs is ``d = Γᵀ x`` (and likewise for velocity and
 acceleration): one value per device, each measured force going back into its own column of
 ``Γ`` (the device-force vector ``f_dev`` has one slot per device).
@@ -60,8 +62,11 @@ class NumericalSubstructure:
         pack = Pack(PARAMETER_FIELDS, batch)
         pack.add("n", n)
         pack.add("n_devices", n_dev)
-        pack.add("step", np.stack([i._step_t for i in integrators]), (self.width, 2 * n))
-        pack.add("acceleration", np.stack([i._acc_t for i in integrators]), (self.width, n))
+        # stored transposed, one contiguous row per output, for the kernels' inner loops
+        step = np.stack([i._step_t.T for i in integrators])
+        acc = np.stack([i._acc_t.T for i in integrators])
+        pack.add("step", step, (2 * n, self.width))
+        pack.add("acceleration", acc, (n, self.width))
         gamma = np.stack([i.structure.devices for i in integrators])
         pack.add("connectivity", gamma, (n, n_dev))
         self.parameters = pack.array()
@@ -89,8 +94,9 @@ def _acceleration(p: np.ndarray, s: np.ndarray) -> None:
     base = width + 2 * n
     for j in range(n):
         total = 0.0
+        row = j * width
         for i in range(width):
-            total += s[i] * acc[i * n + j]
+            total += s[i] * acc[row + i]
         s[base + j] = total
 
 
@@ -114,8 +120,9 @@ def substructure_advance(
     nxt = width
     for j in range(2 * n):
         total = 0.0
+        row = j * width
         for i in range(width):
-            total += s[i] * step[i * 2 * n + j]
+            total += s[i] * step[row + i]
         s[nxt + j] = total
     for j in range(2 * n):
         s[j] = s[nxt + j]

@@ -120,7 +120,8 @@ IFDL_TRUTH: tuple[Channel, ...] = (
 R_MATRICES = 12
 # state layout: rig state, saturation counters, delay head; the shaker's state; delay line
 (X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, D_HEAD) = range(11)
-RIG_STATE = 11
+BEFORE = 11  # the rig state at the start of the sample (8 values), to redo a saturated one
+RIG_STATE = 19
 
 
 class IFDLRig:
@@ -356,14 +357,15 @@ def ifdl_rig_step(
         shaker = s[RIG_STATE : RIG_STATE + int(p[R_NS])]
         shaker_step(p[R_MATRICES:], shaker, u)
         a_e = shaker[2]  # the servo's mean relative acceleration over the sample
-        before = s[:RIG_STATE].copy()
+        before = s[BEFORE : BEFORE + 8]
+        before[:] = s[:8]
         v_e = before[V_E] + a_e * p[R_DT]
         x_e = before[X_E] + 0.5 * p[R_DT] * (before[V_E] + v_e)
         _step_shaker_acceleration(p, s, a_e, v_e, x_e, kind, sp, ss, current)
         limit = p[R_MOTOR]
         if abs(s[F_M]) > limit:  # the motor cannot give that force: saturate it
             free = s[F_M]
-            s[:RIG_STATE] = before
+            s[:8] = before
             _step_force(p, s, min(max(free, -limit), limit), kind, sp, ss, current)
             if s[SAT_TICKS] == 0.0:
                 s[SAT_FIRST] = k

@@ -123,8 +123,8 @@ class VelocityModeShaker:
 
     @property
     def state_size(self) -> int:
-        """``[v_k, s_k, a, x (n)]``: the state :func:`shaker_step` advances."""
-        return 3 + self.n_states
+        """``[v_k, s_k, a, x (n), scratch (n)]``: the state :func:`shaker_step` advances."""
+        return 3 + 2 * self.n_states
 
     def reset(self, batch: int) -> None:
         """Shaker at rest: zero state, velocity, stroke and acceleration for ``batch`` copies."""
@@ -209,14 +209,14 @@ def shaker_step(p: NDArray[np.float64], s: NDArray[np.float64], u: float) -> flo
     """One sample of the ZOH shaker (class docstring): voltage ``u`` (V) held over it.
 
     ``p = [dt, n, A, B, C, D]`` (:meth:`VelocityModeShaker.parameters`),
-    ``s = [v_k, s_k, ā, x]`` updated in place; returns ``v_{k+1}`` (m/s).
+    ``s = [v_k, s_k, ā, x, scratch]`` updated in place; returns ``v_{k+1}`` (m/s).
     """
     dt = p[0]
     n = int(p[1])
     a0, b0 = 2, 2 + n * n
     c0 = b0 + n
     x = s[3 : 3 + n]
-    nxt = np.empty(n)
+    nxt = s[3 + n : 3 + 2 * n]
     for i in range(n):
         total = 0.0
         for j in range(n):
