@@ -689,6 +689,11 @@ def _print_loop(name: str, gains: PIDGains, info: dict[str, float | bool]) -> No
         f"{info['phase_crossover_hz']:.2f} Hz; phase margin {info['phase_margin_deg']:.1f} deg"
     )
     print(f"  critical Kp (other gains fixed): {info['critical_kp']:.4g}")
+    if not info["stable"] and name.startswith("table_5_3"):
+        print(
+            "  (the gains of 000 Table 5.3 were set on the facility; on the plain Eq. (4.7) "
+            "model they are unstable — see docs/decisions.md, 'Table 5.3 gains')"
+        )
     print(
         f"  at 1 Hz: command -> velocity {info['h_io_1hz_db']:.2f} dB, "
         f"{info['h_io_1hz_deg']:.1f} deg; pre-filtered command -> velocity "

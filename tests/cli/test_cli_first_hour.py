@@ -322,3 +322,11 @@ def test_progress_bar_quiet_for_short_runs_and_off_a_terminal(
     progress = RunProgress(console, clock=clock)
     drive(progress, clock, per_chunk)
     assert progress.bar is None and stream.getvalue() == ""
+
+
+def test_unstable_table_5_3_gains_point_to_the_reason() -> None:
+    proc = hybridlab("stability", "--gains", "table_5_3_sdof")
+    assert proc.returncode == 0, proc.stderr
+    assert "UNSTABLE" in proc.stdout and "docs/decisions.md" in proc.stdout
+    stable = hybridlab("stability", "--gains", "table_5_2")
+    assert "STABLE" in stable.stdout and "docs/decisions.md" not in stable.stdout
