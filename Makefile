@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint format bench clean
+.PHONY: bench-realtime demo test test-fast lint format bench clean
 
 $(STAMP): pyproject.toml
 	@echo "installing hybridlab and its pinned dependencies into $(VENV) (first time only, about a minute)"
@@ -39,6 +39,9 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/batch_speedup.py
 	$(BIN)/python benchmarks/core_speed.py
+
+bench-realtime: $(STAMP)
+	$(BIN)/python benchmarks/realtime_jitter.py
 
 clean:
 	rm -rf $(VENV) out build *.egg-info src/*.egg-info
