@@ -253,6 +253,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         flush=True,
     )
     if args.realtime:
+        args.stream_to = out
         result = _run_realtime(args, test)
     else:
         progress = None
@@ -323,6 +324,7 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
         affinity=args.cpu,
         realtime_priority=args.rt_priority,
         monitor=monitor if live else None,
+        stream_to=args.stream_to,
     )
     if live:
         print(file=sys.stderr)

@@ -102,3 +102,30 @@ def test_ctrl_c_in_a_virtual_run_keeps_every_sample_so_far(tmp_path: Path) -> No
     assert [e.kind for e in result.events if e.kind == "interrupted"] == ["interrupted"]
     assert 0 < result.n_steps < 200_001
     assert np.all(np.isfinite(result["slab_displacement"]))
+
+
+@pytest.mark.slow
+def test_sigkill_in_real_time_leaves_a_readable_file_up_to_the_last_flush(tmp_path: Path) -> None:
+    path = variant(tmp_path, "ifdl_sdof_sine.toml", ('duration = "10 s"', 'duration = "60 s"'))
+    out = tmp_path / "killed.h5"
+    proc = subprocess.Popen(
+        [*HYBRIDLAB, "run", str(path), "--realtime", "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stdout is not None
+    while "real time at" not in proc.stdout.readline():
+        pass
+    started = time.perf_counter()  # the loop starts right after this line
+    time.sleep(3.0)
+    proc.kill()
+    killed_after = time.perf_counter() - started
+    proc.wait(timeout=30)
+    time.sleep(1.0)  # the writer notices, writes the rest and closes the file
+    result = Result.load(out)
+    dt = result.dt
+    assert result.n_steps >= (killed_after - 0.5 - 0.3) / dt  # all but the last 0.5 s
+    assert result.n_steps <= killed_after / dt + 1
+    assert np.all(np.isfinite(result["slab_displacement"]))
+    assert not any(e.kind == "limit_trip" for e in result.events)

@@ -199,8 +199,19 @@ class Prepared:
     every: int
 
 
-def prepare_run(method: CompiledMethod, record_every: int = 1) -> Prepared:
-    """Pack the method and its side, allocate the recording, reset every member."""
+Allocate = Callable[[tuple[int, ...]], np.ndarray]
+"""Makes a float64 array of a shape (the recording and status may live in shared memory)."""
+
+
+def prepare_run(
+    method: CompiledMethod, record_every: int = 1, allocate: Allocate | None = None
+) -> Prepared:
+    """Pack the method and its side, allocate the recording, reset every member.
+
+    ``allocate(shape)`` provides the recording and the status arrays (default: in this
+    process); a real-time run puts them in shared memory for its writer process.
+    """
+    make = allocate or (lambda shape: np.empty(shape))
     side = method.side
     b = method.batch
     mp, m_size = method.compiled()
@@ -221,7 +232,8 @@ def prepare_run(method: CompiledMethod, record_every: int = 1) -> Prepared:
         + [Channel(f"measured_{c.name}", c.unit) for c in side.sensed]
     )
     n_rec = -(-method.n_steps // record_every)
-    rec = np.full((len(names), b, n_rec), np.nan)  # touched here, not inside the timed loop
+    rec = make((len(names), b, n_rec))
+    rec.fill(np.nan)  # never-recorded samples read NaN; touched here, not in the timed loop
     limit_channel = np.array(
         [channel_index(side.truth_channels, lim.channel) for lim in method.limits],
         dtype=np.int64,
@@ -230,7 +242,7 @@ def prepare_run(method: CompiledMethod, record_every: int = 1) -> Prepared:
         [[lim.value for lim in limits] for limits in member_limits(method)], dtype=float
     ).reshape(b, len(method.limits))
     ramp_ticks = float(max(1, round(method.ramp_time / method.dt)))
-    status = np.empty((b, 6))
+    status = make((b, 6))
     loop = run_loop_module(method.kernel, LAB_KERNEL)
     ag = method.excitation
     for member in range(b):

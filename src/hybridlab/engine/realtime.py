@@ -29,6 +29,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -42,6 +43,7 @@ from hybridlab.engine.executor import (
     _result,
     prepare_run,
 )
+from hybridlab.engine.recording import SharedBuffers, StreamWriter
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError
 
@@ -101,6 +103,7 @@ def run_realtime(
     affinity: int | None = None,
     realtime_priority: int | None = None,
     monitor: Monitor | None = None,
+    stream_to: Path | None = None,
 ) -> Result:
     """Run ``method`` at its own rate ``1/dt`` against the wall clock.
 
@@ -127,13 +130,24 @@ def run_realtime(
         unless ``/proc/sys/kernel/sched_rt_runtime_us`` is raised: sleep between ticks.
     monitor
         Called about ten times a second with progress, lateness and overruns.
+    stream_to
+        Write the samples to this HDF5 file as the run goes, from another process
+        (:mod:`hybridlab.engine.recording`): a crash loses at most the last flush period.
     """
     if method.batch != 1:
         raise ConfigError("batch", method.batch, "one member for a real-time run")
     if overrun not in ("log", "abort"):
         raise ConfigError("overrun", overrun, "'log' or 'abort'")
     n = method.n_steps if n_steps is None else n_steps
-    run = prepare_run(method, record_every)
+    shared = SharedBuffers() if stream_to is not None else None
+    run = prepare_run(method, record_every, allocate=shared)
+    writer = None
+    if shared is not None:
+        channels = [(c.name, c.unit) for c in run.names]
+        writer = StreamWriter(
+            Path(stream_to), shared, channels, method.dt * record_every, record_every,
+            config, method.name, dict(method.attributes),
+        )  # fmt: skip
     step = run.loop.run_member
     args = run.arrays
     status = run.status
@@ -181,10 +195,12 @@ def run_realtime(
         _restore_scheduler(granted)
         for signum, handler in handlers.items():
             signal.signal(signum, handler)
+        if writer is not None:
+            writer.close()
     ticks = k
     extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
     extra["realtime"] = 1.0
-    return _result(
+    result = _result(
         method,
         run,
         wall,
@@ -193,6 +209,10 @@ def run_realtime(
         timing=extra,
         tick_timing={"lateness": lateness[:ticks], "compute": compute[:ticks]},
     )
+    if shared is not None:  # the signals are views of shared memory: keep copies
+        result.signals = {name: np.array(v) for name, v in result.signals.items()}
+        shared.release()
+    return result
 
 
 def _catch_stop_signals(flag: list[int]) -> dict[int, object]:
