@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from hybridlab.config import prepare
-from hybridlab.engine.realtime import run_realtime, timing_summary
+from hybridlab.engine.realtime import run_realtime, timing_summary, wait_until
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SPIN = 200e-6  # s, as the executor's default
@@ -46,12 +46,7 @@ def floor(rate: float, seconds: float) -> dict[str, float]:
     try:
         for k in range(n):
             deadline = start + k * dt_ns
-            wait = deadline - time.perf_counter_ns() - spin_ns
-            if wait > 0:
-                time.sleep(wait * 1e-9)
-            now = time.perf_counter_ns()
-            while now < deadline:
-                now = time.perf_counter_ns()
+            now = wait_until(deadline, spin_ns)
             lateness[k] = (now - deadline) * 1e-9
     finally:
         gc.enable()

@@ -170,12 +170,7 @@ def run_realtime(
             if stop_asked:
                 _ask_stop(status, k, STOP_INTERRUPT)
             deadline = start + k * dt_ns
-            wait = deadline - time.perf_counter_ns() - spin_ns
-            if wait > 0:
-                time.sleep(wait * 1e-9)
-            now = time.perf_counter_ns()
-            while now < deadline:
-                now = time.perf_counter_ns()
+            now = wait_until(deadline, spin_ns)
             step(0, k, k + 1, record_every, *args)
             end = time.perf_counter_ns()
             lateness[k] = (now - deadline) * 1e-9
@@ -213,6 +208,18 @@ def run_realtime(
         result.signals = {name: np.array(v) for name, v in result.signals.items()}
         shared.release()
     return result
+
+
+def wait_until(deadline: int, spin: int) -> int:
+    """Sleep until ``spin`` ns before ``deadline`` (``perf_counter_ns``), then spin to it;
+    return the time reached (ns)."""
+    wait = deadline - time.perf_counter_ns() - spin
+    if wait > 0:
+        time.sleep(wait * 1e-9)
+    now = time.perf_counter_ns()
+    while now < deadline:
+        now = time.perf_counter_ns()
+    return now
 
 
 def _catch_stop_signals(flag: list[int]) -> dict[int, object]:

@@ -77,6 +77,14 @@ class NumericalSubstructure:
         return self.width + 3 * self.n
 
 
+def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
+    """The ground acceleration ``(1, N)`` (shared) or ``(B, N)`` (one per member), m/s²."""
+    ag = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
+    if ag.ndim != 2 or ag.shape[0] not in (1, batch):
+        raise ConfigError("excitation", ag.shape, f"1 or {batch} ground motions")
+    return np.ascontiguousarray(ag)
+
+
 @njit(cache=True)
 def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     """Structure at rest, ground acceleration ``ag`` (m/s²) at ``t_0``, no device force."""

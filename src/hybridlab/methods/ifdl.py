@@ -39,6 +39,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
+    as_excitation,
     device_response,
     dof_velocity,
     substructure_advance,
@@ -143,11 +144,8 @@ class IFDLTest:
         structure = self.numerical.structure
         if structure.n_devices < 1:
             raise ConfigError("structure", structure.device_names, "a structure with a damper")
-        ag = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
-        if ag.shape[0] not in (1, batch):
-            raise ConfigError("excitation", ag.shape, f"1 or {batch} ground motions")
-        self.excitation = np.ascontiguousarray(ag)
-        self.n_steps = ag.shape[1]
+        self.excitation = as_excitation(ground_acceleration, batch)
+        self.n_steps = self.excitation.shape[1]
         self.dt = self.numerical.dt
         self.side = side
         self.slab = slab

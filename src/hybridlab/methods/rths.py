@@ -31,6 +31,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
+    as_excitation,
     device_response,
     dof_displacement,
     dof_velocity,
@@ -91,11 +92,8 @@ class RTHSTest:
             raise ConfigError(
                 "lab", len(side.command_channels), f"{n_dev} actuator commands, one per device"
             )
-        ag = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
-        if ag.shape[0] not in (1, batch):
-            raise ConfigError("excitation", ag.shape, f"1 or {batch} ground motions")
-        self.excitation = np.ascontiguousarray(ag)
-        self.n_steps = ag.shape[1]
+        self.excitation = as_excitation(ground_acceleration, batch)
+        self.n_steps = self.excitation.shape[1]
         self.dt = self.numerical.dt
         self.side = side
         self.batch = batch
