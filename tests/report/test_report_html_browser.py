@@ -257,6 +257,20 @@ def _screenshots(devtools: DevTools, stem: Path, height: int) -> list[Path]:
     return [view, full]
 
 
+def open_page(chromium, page: Path):
+    """The page opened at the test viewport, loaded."""
+    devtools = chromium(page.as_uri())
+    devtools.call(
+        "Emulation.setDeviceMetricsOverride",
+        width=WIDTH,
+        height=HEIGHT,
+        deviceScaleFactor=1,
+        mobile=False,
+    )
+    _wait_loaded(devtools, page.as_uri())
+    return devtools
+
+
 def _wait_loaded(devtools: DevTools, url: str, timeout: float = 60.0) -> None:
     deadline = time.monotonic() + timeout
     while devtools.evaluate("location.href + ' ' + document.readyState") != f"{url} complete":
@@ -281,15 +295,7 @@ def test_report_renders_in_chromium_after_moving(tmp_path: Path, chromium) -> No
     shutil.rmtree(tmp_path / "report")
     shutil.rmtree(tmp_path / "run")
 
-    devtools = chromium(moved.as_uri())
-    devtools.call(
-        "Emulation.setDeviceMetricsOverride",
-        width=WIDTH,
-        height=HEIGHT,
-        deviceScaleFactor=1,
-        mobile=False,
-    )
-    _wait_loaded(devtools, moved.as_uri())
+    devtools = open_page(chromium, moved)
     assert devtools.evaluate("document.title").startswith("hybridlab report")
 
     images = devtools.evaluate(
@@ -333,15 +339,7 @@ def test_wide_batch_and_long_texts_do_not_overflow(tmp_path: Path, chromium) -> 
     )
     page = tmp_path / "wide.html"
     page.write_text(render_report(result, reference=result.member(0)), encoding="utf-8")
-    devtools = chromium(page.as_uri())
-    devtools.call(
-        "Emulation.setDeviceMetricsOverride",
-        width=WIDTH,
-        height=HEIGHT,
-        deviceScaleFactor=1,
-        mobile=False,
-    )
-    _wait_loaded(devtools, page.as_uri())
+    devtools = open_page(chromium, page)
     assert devtools.evaluate("document.images.length") == 1  # hysteresis only
     assert devtools.evaluate("[...document.images].every(i => i.complete && i.naturalWidth > 0)")
     size = _overflow(devtools)
