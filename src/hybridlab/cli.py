@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import importlib
 import json
 import os
 import sys
@@ -28,12 +29,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hybridlab import __version__
-from hybridlab.analysis.indices import (
-    INDEX_DESCRIPTIONS,
-    INDEX_UNITS,
-    relative_errors,
-    table_5_4_indices,
-)
+from hybridlab.analysis.indices import relative_errors
+from hybridlab.commands import EXTENSIONS
 from hybridlab.engine.executor import (
     EXIT_INSTABILITY,
     EXIT_INTERRUPTED,
@@ -352,36 +349,39 @@ def _scalar_or_list(values: np.ndarray) -> float | list[float]:
 
 
 def cmd_indices(args: argparse.Namespace) -> int:
+    from hybridlab.analysis import criteria as criteria_sets
+
     result = Result.load(args.result)
-    values = table_5_4_indices(result)
+    criteria = criteria_sets.get(args.criteria, result)
+    units, descriptions = criteria.units, criteria.descriptions
+    values = criteria.compute(result)
     errors = {}
     if args.reference:
-        reference = table_5_4_indices(Result.load(args.reference))
+        reference = criteria.compute(Result.load(args.reference))
         errors = relative_errors(values, reference)
     if args.json:
 
         def quantity(v: np.ndarray, unit: str) -> dict[str, object]:
             return {"value": _scalar_or_list(v), "unit": unit}
 
-        out: dict[str, object] = {k: quantity(v, INDEX_UNITS[k]) for k, v in values.items()}
+        out: dict[str, object] = {k: quantity(v, units[k]) for k, v in values.items()}
         if args.reference:
-            out.update(
-                {f"reference_{k}": quantity(v, INDEX_UNITS[k]) for k, v in reference.items()}
-            )
+            out.update({f"reference_{k}": quantity(v, units[k]) for k, v in reference.items()})
             out.update({f"error_{k}": quantity(v, "%") for k, v in errors.items()})
         print(json.dumps(out, indent=2))
         return 0
     b = args.member
     if not 0 <= b < result.batch:
         raise HybridlabError(f"--member {b}: the result has batch members 0 to {result.batch - 1}")
-    title = f"Evaluation indices (000 Table 5.4) of {args.result}"
+    title = f"{criteria.title} of {args.result}"
     print(title + (f", batch member {b} of {result.batch}" if result.batch > 1 else ""))
-    header = f"{'index':<7} {'value':>11} {'unit':<7}"
+    width = max(7, *(len(k) for k in values))
+    header = f"{'index':<{width}} {'value':>11} {'unit':<7}"
     if args.reference:
         header += f" {'reference':>11} {'error %':>8}"
     print(header + "  description")
     for key, v in values.items():
-        line = f"{key:<7} {float(v[b]):>11.4f} {INDEX_UNITS[key]:<7}"
+        line = f"{key:<{width}} {float(v[b]):>11.4f} {units[key]:<7}"
         if args.reference:
             ref = reference.get(key)
             line += (
@@ -389,7 +389,7 @@ def cmd_indices(args: argparse.Namespace) -> int:
                 if ref is not None
                 else f" {'—':>11} {'—':>8}"
             )
-        print(line + f"  {INDEX_DESCRIPTIONS[key]}")
+        print(line + f"  {descriptions[key]}")
     if args.reference:
         mean = float(np.mean([errors[k][b] for k in errors]))
         print(f"mean error {mean:.2f} %")
@@ -869,8 +869,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("indices", help="evaluation indices of 000 Table 5.4")
+    p = sub.add_parser("indices", help="evaluation indices or criteria of a result")
     p.add_argument("result", help="result file (HDF5)")
+    p.add_argument(
+        "--criteria",
+        metavar="NAME",
+        help="criteria set (table-5.4, …; an unknown name lists them); "
+        "default: the set of the result's test method, else table-5.4",
+    )
     p.add_argument(
         "--reference",
         help="reference result file (HDF5): adds its indices and the relative errors (%%)",
@@ -1007,6 +1013,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help=json_help)
     p.set_defaults(func=cmd_tune)
+
+    for name in EXTENSIONS:
+        importlib.import_module(name).register(sub)
     return parser
 
 

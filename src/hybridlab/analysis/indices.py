@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hybridlab.analysis.criteria import CriteriaSet, register
 from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError
 
@@ -125,3 +126,15 @@ def relative_errors(
         for key in values
         if key in reference
     }
+
+
+register(
+    CriteriaSet(
+        name="table-5.4",
+        title="Evaluation indices (000 Table 5.4)",
+        compute=table_5_4_indices,
+        units=INDEX_UNITS,
+        descriptions=INDEX_DESCRIPTIONS,
+        methods=("ifdl",),
+    )
+)

@@ -1,0 +1,11 @@
+"""Sub-commands beyond the core ones of :mod:`hybridlab.cli`.
+
+Each module listed in :data:`EXTENSIONS` defines ``register(sub)``, which adds its
+sub-parser(s) to the ``hybridlab`` command with ``set_defaults(func=…)``. A module imports
+only light modules at import time and the heavy ones inside its command functions.
+"""
+
+from __future__ import annotations
+
+EXTENSIONS: tuple[str, ...] = ()
+"""Modules that add sub-commands, in the order they appear in ``hybridlab --help``."""
