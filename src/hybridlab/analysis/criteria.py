@@ -36,6 +36,8 @@ class CriteriaSet:
         Per key: the unit string and a one-line description.
     methods:
         Result methods (:attr:`Result.method`) for which this set is the default.
+    note:
+        One sentence for reports: how the values are defined (peaks, norms, units).
     """
 
     name: str
@@ -44,6 +46,7 @@ class CriteriaSet:
     units: dict[str, str]
     descriptions: dict[str, str]
     methods: tuple[str, ...] = ()
+    note: str = ""
 
 
 _SETS: dict[str, CriteriaSet] = {}

@@ -136,5 +136,6 @@ register(
         units=INDEX_UNITS,
         descriptions=INDEX_DESCRIPTIONS,
         methods=("ifdl",),
+        note="Peaks max|·| and norms ∫|·|dt in the units of Table 5.4.",
     )
 )

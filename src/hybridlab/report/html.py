@@ -30,12 +30,9 @@ import h5py
 import numpy as np
 
 from hybridlab import __version__
-from hybridlab.analysis.indices import (
-    INDEX_DESCRIPTIONS,
-    INDEX_UNITS,
-    relative_errors,
-    table_5_4_indices,
-)
+from hybridlab.analysis import criteria as criteria_sets
+from hybridlab.analysis.criteria import CriteriaSet
+from hybridlab.analysis.indices import relative_errors
 from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError, HybridlabError
 from hybridlab.report.figures import write_figures
@@ -128,8 +125,8 @@ def _stats(values: np.ndarray) -> list[tuple[str, str]]:
     return [("num", _num(np.mean(values))), ("num", _num(np.std(values)))]
 
 
-def indices_table(indices: Mapping[str, np.ndarray]) -> str:
-    """Table 5.4 indices, one column per batch member; mean and std columns for a batch.
+def indices_table(indices: Mapping[str, np.ndarray], criteria: CriteriaSet) -> str:
+    """The criteria values, one column per batch member; mean and std columns for a batch.
 
     The columns are index, unit, mean and std (batches only), the members, description.
     """
@@ -141,16 +138,20 @@ def indices_table(indices: Mapping[str, np.ndarray]) -> str:
     rows = []
     for name, values in indices.items():
         v = np.asarray(values, dtype=float).reshape(-1)
-        row = [("key", _e(name)), ("key", _e(INDEX_UNITS.get(name, "")))]
+        row = [("key", _e(name)), ("key", _e(criteria.units.get(name, "")))]
         if batch > 1:
             row += _stats(v)
         row += [("num", _num(x)) for x in v]
-        row.append(("label", _e(INDEX_DESCRIPTIONS.get(name, ""))))
+        row.append(("label", _e(criteria.descriptions.get(name, ""))))
         rows.append(row)
     return _table(header, rows)
 
 
-def reference_table(indices: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray]) -> str:
+def reference_table(
+    indices: Mapping[str, np.ndarray],
+    reference: Mapping[str, np.ndarray],
+    criteria: CriteriaSet,
+) -> str:
     """Reference values and relative errors (%) per index and batch member.
 
     The columns are index, unit, mean and std of the error over the batch (batches only),
@@ -188,7 +189,7 @@ def reference_table(indices: Mapping[str, np.ndarray], reference: Mapping[str, n
         header += [("num", f"error % {b}") for b in range(batch)]
     rows = []
     for name in indices:
-        row = [("key", _e(name)), ("key", _e(INDEX_UNITS.get(name, "")))]
+        row = [("key", _e(name)), ("key", _e(criteria.units.get(name, "")))]
         if name in errors:
             err = errors[name]
             if batch > 1:
@@ -362,7 +363,11 @@ def render_report(
     rpath = Path(result_path) if result_path is not None else None
     refpath = Path(reference_path) if reference_path is not None else None
     name = rpath.name if rpath is not None else ""
-    indices = table_5_4_indices(result)
+    criteria = criteria_sets.get(None, result)
+    try:
+        indices = criteria.compute(result)
+    except DataFileError as err:
+        indices, missing = {}, str(err)
     provenance, user_config = _provenance_html(result, rpath, refpath, now)
     duration = (result.n_steps - 1) * result.dt if result.n_steps else 0.0
     method = result.method or "hybrid"
@@ -378,18 +383,19 @@ def render_report(
         f"{len(result.events)} event{'s' if len(result.events) != 1 else ''}.</p>",
         "<h2>Provenance</h2>",
         provenance,
-        "<h2>Evaluation indices (000 Table 5.4)</h2>",
-        f'<p class="note">Peaks max|·| and norms ∫|·|dt in the units of Table 5.4.'
-        f"{batch_note}</p>",
-        indices_table(indices),
+        f"<h2>{_e(criteria.title)}</h2>",
+        f'<p class="note">{_e(criteria.note)}{batch_note}</p>',
+        indices_table(indices, criteria)
+        if indices
+        else f'<p class="note">Not computed: {_e(missing)}</p>',
     ]
-    if reference is not None:
+    if reference is not None and indices:
         ref_name = f" {refpath.name}" if refpath is not None else " run"
         sections += [
             f"<h2>Against the reference{_e(ref_name)}</h2>",
             '<p class="note">Error 100·|v − v<sub>ref</sub>| / |v<sub>ref</sub>| in %, '
             "as in 000 Tables 5.7–5.9.</p>",
-            reference_table(indices, table_5_4_indices(reference)),
+            reference_table(indices, criteria.compute(reference), criteria),
         ]
     sections += [
         "<h2>Events</h2>",
