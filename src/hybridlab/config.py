@@ -153,6 +153,10 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
     every = _record_every(run)
     kind = METHODS[run["method"]]
     unknown = sorted(set(config) - set(kind.tables))
+    if "sweep" in unknown:
+        raise ConfigError(
+            "sweep", "(table)", "a test without [sweep]; run a sweep with `hybridlab sweep`"
+        )
     if unknown:
         tables = ", ".join(f"[{t}]" for t in kind.tables)
         raise ConfigError(unknown[0], "(table)", f"one of the tables {tables}")
