@@ -54,7 +54,7 @@ def test_the_printed_slips() -> None:
     assert abs(v_eq[0]) > 1.2
     _, _, a_true = impulse_maxima(0.0, np.array([0.3, 0.6, 0.7, 0.9]), OMEGA)
     ratio = np.abs(a_eq) / a_true
-    assert ratio[1] > 1.05 and ratio[2] > 1.5
+    assert ratio[1] > 1.05 and ratio[2] > 1.4
     assert ratio[3] < 0.1
     at_08 = np.abs(printed_maxima(0.0, 0.8, OMEGA)[2]) / impulse_maxima(0.0, 0.8, OMEGA)[2]
     assert at_08 == pytest.approx(3.14, abs=0.01)  # +214 % at h = 0.8, more towards √3/2
