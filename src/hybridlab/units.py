@@ -93,6 +93,7 @@ _KINDS: dict[str, _Kind] = {
     "current": _Kind("A", ("A", "mA"), "'500 mA' or '0.5 A'"),
     "voltage": _Kind("V", ("V", "mV"), "'1 V' or '1000 mV'"),
     "energy": _Kind("J", ("J", "kJ", "kN*m", "N*m"), "'1 kJ' or '1000 J'"),
+    "density": _Kind("kg/m^3", ("kg/m^3", "t/m^3"), "'2700 kg/m^3'"),
     "ratio": _Kind("", ("(none)", "%"), "0.02 or '2 %'"),
     "dimensionless": _Kind("", ("(none)",), "1.5"),
 }
@@ -223,7 +224,7 @@ def parse_quantity(value: object, kind: str, key: str = "value") -> float:
     kind
         ``"length"``, ``"velocity"``, ``"acceleration"``, ``"mass"``, ``"force"``,
         ``"stiffness"``, ``"damping"``, ``"frequency"``, ``"angular_frequency"``,
-        ``"time"``, ``"current"``, ``"voltage"``, ``"energy"``, ``"ratio"``,
+        ``"time"``, ``"current"``, ``"voltage"``, ``"energy"``, ``"density"``, ``"ratio"``,
         ``"dimensionless"``. All but the last two need a unit: a bare number is refused.
     key
         Configuration key, used in the error message.
