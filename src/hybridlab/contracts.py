@@ -48,18 +48,23 @@ class Channel:
 
 @dataclass(frozen=True)
 class Limit:
-    """A limit on the magnitude of one channel, checked by the executor every tick.
+    """A limit on the magnitude of one channel, or of its rate, checked every tick.
 
     Parameters
     ----------
     name
         The limit's name as the user writes it, e.g. ``"slab_stroke"``.
     channel
-        The channel it bounds, e.g. ``"slab_displacement"``.
+        The channel it bounds, e.g. ``"slab_displacement"``: a true (measured) channel of
+        the physical side or one of its command channels.
     value
-        ``|channel| ≤ value`` (SI).
+        ``|channel| ≤ value`` (SI); with ``rate``, ``|(x_k − x_{k−1})/dt| ≤ value``
+        (SI per second).
     display_unit, display_scale
         How a trip message shows it: ``value * display_scale`` in ``display_unit``.
+    rate
+        Bound the channel's rate of change (backward difference over one tick) instead
+        of its value.
     """
 
     name: str
@@ -67,6 +72,7 @@ class Limit:
     value: float
     display_unit: str
     display_scale: float
+    rate: bool = False
 
 
 @dataclass(frozen=True)

@@ -7,5 +7,5 @@ only light modules at import time and the heavy ones inside its command function
 
 from __future__ import annotations
 
-EXTENSIONS: tuple[str, ...] = ()
+EXTENSIONS: tuple[str, ...] = ("hybridlab.commands.lab", "hybridlab.commands.sweep")
 """Modules that add sub-commands, in the order they appear in ``hybridlab --help``."""

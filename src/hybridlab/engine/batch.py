@@ -49,6 +49,13 @@ class BatchSide:
         self.measurement_channels: tuple[Channel, ...] = first.measurement_channels
         self.sensed: tuple[Channel, ...] = first.sensed
 
+    def __getattr__(self, name: str) -> Any:
+        """Attributes of the first member's side that the batch does not set (e.g. the
+        kernel and the link of a remote side)."""
+        if name == "sides":
+            raise AttributeError(name)
+        return getattr(self.sides[0], name)
+
     def compiled(self, batch: int) -> tuple[np.ndarray, int]:
         """Each member's parameter row, stacked; the largest state size (one side serves
         a whole batch of ``batch`` members)."""

@@ -37,12 +37,18 @@ from hybridlab._kernel_cache import kernel_dir
 from hybridlab.contracts import Channel, Event, Limit, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.result import Result, vector_groups
+from hybridlab.errors import ConfigError
 
 RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
-STOP_INTERRUPT, STOP_OVERRUNS = -1, -2
+STOP_INTERRUPT, STOP_OVERRUNS, STOP_COMMUNICATION = -1, -2, -3
 STOPS = {
     STOP_INTERRUPT: ("interrupted", "stopped by the user; the command was ramped down"),
     STOP_OVERRUNS: ("overrun_abort", "too many consecutive overruns; the command was ramped down"),
+    STOP_COMMUNICATION: (
+        "communication_loss",
+        "the physical side stopped answering (the watchdog's consecutive lost frames); "
+        "the command was ramped down",
+    ),
 }
 """Stops the real-time executor asks for (in the limit slot of the status, < 0)."""
 (ST_STOP, ST_REASON, ST_TRIP_TICK, ST_LIMIT, ST_VALUE, ST_DONE) = range(6)
@@ -80,56 +86,83 @@ def tick(k, scale, b, mp, ms, ag, lp, ls, command, measured, truth, out):
 
 
 @njit(cache=True)
-def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-               rec, sensed, limit_channel, limit_value, ramp_ticks, status):
+def begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status):
+    scale = 1.0
+    if status[b, 2] >= 0.0:
+        scale = max(0.0, 1.0 - (k - status[b, 2]) / ramp_ticks)
+    x = ag[min(b, ag.shape[0] - 1)]
+    method_step(k, scale, mp[b], ms[b], x, measured[b], command[b], out[b])
+    return scale
+
+
+@njit(cache=True)
+def side_tick(k, b, lp, ls, command, measured, truth):
+    side_exchange(k, lp[b], ls[b], command[b], measured[b], truth[b])
+
+
+@njit(cache=True)
+def end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
+             limit_channel, limit_rate, limit_value, limit_last, status):
     n_out = out.shape[1]
     n_ch = truth.shape[1]
-    for k in range(k0, k1):
-        status[b, 5] = k
-        scale = 1.0
-        if status[b, 2] >= 0.0:
-            scale = max(0.0, 1.0 - (k - status[b, 2]) / ramp_ticks)
-        tick(k, scale, b, mp, ms, ag, lp, ls, command, measured, truth, out)
-        finite = True
+    finite = True
+    for j in range(n_out):
+        finite = finite and np.isfinite(out[b, j])
+    for j in range(n_ch):
+        finite = finite and np.isfinite(truth[b, j])
+    if not finite:
+        status[b, 0] = k
+        status[b, 1] = 2.0
+        return True
+    if k % every == 0:
+        i = k // every
         for j in range(n_out):
-            finite = finite and np.isfinite(out[b, j])
+            rec[j, b, i] = out[b, j]
         for j in range(n_ch):
-            finite = finite and np.isfinite(truth[b, j])
-        if not finite:
-            status[b, 0] = k
-            status[b, 1] = 2.0
+            rec[n_out + j, b, i] = truth[b, j]
+        for j in range(sensed.size):
+            rec[n_out + n_ch + j, b, i] = measured[b, sensed[j]]
+    if scale == 0.0:
+        status[b, 0] = k + 1
+        status[b, 1] = 1.0
+        return True
+    for m in range(limit_channel.size):
+        c = limit_channel[m]
+        value = truth[b, c] if c < n_ch else command[b, c - n_ch]
+        checked = value
+        if limit_rate[m] > 0.0:  # a rate limit: the backward difference (value − last)/dt
+            checked = (value - limit_last[b, m]) * limit_rate[m] if k > 0 else 0.0
+            limit_last[b, m] = value
+        if status[b, 2] < 0.0 and abs(checked) > limit_value[b, m]:
+            status[b, 2] = k
+            status[b, 3] = m
+            status[b, 4] = checked
+    status[b, 5] = k + 1
+    return False
+
+
+@njit(cache=True)
+def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
+               rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+               status):
+    for k in range(k0, k1):
+        scale = begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status)
+        side_exchange(k, lp[b], ls[b], command[b], measured[b], truth[b])
+        if end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
+                    limit_channel, limit_rate, limit_value, limit_last, status):
             return
-        if k % every == 0:
-            i = k // every
-            for j in range(n_out):
-                rec[j, b, i] = out[b, j]
-            for j in range(n_ch):
-                rec[n_out + j, b, i] = truth[b, j]
-            for j in range(sensed.size):
-                rec[n_out + n_ch + j, b, i] = measured[b, sensed[j]]
-        if scale == 0.0:
-            status[b, 0] = k + 1
-            status[b, 1] = 1.0
-            return
-        if status[b, 2] < 0.0:
-            for m in range(limit_channel.size):
-                value = truth[b, limit_channel[m]]
-                if abs(value) > limit_value[b, m]:
-                    status[b, 2] = k
-                    status[b, 3] = m
-                    status[b, 4] = value
-                    break
-    status[b, 5] = k1
 
 
 @njit(cache=True, parallel=True)
 def run_batch(k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-              rec, sensed, limit_channel, limit_value, ramp_ticks, status):
+              rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+              status):
     for i in prange(mp.shape[0]):
         b = np.int64(i)
         if status[b, 0] < 0.0:
             run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-                       rec, sensed, limit_channel, limit_value, ramp_ticks, status)
+                       rec, sensed, limit_channel, limit_rate, limit_value, limit_last,
+                       ramp_ticks, status)
 '''
 
 
@@ -234,22 +267,24 @@ def prepare_run(
     n_rec = -(-method.n_steps // record_every)
     rec = make((len(names), b, n_rec))
     rec.fill(np.nan)  # never-recorded samples read NaN; touched here, not in the timed loop
+    monitored = tuple(side.truth_channels) + tuple(side.command_channels)
     limit_channel = np.array(
-        [channel_index(side.truth_channels, lim.channel) for lim in method.limits],
-        dtype=np.int64,
+        [channel_index(monitored, lim.channel) for lim in method.limits], dtype=np.int64
     )
+    limit_rate = np.array([1.0 / method.dt if lim.rate else 0.0 for lim in method.limits])
+    limit_last = np.zeros((b, len(method.limits)))
     limit_value = np.array(
         [[lim.value for lim in limits] for limits in member_limits(method)], dtype=float
     ).reshape(b, len(method.limits))
     ramp_ticks = float(max(1, round(method.ramp_time / method.dt)))
     status = make((b, 6))
-    loop = run_loop_module(method.kernel, LAB_KERNEL)
+    loop = run_loop_module(method.kernel, getattr(side, "kernel", LAB_KERNEL))
     ag = method.excitation
     for member in range(b):
         loop.reset_member(member, mp, ms, ag, lp, ls, measured, truth, status)
     arrays = (
         mp, ms, ag, lp, ls, command, measured, truth, out,
-        rec, sensed, limit_channel, limit_value, ramp_ticks, status,
+        rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks, status,
     )  # fmt: skip
     return Prepared(loop, arrays, rec, status, ls, names, record_every)
 
@@ -296,6 +331,8 @@ def run_virtual(
         Ctrl-C between chunks stops the run with an ``interrupted`` event, keeping every
         sample so far.
     """
+    if getattr(method.side, "remote", False):
+        raise ConfigError("lab.type", "remote", "a real-time run (hybridlab run --realtime)")
     n = method.n_steps if n_steps is None else n_steps
     run = prepare_run(method, record_every)
     loop = run.loop.run_batch  # the parallel build is also the faster one at B = 1
@@ -402,12 +439,13 @@ def _result(
 
 def exit_status(result: Result) -> int:
     """0; :data:`EXIT_INTERRUPTED` after Ctrl-C; :data:`EXIT_INSTABILITY` after a
-    non-finite state; :data:`EXIT_TRIP` after a limit trip (in that order of precedence)."""
+    non-finite state; :data:`EXIT_TRIP` after a limit trip or the communication watchdog's
+    trip (in that order of precedence)."""
     kinds = {e.kind for e in result.events}
     if "interrupted" in kinds or "overrun_abort" in kinds:
         return EXIT_INTERRUPTED
     if "numerical_instability" in kinds:
         return EXIT_INSTABILITY
-    if "limit_trip" in kinds:
+    if "limit_trip" in kinds or "communication_loss" in kinds:
         return EXIT_TRIP
     return 0

@@ -2,16 +2,25 @@
 
 Each tick ``k`` has a deadline ``t₀ + k·dt`` on ``time.perf_counter_ns``. The loop sleeps
 until shortly before it (``time.sleep`` wakes late by tens of µs, so it stops
-``spin`` early) and then spins to the deadline, runs the tick — the executor's own
-compiled member loop for one tick: method step, exchange, record, limits — and records
+``spin`` early) and then spins to the deadline and runs the tick in the executor's own
+three compiled pieces — the method step, the exchange with the physical side (compiled
+for a side in this process, a network round trip for a remote one), then recording and
+limits — and records
 
 - **lateness**: how far after its deadline the tick started (s);
-- **compute**: how long the tick took (s).
+- **compute**: how long the whole tick took (s);
+- **exchange**: how long the exchange with the physical side took (s).
+
+A remote physical side (:mod:`hybridlab.net.remote`) adds the round-trip time of each
+frame and which frames were lost (late beyond the side's deadline: the last measurement
+is held); ``max_lost`` consecutive losses trip the test like a limit (the communication
+watchdog, event ``communication_loss``).
 
 A tick that ends after the next deadline is an *overrun*. Policy ``"log"`` counts them;
 ``"abort"`` stops the test after ``max_overruns`` consecutive ones. Every stop that is
-not the end of the record — Ctrl-C (SIGINT), an overrun abort — ramps the command down
-over the method's ramp time first, exactly like a limit trip, and keeps every sample.
+not the end of the record — Ctrl-C (SIGINT), an overrun abort, the watchdog — ramps the
+command down over the method's ramp time first, exactly like a limit trip, and keeps every
+sample.
 SIGINT and SIGTERM are caught between ticks, never inside one. Garbage collection is off
 during the loop. CPU affinity and a real-time scheduling class
 are applied when asked for and when the OS grants them; the result says whether it did.
@@ -37,9 +46,11 @@ from hybridlab.engine.executor import (
     ST_LIMIT,
     ST_STOP,
     ST_TRIP_TICK,
+    STOP_COMMUNICATION,
     STOP_INTERRUPT,
     STOP_OVERRUNS,
     CompiledMethod,
+    Prepared,
     _result,
     prepare_run,
 )
@@ -79,16 +90,11 @@ def timing_summary(lateness: np.ndarray, compute: np.ndarray, dt: float) -> dict
     if lateness.size == 0:
         return {}
     overruns = int(np.count_nonzero(lateness + compute > dt))
-    out = {"overruns": float(overruns)}
-    for name, series in (("lateness", lateness), ("compute", compute)):
-        p50, p99, p999 = np.percentile(series, [50, 99, 99.9])
-        out |= {
-            f"{name}_p50": float(p50),
-            f"{name}_p99": float(p99),
-            f"{name}_p999": float(p999),
-            f"{name}_max": float(series.max()),
-        }
-    return out
+    return (
+        {"overruns": float(overruns)}
+        | percentiles("lateness", lateness)
+        | percentiles("compute", compute)
+    )
 
 
 def run_realtime(
@@ -148,20 +154,26 @@ def run_realtime(
             Path(stream_to), shared, channels, method.dt * record_every, record_every,
             config, method.name, dict(method.attributes),
         )  # fmt: skip
-    step = run.loop.run_member
-    args = run.arrays
-    status = run.status
+    (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed,
+     limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+     status) = run.arrays  # fmt: skip
+    begin, side_tick, end = run.loop.begin_tick, run.loop.side_tick, run.loop.end_tick
+    _warm_up(run)  # compile or load the three pieces before the clock starts
+    remote = method.side if getattr(method.side, "remote", False) else None
     dt_ns = round(method.dt * 1e9)
     spin_ns = round(spin * 1e9)
     lateness = np.zeros(n)
     compute = np.zeros(n)
-    step(0, 0, 0, record_every, *args)  # compile or load before the clock starts
-    granted = _grant(affinity, realtime_priority)
+    exchange = np.zeros(n)
     every_monitor = max(1, round(0.1 / method.dt))
     consecutive = 0
+    lost_in_a_row = 0
     k = 0
     gc_was_enabled = gc.isenabled()
     stop_asked: list[int] = []
+    if remote is not None:
+        remote.open(n, measured[0], truth[0])
+    granted = _grant(affinity, realtime_priority)
     handlers = _catch_stop_signals(stop_asked)
     gc.disable()
     start = time.perf_counter_ns()
@@ -171,11 +183,24 @@ def run_realtime(
                 _ask_stop(status, k, STOP_INTERRUPT)
             deadline = start + k * dt_ns
             now = wait_until(deadline, spin_ns)
-            step(0, k, k + 1, record_every, *args)
-            end = time.perf_counter_ns()
+            scale = begin(k, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
+            sent = time.perf_counter_ns()
+            if remote is None:
+                side_tick(k, 0, lp, ls, command, measured, truth)
+            elif remote.exchange(k, command[0], measured[0], truth[0]):
+                lost_in_a_row = 0
+            else:  # a lost frame: the last measurement is held
+                lost_in_a_row += 1
+                if lost_in_a_row >= remote.max_lost:
+                    _ask_stop(status, k, STOP_COMMUNICATION)
+            got = time.perf_counter_ns()
+            end(k, scale, 0, record_every, command, measured, truth, out, rec, sensed,
+                limit_channel, limit_rate, limit_value, limit_last, status)  # fmt: skip
+            done = time.perf_counter_ns()
             lateness[k] = (now - deadline) * 1e-9
-            compute[k] = (end - now) * 1e-9
-            late = end > deadline + dt_ns
+            compute[k] = (done - now) * 1e-9
+            exchange[k] = (got - sent) * 1e-9
+            late = done > deadline + dt_ns
             consecutive = consecutive + 1 if late else 0
             if overrun == "abort" and consecutive >= max_overruns:
                 _ask_stop(status, k, STOP_OVERRUNS)
@@ -190,24 +215,59 @@ def run_realtime(
         _restore_scheduler(granted)
         for signum, handler in handlers.items():
             signal.signal(signum, handler)
+        if remote is not None:
+            remote.close()
         if writer is not None:
             writer.close()
     ticks = k
     extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
+    extra |= percentiles("exchange", exchange[:ticks])
     extra["realtime"] = 1.0
-    result = _result(
-        method,
-        run,
-        wall,
-        config,
-        None,
-        timing=extra,
-        tick_timing={"lateness": lateness[:ticks], "compute": compute[:ticks]},
-    )
+    series = {
+        "lateness": lateness[:ticks],
+        "compute": compute[:ticks],
+        "exchange": exchange[:ticks],
+    }
+    if remote is not None:
+        counts, link = remote.link()
+        extra |= counts | percentiles("round_trip", link["round_trip"][:ticks])
+        series |= {name: values[:ticks] for name, values in link.items()}
+    result = _result(method, run, wall, config, None, timing=extra, tick_timing=series)
     if shared is not None:  # the signals are views of shared memory: keep copies
         result.signals = {name: np.array(v) for name, v in result.signals.items()}
         shared.release()
     return result
+
+
+def _warm_up(run: Prepared) -> None:
+    """Call the tick's three compiled pieces once on copies of the run's arrays, so that
+    they are compiled (or loaded from the cache) before the clock starts."""
+    (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed,
+     limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+     status) = run.arrays  # fmt: skip
+    ms, ls, command, measured, truth, out = (
+        a.copy() for a in (ms, ls, command, measured, truth, out)
+    )
+    rec, limit_last, status = rec[:, :, :1].copy(), limit_last.copy(), status.copy()
+    scale = run.loop.begin_tick(0, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
+    run.loop.side_tick(0, 0, lp, ls, command, measured, truth)
+    run.loop.end_tick(0, scale, 0, 1, command, measured, truth, out, rec, sensed,
+                      limit_channel, limit_rate, limit_value, limit_last, status)  # fmt: skip
+
+
+def percentiles(name: str, series: np.ndarray) -> dict[str, float]:
+    """``{name}_p50``, ``_p99``, ``_p999`` and ``_max`` of the finite values of ``series``
+    (none when it has none)."""
+    finite = series[np.isfinite(series)]
+    if finite.size == 0:
+        return {}
+    p50, p99, p999 = np.percentile(finite, [50, 99, 99.9])
+    return {
+        f"{name}_p50": float(p50),
+        f"{name}_p99": float(p99),
+        f"{name}_p999": float(p999),
+        f"{name}_max": float(finite.max()),
+    }
 
 
 def wait_until(deadline: int, spin: int) -> int:

@@ -4,11 +4,14 @@
 - ``ifdl``: the IFDL rig with the velocity-mode shaker of 000 Eq. (4.7), its motor-force
   saturation, the D/A of the command (16 bit, ±10 V, 000 Table 2.9) and, with a
   ``[sensors]`` table, the sensors of 000 §2.3 with the A/D of Table 2.8;
-- ``actuator``: an ideal displacement-controlled actuator (actuator RTHS).
+- ``actuator``: an ideal displacement-controlled actuator (actuator RTHS);
+- ``remote``: one of these served by ``hybridlab lab serve`` in another process or on
+  another machine (:mod:`hybridlab.net.remote`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from hybridlab.errors import ConfigError
@@ -102,3 +105,29 @@ def _ifdl(v: dict[str, Any], ctx: Context) -> VirtualLab:
 @part("lab", "actuator", {}, pure=False)
 def _actuator(v: dict[str, Any], ctx: Context) -> VirtualLab:
     return VirtualLab(IdealActuator(ctx.dt))
+
+
+@part(
+    "lab",
+    "remote",
+    {
+        "rig": Field("table"),
+        "host": Field("str", "127.0.0.1"),
+        "port": Field("int"),
+        "deadline": Field("time", None),
+        "max_lost": Field("int", 5),
+        "secret_env": Field("str", ""),
+    },
+    pure=False,
+)
+def _remote(v: dict[str, Any], ctx: Context) -> Any:
+    """A lab served by ``hybridlab lab serve`` (:mod:`hybridlab.net.remote`); ``rig`` is
+    the served lab's own ``[lab]`` table; ``deadline`` defaults to ``run.dt``."""
+    from hybridlab.net.remote import RemoteLab, secret_from_env
+
+    if v["rig"].get("type") == "remote":
+        raise ConfigError("lab.rig.type", "remote", "the type of the served lab")
+    rig = dataclasses.replace(ctx, config={**ctx.config, "lab": v["rig"]}).build("lab")
+    deadline = ctx.dt if v["deadline"] is None else v["deadline"]
+    secret = secret_from_env(v["secret_env"])
+    return RemoteLab(rig, v["host"], v["port"], ctx.dt, deadline, v["max_lost"], secret)

@@ -1,0 +1,2 @@
+"""The physical side over the network: frames, the lab server and its remote side, and the
+OpenFresco-compatible site server for OpenSees' ``genericClient`` element."""

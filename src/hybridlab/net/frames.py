@@ -1,0 +1,115 @@
+"""The fixed binary frames between a numerical side and a remote physical side (UDP).
+
+Every frame is one UDP datagram: a 40-byte header, ``n`` float64 values and, when the
+link has a shared secret, a 32-byte HMAC-SHA256 tag of everything before it (RFC 2104).
+All fields are in network byte order (big-endian)::
+
+    offset  size  field
+         0     4  magic      b"HLab"
+         4     1  version    1
+         5     1  kind       HELLO, READY, REFUSED, COMMAND, MEASUREMENT (below)
+         6     2  n          number of float64 values (≤ MAX_VALUES)
+         8     8  session    random 64-bit id the numerical side picks for one test
+        16     8  seq        sequence number, strictly increasing in a session
+        24     8  step       tick k of the test (int64; −1 for HELLO and READY)
+        32     8  timestamp  sender's clock (ns, ``time.perf_counter_ns``)
+        40   8·n  values     float64
+    40+8·n    32  tag        HMAC-SHA256(secret, bytes 0 … 40+8·n−1), only with a secret
+
+A frame is accepted only when its length is exactly the one its header announces and its
+tag (with a secret) verifies; :func:`parse` raises :class:`FrameError` naming the reason
+otherwise (the servers count each reason and drop the frame).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+MAGIC = b"HLab"
+VERSION = 1
+HELLO, READY, REFUSED, COMMAND, MEASUREMENT = 1, 2, 3, 4, 5
+KINDS = (HELLO, READY, REFUSED, COMMAND, MEASUREMENT)
+HEADER = struct.Struct("!4sBBHQQqq")
+TAG_SIZE = 32
+MAX_VALUES = 64
+MAX_FRAME = HEADER.size + 8 * MAX_VALUES + TAG_SIZE
+"""The largest frame either side accepts (bytes); anything longer is *oversized*."""
+
+MALFORMED, OVERSIZED, UNAUTHENTICATED, REPLAYED = (
+    "malformed",
+    "oversized",
+    "unauthenticated",
+    "replayed",
+)
+DROP_REASONS = (MALFORMED, OVERSIZED, UNAUTHENTICATED, REPLAYED)
+"""Why a server drops a frame; each one has its own counter."""
+
+
+class FrameError(ValueError):
+    """A frame that is dropped; ``reason`` is one of :data:`DROP_REASONS`."""
+
+    def __init__(self, reason: str, detail: str) -> None:
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One decoded frame."""
+
+    kind: int
+    session: int
+    seq: int
+    step: int
+    timestamp: int
+    values: np.ndarray
+    """``(n,)`` float64 (native byte order)."""
+
+
+def pack(
+    kind: int,
+    session: int,
+    seq: int,
+    step: int,
+    timestamp: int,
+    values: np.ndarray | tuple[float, ...],
+    secret: bytes | None = None,
+) -> bytes:
+    """The bytes of one frame (module docstring)."""
+    data = np.asarray(values, dtype=">f8")
+    head = HEADER.pack(MAGIC, VERSION, kind, data.size, session, seq, step, timestamp)
+    body = head + data.tobytes()
+    return body + hmac.digest(secret, body, hashlib.sha256) if secret else body
+
+
+def parse(data: bytes, secret: bytes | None = None) -> Frame:
+    """Decode and check one frame; :class:`FrameError` when it must be dropped.
+
+    The checks, in order: length within :data:`MAX_FRAME` (else *oversized*); a whole
+    header with the magic, version and a known kind, ``n ≤ MAX_VALUES`` and a length
+    of exactly header + 8·n (+ tag) bytes (else *malformed*); the tag (else
+    *unauthenticated*); finite values (else *malformed*).
+    """
+    if len(data) > MAX_FRAME:
+        raise FrameError(OVERSIZED, f"{len(data)} bytes, at most {MAX_FRAME}")
+    if len(data) < HEADER.size:
+        raise FrameError(MALFORMED, f"{len(data)} bytes, shorter than the header")
+    magic, version, kind, n, session, seq, step, timestamp = HEADER.unpack_from(data)
+    if magic != MAGIC or version != VERSION or kind not in KINDS or n > MAX_VALUES:
+        raise FrameError(MALFORMED, "magic, version, kind or value count")
+    size = HEADER.size + 8 * n
+    if len(data) != size + (TAG_SIZE if secret else 0):
+        raise FrameError(MALFORMED, f"{len(data)} bytes for {n} values")
+    if secret:
+        expected = hmac.digest(secret, data[:size], hashlib.sha256)
+        if not hmac.compare_digest(expected, data[size:]):
+            raise FrameError(UNAUTHENTICATED, "the HMAC tag does not verify")
+    values = np.frombuffer(data, dtype=">f8", count=n, offset=HEADER.size).astype(np.float64)
+    if not np.all(np.isfinite(values)):
+        raise FrameError(MALFORMED, "a value is not finite")
+    return Frame(kind, session, seq, step, timestamp, values)
