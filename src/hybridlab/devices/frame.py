@@ -1,0 +1,161 @@
+"""The one-story test frame of 003 as a specimen: columns, damping, dampers, friction.
+
+003 "Test Structure": a rigid diaphragm on four W10x15 columns, a chevron brace carrying
+two Taylor fluid dampers (or two automobile shock absorbers), with the properties of
+Table 1 fitted to free-vibration tests with viscous damping and Coulomb friction. The
+frame's restoring force on its mass is the sum (all in N, at the mass's displacement
+``x`` relative to its base and velocity ``v``)::
+
+    F = F_col(x) + c v + F_taylor(v) + F_shock(v) + F_c tanh(v / v_r)
+
+- columns ``F_col``: linear ``k x``, Bouc–Wen or bilinear with the yield displacement
+  ``x_y`` (003 "Tests with other damping ratios": 19 mm) — :mod:`hybridlab.devices.hysteretic`;
+- ``c v``: the viscous damping of Table 1 (the dampers' equivalent included or not);
+- Taylor dampers ``n_t C |v|^α sgn v`` and shock absorbers ``n₊`` mounted forward and
+  ``n₋`` reversed — :mod:`hybridlab.devices.fluid_dampers`;
+- Coulomb friction ``F_c`` — :mod:`hybridlab.devices.friction`.
+
+The mass belongs to the transfer system that carries the frame (the EFT actuator or the
+shake table), as in the lab.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from hybridlab.devices.fluid_dampers import shock_absorber_force, taylor_damper_force
+from hybridlab.devices.friction import REGULARISATION_VELOCITY, coulomb_force
+from hybridlab.devices.hysteretic import (
+    bilinear_commit,
+    bilinear_force,
+    bouc_wen_commit,
+    bouc_wen_force,
+)
+
+COLUMNS = {"linear": 0, "bouc_wen": 1, "bilinear": 2}
+"""Column models and their kernel codes."""
+(F_COL, F_K, F_A, F_XY, F_BWA, F_BETA, F_GAMMA, F_N, F_C) = range(9)
+(F_TC, F_TA, F_NT, F_SP, F_SN, F_SA, F_NF, F_NR, F_FR, F_VR) = range(9, 19)
+PARAMETER_SIZE = 19
+STATE_SIZE = 2
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The EFT / shake-table frame's restoring force (module docstring); SI throughout.
+
+    Parameters
+    ----------
+    stiffness
+        Column stiffness ``k`` (N/m), initial stiffness for yielding columns.
+    damping
+        Viscous damping ``c`` (N·s/m).
+    columns
+        ``"linear"``, ``"bouc_wen"`` or ``"bilinear"``.
+    yield_displacement
+        ``x_y`` of yielding columns (m).
+    post_yield_ratio
+        Post-yield stiffness ratio ``a``.
+    bouc_wen
+        ``(A, β, γ, n)`` of Bouc–Wen columns.
+    taylor_c, taylor_alpha, taylor_count
+        Each Taylor damper's ``C`` (N·(s/m)^α), ``α`` and how many act in parallel.
+    shock_c_positive, shock_c_negative, shock_alpha
+        Each shock absorber's ``C₊``, ``C₋`` (N·(s/m)^α) and ``α``.
+    shock_forward, shock_reversed
+        Shock absorbers mounted forward and reversed (003 Fig. 2: one of each).
+    friction
+        Coulomb friction force ``F_c`` (N).
+    regularisation_velocity
+        ``v_r`` of the friction (m/s).
+    """
+
+    stiffness: float
+    damping: float = 0.0
+    columns: str = "linear"
+    yield_displacement: float = 0.019
+    post_yield_ratio: float = 0.02
+    bouc_wen: tuple[float, float, float, float] = (1.0, 0.5, 0.5, 2.0)
+    taylor_c: float = 0.0
+    taylor_alpha: float = 1.0
+    taylor_count: float = 0.0
+    shock_c_positive: float = 0.0
+    shock_c_negative: float = 0.0
+    shock_alpha: float = 1.0
+    shock_forward: float = 0.0
+    shock_reversed: float = 0.0
+    friction: float = 0.0
+    regularisation_velocity: float = REGULARISATION_VELOCITY
+
+    def parameters(self) -> np.ndarray:
+        """The packed parameter vector of :func:`frame_force`."""
+        return np.array(
+            [
+                COLUMNS[self.columns],
+                self.stiffness,
+                self.post_yield_ratio,
+                self.yield_displacement,
+                *self.bouc_wen,
+                self.damping,
+                self.taylor_c,
+                self.taylor_alpha,
+                self.taylor_count,
+                self.shock_c_positive,
+                self.shock_c_negative,
+                self.shock_alpha,
+                self.shock_forward,
+                self.shock_reversed,
+                self.friction,
+                self.regularisation_velocity,
+            ],
+            dtype=float,
+        )
+
+    def linear_damping(self) -> float:
+        """The viscous coefficient of the linearised frame (N·s/m): ``c`` plus the dampers
+        whose exponent is 1 (others are left to an equivalent damping of the user's)."""
+        c = self.damping
+        if self.taylor_alpha == 1.0:
+            c += self.taylor_count * self.taylor_c
+        if self.shock_alpha == 1.0:
+            c += (
+                0.5
+                * (self.shock_forward + self.shock_reversed)
+                * (self.shock_c_positive + self.shock_c_negative)
+            )
+        return c
+
+
+@njit(cache=True)
+def _columns(p: np.ndarray, s: np.ndarray, x: float) -> float:
+    kind = int(p[F_COL])
+    if kind == 0:
+        return p[F_K] * x
+    if kind == 1:
+        return bouc_wen_force(p[F_K:], s, x)
+    return bilinear_force(p[F_K:], s, x)
+
+
+@njit(cache=True)
+def frame_force(p: np.ndarray, s: np.ndarray, x: float, v: float) -> float:
+    """The frame's restoring force (N) at ``x`` (m), ``v`` (m/s); module docstring."""
+    f = _columns(p, s, x) + p[F_C] * v
+    if p[F_NT] != 0.0:
+        f += p[F_NT] * taylor_damper_force(p[F_TC], p[F_TA], v)
+    if p[F_NF] != 0.0 or p[F_NR] != 0.0:
+        f += p[F_NF] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], v)
+        f -= p[F_NR] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], -v)
+    return f + coulomb_force(p[F_FR], p[F_VR], v)
+
+
+@njit(cache=True)
+def frame_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
+    """Advance the columns' hysteretic state to ``x`` (linear columns: nothing)."""
+    kind = int(p[F_COL])
+    if kind == 1:
+        bouc_wen_commit(p[F_K:], s, x)
+    elif kind == 2:
+        bilinear_commit(p[F_K:], s, x)

@@ -1,0 +1,48 @@
+"""Coulomb friction (003 Table 1: 4.45 N and 35.6 N of the frame's free-vibration fits).
+
+``F = F_c sgn v`` is discontinuous at ``v = 0``; inside a fixed-step integration it is
+regularised as ``F = F_c tanh(v / v_r)`` with a small velocity ``v_r`` (default 1 mm/s),
+which is the sign function for ``|v| ≫ v_r``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+REGULARISATION_VELOCITY = 1e-3
+"""Default ``v_r`` (m/s) of the regularised sign function."""
+
+
+@njit(cache=True)
+def coulomb_force(f_c: float, v_r: float, v: float) -> float:
+    """``F = F_c tanh(v / v_r)`` (N) at velocity ``v`` (m/s)."""
+    if f_c == 0.0:
+        return 0.0
+    return f_c * math.tanh(v / v_r)
+
+
+class CoulombFriction:
+    """Regularised Coulomb friction ``F = F_c tanh(v / v_r)``.
+
+    Parameters
+    ----------
+    force
+        Friction force ``F_c`` (N).
+    regularisation_velocity
+        ``v_r`` (m/s).
+    """
+
+    def __init__(
+        self, force: float | np.ndarray, regularisation_velocity: float = REGULARISATION_VELOCITY
+    ) -> None:
+        self.friction_force = force
+        self.regularisation_velocity = regularisation_velocity
+
+    def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray | None = None) -> np.ndarray:
+        """``F_c tanh(v / v_r)`` (N), ``(B,)``."""
+        return np.asarray(self.friction_force) * np.tanh(
+            np.asarray(v, dtype=float) / self.regularisation_velocity
+        )

@@ -1,0 +1,141 @@
+"""Hysteretic springs: the Bouc–Wen model and the bilinear (elasto-plastic) spring.
+
+Both are general kernels over a small parameter and state vector, stepped by
+displacement increments (rate independent), so that any transfer system can use them.
+
+**Bouc–Wen** (Wen 1976): ``F = a k x + (1 − a) k x_y z`` with the dimensionless
+hysteretic variable ``z``::
+
+    dz/dx = (A − |z|^n (β sgn(ẋ z) + γ)) / x_y
+
+``p = [k (N/m), a (post-yield stiffness ratio), x_y (m), A, β, γ, n]``, state ``[z, x_prev]``.
+With ``A = 1, β + γ = 1`` the skeleton saturates at ``|z| = 1``, i.e. at the yield force
+``(1 − a) k x_y`` above the post-yield line; ``n`` sets the sharpness of the transition
+(large ``n`` tends to the bilinear spring).
+
+**Bilinear**: ``F`` follows ``k`` elastically and is bounded by the two lines
+``a k x ± (1 − a) k x_y`` (kinematic hardening). ``p = [k, a, x_y]``, state ``[x_prev, F]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+BOUC_WEN_SUBSTEPS = 8
+"""Midpoint substeps of ``dz/dx`` per displacement increment."""
+
+
+@njit(cache=True)
+def bouc_wen_force(p: np.ndarray, s: np.ndarray, x: float) -> float:
+    """``a k x + (1 − a) k x_y z`` (N) with the state's ``z``, at displacement ``x`` (m)."""
+    k, a, xy = p[0], p[1], p[2]
+    return a * k * x + (1.0 - a) * k * xy * s[0]
+
+
+@njit(cache=True)
+def _bouc_wen_slope(p: np.ndarray, z: float, dx: float) -> float:
+    aa, beta, gamma, n, xy = p[3], p[4], p[5], p[6], p[2]
+    sgn = 1.0 if dx * z >= 0.0 else -1.0
+    return (aa - abs(z) ** n * (beta * sgn + gamma)) / xy
+
+
+@njit(cache=True)
+def bouc_wen_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
+    """Advance ``z`` from the state's ``x_prev`` to ``x`` (midpoint rule, substeps)."""
+    dx = (x - s[1]) / BOUC_WEN_SUBSTEPS
+    if dx != 0.0:
+        z = s[0]
+        for _ in range(BOUC_WEN_SUBSTEPS):
+            zm = z + 0.5 * dx * _bouc_wen_slope(p, z, dx)
+            z = z + dx * _bouc_wen_slope(p, zm, dx)
+        s[0] = z
+    s[1] = x
+
+
+@njit(cache=True)
+def bilinear_force(p: np.ndarray, s: np.ndarray, x: float) -> float:
+    """Force (N) of the bilinear spring at ``x`` (m) from the state ``[x_prev, F_prev]``."""
+    k, a, xy = p[0], p[1], p[2]
+    trial = s[1] + k * (x - s[0])
+    bound = (1.0 - a) * k * xy
+    return min(max(trial, a * k * x - bound), a * k * x + bound)
+
+
+@njit(cache=True)
+def bilinear_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
+    """Accept the force at ``x`` as the new state."""
+    s[1] = bilinear_force(p, s, x)
+    s[0] = x
+
+
+class BoucWen:
+    """Bouc–Wen hysteretic spring (module docstring).
+
+    Parameters
+    ----------
+    stiffness
+        Initial stiffness ``k`` (N/m).
+    yield_displacement
+        ``x_y`` (m).
+    post_yield_ratio
+        ``a`` (post-yield over initial stiffness).
+    a, beta, gamma, n
+        Shape parameters ``A, β, γ, n`` (defaults 1, 0.5, 0.5, 2).
+    """
+
+    state_size = 2
+
+    def __init__(
+        self,
+        stiffness: float,
+        yield_displacement: float,
+        post_yield_ratio: float = 0.02,
+        a: float = 1.0,
+        beta: float = 0.5,
+        gamma: float = 0.5,
+        n: float = 2.0,
+    ) -> None:
+        self.values = [stiffness, post_yield_ratio, yield_displacement, a, beta, gamma, n]
+
+    def parameters(self) -> np.ndarray:
+        """``[k, a, x_y, A, β, γ, n]``."""
+        return np.array(self.values, dtype=float)
+
+
+class Bilinear:
+    """Bilinear elasto-plastic spring with kinematic hardening (module docstring).
+
+    Parameters
+    ----------
+    stiffness
+        Elastic stiffness ``k`` (N/m).
+    yield_displacement
+        ``x_y`` (m).
+    post_yield_ratio
+        ``a``.
+    """
+
+    state_size = 2
+
+    def __init__(
+        self, stiffness: float, yield_displacement: float, post_yield_ratio: float = 0.02
+    ) -> None:
+        self.values = [stiffness, post_yield_ratio, yield_displacement]
+
+    def parameters(self) -> np.ndarray:
+        """``[k, a, x_y]``."""
+        return np.array(self.values, dtype=float)
+
+
+def hysteresis_loop(model: BoucWen | Bilinear, x: np.ndarray) -> np.ndarray:
+    """The force (N) along a displacement history ``x`` (m) from the virgin state."""
+    p = model.parameters()
+    s = np.zeros(2)
+    force = bouc_wen_force if isinstance(model, BoucWen) else bilinear_force
+    commit = bouc_wen_commit if isinstance(model, BoucWen) else bilinear_commit
+    out = np.empty(len(x))
+    for i, xi in enumerate(np.asarray(x, dtype=float)):
+        commit(p, s, xi)
+        out[i] = force(p, s, xi)
+    return out

@@ -1,0 +1,387 @@
+"""The force-controlled servo-hydraulic actuator of effective force testing (003).
+
+003 Fig. 2 (Zhao et al.): the actuator pushes on the frame's mass in force control. Per
+batch member the model is, in SI (the command and the load cell in volts)::
+
+    e   = V_cmd − g_lc F                                  error (V), g_lc = 10 V / F_fs
+    v   = G_p e + G_d ė                                   controller, 003 Eq. (3)
+    x_v'' = ω_v² (K_s v − x_v) − 2 ζ_v ω_v x_v'           servovalve, 003 Eq. (4),
+                                                          spool |x_v| ≤ 1 (±100 %)
+    Q_L = Q₀(x_v) √(1 − sgn(x_v) P_L / P_s)               flow, 003 Eq. (5)
+    (V_t / 4β) Ṗ_L = Q_L − A ẋ − C_l P_L                  oil compressibility, leakage
+    F   = A P_L                                           piston force
+    m ẍ = F − F_frame(x, ẋ)                               the frame (a specimen)
+
+``Q₀`` is the no-load flow curve: piecewise linear through 21 points at 10 % steps of
+spool opening (003 "Servovalve flow property", Fig. 3). Its default (the issue's
+reference set; Fig. 3 is not numeric) is linear to 10 % and
+``Q₀ = Q_nl sgn(x)(u − 0.15 ((u − 0.1)/0.9)²)``, ``u = |x|``, above, 85 % of ``Q_nl``
+at full opening. ``Q_nl`` is the valve's no-load flow at full opening under the supply
+pressure: the rated flow at a 1000 psi drop scaled by ``√(P_s / 1000 psi)``.
+
+Optionally the flow scatters about the curve (003 Fig. 3's grey dots): ``Q_L`` is
+multiplied by ``1 + σ n_k`` with a zero-mean normal draw ``n_k`` per sample (counter
+based, :func:`hybridlab.plants.sensors.standard_normal`).
+
+Within one sample the command voltage is held (the DSP's D/A) and the equations are
+integrated by ``substeps`` classical RK4 steps; the frame's hysteretic state is committed
+after each substep.
+
+Three setups of the same hardware (``mode``):
+
+- ``"force"``: EFT, the actuator on the frame (above);
+- ``"stroke"``: displacement control with the actuator detached (003 "Servovalve flow
+  property"): ``e = V_cmd − g_x x``, ``P_L = 0``, the piston moves at ``ẋ = Q_L / A``;
+- ``"blocked"``: displacement control with the main stage unpressurised and the piston
+  at its neutral position (003 "Servo valve response delay"): ``e = V_cmd`` and only the
+  valve moves.
+
+The linearisation about rest (:meth:`ServoHydraulics.flow_gain` etc.) is what
+:mod:`hybridlab.analysis.eft` uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.devices.specimen import specimen_commit, specimen_force
+from hybridlab.errors import ConfigError
+from hybridlab.plants.sensors import standard_normal
+
+PSI = 6894.757293168
+"""One psi (Pa)."""
+SPOOL_POINTS = np.linspace(-1.0, 1.0, 21)
+"""Spool openings of the 21 control points of the flow curve (fractions of full opening)."""
+
+
+def reference_flow_curve() -> np.ndarray:
+    """The reference no-load flow curve ``Q₀/Q_nl`` at :data:`SPOOL_POINTS` (issue set):
+    linear to 10 %, then ``sgn(x)(u − 0.15((u − 0.1)/0.9)²)``."""
+    u = np.abs(SPOOL_POINTS)
+    shape = np.where(u <= 0.1, u, u - 0.15 * ((u - 0.1) / 0.9) ** 2)
+    return np.sign(SPOOL_POINTS) * shape
+
+
+@dataclass(frozen=True)
+class ServoHydraulics:
+    """Parameters of the servo-system (SI); the defaults are the reference set.
+
+    Which values are 003's and which are defaults is listed in ``docs/eft.md``.
+
+    Parameters
+    ----------
+    piston_area
+        ``A`` (m²); default 156 kN / 3000 psi.
+    supply_pressure
+        ``P_s`` (Pa); 003: 20 MPa.
+    rated_flow
+        Valve rating at a 1000 psi drop (m³/s); 003: 341 l/min.
+    valve_gain
+        ``K_s`` (spool fraction per volt); 003: 0.1 /V.
+    valve_frequency
+        ``ω_v/2π`` (Hz); 003: 57.5 Hz.
+    valve_damping
+        ``ζ_v``; 003: 0.8.
+    p_gain
+        ``G_p`` (V/V); 003: 1.
+    d_gain
+        ``G_d`` (s); 003: "a fraction of a ms", default 0.
+    bulk_modulus
+        ``β`` of the oil (Pa); default 689 MPa.
+    oil_volume
+        ``V_t`` (m³); default 1.92 l (the swept volume of ±5 in).
+    leakage
+        ``C_l`` (m³/(s·Pa)); default 5e-11.
+    load_cell_full_scale
+        Force read as 10 V (N); default 156 kN.
+    stroke_full_scale
+        Stroke read as 10 V in displacement control (m); default 5 in.
+    flow_curve
+        ``Q₀/Q_nl`` at :data:`SPOOL_POINTS` (21 values).
+    flow_scatter
+        ``σ`` of the zero-mean scatter of the flow about the curve (fraction).
+    scatter_seed
+        Seed of the scatter's normal sequence.
+    substeps
+        RK4 steps per sample.
+    """
+
+    piston_area: float = 156e3 / (3000 * PSI)
+    supply_pressure: float = 20e6
+    rated_flow: float = 341e-3 / 60
+    valve_gain: float = 0.1
+    valve_frequency: float = 57.5
+    valve_damping: float = 0.8
+    p_gain: float = 1.0
+    d_gain: float = 0.0
+    bulk_modulus: float = 689e6
+    oil_volume: float = 1.92e-3
+    leakage: float = 5e-11
+    load_cell_full_scale: float = 156e3
+    stroke_full_scale: float = 5 * 0.0254
+    flow_curve: tuple[float, ...] = field(default_factory=lambda: tuple(reference_flow_curve()))
+    flow_scatter: float = 0.0
+    scatter_seed: int = 0
+    substeps: int = 8
+
+    def __post_init__(self) -> None:
+        positive = (
+            "piston_area", "supply_pressure", "rated_flow", "valve_gain", "valve_frequency",
+            "valve_damping", "bulk_modulus", "oil_volume", "load_cell_full_scale",
+            "stroke_full_scale",
+        )  # fmt: skip
+        for name in positive:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(name, value, "a positive value")
+        for name in ("p_gain", "d_gain", "leakage", "flow_scatter"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ConfigError(name, value, "a value of 0 or more")
+        curve = np.asarray(self.flow_curve, dtype=float)
+        if curve.shape != (21,) or not np.all(np.diff(curve) > 0) or curve[10] != 0.0:
+            raise ConfigError(
+                "flow_curve", list(curve), "21 increasing flows at -100 %…100 % spool, 0 at 0 %"
+            )
+        if not 1 <= self.substeps <= 1000:
+            raise ConfigError("substeps", self.substeps, "a whole number from 1 to 1000")
+
+    def with_(self, **changes: object) -> ServoHydraulics:
+        """A copy with some values changed."""
+        return replace(self, **changes)
+
+    @property
+    def no_load_flow(self) -> float:
+        """``Q_nl`` (m³/s): the rated flow scaled to a drop of ``P_s``."""
+        return self.rated_flow * math.sqrt(self.supply_pressure / (1000 * PSI))
+
+    @property
+    def load_cell_gain(self) -> float:
+        """``g_lc`` (V/N)."""
+        return 10.0 / self.load_cell_full_scale
+
+    @property
+    def flow_gain(self) -> float:
+        """``K_q = dQ₀/dx_v`` at rest (m³/s per unit spool): the slope of the first segment."""
+        return self.no_load_flow * (self.flow_curve[11] - self.flow_curve[10]) / 0.1
+
+    @property
+    def force_flow_gain(self) -> float:
+        """``K_f = G_p g_lc K_s K_q`` (m³/s per N of force error) at low frequency."""
+        return self.p_gain * self.load_cell_gain * self.valve_gain * self.flow_gain
+
+    @property
+    def natural_velocity_damping(self) -> float:
+        """``c_nat = A / (K_f + C_l/A)`` (N·s/m): the damping of the natural velocity
+        feedback (F = g F_c − c_nat ẋ at low frequency, valve and oil dynamics neglected)."""
+        a = self.piston_area
+        return a / (self.force_flow_gain + self.leakage / a)
+
+    @property
+    def valve_delay(self) -> float:
+        """Low-frequency delay of Eq. (4), ``2ζ_v/ω_v`` (s): 4.43 ms for 003's valve."""
+        return 2 * self.valve_damping / (2 * np.pi * self.valve_frequency)
+
+    @property
+    def hydraulic_stiffness(self) -> float:
+        """``4 β A² / V_t`` (N/m): the oil column's stiffness."""
+        return 4 * self.bulk_modulus * self.piston_area**2 / self.oil_volume
+
+
+MODES = {"force": 0, "stroke": 1, "blocked": 2}
+(H_MODE, H_DT, H_NSUB, H_A, H_PS, H_QNL, H_KS, H_WV, H_ZV, H_GP, H_GD) = range(11)
+(H_BETA, H_VT, H_CL, H_GLC, H_GX, H_MASS, H_SIGMA, H_SEED) = range(11, 19)
+H_CURVE = 19
+PARAMETER_SIZE = H_CURVE + 21
+STATE_SIZE = 5  # x, ẋ, P_L, x_v, ẋ_v
+SCRATCH_SIZE = 25  # the RK4 stages, kept in the state so that a tick allocates nothing
+
+ACTUATOR_TRUTH: tuple[Channel, ...] = (
+    Channel("frame_displacement", "m"),
+    Channel("frame_velocity", "m/s"),
+    Channel("frame_acceleration", "m/s^2"),
+    Channel("applied_force", "N"),
+    Channel("spool_opening", ""),
+    Channel("load_pressure", "Pa"),
+    Channel("valve_command", "V"),
+)
+
+
+class ForceActuator:
+    """The servo-hydraulic actuator as a transfer system (module docstring).
+
+    Parameters
+    ----------
+    hydraulics
+        The servo-system.
+    dt
+        Sample time (s), the DSP's.
+    mass
+        The frame's mass the actuator pushes (kg; mode ``"force"``).
+    mode
+        ``"force"``, ``"stroke"`` or ``"blocked"``.
+    """
+
+    limit_kinds: ClassVar[dict[str, str]] = {
+        "actuator_stroke": "length",
+        "actuator_force": "force",
+    }
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {
+        "mts_244_52": {"actuator_stroke": 5 * 0.0254, "actuator_force": 156e3}
+    }
+    controller_default: dict | None = None
+
+    def __init__(
+        self, hydraulics: ServoHydraulics, dt: float, mass: float = 0.0, mode: str = "force"
+    ) -> None:
+        if mode not in MODES:
+            raise ConfigError("mode", mode, "one of " + ", ".join(MODES))
+        if mode == "force" and not mass > 0:
+            raise ConfigError("mass", mass, "a positive frame mass")
+        self.hydraulics = hydraulics
+        self.dt = dt
+        self.mass = mass
+        self.mode = mode
+        command = "force_command" if mode == "force" else "stroke_command"
+        self.command_channels = (Channel(f"{command}_voltage", "V"),)
+        self.truth_channels = ACTUATOR_TRUTH
+        self.state_size = STATE_SIZE + SCRATCH_SIZE
+        self.title = {
+            "force": "servo-hydraulic actuator in force control on the frame (EFT)",
+            "stroke": "servo-hydraulic actuator in stroke control, detached",
+            "blocked": "servovalve with the piston blocked at neutral",
+        }[mode]
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """Trip limits ``actuator_stroke`` (m) and ``actuator_force`` (N)."""
+        known = {
+            "actuator_stroke": ("frame_displacement", "mm", 1e3),
+            "actuator_force": ("applied_force", "kN", 1e-3),
+        }
+        return [
+            Limit(name, channel, given[name], unit, scale)
+            for name, (channel, unit, scale) in known.items()
+            if given.get(name) is not None
+        ]
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """The packed parameter vector of :func:`force_actuator_step`, per member."""
+        h = self.hydraulics
+        row = np.zeros(PARAMETER_SIZE)
+        row[:H_CURVE] = (
+            MODES[self.mode], self.dt, h.substeps, h.piston_area, h.supply_pressure,
+            h.no_load_flow, h.valve_gain, 2 * np.pi * h.valve_frequency, h.valve_damping,
+            h.p_gain, h.d_gain, h.bulk_modulus, h.oil_volume, h.leakage, h.load_cell_gain,
+            10.0 / h.stroke_full_scale, self.mass, h.flow_scatter, h.scatter_seed,
+        )  # fmt: skip
+        row[H_CURVE:] = h.flow_curve
+        return np.tile(row, (batch, 1))
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """Nothing to report after a run."""
+        return []
+
+
+@njit(cache=True)
+def no_load_flow(p: np.ndarray, xv: float) -> float:
+    """``Q₀(x_v)`` (m³/s): linear interpolation of the 21-point curve, ``|x_v| ≤ 1``."""
+    u = min(max(xv, -1.0), 1.0)
+    pos = (u + 1.0) * 10.0
+    i = min(int(pos), 19)
+    w = pos - i
+    c = H_CURVE + i
+    return p[H_QNL] * (p[c] * (1.0 - w) + p[c + 1] * w)
+
+
+@njit(cache=True)
+def valve_flow(p: np.ndarray, xv: float, pl: float) -> float:
+    """``Q_L = Q₀(x_v) √(1 − sgn(x_v) P_L / P_s)`` (m³/s), 003 Eq. (5); no flow against a
+    load pressure above the supply."""
+    if xv == 0.0:
+        return 0.0
+    sgn = 1.0 if xv > 0.0 else -1.0
+    return no_load_flow(p, xv) * math.sqrt(max(0.0, 1.0 - sgn * pl / p[H_PS]))
+
+
+@njit(cache=True)
+def _derivatives(
+    p: np.ndarray, y: np.ndarray, dy: np.ndarray, volts: float, scatter: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray,
+) -> None:  # fmt: skip
+    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v]`` with the command ``volts`` held."""
+    mode = int(p[H_MODE])
+    a, wv, zv = p[H_A], p[H_WV], p[H_ZV]
+    xv = min(max(y[3], -1.0), 1.0)
+    q = valve_flow(p, xv, y[2]) * scatter
+    de = 0.0
+    if mode == 0:
+        pdot = 4.0 * p[H_BETA] / p[H_VT] * (q - a * y[1] - p[H_CL] * y[2])
+        e = volts - p[H_GLC] * a * y[2]
+        de = -p[H_GLC] * a * pdot
+        dy[0] = y[1]
+        dy[1] = (a * y[2] - specimen_force(kind, sp, ss, y[0], y[1], 0.0)) / p[H_MASS]
+        dy[2] = pdot
+    elif mode == 1:
+        e = volts - p[H_GX] * y[0]
+        dy[0] = q / a
+        dy[1] = 0.0
+        dy[2] = 0.0
+    else:
+        e = volts
+        dy[0] = 0.0
+        dy[1] = 0.0
+        dy[2] = 0.0
+    v = p[H_GP] * e + p[H_GD] * de
+    dy[3] = y[4]
+    dy[4] = wv * wv * (p[H_KS] * v - y[3]) - 2.0 * zv * wv * y[4]
+
+
+@njit(cache=True)
+def force_actuator_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the actuator (and the frame) under the held command voltage.
+
+    ``s = [x, ẋ, P_L, x_v, ẋ_v, scratch…]``; ``truth`` gets :data:`ACTUATOR_TRUTH` at the end.
+    """
+    n = int(p[H_NSUB])
+    h = p[H_DT] / n
+    volts = command[0]
+    scatter = 1.0
+    if p[H_SIGMA] > 0.0:
+        scatter = 1.0 + p[H_SIGMA] * standard_normal(int(p[H_SEED]), k)
+    y = s[:STATE_SIZE]
+    k1, k2, k3, k4, tmp = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]  # scratch
+    for _ in range(n):
+        _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            tmp[i] = y[i] + 0.5 * h * k1[i]
+        _derivatives(p, tmp, k2, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            tmp[i] = y[i] + 0.5 * h * k2[i]
+        _derivatives(p, tmp, k3, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            tmp[i] = y[i] + h * k3[i]
+        _derivatives(p, tmp, k4, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if y[3] > 1.0 or y[3] < -1.0:  # the spool stops at ±100 %
+            y[3] = min(max(y[3], -1.0), 1.0)
+            y[4] = 0.0
+        if int(p[H_MODE]) == 0:
+            specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
+    _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
+    truth[0] = y[0]
+    truth[1] = y[1] if int(p[H_MODE]) == 0 else k1[0]
+    truth[2] = k1[1]
+    truth[3] = p[H_A] * y[2]
+    truth[4] = y[3]
+    truth[5] = y[2]
+    truth[6] = volts
