@@ -1,0 +1,156 @@
+"""A virtual fluid for VIV tests: the van der Pol wake oscillator of Facchinetti et al. (2004).
+
+The near wake of a cylinder of diameter ``D`` and span ``L`` in a uniform flow ``U`` is a
+van der Pol oscillator of the reduced lift ``q = 2 C_L/C_L0`` driven by the cylinder's
+cross-flow acceleration (Facchinetti, de Langre and Biolley, *J. Fluids Struct.* 19 (2004)
+123–140, the acceleration coupling they retain)::
+
+    q̈ + ε Ω_f (q² − 1) q̇ + Ω_f² q = (A/D) ÿ,        Ω_f = 2π St U/D
+
+and the fluid force on the cylinder is the wake's lift, the drag's damping and the
+potential-flow added mass (their Eq. 2, all of it on the right-hand side here, since in a
+force-feedback test the load cells measure the whole hydrodynamic force)::
+
+    F_w = L [ ¼ ρ U² D C_L0 q − ½ ρ U D C_D ẏ − C_M ρ (π D²/4) ÿ ]
+
+The drag term is Facchinetti's fluid damping ``γ Ω_f ρ D²`` with ``γ = C_D/(4π St)``.
+Defaults: St = 0.2, ε = 0.3, A = 12, C_D = 2, C_M = 1, C_L0 = 0.6 (the issue's reference
+set; ε and A as identified by Facchinetti et al.), ``q(0) = 2`` (the lift starts at
+``C_L0``; with ``q = 0`` the wake would rest on its unstable equilibrium).
+
+As a specimen of a virtual lab (:mod:`hybridlab.devices.specimen`) the model is stateful:
+``wake_commit`` advances ``(q, q̇)`` over one sample by classical RK4 with the cylinder's
+acceleration held at its mean over the sample (the transfer system passes it as the
+third input), and ``wake_force`` gives ``F_w`` at the state as it stands.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from hybridlab.errors import ConfigError
+
+(W_OMEGA, W_EPS, W_A_OVER_D, W_LIFT, W_DRAG, W_ADDED, W_Q0) = range(7)
+PARAMETER_SIZE = 7
+STATE_SIZE = 3
+"""``[q, q̇, started]``."""
+
+
+@dataclass(frozen=True)
+class WakeOscillator:
+    """Facchinetti's wake oscillator with its fluid force (module docstring), SI.
+
+    Parameters
+    ----------
+    towing_speed
+        ``U`` (m/s).
+    diameter, span
+        ``D`` and ``L`` (m) of the cylinder.
+    density
+        ``ρ`` (kg/m³).
+    strouhal, epsilon, coupling
+        ``St``, ``ε`` and ``A`` (–).
+    drag_coefficient, added_mass_coefficient, lift_coefficient
+        ``C_D``, ``C_M`` and ``C_L0`` (–).
+    initial_wake
+        ``q(0)`` (–).
+    """
+
+    towing_speed: float
+    diameter: float
+    span: float
+    density: float = 1000.0
+    strouhal: float = 0.2
+    epsilon: float = 0.3
+    coupling: float = 12.0
+    drag_coefficient: float = 2.0
+    added_mass_coefficient: float = 1.0
+    lift_coefficient: float = 0.6
+    initial_wake: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("towing_speed", "diameter", "span", "density", "strouhal", "epsilon"):
+            if not getattr(self, name) > 0.0:
+                raise ConfigError(name, getattr(self, name), "a positive value")
+        for name in ("coupling", "drag_coefficient", "added_mass_coefficient", "lift_coefficient"):
+            if not getattr(self, name) >= 0.0:
+                raise ConfigError(name, getattr(self, name), "a value of 0 or more")
+
+    @property
+    def shedding_frequency(self) -> float:
+        """``Ω_f = 2π St U/D`` (rad/s), the Strouhal frequency of the fixed cylinder."""
+        return 2.0 * math.pi * self.strouhal * self.towing_speed / self.diameter
+
+    @property
+    def added_mass(self) -> float:
+        """``C_M ρ π D²/4 L`` (kg)."""
+        return (
+            self.added_mass_coefficient * self.density * math.pi * self.diameter**2 / 4 * self.span
+        )
+
+    @property
+    def fluid_damping(self) -> float:
+        """``½ ρ U D C_D L`` (N·s/m), the drag's damping."""
+        return (
+            0.5
+            * self.density
+            * self.towing_speed
+            * self.diameter
+            * self.drag_coefficient
+            * self.span
+        )
+
+    @property
+    def lift_per_q(self) -> float:
+        """``¼ ρ U² D C_L0 L`` (N): the lift per unit ``q``."""
+        return (
+            0.25
+            * self.density
+            * self.towing_speed**2
+            * self.diameter
+            * self.lift_coefficient
+            * self.span
+        )
+
+    def parameters(self) -> list[float]:
+        """The kernel's parameter row."""
+        return [
+            self.shedding_frequency,
+            self.epsilon,
+            self.coupling / self.diameter,
+            self.lift_per_q,
+            self.fluid_damping,
+            self.added_mass,
+            self.initial_wake,
+        ]
+
+
+@njit(cache=True)
+def wake_force(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float) -> float:
+    """``F_w`` (N) at cylinder velocity ``v`` (m/s) and acceleration ``a`` (m/s²)."""
+    q = s[0] if s[2] > 0.0 else p[W_Q0]
+    return p[W_LIFT] * q - p[W_DRAG] * v - p[W_ADDED] * a
+
+
+@njit(cache=True)
+def _wake_rhs(p: np.ndarray, q: float, dq: float, a: float) -> float:
+    w = p[W_OMEGA]
+    return -p[W_EPS] * w * (q * q - 1.0) * dq - w * w * q + p[W_A_OVER_D] * a
+
+
+@njit(cache=True)
+def wake_commit(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float, dt: float) -> None:
+    """Advance ``(q, q̇)`` over one sample (RK4, the acceleration ``a`` held)."""
+    if s[2] == 0.0:
+        s[0], s[1], s[2] = p[W_Q0], 0.0, 1.0
+    q, dq = s[0], s[1]
+    k1q, k1v = dq, _wake_rhs(p, q, dq, a)
+    k2q, k2v = dq + 0.5 * dt * k1v, _wake_rhs(p, q + 0.5 * dt * k1q, dq + 0.5 * dt * k1v, a)
+    k3q, k3v = dq + 0.5 * dt * k2v, _wake_rhs(p, q + 0.5 * dt * k2q, dq + 0.5 * dt * k2v, a)
+    k4q, k4v = dq + dt * k3v, _wake_rhs(p, q + dt * k3q, dq + dt * k3v, a)
+    s[0] = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+    s[1] = dq + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
