@@ -77,6 +77,8 @@ def test_response_formula_and_ratios() -> None:
     t = np.linspace(1e-4, 5, 200)
     x, v, _ = impulse_response(t, 0.3, 0.2, OMEGA)
     assert np.gradient(x, t)[50:150] == pytest.approx(-v[50:150], rel=2e-2, abs=1e-3)
-    gamma, h = frequency_ratio_and_damping(24.853e3, 24.853e3 * OMEGA**2, 0.0, -0.5 * 24.853e3 * OMEGA**2, 0.0)
+    gamma, h = frequency_ratio_and_damping(
+        24.853e3, 24.853e3 * OMEGA**2, 0.0, -0.5 * 24.853e3 * OMEGA**2, 0.0
+    )
     assert gamma == pytest.approx(-0.5) and h == pytest.approx(0.0)
     assert index_j(1e3, 2.0, 61.17e3) == pytest.approx(1e3 + 122.34e3)

@@ -124,7 +124,9 @@ def impulse_maxima(
     return x, v, a
 
 
-def index_j(peak_damper_force: ArrayLike, peak_top_acceleration: ArrayLike, mass: float) -> NDArray:
+def index_j(
+    peak_damper_force: ArrayLike, peak_top_acceleration: ArrayLike, mass: float
+) -> NDArray:
     """``J = max|f_D| + M_total · max|ẍ_3F|`` (N), 000 §6.4 (``M_total = 61.17 t`` there).
 
     ``peak_damper_force`` in N, ``peak_top_acceleration`` (absolute) in m/s², ``mass`` in kg.

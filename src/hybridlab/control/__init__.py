@@ -1,6 +1,7 @@
 """Discrete LTI blocks and the shaker compensation of the IFDL loading system (000 §4.4, §5.3)."""
 
 from hybridlab.control import config_types as config_types  # registers the TOML types
+from hybridlab.control import semi_active as semi_active  # control-law TOML types
 from hybridlab.control.filters import (
     EQ_4_10_FS,
     EQ_4_10_GAIN,

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.devices import config_types as config_types  # registers the TOML types
+from hybridlab.devices import mr_config_types as mr_config_types  # MR specimens
 from hybridlab.devices.current_driver import POLE_EQ_6_18, FirstOrderCurrentDriver
 from hybridlab.devices.mr_damper import (
     BinghamMRDamper,

@@ -1,0 +1,89 @@
+"""MR dampers as compiled, stateful specimens (the kernels of :mod:`hybridlab.devices.specimen`).
+
+- **Bingham** 001 §2.1.1 Eq. (1): ``F = (c₂ I² + c₁ I + c₀) sign(v) + c v``. At 0 A the
+  printed constant ``c₀ = −0.203 kN`` makes the Coulomb level negative (the model then
+  pushes along the motion at small velocity); ``clamp`` replaces a negative level by 0.
+- **Frequency-dependent** 001 §2.1.2 Eq. (2)–(3): the Coulomb level lags the current
+  through ``H(s) = K ω_c / (s + ω_c)`` (``K = 1.7 kN/A``, ``ω_c = 2π·19.35 rad/s``) and is
+  multiplied by ``sign(v)`` (printed without it; see ``docs/decisions.md``).
+- **Current driver** 000 §6.5.2 Eq. (6.18) / 001 Eq. (2): a unit-gain first-order lag
+  ``p/(s + p)`` from the command current to the coil current in front of the Gavin or
+  Bingham model (``driver_pole = 0``: none).
+
+Every lag is discretised exactly for a current held over the sample (ZOH). The transfer
+system evaluates the force at the end of the sample, so the force uses the lag state at
+the end of the sample; :func:`mr_commit` then stores it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@dataclass(frozen=True)
+class MRSpecimen:
+    """An MR damper model with the options of its compiled specimen.
+
+    Parameters
+    ----------
+    model
+        A :class:`~hybridlab.devices.mr_damper.GavinMRDamper`,
+        :class:`~hybridlab.devices.mr_damper.BinghamMRDamper` or
+        :class:`~hybridlab.devices.mr_damper.FrequencyDependentMRDamper`.
+    driver_pole
+        Pole ``p`` of the current driver (rad/s); 0 for none (000 Eq. (6.18): 11.36).
+    clamp
+        Bingham only: a negative Coulomb level is replaced by 0.
+    dt
+        Sample time of the run (s), for the exact lags.
+    """
+
+    model: object
+    driver_pole: float = 0.0
+    clamp: bool = False
+    dt: float = 1e-3
+
+
+@njit(cache=True)
+def _sign(v: float, v_smooth: float) -> float:
+    if v_smooth > 0.0:
+        return math.tanh(v / v_smooth)
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True)
+def lagged(state: float, target: float, pole: float, dt: float) -> float:
+    """ZOH step of ``p/(s+p)``: ``y_{k+1} = a y_k + (1 − a) u_k``, ``a = e^{−p dt}``."""
+    if pole <= 0.0:
+        return target
+    a = math.exp(-pole * dt)
+    return a * state + (1.0 - a) * target
+
+
+@njit(cache=True)
+def bingham_force(p: np.ndarray, v: float, current: float) -> float:
+    """001 Eq. (1) in SI: ``p = [c₂ (N/A²), c₁ (N/A), c₀ (N), c (N·s/m), clamp, v_smooth]``."""
+    level = (p[0] * current + p[1]) * current + p[2]
+    if p[4] > 0.0 and level < 0.0:
+        level = 0.0
+    return level * _sign(v, p[5]) + p[3] * v
+
+
+@njit(cache=True)
+def gavin_driven_force(p: np.ndarray, x: float, v: float, current: float) -> float:
+    """000 Eq. (4.1)/(4.3) at the coil current ``current`` (A); ``p[:6]`` as Gavin's."""
+    return (p[0] * current + p[1]) * math.tanh(x / p[2] + v / p[3]) + p[4] * x + p[5] * v
+
+
+@njit(cache=True)
+def frequency_mr_force(p: np.ndarray, v: float, level: float) -> float:
+    """001 Eq. (3) with ``sign(v)``: ``level · sign(v) + c v``; ``p = [K, ω_c, c, v_smooth]``."""
+    return level * _sign(v, p[3]) + p[2] * v

@@ -1,0 +1,255 @@
+"""Shake-table RTHS of a semi-actively controlled MR damper, 001 §2.3 (Fig. 7).
+
+The structure (in 001 the isolated mass of §2.2) is computed; its deformation at the
+damper is reproduced by the shake table, which strokes the MR damper; the load cell's
+force goes back into the model. The control law sets the damper's current every tick.
+Each tick ``k`` (500 Hz in 001):
+
+1. take the damper force measured at tick ``k − 1`` and the slider friction
+   ``F tanh(α ẋ)`` (001 §2.2; its Eq. (4) is missing from the text, this is the form its
+   words give) at the present velocity, each into its device slot;
+2. integrate the structure from ``t_{k−1}`` to ``t_k`` with them held;
+3. pick up the stroke ``x`` and stroke velocity ``ẋ`` at the damper;
+4. the control law turns ``x``, ``ẋ``, the ground acceleration and the measured force into
+   the command current (:mod:`hybridlab.control.semi_active`);
+5. command the table to ``x`` and the damper to that current.
+
+With ``[lab] type = "numerical"`` the table is ideal: the damper is stroked exactly as the
+structure moves, so the damper acts as a part of the structure model — the pure numerical
+simulation of the same test file. The same method with any structure is the semi-active
+structure of 000 §6.3–6.4 (the PNS sweeps).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.control.semi_active import STATE_SIZE as LAW_STATE
+from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
+from hybridlab.errors import ConfigError
+from hybridlab.integrators import StructureIntegrator
+from hybridlab.integrators.substructure import (
+    P_N,
+    P_NDEV,
+    NumericalSubstructure,
+    as_excitation,
+    device_response,
+    dof_displacement,
+    substructure_advance,
+    substructure_reset,
+)
+from hybridlab.registry import (
+    Context,
+    Field,
+    excitation_samples,
+    integrator_for,
+    method,
+    part,
+    read_limits,
+)
+from hybridlab.structures.builders import sdof
+
+FIELDS = (
+    "n_dof", "force", "friction", "friction_alpha", "law", "structure", "law_state",
+    "structure_state",
+)  # fmt: skip
+(P_NDOF, P_FORCE, P_FRIC, P_ALPHA, P_LAW, P_STRUCT, P_LSTATE, P_SSTATE) = range(8)
+S_FORCES = 0  # [damper force, friction force]
+S_COMMAND = 2  # last [stroke, velocity, current]
+
+
+class ShakeTableRTHS:
+    """The loop of 001 §2.3 (module docstring) as a compiled part.
+
+    Parameters
+    ----------
+    integrators
+        Integrator of the structure (one per member, or shared); device 1 is the damper,
+        device 2 (when ``friction > 0``) the slider.
+    ground_acceleration
+        ``(N,)`` or ``(B, N)`` (m/s²).
+    side
+        The physical side: a shake table (or the ideal one) with the MR damper.
+    law
+        The control law.
+    friction, friction_alpha
+        Slider friction ``F`` (N) and ``α`` (s/m) of ``F tanh(α ẋ)``; 0 for none.
+    batch
+        Number of parallel runs.
+    limits, ramp_time
+        Trip limits and the ramp-down time (s).
+    """
+
+    name = "shake_table_rths"
+    summary = (
+        ("isolation_displacement", 1e3, "mm"),
+        ("absolute_acceleration", 100.0, "gal"),
+        ("damper_force", 1e-3, "kN"),
+    )
+    """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
+    kernel = ("hybridlab.methods.shake_table_rths", "st_rths_step", "st_rths_reset")
+
+    def __init__(
+        self,
+        integrators: Sequence[StructureIntegrator],
+        ground_acceleration: np.ndarray,
+        side: PhysicalSide,
+        law: SemiActiveLaw,
+        friction: float = 0.0,
+        friction_alpha: float = 200.0,
+        batch: int = 1,
+        limits: Sequence[Limit] = (),
+        ramp_time: float = 0.2,
+    ) -> None:
+        self.numerical = NumericalSubstructure(integrators, batch)
+        need = 2 if friction > 0 else 1
+        if self.numerical.n_devices != need:
+            raise ConfigError(
+                "structure",
+                f"{self.numerical.n_devices} devices",
+                f"{need} device(s): the damper" + (" and the slider" if need == 2 else ""),
+            )
+        names = [c.name for c in side.command_channels]
+        if names[:3] != ["table_displacement_command", "table_velocity_command",
+                         "damper_current_command"]:  # fmt: skip
+            raise ConfigError("lab.type", names, "'shake_table' or 'numerical'")
+        self.excitation = as_excitation(ground_acceleration, batch)
+        self.n_steps = self.excitation.shape[1]
+        self.dt = self.numerical.dt
+        self.side, self.law, self.batch = side, law, batch
+        self.friction, self.friction_alpha = friction, friction_alpha
+        self.force_index = channel_index(side.measurement_channels, "damper_force")
+        self.limits, self.ramp_time = list(limits), ramp_time
+        n = self.numerical.n
+        self.output_channels = (
+            Channel("ground_acceleration", "m/s^2"),
+            Channel("isolation_displacement", "m"),
+            Channel("isolation_velocity", "m/s"),
+            Channel("absolute_acceleration", "m/s^2"),
+            Channel("desired_force", "N"),
+            Channel("current_command", "A"),
+            Channel("friction_force", "N"),
+            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
+            *(Channel(f"floor_absolute_acceleration_{i + 1}", "m/s^2") for i in range(n)),
+        )
+        self.integrators = list(integrators)
+        self.attributes: dict[str, object] = {
+            "dof_names": list(self.numerical.structure.dof_names)
+        }
+
+    @property
+    def title(self) -> str:
+        """One line saying what this test is."""
+        lab = getattr(self.side, "title", "remote physical side")
+        return f"shake-table RTHS of an MR damper, {self.numerical.n}-DOF structure, {lab}"
+
+    def compiled(self) -> tuple[np.ndarray, int]:
+        """Packed parameters ``(B, P)`` and state size of :func:`st_rths_step`."""
+        pack = Pack(FIELDS, self.batch)
+        pack.add("n_dof", self.numerical.n)
+        pack.add("force", self.force_index)
+        pack.add("friction", self.friction)
+        pack.add("friction_alpha", self.friction_alpha)
+        pack.add_block("law", self.law.parameters(self.batch))
+        pack.add_block("structure", self.numerical.parameters)
+        pack.add("law_state", 5)
+        pack.add("structure_state", 5 + LAW_STATE)
+        return pack.array(), 5 + LAW_STATE + self.numerical.state_size
+
+
+@njit(cache=True)
+def st_rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
+    """Structure at rest, no force measured, the law's estimates at rest."""
+    s[:] = 0.0
+    law_reset(p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :])
+    substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+
+
+@njit(cache=True)
+def st_rths_step(
+    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` (module docstring, steps 1–5); ``measured`` is the exchange of ``k − 1``.
+
+    After a limit trip (``scale < 1``) the structure is held, the stroke command ramped to
+    zero and the current set to 0 A.
+    """
+    n = int(p[P_NDOF])
+    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
+    forces = s[S_FORCES : S_FORCES + 2]
+    fmeas = measured[int(p[P_FORCE])]
+    if scale == 1.0 and k > 0:  # steps 1–2
+        forces[0] = fmeas
+        v_now = device_response(ps, ss, 0)[1]
+        forces[1] = p[P_FRIC] * np.tanh(p[P_ALPHA] * v_now)
+        n_dev = int(ps[P_NDEV])
+        substructure_advance(ps, ss, ag[k - 1], ag[k], forces[:n_dev])
+    x, v, a = device_response(ps, ss, 0)  # step 3
+    current, desired = 0.0, 0.0
+    if scale == 1.0:  # step 4
+        current, desired = law_current(
+            k, p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :], x, v, ag[k], fmeas
+        )
+        s[S_COMMAND], s[S_COMMAND + 1], s[S_COMMAND + 2] = x, v, current
+    command[0] = s[S_COMMAND] * scale  # step 5
+    command[1] = s[S_COMMAND + 1] * scale
+    command[2] = current
+    out[0] = ag[k]
+    out[1], out[2], out[3] = x, v, a + ag[k]
+    out[4], out[5], out[6] = desired, current, forces[1]
+    nn = int(ps[P_N])
+    width = 2 * nn + 2 + int(ps[P_NDEV])
+    for i in range(n):
+        out[7 + i] = dof_displacement(ss, i)
+        out[7 + n + i] = ss[width + 2 * nn + i] + ag[k]
+
+
+_FRICTION = {"force": Field("force", 0.0), "alpha": Field("dimensionless", 200.0)}
+
+
+@method(
+    "shake_table_rths",
+    ("structure", "excitation", "control_law", "specimen", "lab", "friction", "limits"),
+)
+def _from_toml(ctx: Context) -> ShakeTableRTHS:
+    """``[run] method = "shake_table_rths"`` (module docstring)."""
+    fr = ctx.values("friction", _FRICTION)
+    structure = ctx.build("structure")
+    excitation = excitation_samples(ctx, ctx.build("excitation"))
+    law = ctx.build("control_law", default={"type": "passive"})
+    specimen = ctx.build("specimen", default={"type": "bingham"})
+    lab = ctx.build("lab", default={"type": "numerical"}).with_specimen(specimen)
+    given = read_limits(ctx, lab.plant.limit_kinds, lab.plant.limit_presets)
+    ramp = given.pop("ramp_time")
+    return ShakeTableRTHS(
+        [integrator_for(ctx, structure)],
+        excitation,
+        lab,
+        law,
+        friction=fr["force"],
+        friction_alpha=fr["alpha"],
+        limits=lab.limits(given),
+        ramp_time=ramp,
+    )
+
+
+@part(
+    "structure",
+    "base_isolation",
+    {
+        "mass": Field("mass", 14.863e3),
+        "stiffness": Field("stiffness", 42.3e3),
+        "damping_ratio": Field("ratio", 0.0358),
+    },
+)
+def _base_isolation(v: dict[str, Any], ctx: Context) -> Any:
+    """001 §2.2: the isolated mass on laminated rubber (14.863 t, 42.3 kN/m, 3.58 %), the
+    damper and the linear slider as its two devices."""
+    m, k = v["mass"], v["stiffness"]
+    return sdof(m, np.sqrt(k / m) / (2 * np.pi), v["damping_ratio"], ("damper", "slider"))

@@ -1,0 +1,174 @@
+"""The shake table that loads an MR damper in the RTHS of 001 §2.3 (a transfer system).
+
+The damper is fixed between the table and a reaction frame, so its stroke is the table
+displacement. The table follows its displacement command through a pure delay and a
+second-order servo (001 §4.3: a response delay of about 0.03 s at 500 Hz)::
+
+    x_t(s)/u(s) = e^{−sτ} ω_t² / (s² + 2 ζ_t ω_t s + ω_t²)
+
+discretised exactly for a command held over the sample (ZOH), the delay rounded to whole
+samples. ``ideal = True`` is the numerical counterpart (``[lab] type = "numerical"``): the
+damper is loaded with exactly the commanded stroke and stroke velocity, so it acts as a
+part of the structure model. The coil current command is held over the sample and goes
+to the specimen (which may add its driver's lag).
+
+Commands: ``table_displacement_command`` (m), ``table_velocity_command`` (m/s, used only
+by the ideal table), ``damper_current_command`` (A). Truth at the end of the sample:
+``table_displacement``, ``table_velocity``, ``damper_force`` (N, the load cell),
+``damper_current`` (the command held, A).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from numba import njit
+from scipy.linalg import expm
+
+from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.devices.specimen import specimen_commit, specimen_force
+from hybridlab.errors import ConfigError
+from hybridlab.registry import Context, Field, part
+
+SHAKE_TABLE_COMMANDS = (
+    Channel("table_displacement_command", "m"),
+    Channel("table_velocity_command", "m/s"),
+    Channel("damper_current_command", "A"),
+)
+SHAKE_TABLE_TRUTH = (
+    Channel("table_displacement", "m"),
+    Channel("table_velocity", "m/s"),
+    Channel("damper_force", "N"),
+    Channel("damper_current", "A"),
+)
+
+
+class ShakeTable:
+    """Second-order shake table with a pure delay (module docstring).
+
+    Parameters
+    ----------
+    dt
+        Sample time (s).
+    frequency
+        Servo natural frequency ``ω_t/2π`` (Hz), > 0.
+    damping_ratio
+        ``ζ_t`` (–), > 0.
+    delay
+        Pure delay ``τ`` (s), >= 0; rounded to whole samples.
+    ideal
+        The damper follows the commanded stroke and velocity exactly (no table dynamics).
+    """
+
+    limit_kinds: ClassVar[dict[str, str]] = {"table_stroke": "length", "damper_force": "force"}
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {}
+    controller_default: dict | None = None
+
+    def __init__(
+        self,
+        dt: float,
+        frequency: float = 20.0,
+        damping_ratio: float = 0.7,
+        delay: float = 0.0,
+        ideal: bool = False,
+    ) -> None:
+        if not frequency > 0:
+            raise ConfigError("frequency", frequency, "a positive servo frequency")
+        if not damping_ratio > 0:
+            raise ConfigError("damping_ratio", damping_ratio, "a positive damping ratio")
+        if not delay >= 0:
+            raise ConfigError("delay", delay, "a delay of 0 s or more")
+        self.dt, self.frequency, self.damping_ratio = dt, frequency, damping_ratio
+        self.delay_samples = round(delay / dt)
+        self.ideal = ideal
+        self.command_channels = SHAKE_TABLE_COMMANDS
+        self.truth_channels = SHAKE_TABLE_TRUTH
+        self.state_size = 2 + max(self.delay_samples, 1)
+        w = 2 * np.pi * frequency
+        a = np.array([[0.0, 1.0], [-(w**2), -2 * damping_ratio * w]])
+        aug = np.zeros((3, 3))
+        aug[:2, :2], aug[1, 2] = a * dt, w**2 * dt
+        self._map = expm(aug)[:2]  # [A_d | B_d]
+
+    @property
+    def title(self) -> str:
+        """What the table is, in a few words."""
+        if self.ideal:
+            return "numerical (damper in the structure model)"
+        return (
+            f"shake table {self.frequency:g} Hz, ζ {self.damping_ratio:g}, "
+            f"delay {self.delay_samples * self.dt * 1e3:g} ms"
+        )
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """Trip limits: ``table_stroke`` (m) and ``damper_force`` (N)."""
+        known = {
+            "table_stroke": ("table_displacement", "mm", 1e3),
+            "damper_force": ("damper_force", "kN", 1e-3),
+        }
+        return [
+            Limit(name, channel, given[name], unit, scale)
+            for name, (channel, unit, scale) in known.items()
+            if given.get(name) is not None
+        ]
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """``[ideal, A_d (4), B_d (2), delay samples, dt]`` for every member."""
+        row = [float(self.ideal), *self._map[:, :2].ravel(), *self._map[:, 2]]
+        row += [float(self.delay_samples), self.dt]
+        return np.tile(np.array(row), (batch, 1))
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """The table model reports nothing."""
+        return []
+
+
+@njit(cache=True)
+def shake_table_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the table and the damper it strokes (module docstring)."""
+    current = command[2]
+    if p[0] > 0.0:
+        x, v = command[0], command[1]
+    else:
+        nd = int(p[7])
+        u = command[0]
+        if nd > 0:
+            slot = 2 + k % nd
+            u = s[slot]
+            s[slot] = command[0]
+        x = p[1] * s[0] + p[2] * s[1] + p[5] * u
+        v = p[3] * s[0] + p[4] * s[1] + p[6] * u
+    s[0], s[1] = x, v
+    truth[0], truth[1] = x, v
+    truth[2] = specimen_force(kind, sp, ss, x, v, current)
+    truth[3] = current
+    specimen_commit(kind, sp, ss, x, v, current, p[8])
+
+
+_TABLE = {
+    "frequency": Field("frequency", 20.0),
+    "damping_ratio": Field("ratio", 0.7),
+    "delay": Field("time", 0.03),
+}
+
+
+@part("lab", "shake_table", _TABLE, pure=False)
+def _shake_table(v: dict[str, Any], ctx: Context) -> Any:
+    from hybridlab.plants.virtual_lab import VirtualLab
+
+    return VirtualLab(
+        ShakeTable(ctx.dt, v["frequency"], v["damping_ratio"], v["delay"], ideal=False)
+    )
+
+
+@part("lab", "numerical", _TABLE, pure=False)
+def _numerical(v: dict[str, Any], ctx: Context) -> Any:
+    """The ideal table; the shake table's keys are accepted (and not used) so that one
+    test file runs both ways by changing ``type`` alone."""
+    from hybridlab.plants.virtual_lab import VirtualLab
+
+    return VirtualLab(ShakeTable(ctx.dt, ideal=True))
