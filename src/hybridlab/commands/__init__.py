@@ -7,5 +7,9 @@ only light modules at import time and the heavy ones inside its command function
 
 from __future__ import annotations
 
-EXTENSIONS: tuple[str, ...] = ("hybridlab.commands.lab", "hybridlab.commands.sweep")
+EXTENSIONS: tuple[str, ...] = (
+    "hybridlab.commands.lab",
+    "hybridlab.commands.sweep",
+    "hybridlab.commands.truss",
+)
 """Modules that add sub-commands, in the order they appear in ``hybridlab --help``."""

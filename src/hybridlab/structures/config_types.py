@@ -2,7 +2,8 @@
 
 ``sdof`` (000 Table 5.5), ``shear_building`` (masses, story stiffnesses, modal damping
 ratios), ``from_frequencies`` (a shear building with given natural frequencies, 000
-Tables 5.10/5.11) and ``jds`` (two such frames joined by a damper, 000 §5.6). The damper
+Tables 5.10/5.11), ``jds`` (two such frames joined by a damper, 000 §5.6) and ``fe`` (a
+grillage truss of the small FE tool, optionally Guyan-reduced, 002 §2). The damper
 (the experimental device) sits at ``damper_story``.
 """
 
@@ -20,6 +21,7 @@ from hybridlab.structures.builders import (
     shear_building_from_frequencies,
 )
 from hybridlab.structures.damping import modal_damping
+from hybridlab.structures.fe.tables import GRILLAGE_FIELDS, linear_structure, read_grillage
 from hybridlab.structures.linear import LinearStructure
 
 _FRAME = {
@@ -107,3 +109,9 @@ def _jds(v: dict[str, Any], ctx: Context) -> LinearStructure:
         f"{n_b}R": f"floor_velocity_{n_a + n_b}",
     }
     return couple(a, b, ia, ib)
+
+
+@part("structure", "fe", {**GRILLAGE_FIELDS, "device_node": Field("int", 0)})
+def _fe(v: dict[str, Any], ctx: Context) -> LinearStructure:
+    model = read_grillage(v, ctx)
+    return linear_structure(model, v["reduce_to"], v["damping_ratio"], v["device_node"])

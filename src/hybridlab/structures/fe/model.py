@@ -110,9 +110,7 @@ class GrillageModel:
     @property
     def dof_names(self) -> tuple[str, ...]:
         """Names of the free DOFs, ``w1``, ``theta_x1``, ``theta_y1``, ``w2``, …"""
-        return tuple(
-            f"{DOF_NAMES[d % DOFS_PER_NODE]}{d // DOFS_PER_NODE + 1}" for d in self._free
-        )
+        return tuple(f"{DOF_NAMES[d % DOFS_PER_NODE]}{d // DOFS_PER_NODE + 1}" for d in self._free)
 
     def dof(self, node: int, kind: str = "w") -> int:
         """Index among the free DOFs of ``kind`` (``w``, ``theta_x``, ``theta_y``) at a node.
@@ -226,4 +224,3 @@ def eigen(
     signs = np.sign(modes[largest, np.arange(top)])
     modes = modes * np.where(signs == 0.0, 1.0, signs)
     return np.sqrt(np.clip(values, 0.0, None)) / (2.0 * np.pi), modes
-

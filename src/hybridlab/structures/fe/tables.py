@@ -38,8 +38,8 @@ import numpy as np
 
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field
-from hybridlab.structures.fe.elements import Section
 from hybridlab.structures.damping import modal_damping
+from hybridlab.structures.fe.elements import Section
 from hybridlab.structures.fe.model import GrillageModel
 from hybridlab.structures.linear import LinearStructure
 from hybridlab.structures.reduction import guyan
@@ -81,7 +81,9 @@ def _numbered(table: Mapping[str, Any], key: str) -> list[Any]:
     return [table[str(i)] for i in range(1, len(numbers) + 1)]
 
 
-def read_grillage(values: Mapping[str, Any], ctx: Context, key: str = "structure") -> GrillageModel:
+def read_grillage(
+    values: Mapping[str, Any], ctx: Context, key: str = "structure"
+) -> GrillageModel:
     """Build the :class:`GrillageModel` of a parsed ``[structure] type = "fe"`` table.
 
     Parameters
@@ -105,7 +107,9 @@ def read_grillage(values: Mapping[str, Any], ctx: Context, key: str = "structure
                 v["density"],
             )
         except ConfigError as err:
-            raise ConfigError(f"{key}.sections.{name}.{err.key}", err.value, err.expected) from None
+            raise ConfigError(
+                f"{key}.sections.{name}.{err.key}", err.value, err.expected
+            ) from None
     nodes = []
     for i, xy in enumerate(_numbered(values["nodes"], f"{key}.nodes")):
         where = f"{key}.nodes.{i + 1}"
@@ -115,9 +119,7 @@ def read_grillage(values: Mapping[str, Any], ctx: Context, key: str = "structure
     elements = []
     for i, element in enumerate(_numbered(values["elements"], f"{key}.elements")):
         if not isinstance(element, list) or len(element) != 3:
-            raise ConfigError(
-                f"{key}.elements.{i + 1}", element, "[node a, node b, section name]"
-            )
+            raise ConfigError(f"{key}.elements.{i + 1}", element, "[node a, node b, section name]")
         elements.append(tuple(element))
     n = len(nodes)
     masses = np.full(n, values["joint_mass"])
