@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import copy
 import json
-import os
-import re
 import signal
 import subprocess
-import sys
 import tomllib
-from collections.abc import Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +18,7 @@ from hybridlab.engine.executor import run_virtual
 from hybridlab.engine.realtime import run_realtime
 from hybridlab.errors import HybridlabError
 
+Server = tuple[subprocess.Popen, int]
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 LAB_TEST = EXAMPLES / "ifdl_sdof_sine_lab.toml"
 RATE_DT = "0.9765625 ms"  # 1024 Hz
@@ -42,26 +40,11 @@ def served(config: dict, port: int, **link: object) -> dict:
 
 
 @pytest.fixture
-def lab_server(tmp_path: Path) -> Iterator[tuple[subprocess.Popen, int]]:
-    """``hybridlab lab serve`` of the 1024 Hz shaker lab in its own process, any free port."""
+def lab_server(tmp_path: Path, serve: Callable[..., Server]) -> Server:
+    """``hybridlab lab serve`` of the 1024 Hz shaker lab in its own process."""
     path = tmp_path / "lab.toml"
-    text = LAB_TEST.read_text().replace('dt = "1 ms"', f'dt = "{RATE_DT}"')
-    path.write_text(text)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "hybridlab.cli", "lab", "serve", str(path), "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    assert proc.stdout is not None
-    line = proc.stdout.readline()
-    found = re.search(r"127\.0\.0\.1:(\d+)", line)
-    assert found, (line, proc.stderr.read() if proc.poll() is not None else "")
-    yield proc, int(found.group(1))
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=10)
+    path.write_text(LAB_TEST.read_text().replace('dt = "1 ms"', f'dt = "{RATE_DT}"'))
+    return serve("lab", "serve", str(path))
 
 
 def counters(proc: subprocess.Popen) -> dict[str, int]:
@@ -74,7 +57,7 @@ def counters(proc: subprocess.Popen) -> dict[str, int]:
 
 @pytest.mark.slow
 def test_remote_lab_at_1024_hz_equals_the_in_process_lab(
-    lab_server: tuple[subprocess.Popen, int],
+    lab_server: Server,
 ) -> None:
     proc, port = lab_server
     config = lab_test("2 s")
@@ -95,7 +78,7 @@ def test_remote_lab_at_1024_hz_equals_the_in_process_lab(
 
 @pytest.mark.slow
 def test_a_dead_lab_trips_the_watchdog_and_ramps_down(
-    lab_server: tuple[subprocess.Popen, int],
+    lab_server: Server,
 ) -> None:
     proc, port = lab_server
     config = served(lab_test("3 s"), port, deadline="5 ms", max_lost=3)
@@ -125,7 +108,7 @@ def test_a_dead_lab_trips_the_watchdog_and_ramps_down(
 
 
 def test_a_lab_of_another_dt_refuses_the_session(
-    lab_server: tuple[subprocess.Popen, int],
+    lab_server: Server,
 ) -> None:
     proc, port = lab_server
     config = lab_test("1 s")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 EXTENSIONS: tuple[str, ...] = (
     "hybridlab.commands.lab",
+    "hybridlab.commands.site",
     "hybridlab.commands.sweep",
     "hybridlab.commands.truss",
 )

@@ -1,0 +1,299 @@
+"""``hybridlab site serve``: a physical side as an experimental element of OpenSees.
+
+OpenSees' ``genericClient`` element (OpenSees ``SRC/element/generic/GenericClient.cpp``)
+sends its trial response to an experimental site over TCP and reads back the measured
+resisting force, as OpenFresco's sites do. The protocol, as the element speaks it:
+
+1. after connecting, the element sends 11 ``int32``: the sizes of its control vectors
+   (displacement, velocity, acceleration, force, time), the sizes of the data it wants
+   back (the same five) and ``dataSize``, the length of every later message;
+2. then every message either way is ``dataSize`` ``float64``; a message to the site has
+   the action code first (OpenFresco ``SRC/FrescoGlobals.h``): 1 open, 2 setup,
+   3 setTrialResponse (then the trial displacement, velocity, acceleration and time),
+   4 execute, 5 commitState, 6 getDaqResponse, 7–11 getDisp/Vel/Accel/Force/Time,
+   12–15 getInitialStiff/TangentStiff/Damp/Mass, 98 shutdown, 99 DIE (the element is
+   gone). Actions 6–15 are answered with one message (values first, zeros after; a
+   matrix column by column); the others are not answered.
+
+Both sides send their numbers in the host's byte order; this server reads and writes
+little-endian ones (every x86 and ARM machine OpenSees runs on).
+
+The setup is OpenFresco's ``OneActuator``: the element's ``n`` basic DOFs (1: the DOF of
+one node; 2: the same DOF of its two end nodes) drive one actuator along the element's
+axis, ``d = aᵀ u`` with ``a = [1]`` or ``[−1, 1]``, and the measured force comes back as
+``q = a f``; the stiffness is ``k_t a aᵀ``. Each trial is applied to the lab from the state
+of the last committed step (a virtual lab can be put back; Newton's iterations within a
+step see the same specimen), and ``commitState`` keeps it. ``k_t`` is the central
+difference of the measured force over ±``h`` of the command around the trial (the
+initial one around the lab at rest), ``h = 1e-6 · max(|d|, 1 mm)``.
+
+Unknown actions, impossible sizes or a short read end the connection, never the server.
+"""
+
+from __future__ import annotations
+
+import socket
+import struct
+import sys
+import threading
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybridlab.contracts import channel_index
+from hybridlab.errors import ConfigError, HybridlabError
+from hybridlab.net.lab_server import build_lab, check_bind
+from hybridlab.plants.virtual_lab import VirtualLab, lab_exchange, lab_reset
+from hybridlab.registry import Context, Field
+
+(OPEN, SETUP, SET_TRIAL, EXECUTE, COMMIT, GET_DAQ, GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE,
+ GET_TIME, GET_INITIAL_STIFF, GET_TANGENT_STIFF, GET_DAMP, GET_MASS) = range(1, 16)  # fmt: skip
+SHUTDOWN, DIE = 98, 99
+SIZES = struct.Struct("<11i")
+QUICK_ACK = getattr(socket, "TCP_QUICKACK", None)
+"""Linux: acknowledge every segment at once. The element writes an unanswered message
+(setTrialResponse) and then a request; if its socket delays small writes (Nagle) until
+the first one is acknowledged, a delayed acknowledgement here would hold every step for
+tens of milliseconds."""
+MAX_DATA_SIZE = 1 << 16
+"""The largest ``dataSize`` accepted (float64 per message)."""
+
+SETUP_FIELDS = {
+    "type": Field("str", "one_actuator", choices=("one_actuator",)),
+    "displacement": Field("str", "actuator_displacement"),
+    "velocity": Field("str", "actuator_velocity"),
+    "force": Field("str", "specimen_force"),
+}
+"""``[setup]``: the lab channels read back as the element's displacement, velocity and
+force (the lab measures no acceleration: it is read back as zero)."""
+
+
+class SiteError(Exception):
+    """A message that ends the connection (``reason`` is counted)."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class Site:
+    """One virtual lab behind OpenFresco's ``OneActuator`` setup (module docstring).
+
+    Parameters
+    ----------
+    lab
+        The physical side; its first command channel drives the actuator.
+    displacement, velocity, force
+        Its channels read back as the actuator's displacement, velocity and force.
+    """
+
+    def __init__(self, lab: VirtualLab, displacement: str, velocity: str, force: str) -> None:
+        self.lab = lab
+        names = lab.measurement_channels
+        self.i_disp = channel_index(names, displacement)
+        self.i_vel = channel_index(names, velocity)
+        self.i_force = channel_index(names, force)
+        self.p, size = lab.compiled(1)
+        n_ch = len(lab.truth_channels)
+        self.command = np.zeros(len(lab.command_channels))
+        self.measured, self.truth = np.zeros(n_ch), np.zeros(n_ch)
+        self.committed = np.zeros(size)
+        self.trial = np.zeros(size)
+        self.reset()
+
+    def reset(self) -> None:
+        """The lab at rest, nothing committed."""
+        self.committed[:] = 0.0
+        lab_reset(self.p[0], self.committed, self.measured, self.truth)
+        self.at_rest = self.committed.copy()
+        self.trial[:] = self.committed
+        self.step = 0
+        self.d = 0.0
+        self.time = 0.0
+        self.sample = self.measured.copy()
+
+    def _apply(self, state: np.ndarray, d: float) -> np.ndarray:
+        """One sample of the lab from ``state`` (changed) with the actuator at ``d``; the
+        measurement."""
+        self.command[0] = d
+        measured, truth = np.zeros_like(self.measured), np.zeros_like(self.truth)
+        lab_exchange(self.step, self.p[0], state, self.command, measured, truth)
+        return measured
+
+    def set_trial(self, d: float, time: float) -> None:
+        """Apply trial displacement ``d`` (m) from the last committed state."""
+        self.trial[:] = self.committed
+        self.sample = self._apply(self.trial, d)
+        self.d, self.time = d, time
+
+    def commit(self) -> None:
+        """Keep the trial state as the new committed one."""
+        self.committed[:] = self.trial
+        self.step += 1
+
+    def tangent(self, initial: bool) -> float:
+        """``k_t`` (N/m): the central difference of the measured force (module docstring)."""
+        base = self.at_rest if initial else self.committed
+        d = 0.0 if initial else self.d
+        h = 1e-6 * max(abs(d), 1e-3)
+        up = self._apply(base.copy(), d + h)[self.i_force]
+        down = self._apply(base.copy(), d - h)[self.i_force]
+        return (up - down) / (2.0 * h)
+
+
+def build_site(config: dict[str, Any], base_dir: Path) -> Site:
+    """The site of a parsed SITE.toml: ``[lab]``, ``[specimen]``, ``run.dt``, ``[setup]``."""
+    lab, _ = build_lab(config, base_dir)
+    if len(lab.command_channels) != 1:
+        raise ConfigError("lab.type", config.get("lab", {}).get("type"), "a one-actuator lab")
+    v = Context(config, base_dir).values("setup", SETUP_FIELDS)
+    try:
+        return Site(lab, v["displacement"], v["velocity"], v["force"])
+    except KeyError as err:
+        raise ConfigError("setup", v, str(err.args[0])) from None
+
+
+class SiteServer:
+    """Serve a :class:`Site` to ``genericClient`` elements, one connection at a time.
+
+    Attributes
+    ----------
+    counters
+        ``connections``, ``messages`` and ``commits`` served; the connections ended early,
+        by reason: ``refused`` (a size header this setup cannot serve),
+        ``unknown_action``, ``non_finite`` (a trial that is not a number), ``truncated``
+        (the stream ended inside a message).
+    """
+
+    def __init__(self, site: Site, bind: str = "127.0.0.1", port: int = 8090) -> None:
+        check_bind(bind, None)
+        self.site = site
+        self.counters: Counter[str] = Counter()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self.sock.bind((bind, port))
+        except OSError as err:
+            self.sock.close()
+            raise HybridlabError(f"--port {port}: cannot serve {bind}:{port} ({err})") from None
+        self.sock.listen(1)
+        self.sock.settimeout(0.1)
+        self.port: int = self.sock.getsockname()[1]
+        self.stopped = threading.Event()
+
+    def serve(self, once: bool = False) -> None:
+        """Serve connections until :meth:`stop` (``once``: after the first one)."""
+        while not self.stopped.is_set():
+            try:
+                conn, _ = self.sock.accept()
+            except TimeoutError:
+                continue
+            except OSError:
+                break
+            with conn:
+                conn.settimeout(None)
+                conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                self.counters["connections"] += 1
+                try:
+                    self.session(conn)
+                except SiteError as err:
+                    self.counters[err.reason] += 1
+                    print(f"hybridlab site: connection closed: {err.reason}", file=sys.stderr)
+            if once:
+                break
+
+    def stop(self) -> None:
+        """End :meth:`serve` and close the listening socket."""
+        self.stopped.set()
+        self.sock.close()
+
+    def session(self, conn: socket.socket) -> None:
+        """One element: the size header, then messages until 98/99 or the end of the
+        stream (:class:`SiteError` for a message that ends it early)."""
+        header = _read(conn, SIZES.size)
+        if header is None:
+            return
+        sizes = SIZES.unpack(header)
+        ctrl, daq, data_size = sizes[:5], sizes[5:10], sizes[10]
+        n = ctrl[0]
+        if (
+            n not in (1, 2)
+            or ctrl[1:3] not in ((0, 0), (n, 0), (n, n))
+            or ctrl[3] != 0
+            or ctrl[4] not in (0, 1)
+            or any(s not in (0, n) for s in daq[:4])
+            or daq[4] not in (0, 1)
+            or not max(1 + sum(ctrl), sum(daq), n * n) <= data_size <= MAX_DATA_SIZE
+        ):
+            raise SiteError("refused")
+        a = np.array([1.0]) if n == 1 else np.array([-1.0, 1.0])
+        site = self.site
+        site.reset()
+        while True:
+            data = _read(conn, 8 * data_size)
+            if data is None:  # the element went away between two messages
+                return
+            message = np.frombuffer(data, dtype="<f8")
+            self.counters["messages"] += 1
+            action = message[0]
+            if action == SET_TRIAL:
+                u = message[1 : 1 + n]
+                time = message[1 + sum(ctrl[:3])] if ctrl[4] else site.time
+                if not (np.all(np.isfinite(u)) and np.isfinite(time)):
+                    raise SiteError("non_finite")
+                site.set_trial(float(a @ u), float(time))
+                continue
+            if action == COMMIT:
+                site.commit()
+                self.counters["commits"] += 1
+                continue
+            if action in (OPEN, SETUP, EXECUTE):
+                continue
+            if action in (SHUTDOWN, DIE):
+                return
+            reply = self._answer(action, a, ctrl, daq)
+            if reply is None:
+                raise SiteError("unknown_action")
+            out = np.zeros(data_size, dtype="<f8")
+            out[: reply.size] = reply
+            conn.sendall(out.tobytes())
+
+    def _answer(self, action: float, a: np.ndarray, ctrl: Any, daq: Any) -> np.ndarray | None:
+        """The values that answer ``action`` (``None``: not an action of the protocol)."""
+        site = self.site
+        basic = a / float(a @ a)  # u = a x / aᵀa is one solution of aᵀ u = x
+        disp = basic * site.sample[site.i_disp]
+        vel = basic * site.sample[site.i_vel]
+        force = a * site.sample[site.i_force]
+        accel = np.zeros(a.size)
+        time = np.array([site.time])
+        if action == GET_DAQ:
+            parts = (disp, vel, accel, force, time)
+            return np.concatenate([p[:s] for p, s in zip(parts, daq, strict=True)])
+        if action in (GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE, GET_TIME):
+            return {GET_DISP: disp, GET_VEL: vel, GET_ACCEL: accel, GET_FORCE: force,
+                    GET_TIME: time}[int(action)]  # fmt: skip
+        if action in (GET_INITIAL_STIFF, GET_TANGENT_STIFF):
+            k = site.tangent(initial=action == GET_INITIAL_STIFF)
+            return (k * np.outer(a, a)).ravel(order="F")
+        if action in (GET_DAMP, GET_MASS):
+            return np.zeros(a.size * a.size)
+        return None
+
+
+def _read(conn: socket.socket, size: int) -> bytes | None:
+    """Exactly ``size`` bytes; ``None`` when the stream ends before the first of them,
+    :class:`SiteError` ``truncated`` when it ends inside them."""
+    data = bytearray()
+    while len(data) < size:
+        if QUICK_ACK is not None:  # acknowledge at once, every time (Linux resets it)
+            conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
+        chunk = conn.recv(size - len(data))
+        if not chunk:
+            if data:
+                raise SiteError("truncated")
+            return None
+        data += chunk
+    return bytes(data)
