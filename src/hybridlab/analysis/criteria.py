@@ -16,7 +16,7 @@ import numpy as np
 from hybridlab.engine.result import Result
 from hybridlab.errors import HybridlabError
 
-PROVIDERS: tuple[str, ...] = ("hybridlab.analysis.indices",)
+PROVIDERS: tuple[str, ...] = ("hybridlab.analysis.indices", "hybridlab.analysis.rths")
 """Modules that register criteria sets when imported."""
 
 

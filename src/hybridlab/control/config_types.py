@@ -3,12 +3,18 @@
 ``pid``: the PID + band-pass shaker compensator of 000 Fig. 4.20, with the gain sets of
 000 Tables 5.2/5.3 or custom gains (controller units kine, cm, V; see
 :mod:`hybridlab.control.pid`), each gain overridable and batchable.
+
+``[compensator] type = …`` (actuator RTHS, :mod:`hybridlab.control.compensation`):
+``none``, ``benchmark`` (the RTHS benchmark's PI + phase lead), ``phase_lead``,
+``extrapolation``, ``inverse``, ``derivative_feedforward`` and ``adaptive``, each with an
+optional PI feedback (``feedback``, ``kp``, ``ki`` in 1/s) and the plant's DC ``gain``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from hybridlab.control.compensation import Compensator
 from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import ShakerCompensator
@@ -43,3 +49,92 @@ def _pid(v: dict[str, Any], ctx: Context) -> ShakerCompensator:
     if prefilter is not None and abs(ctx.dt - 1e-3) > 1e-12:
         raise ConfigError("prefilter", "eq_4_10", "'chebyshev' (Eq. 4.10 is for 1 ms)")
     return ShakerCompensator(PIDGains(**chosen), ctx.dt, prefilter=prefilter)
+
+
+_PI = {
+    "feedback": Field("bool", False),
+    "kp": Field("dimensionless", 0.0),
+    "ki": Field("dimensionless", 0.0),
+    "converters": Field("bool", True),
+    "gain": Field("dimensionless", 1.0),
+}
+"""Common keys of the RTHS compensators (``ki`` in 1/s, ``gain`` the plant's DC gain)."""
+
+
+def _compensator(form: str, v: dict[str, Any], ctx: Context, **extra: Any) -> Compensator:
+    common = {k: v[k] for k in _PI}
+    return Compensator(form, ctx.dt, **common, **extra)
+
+
+@part("compensator", "none", {"converters": Field("bool", False)})
+def _no_compensator(v: dict[str, Any], ctx: Context) -> Compensator | None:
+    return Compensator("none", ctx.dt) if v["converters"] else None
+
+
+@part("compensator", "benchmark", {})
+def _benchmark_compensator(v: dict[str, Any], ctx: Context) -> Compensator:
+    return Compensator.benchmark(ctx.dt)
+
+
+@part(
+    "compensator",
+    "phase_lead",
+    {**_PI, "lead_time": Field("time"), "alpha": Field("dimensionless")},
+)
+def _phase_lead(v: dict[str, Any], ctx: Context) -> Compensator:
+    t, alpha = v["lead_time"], v["alpha"]
+    if not (t > 0 and 0 < alpha < 1):
+        raise ConfigError("alpha", alpha, "0 < alpha < 1 and a positive lead_time")
+    pole = 1.0 / (alpha * t)  # (T s + 1)/(α T s + 1) = (s/α + pole)/(s + pole)
+    return _compensator("phase_lead", v, ctx, lead=(1.0 / alpha, pole, pole))
+
+
+@part(
+    "compensator",
+    "extrapolation",
+    {**_PI, "delay": Field("time"), "order": Field("int", 3), "node_spacing": Field("time", 0.0)},
+)
+def _extrapolation(v: dict[str, Any], ctx: Context) -> Compensator:
+    return _compensator(
+        "extrapolation", v, ctx, delay=v["delay"], order=v["order"], node_spacing=v["node_spacing"]
+    )
+
+
+@part("compensator", "inverse", {**_PI, "delay": Field("time")})
+def _inverse(v: dict[str, Any], ctx: Context) -> Compensator:
+    return _compensator("inverse", v, ctx, delay=v["delay"])
+
+
+@part("compensator", "derivative_feedforward", {**_PI, "delay": Field("time")})
+def _derivative(v: dict[str, Any], ctx: Context) -> Compensator:
+    return _compensator("derivative_feedforward", v, ctx, delay=v["delay"])
+
+
+@part(
+    "compensator",
+    "adaptive",
+    {
+        **_PI,
+        "delay": Field("time"),
+        "bound_factor": Field("dimensionless", 2.0),
+        "forgetting": Field("dimensionless", 0.9995),
+        "filter_frequency": Field("frequency", 20.0),
+        "warmup": Field("time", 0.5),
+    },
+)
+def _adaptive(v: dict[str, Any], ctx: Context) -> Compensator:
+    f = v["bound_factor"]
+    if not f > 1:
+        raise ConfigError("bound_factor", f, "a factor above 1")
+    start = Compensator("derivative_feedforward", ctx.dt, gain=v["gain"], delay=v["delay"]).start
+    bounds = tuple((a / f, a * f) for a in start)
+    return _compensator(
+        "adaptive",
+        v,
+        ctx,
+        delay=v["delay"],
+        bounds=bounds,
+        forgetting=v["forgetting"],
+        filter_frequency=v["filter_frequency"],
+        warmup=round(v["warmup"] / ctx.dt),
+    )

@@ -1,8 +1,9 @@
 """TOML types of the specimen: ``[specimen] type = …``.
 
 ``gavin`` (000 Eq. 4.1–4.6, the parameter sets of Eq. 4.5 or 4.6 or custom values),
-``viscous`` (``f = c ẋ``) and ``linear_spring`` (``f = k x``). ``current`` is the constant
-coil current commanded to an MR damper (A).
+``viscous`` (``f = c ẋ``), ``linear_spring`` (``f = k x``) and ``kelvin_voigt``
+(``f = k x + c ẋ``, ``c`` given or ``2ζ√(k m)`` from a damping ratio and a mass).
+``current`` is the constant coil current commanded to an MR damper (A).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from hybridlab.devices.mr_damper import GavinMRDamper
-from hybridlab.devices.specimen import LinearSpring
+from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
 from hybridlab.devices.viscous import LinearViscousDamper
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field, part
@@ -59,3 +60,24 @@ def _viscous(v: dict[str, Any], ctx: Context) -> LinearViscousDamper:
 @part("specimen", "linear_spring", {"stiffness": Field("stiffness")})
 def _spring(v: dict[str, Any], ctx: Context) -> LinearSpring:
     return LinearSpring(v["stiffness"])
+
+
+@part(
+    "specimen",
+    "kelvin_voigt",
+    {
+        "stiffness": Field("stiffness"),
+        "damping": Field("damping", None),
+        "damping_ratio": Field("ratio", None),
+        "mass": Field("mass", None),
+    },
+)
+def _kelvin_voigt(v: dict[str, Any], ctx: Context) -> KelvinVoigt:
+    if (v["damping"] is None) == (v["damping_ratio"] is None):
+        raise ConfigError("damping", v["damping"], "either damping or damping_ratio (one)")
+    if v["damping"] is not None:
+        return KelvinVoigt(v["stiffness"], v["damping"])
+    if v["mass"] is None or not v["mass"] > 0:
+        raise ConfigError("mass", v["mass"], "a positive mass for damping_ratio")
+    damping = 2.0 * v["damping_ratio"] * np.sqrt(v["stiffness"] * v["mass"])
+    return KelvinVoigt(v["stiffness"], damping)

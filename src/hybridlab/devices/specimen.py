@@ -19,16 +19,17 @@ import math
 import numpy as np
 from numba import njit
 
-GAVIN, VISCOUS, LINEAR_SPRING = 0, 1, 2
+GAVIN, VISCOUS, LINEAR_SPRING, KELVIN_VOIGT = 0, 1, 2, 3
 SPECIMEN_KINDS: dict[str, int] = {
     "gavin": GAVIN,
     "viscous": VISCOUS,
     "linear_spring": LINEAR_SPRING,
+    "kelvin_voigt": KELVIN_VOIGT,
 }
 """Configuration ``type`` → kernel code of every specimen model."""
 
-PARAMETER_SIZE: dict[int, int] = {GAVIN: 6, VISCOUS: 1, LINEAR_SPRING: 1}
-STATE_SIZE: dict[int, int] = {GAVIN: 0, VISCOUS: 0, LINEAR_SPRING: 0}
+PARAMETER_SIZE: dict[int, int] = {GAVIN: 6, VISCOUS: 1, LINEAR_SPRING: 1, KELVIN_VOIGT: 2}
+STATE_SIZE: dict[int, int] = {GAVIN: 0, VISCOUS: 0, LINEAR_SPRING: 0, KELVIN_VOIGT: 0}
 
 
 @njit(cache=True)
@@ -49,6 +50,8 @@ def specimen_force(
         return gavin_force(p, x, v, current)
     if kind == VISCOUS:  # f = c ẋ
         return p[0] * v
+    if kind == KELVIN_VOIGT:  # f = k x + c ẋ
+        return p[0] * x + p[1] * v
     return p[0] * x  # LINEAR_SPRING: f = k x
 
 
@@ -77,6 +80,27 @@ class LinearSpring:
         return np.asarray(self.stiffness) * np.asarray(x)
 
 
+class KelvinVoigt:
+    """Linear spring and dashpot in parallel, ``f = k x + c ẋ`` (the RTHS benchmark's
+    specimen, ``rths_benchmark.md`` "Partition").
+
+    Parameters
+    ----------
+    stiffness
+        ``k`` (N/m); a float or ``(B,)`` values.
+    damping
+        ``c`` (N·s/m); a float or ``(B,)`` values.
+    """
+
+    def __init__(self, stiffness: float | np.ndarray, damping: float | np.ndarray) -> None:
+        self.stiffness = stiffness
+        self.damping = damping
+
+    def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """``f = k x + c ẋ`` (N)."""
+        return np.asarray(self.stiffness) * np.asarray(x) + np.asarray(self.damping) * v
+
+
 def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
     """Kernel code and per-member parameters ``(B, P)`` of a specimen model."""
     from hybridlab.devices.mr_damper import GavinMRDamper
@@ -89,6 +113,8 @@ def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
         kind, values = VISCOUS, [model.c]
     elif isinstance(model, LinearSpring):
         kind, values = LINEAR_SPRING, [model.stiffness]
+    elif isinstance(model, KelvinVoigt):
+        kind, values = KELVIN_VOIGT, [model.stiffness, model.damping]
     else:
         raise TypeError(f"{type(model).__name__} has no compiled kernel")
     columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in values]

@@ -11,12 +11,30 @@ the deformation itself). Each tick:
    as in every real-time hybrid test (DESIGN "Time and the clock");
 2. integrate the numerical substructure from ``t_{k−1}`` to ``t_k`` with those forces held,
    each in its own device slot;
-3. pick up the deformation ``d_j = Γ_jᵀ x`` at each device;
-4. command each actuator to ``d_j`` (the identity interface transform);
+3. pick up the deformation ``d_j = Γ_jᵀ x`` at each device (the target) with its rate and
+   acceleration;
+4. command each actuator to ``u_j = compensator(d_j, ḋ_j, d̈_j, x_m,j)``
+   (:mod:`hybridlab.control.compensation`; without one, ``u_j = d_j``, the identity
+   interface transform), ``x_m,j`` the measured displacement of tick ``k − 1``;
 5. the physical side applies the commands and returns the measured forces.
 
 Holding the force measured one sample earlier over the step is a first-order coupling:
 against the fully numerical structure the error falls in proportion to ``dt``.
+
+Any linear structure of the core is the numerical substructure, integrated by any
+integrator of :mod:`hybridlab.integrators` (all are explicit or unconditionally stable and
+non-iterative for a linear structure: a fixed one-step map). Optionally a *reference*
+structure — the whole structure simulated numerically under the same ground motion, e.g.
+the benchmark's full frame — is stepped beside it and recorded as
+``reference_displacement_i`` for the tracking and response criteria
+(:mod:`hybridlab.analysis.rths`).
+
+``[run] method = "rths"`` builds the test from ``[structure]`` (the whole structure, its
+devices the experimental DOFs), ``[specimen]``, ``[lab]``, ``[compensator]``,
+``[partition]`` and ``[limits]``. With ``[partition] remove_specimen = true`` the
+numerical substructure is the structure minus the specimen's linear part (its stiffness
+and damping) and the lab's moving mass at the experimental DOFs, and the structure itself
+is the reference (the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise ``C_n, K_n``).
 """
 
 from __future__ import annotations
@@ -27,6 +45,9 @@ import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.control.compensation import Compensator, compensator_step
+from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
+from hybridlab.devices.viscous import LinearViscousDamper
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
@@ -38,9 +59,33 @@ from hybridlab.integrators.substructure import (
     substructure_advance,
     substructure_reset,
 )
+from hybridlab.registry import (
+    Context,
+    Field,
+    excitation_samples,
+    integrator_for,
+    method,
+    read_limits,
+)
+from hybridlab.structures.linear import LinearStructure
 
-FIELDS = ("n_dof", "n_devices", "forces", "structure", "structure_state")
-P_NDOF, P_NDEV, P_FORCES, P_STRUCT, P_SSTATE = range(5)
+FIELDS = (
+    "n_dof",
+    "n_devices",
+    "forces",
+    "displacements",
+    "compensated",
+    "compensator_size",
+    "n_reference",
+    "structure",
+    "structure_state",
+    "compensator",
+    "compensator_state",
+    "reference",
+    "reference_state",
+)
+(P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_NREF) = range(7)
+(P_STRUCT, P_SSTATE, P_COMP, P_CSTATE, P_REF, P_RSTATE) = range(7, 13)
 
 
 class RTHSTest:
@@ -62,6 +107,15 @@ class RTHSTest:
         Number of parallel runs ``B``.
     limits
         Trip limits the executor checks every tick; ``ramp_time`` (s) of the ramp-down.
+    compensator
+        The command's compensator (one for all devices, each with its own state); ``None``
+        commands the target itself.
+    displacement_channels
+        The measurement channel of each device's displacement (for a compensator with
+        feedback or adaptation); default ``actuator_displacement`` when the side has it.
+    reference
+        Integrators of the reference structure (one, or one per member), stepped without
+        device forces and recorded as ``reference_displacement_i``.
     """
 
     name = "rths"
@@ -81,6 +135,10 @@ class RTHSTest:
         batch: int = 1,
         limits: Sequence[Limit] = (),
         ramp_time: float = 0.2,
+        *,
+        compensator: Compensator | None = None,
+        displacement_channels: Sequence[str] | None = None,
+        reference: Sequence[StructureIntegrator] = (),
     ) -> None:
         self.numerical = NumericalSubstructure(integrators, batch)
         n_dev = self.numerical.n_devices
@@ -98,14 +156,31 @@ class RTHSTest:
         self.side = side
         self.batch = batch
         self.force_index = [channel_index(side.measurement_channels, c) for c in force_channels]
+        names = [c.name for c in side.measurement_channels]
+        if displacement_channels is None:
+            displacement_channels = ("actuator_displacement",) if n_dev == 1 else ()
+        self.displacement_index = [
+            channel_index(side.measurement_channels, c)
+            for c in displacement_channels
+            if c in names
+        ]
+        if compensator is not None and len(self.displacement_index) != n_dev:
+            raise ConfigError(
+                "compensator", compensator.form, "a measured displacement of every device"
+            )
+        self.compensator = compensator
+        self.reference = NumericalSubstructure(reference, batch) if reference else None
         self.limits = list(limits)
         self.ramp_time = ramp_time
         n = self.numerical.n
+        n_ref = self.reference.n if self.reference else 0
         self.output_channels = (
             Channel("ground_acceleration", "m/s^2"),
             *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
             *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
             *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
+            *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_dev)),
+            *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
         )
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -125,16 +200,35 @@ class RTHSTest:
         pack.add("n_dof", self.numerical.n)
         pack.add("n_devices", n_dev)
         pack.add("forces", np.array(self.force_index, dtype=float), (n_dev,))
+        disp = self.displacement_index or [-1] * n_dev
+        pack.add("displacements", np.array(disp, dtype=float), (n_dev,))
+        comp = self.compensator
+        c_size = comp.state_size if comp else 0
+        pack.add("compensated", float(comp is not None))
+        pack.add("compensator_size", c_size)
+        ref = self.reference
+        pack.add("n_reference", ref.n if ref else 0)
         pack.add_block("structure", self.numerical.parameters)
-        pack.add("structure_state", 2 * n_dev)
-        return pack.array(), 2 * n_dev + self.numerical.state_size
+        row = comp.row() if comp else np.zeros(1)
+        pack.add_block("compensator", np.broadcast_to(row, (self.batch, row.size)).copy())
+        pack.add_block("reference", ref.parameters if ref else np.zeros((self.batch, 1)))
+        head = 2 * n_dev + (ref.n_devices if ref else 0)
+        size = head + self.numerical.state_size
+        pack.add("structure_state", head)
+        pack.add("compensator_state", size)
+        size += n_dev * c_size
+        pack.add("reference_state", size)
+        size += ref.state_size if ref else 0
+        return pack.array(), size
 
 
 @njit(cache=True)
 def rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
-    """Numerical substructure at rest, no force measured yet."""
+    """Numerical substructure (and reference) at rest, no force measured yet."""
     s[:] = 0.0
     substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+    if p[P_NREF] > 0:
+        substructure_reset(p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :], ag[0])
 
 
 @njit(cache=True)
@@ -145,23 +239,108 @@ def rths_step(
     """Tick ``k`` (module docstring, steps 1–4); ``measured`` is the exchange of ``k − 1``.
 
     After a limit trip (``scale < 1``) the structure is held and the last commands are
-    ramped to zero. State: ``[f_dev (n_dev), last command (n_dev), structure…]``.
+    ramped to zero. State: ``[f_dev (n_dev), last command (n_dev), zero forces of the
+    reference, structure…, compensator of each device…, reference…]``.
     """
     n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
     f_dev = s[:n_dev]
-    forces = int(p[P_FORCES])
+    forces, disp = int(p[P_FORCES]), int(p[P_DISP])
+    n_ref = int(p[P_NREF])
     if scale == 1.0 and k > 0:  # steps 1–2: forces of tick k−1, each in its own slot
         for j in range(n_dev):
             f_dev[j] = measured[int(p[forces + j])]
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
+        if n_ref > 0:
+            pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
+            substructure_advance(pr, sr, ag[k - 1], ag[k], s[2 * n_dev : int(p[P_SSTATE])])
+    pc = p[int(p[P_COMP]) :]
+    c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
     for j in range(n_dev):
-        if scale == 1.0:  # steps 3–4: the deformation at each device is its command
-            s[n_dev + j] = device_response(ps, ss, j)[0]
+        d, v, a = device_response(ps, ss, j)
+        if scale == 1.0:  # steps 3–4: the command for the deformation at each device
+            if p[P_COMPENSATED] > 0.0:
+                xm = measured[int(p[disp + j])]
+                sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
+                s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
+            else:
+                s[n_dev + j] = d
         command[j] = s[n_dev + j] * scale
+        out[1 + 2 * n + n_dev + j] = d
     out[0] = ag[k]
     for i in range(n):
         out[1 + i] = dof_displacement(ss, i)
         out[1 + n + i] = dof_velocity(ps, ss, i)
     for j in range(n_dev):
         out[1 + 2 * n + j] = command[j]
+    if n_ref > 0:
+        sr = s[int(p[P_RSTATE]) :]
+        for i in range(n_ref):
+            out[1 + 2 * n + 2 * n_dev + i] = dof_displacement(sr, i)
+
+
+def linear_part(specimen: object) -> tuple[float, float]:
+    """``(k, c)`` of a linear specimen (N/m, N·s/m): spring, dashpot or both."""
+    if isinstance(specimen, LinearSpring):
+        return float(specimen.stiffness), 0.0
+    if isinstance(specimen, KelvinVoigt):
+        return float(specimen.stiffness), float(specimen.damping)
+    if isinstance(specimen, LinearViscousDamper):
+        return 0.0, float(specimen.c)
+    raise ConfigError(
+        "partition.remove_specimen",
+        True,
+        "a linear specimen (linear_spring, kelvin_voigt or viscous) to remove",
+    )
+
+
+def split_structure(
+    structure: LinearStructure, mass: float, damping: float, stiffness: float
+) -> LinearStructure:
+    """The numerical substructure: ``structure`` minus ``Γ diag(m, c, k) Γᵀ`` at its
+    devices (kg, N·s/m, N/m); the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise
+    ``C_n``, ``K_n`` (``rths_benchmark.md`` "Partition")."""
+    g = structure.devices @ structure.devices.T
+    return LinearStructure(
+        mass=structure.mass - mass * g,
+        damping=structure.damping - damping * g,
+        stiffness=structure.stiffness - stiffness * g,
+        influence=structure.influence,
+        devices=structure.devices,
+        dof_names=structure.dof_names,
+        device_names=structure.device_names,
+    )
+
+
+@method(
+    "rths",
+    ("structure", "excitation", "specimen", "lab", "compensator", "partition", "limits"),
+)
+def _from_toml(ctx: Context) -> RTHSTest:
+    """``[run] method = "rths"``: one batch member of an actuator RTHS (module docstring)."""
+    structure = ctx.build("structure")
+    ag = excitation_samples(ctx, ctx.build("excitation"))
+    specimen = ctx.build("specimen")
+    lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)
+    plant = lab.plant
+    split = ctx.values("partition", {"remove_specimen": Field("bool", False)})
+    numerical, reference = structure, []
+    if split["remove_specimen"]:
+        k, c = linear_part(specimen)
+        numerical = split_structure(structure, float(getattr(plant, "moving_mass", 0.0)), c, k)
+        reference = [integrator_for(ctx, structure)]
+    integrator = integrator_for(ctx, numerical)
+    compensator = ctx.build("compensator", default={"type": "none"})
+    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    ramp_time = limits.pop("ramp_time")
+    test = RTHSTest(
+        [integrator],
+        ag,
+        lab,
+        limits=lab.limits(limits),
+        ramp_time=ramp_time,
+        compensator=compensator,
+        reference=reference,
+    )
+    test.attributes.update(ctx.attributes)
+    return test

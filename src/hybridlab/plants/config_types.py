@@ -5,6 +5,12 @@
   saturation, the D/A of the command (16 bit, ±10 V, 000 Table 2.9) and, with a
   ``[sensors]`` table, the sensors of 000 §2.3 with the A/D of Table 2.8;
 - ``actuator``: an ideal displacement-controlled actuator (actuator RTHS);
+- ``servo_hydraulic``: the RTHS benchmark's linear servo-hydraulic actuator with its moving
+  mass and the benchmark's measurement noise (:mod:`hybridlab.plants.servo_hydraulic`);
+  the transfer-function coefficients are plain numbers in SI units, as the benchmark
+  states them;
+- ``servo_hydraulic_nonlinear``: the nonlinear form (spool, orifice flow, oil column);
+- ``delayed_actuator``: an ideal actuator ``delay_samples`` whole samples late;
 - ``remote``: one of these served by ``hybridlab lab serve`` in another process or on
   another machine (:mod:`hybridlab.net.remote`).
 """
@@ -16,8 +22,14 @@ from typing import Any
 
 from hybridlab.errors import ConfigError
 from hybridlab.plants.actuator import IdealActuator
+from hybridlab.plants.delayed_actuator import DelayedActuator
 from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, TABLE_5_1_LIMITS, IFDLRig, IFDLSlab
 from hybridlab.plants.sensors import IFDL_SENSOR_SENSITIVITY, SensorChannel
+from hybridlab.plants.servo_hydraulic import (
+    BENCHMARK_NOISE,
+    NonlinearServoHydraulicActuator,
+    ServoHydraulicActuator,
+)
 from hybridlab.plants.shaker import VelocityModeShaker
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, part
@@ -105,6 +117,75 @@ def _ifdl(v: dict[str, Any], ctx: Context) -> VirtualLab:
 @part("lab", "actuator", {}, pure=False)
 def _actuator(v: dict[str, Any], ctx: Context) -> VirtualLab:
     return VirtualLab(IdealActuator(ctx.dt))
+
+
+_SERVO_SENSORS = {
+    "displacement_noise": Field("length", BENCHMARK_NOISE["actuator_displacement"]),
+    "force_noise": Field("force", BENCHMARK_NOISE["specimen_force"]),
+    "seed": Field("int", 0),
+    "substeps": Field("int", 1),
+}
+
+
+def _servo_lab(plant: object, v: dict[str, Any]) -> VirtualLab:
+    """The actuator with the benchmark's sensors: additive noise only, no range or A/D
+    (the benchmark's A/D and D/A belong to its controller)."""
+    sensors = {
+        "actuator_displacement": SensorChannel(1.0, v["displacement_noise"], 1e9, 0),
+        "specimen_force": SensorChannel(1.0, v["force_noise"], 1e12, 0),
+    }
+    return VirtualLab(plant, None, sensors, seed=v["seed"])
+
+
+_LINEAR = {
+    "a1_beta0": Field("dimensionless", 2.1283e13),
+    "a2": Field("dimensionless", 4.2297e6),
+    "a3": Field("dimensionless", 3.3),
+    "beta1": Field("dimensionless", 425.0),
+    "beta2": Field("dimensionless", 9.9976e4),
+    "gain": Field("dimensionless", 1.0261),
+    "moving_mass": Field("mass", 29.13),
+}
+
+
+@part("lab", "servo_hydraulic", {**_LINEAR, **_SERVO_SENSORS}, pure=False)
+def _servo_hydraulic(v: dict[str, Any], ctx: Context) -> VirtualLab:
+    plant = ServoHydraulicActuator(ctx.dt, **{k: v[k] for k in _LINEAR}, substeps=v["substeps"])
+    return _servo_lab(plant, v)
+
+
+_NONLINEAR = {
+    "kp": Field("dimensionless", 1.0),
+    "valve_gain": Field("dimensionless", 1.0),
+    "valve_frequency": Field("angular_frequency", 316.19),
+    "valve_damping": Field("ratio", 0.672),
+    "flow_gain": Field("dimensionless", 50.3),
+    "supply_pressure": Field("pressure", 20.7e6),
+    "area": Field("area", 1.0e-3),
+    "bulk_modulus": Field("pressure", 6.9e8),
+    "volume": Field("volume", 6.5e-4),
+    "leakage": Field("leakage", 7.8e-13),
+    "gain": Field("dimensionless", 1.0261),
+    "moving_mass": Field("mass", 29.13),
+}
+
+
+@part(
+    "lab",
+    "servo_hydraulic_nonlinear",
+    {**_NONLINEAR, **_SERVO_SENSORS, "substeps": Field("int", 2)},
+    pure=False,
+)
+def _servo_hydraulic_nonlinear(v: dict[str, Any], ctx: Context) -> VirtualLab:
+    plant = NonlinearServoHydraulicActuator(
+        ctx.dt, **{k: v[k] for k in _NONLINEAR}, substeps=v["substeps"]
+    )
+    return _servo_lab(plant, v)
+
+
+@part("lab", "delayed_actuator", {"delay_samples": Field("int", 0)}, pure=False)
+def _delayed_actuator(v: dict[str, Any], ctx: Context) -> VirtualLab:
+    return VirtualLab(DelayedActuator(ctx.dt, v["delay_samples"]))
 
 
 @part(

@@ -11,18 +11,34 @@ import numpy as np
 from numba import njit
 
 from hybridlab.plants.actuator import IdealActuator, ideal_actuator_step
+from hybridlab.plants.delayed_actuator import DelayedActuator, delayed_actuator_step
 from hybridlab.plants.ifdl import IFDLRig, ifdl_rig_step
 from hybridlab.plants.scripted import ScriptedSide, scripted_step
+from hybridlab.plants.servo_hydraulic import (
+    NonlinearServoHydraulicActuator,
+    ServoHydraulicActuator,
+    servo_hydraulic_step,
+)
 
-IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED = 0, 1, 2
+IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED, SERVO_LINEAR, SERVO_NONLINEAR, DELAYED = range(6)
 TRANSFER_KINDS: dict[type, int] = {
     IFDLRig: IFDL_RIG,
     IdealActuator: IDEAL_ACTUATOR,
     ScriptedSide: SCRIPTED,
+    ServoHydraulicActuator: SERVO_LINEAR,
+    NonlinearServoHydraulicActuator: SERVO_NONLINEAR,
+    DelayedActuator: DELAYED,
 }
 """Python class → kernel code of every transfer system."""
 
-TransferSystem = IFDLRig | IdealActuator | ScriptedSide
+TransferSystem = (
+    IFDLRig
+    | IdealActuator
+    | ScriptedSide
+    | ServoHydraulicActuator
+    | NonlinearServoHydraulicActuator
+    | DelayedActuator
+)
 
 
 @njit(cache=True)
@@ -36,5 +52,9 @@ def transfer_step(
         ifdl_rig_step(k, p, s, specimen, sp, ss, command, truth)
     elif kind == IDEAL_ACTUATOR:
         ideal_actuator_step(p, s, specimen, sp, ss, command, truth)
+    elif kind == SERVO_LINEAR or kind == SERVO_NONLINEAR:
+        servo_hydraulic_step(kind - SERVO_LINEAR, p, s, specimen, sp, ss, command, truth)
+    elif kind == DELAYED:
+        delayed_actuator_step(k, p, s, specimen, sp, ss, command, truth)
     else:
         scripted_step(k, p, truth)

@@ -4,7 +4,8 @@
 ratios), ``from_frequencies`` (a shear building with given natural frequencies, 000
 Tables 5.10/5.11), ``jds`` (two such frames joined by a damper, 000 §5.6) and ``fe`` (a
 grillage truss of the small FE tool, optionally Guyan-reduced, 002 §2). The damper
-(the experimental device) sits at ``damper_story``.
+(the experimental device) sits at ``damper_story``. ``rths_benchmark`` is the 3-DOF frame
+of the RTHS benchmark (``case`` 1–4, the experimental DOF at floor 1).
 """
 
 from __future__ import annotations
@@ -115,3 +116,10 @@ def _jds(v: dict[str, Any], ctx: Context) -> LinearStructure:
 def _fe(v: dict[str, Any], ctx: Context) -> LinearStructure:
     model = read_grillage(v, ctx)
     return linear_structure(model, v["reduce_to"], v["damping_ratio"], v["device_node"])
+
+
+@part("structure", "rths_benchmark", {"case": Field("int", 1)})
+def _rths_benchmark(v: dict[str, Any], ctx: Context) -> LinearStructure:
+    from hybridlab.structures.rths_benchmark import reference_frame
+
+    return reference_frame(v["case"])
