@@ -1,0 +1,75 @@
+"""The EFT method, its shake-table twin and the identification tests, from their files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridlab.cli import main
+from hybridlab.config import load_test
+from hybridlab.engine.executor import run_virtual
+from hybridlab.errors import ConfigError
+from hybridlab.identify.servovalve import fit_flow_curve, fit_servovalve
+from hybridlab.plants.force_actuator import ServoHydraulics
+
+EXAMPLES = Path(__file__).parents[2] / "examples"
+H = ServoHydraulics()
+
+
+def test_bad_inputs_name_the_key(tmp_path):
+    text = (EXAMPLES / "eft_two_dampers_chirp.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('preset = "reference"', 'preset = "reference"\nmode = "stroke"'))
+    with pytest.raises(ConfigError, match=r"lab\.type"):
+        load_test(bad)
+    bad.write_text(text.replace("alpha = 0.1", "alpha = 1.5"))
+    with pytest.raises(ConfigError, match=r"compensation\.alpha"):
+        load_test(bad)
+    bad.write_text(
+        text.replace('case = "eft_two_dampers"', 'case = "eft_two_dampers"\nmass = "-1 kg"')
+    )
+    with pytest.raises(ConfigError, match=r"frame\.mass"):
+        load_test(bad)
+    out = tmp_path / "x.h5"
+    bad.write_text(text.replace('type = "eft_actuator"', 'type = "eft_actuator"\nleakage = "5"'))
+    assert main(["run", str(bad), "-o", str(out)]) == 2
+    assert not out.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(p.name for p in EXAMPLES.glob("eft_*.toml")))
+def test_every_example_builds_and_runs_briefly(name):
+    test = load_test(EXAMPLES / name, {"run": {"duration": "1 s"}} if "ident" not in name else {})
+    result = run_virtual(test.method, n_steps=min(test.n_steps, 2000))
+    assert np.all(np.isfinite(result.signals["frame_displacement"]))
+
+
+@pytest.mark.slow
+def test_cli_runs_an_example(tmp_path):
+    out = tmp_path / "table.h5"
+    assert main(["run", str(EXAMPLES / "eft_table_two_dampers_chirp.toml"), "-o", str(out)]) == 0
+    assert out.exists()
+
+
+@pytest.mark.slow
+def test_identification_from_virtual_tests_with_noise():
+    flow = run_virtual(load_test(EXAMPLES / "eft_identification_flow_curve.toml").method)
+    fit = fit_flow_curve(
+        flow.signals["measured_frame_displacement"],
+        flow.signals["measured_spool_opening"],
+        flow.dt,
+        H.piston_area,
+    )
+    true = H.no_load_flow * np.asarray(H.flow_curve)
+    assert np.max(np.abs(fit.flow - true)) <= 0.01 * H.no_load_flow
+    sweep = run_virtual(load_test(EXAMPLES / "eft_identification_valve_sweep.toml").method)
+    valve = fit_servovalve(
+        sweep.signals["stroke_command_voltage"][0], sweep.signals["measured_spool_opening"][0],
+        sweep.dt,
+    )  # fmt: skip
+    assert valve.valve_gain == pytest.approx(0.1, rel=0.005)
+    assert valve.frequency == pytest.approx(57.5, rel=0.005)
+    assert valve.damping == pytest.approx(0.8, rel=0.005)
+    assert valve.delay == pytest.approx(4.43e-3, rel=0.01)
