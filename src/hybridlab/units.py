@@ -94,6 +94,11 @@ _KINDS: dict[str, _Kind] = {
     "voltage": _Kind("V", ("V", "mV"), "'1 V' or '1000 mV'"),
     "energy": _Kind("J", ("J", "kJ", "kN*m", "N*m"), "'1 kJ' or '1000 J'"),
     "density": _Kind("kg/m^3", ("kg/m^3", "t/m^3"), "'2700 kg/m^3'"),
+    "pressure": _Kind("Pa", ("Pa", "kPa", "MPa", "psi", "bar"), "'20 MPa' or '3000 psi'"),
+    "area": _Kind("m^2", ("m^2", "cm^2", "mm^2", "in^2"), "'7.54e-3 m^2' or '11.7 in^2'"),
+    "volume": _Kind("m^3", ("m^3", "l", "cm^3", "in^3"), "'1.92 l' or '1.92e-3 m^3'"),
+    "flow_rate": _Kind("m^3/s", ("m^3/s", "l/min", "l/s"), "'341 l/min'"),
+    "leakage": _Kind("m^3/(s*Pa)", ("m^3/(s*Pa)", "l/(min*MPa)"), "'5e-11 m^3/(s*Pa)'"),
     "ratio": _Kind("", ("(none)", "%"), "0.02 or '2 %'"),
     "dimensionless": _Kind("", ("(none)",), "1.5"),
 }

@@ -19,17 +19,37 @@ import math
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.fluid_dampers import shock_absorber_force, taylor_damper_force
+from hybridlab.devices.frame import frame_commit, frame_force
+from hybridlab.devices.friction import coulomb_force
+from hybridlab.devices.hysteretic import (
+    bilinear_commit,
+    bilinear_force,
+    bouc_wen_commit,
+    bouc_wen_force,
+)
+
 GAVIN, VISCOUS, LINEAR_SPRING, KELVIN_VOIGT = 0, 1, 2, 3
+TAYLOR, SHOCK_ABSORBER, COULOMB, BOUC_WEN, BILINEAR, FRAME = 20, 21, 22, 23, 24, 25
 SPECIMEN_KINDS: dict[str, int] = {
     "gavin": GAVIN,
     "viscous": VISCOUS,
     "linear_spring": LINEAR_SPRING,
+    "taylor_damper": TAYLOR,
+    "shock_absorber": SHOCK_ABSORBER,
+    "coulomb_friction": COULOMB,
+    "bouc_wen": BOUC_WEN,
+    "bilinear": BILINEAR,
+    "frame": FRAME,
     "kelvin_voigt": KELVIN_VOIGT,
 }
 """Configuration ``type`` → kernel code of every specimen model."""
 
 PARAMETER_SIZE: dict[int, int] = {GAVIN: 6, VISCOUS: 1, LINEAR_SPRING: 1, KELVIN_VOIGT: 2}
 STATE_SIZE: dict[int, int] = {GAVIN: 0, VISCOUS: 0, LINEAR_SPRING: 0, KELVIN_VOIGT: 0}
+PARAMETER_SIZE.update({TAYLOR: 2, SHOCK_ABSORBER: 3, COULOMB: 2, BOUC_WEN: 7, BILINEAR: 3})
+PARAMETER_SIZE[FRAME] = 19
+STATE_SIZE.update({TAYLOR: 0, SHOCK_ABSORBER: 0, COULOMB: 0, BOUC_WEN: 2, BILINEAR: 2, FRAME: 2})
 
 
 @njit(cache=True)
@@ -50,6 +70,18 @@ def specimen_force(
         return gavin_force(p, x, v, current)
     if kind == VISCOUS:  # f = c ẋ
         return p[0] * v
+    if kind == TAYLOR:
+        return taylor_damper_force(p[0], p[1], v)
+    if kind == SHOCK_ABSORBER:
+        return shock_absorber_force(p[0], p[1], p[2], v)
+    if kind == COULOMB:
+        return coulomb_force(p[0], p[1], v)
+    if kind == BOUC_WEN:
+        return bouc_wen_force(p, s, x)
+    if kind == BILINEAR:
+        return bilinear_force(p, s, x)
+    if kind == FRAME:
+        return frame_force(p, s, x, v)
     if kind == KELVIN_VOIGT:  # f = k x + c ẋ
         return p[0] * x + p[1] * v
     return p[0] * x  # LINEAR_SPRING: f = k x
@@ -60,7 +92,12 @@ def specimen_commit(
     kind: int, p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
 ) -> None:
     """Advance the internal state of specimen ``kind`` over one sample (memoryless: none)."""
-    return None
+    if kind == BOUC_WEN:
+        bouc_wen_commit(p, s, x)
+    elif kind == BILINEAR:
+        bilinear_commit(p, s, x)
+    elif kind == FRAME:
+        frame_commit(p, s, x)
 
 
 class LinearSpring:
@@ -103,6 +140,10 @@ class KelvinVoigt:
 
 def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
     """Kernel code and per-member parameters ``(B, P)`` of a specimen model."""
+    from hybridlab.devices.fluid_dampers import ShockAbsorber, TaylorDamper
+    from hybridlab.devices.frame import Frame
+    from hybridlab.devices.friction import CoulombFriction
+    from hybridlab.devices.hysteretic import Bilinear, BoucWen
     from hybridlab.devices.mr_damper import GavinMRDamper
     from hybridlab.devices.viscous import LinearViscousDamper
 
@@ -115,6 +156,15 @@ def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
         kind, values = LINEAR_SPRING, [model.stiffness]
     elif isinstance(model, KelvinVoigt):
         kind, values = KELVIN_VOIGT, [model.stiffness, model.damping]
+    elif isinstance(model, TaylorDamper):
+        kind, values = TAYLOR, [model.c, model.alpha]
+    elif isinstance(model, ShockAbsorber):
+        kind, values = SHOCK_ABSORBER, [model.c_positive, model.c_negative, model.alpha]
+    elif isinstance(model, CoulombFriction):
+        kind, values = COULOMB, [model.friction_force, model.regularisation_velocity]
+    elif isinstance(model, BoucWen | Bilinear | Frame):
+        kind = {BoucWen: BOUC_WEN, Bilinear: BILINEAR, Frame: FRAME}[type(model)]
+        values = list(model.parameters())
     else:
         raise TypeError(f"{type(model).__name__} has no compiled kernel")
     columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in values]

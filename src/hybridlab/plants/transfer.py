@@ -12,6 +12,8 @@ from numba import njit
 
 from hybridlab.plants.actuator import IdealActuator, ideal_actuator_step
 from hybridlab.plants.delayed_actuator import DelayedActuator, delayed_actuator_step
+from hybridlab.plants.eft_table import EFTShakeTable, eft_table_step
+from hybridlab.plants.force_actuator import ForceActuator, force_actuator_step
 from hybridlab.plants.ifdl import IFDLRig, ifdl_rig_step
 from hybridlab.plants.scripted import ScriptedSide, scripted_step
 from hybridlab.plants.servo_hydraulic import (
@@ -21,6 +23,7 @@ from hybridlab.plants.servo_hydraulic import (
 )
 
 IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED, SERVO_LINEAR, SERVO_NONLINEAR, DELAYED = range(6)
+FORCE_ACTUATOR, EFT_TABLE = 30, 31
 TRANSFER_KINDS: dict[type, int] = {
     IFDLRig: IFDL_RIG,
     IdealActuator: IDEAL_ACTUATOR,
@@ -28,6 +31,8 @@ TRANSFER_KINDS: dict[type, int] = {
     ServoHydraulicActuator: SERVO_LINEAR,
     NonlinearServoHydraulicActuator: SERVO_NONLINEAR,
     DelayedActuator: DELAYED,
+    ForceActuator: FORCE_ACTUATOR,
+    EFTShakeTable: EFT_TABLE,
 }
 """Python class → kernel code of every transfer system."""
 
@@ -38,6 +43,8 @@ TransferSystem = (
     | ServoHydraulicActuator
     | NonlinearServoHydraulicActuator
     | DelayedActuator
+    | ForceActuator
+    | EFTShakeTable
 )
 
 
@@ -56,5 +63,9 @@ def transfer_step(
         servo_hydraulic_step(kind - SERVO_LINEAR, p, s, specimen, sp, ss, command, truth)
     elif kind == DELAYED:
         delayed_actuator_step(k, p, s, specimen, sp, ss, command, truth)
+    elif kind == FORCE_ACTUATOR:
+        force_actuator_step(k, p, s, specimen, sp, ss, command, truth)
+    elif kind == EFT_TABLE:
+        eft_table_step(k, p, s, specimen, sp, ss, command, truth)
     else:
         scripted_step(k, p, truth)

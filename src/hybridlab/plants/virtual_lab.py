@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, Pack
-from hybridlab.devices.specimen import specimen_part
+from hybridlab.devices.specimen import STATE_SIZE, specimen_part
 from hybridlab.plants.sensors import SENSOR_FIELDS, SensorChannel, sensor_read
 from hybridlab.plants.transfer import TRANSFER_KINDS, TransferSystem, transfer_step
 
@@ -111,7 +111,7 @@ class VirtualLab:
             spec_kind, spec_p, spec_size = -1, np.zeros((batch, 1)), 0
         else:
             spec_kind, spec_p = specimen_part(self.specimen, batch)
-            spec_size = 0
+            spec_size = STATE_SIZE.get(spec_kind, 0)
         pack.add("plant_kind", TRANSFER_KINDS[type(self.plant)])
         pack.add("specimen_kind", spec_kind)
         pack.add("n_commands", len(self.command_channels))
