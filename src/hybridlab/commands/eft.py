@@ -1,0 +1,112 @@
+"""``hybridlab eft-stability``: the linear stability of an EFT test file's loop (003).
+
+For the frame, servo-system and compensation of an ``[run] method = "eft"`` file: the
+P-gain range of the three compensations (none, the exact inverse of the valve, 003's
+lead), the frequency of the pole pair that goes unstable at the upper limit, the damping
+of the natural velocity feedback ``c_nat`` and, at the file's gain, whether the loop is
+stable and the damping ratio of the frame's mode (:mod:`hybridlab.analysis.eft`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from hybridlab.errors import HybridlabError
+
+
+def register(sub: Any) -> None:
+    """Add ``hybridlab eft-stability``."""
+    p = sub.add_parser(
+        "eft-stability",
+        help="P-gain range and frame-mode stability of an EFT test (003)",
+        description="The linearised EFT loop of FILE.toml: the stable range of the "
+        "controller's P gain for no compensation, the exact inverse of the valve and 003's "
+        "lead compensation, with the frequency of the pole pair that crosses at the upper "
+        "limit, and the frame mode's damping at the file's gain and over-compensation.",
+    )
+    p.add_argument("file", help='test file (TOML) with [run] method = "eft"')
+    p.add_argument(
+        "--json", action="store_true", help='print one JSON object, with a "units" object'
+    )
+    p.set_defaults(func=cmd_eft_stability)
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def eft_stability_report(path: str) -> dict[str, Any]:
+    """The report of ``hybridlab eft-stability`` for one test file (see the module)."""
+    from hybridlab.analysis.eft import COMPENSATION_KINDS, EFTLoop, gain_range
+    from hybridlab.config import load_test
+
+    test = load_test(path)
+    method = test.method
+    if method.name != "eft" or method.batch != 1:
+        raise HybridlabError(f"{path}: eft-stability needs one (B = 1) effective force test")
+    hyd = method.side.plant.hydraulics
+    comp = method.compensation
+    frame = method.frame
+    loop = EFTLoop(
+        hyd, frame.mass, frame.restoring.linear_damping(), frame.restoring.stiffness,
+        method.dt, comp.delay, comp.alpha, comp.epsilon,
+    )  # fmt: skip
+    in_file = {"none": "none", "linear": "003", "nonlinear": "003"}[comp.mode]
+    out: dict[str, Any] = {}
+    for kind in COMPENSATION_KINDS:
+        r = gain_range(loop, kind)
+        mode = loop.frame_mode(kind)
+        out[kind] = {
+            "gain_min": _finite(r.gain_min),
+            "gain_max": _finite(r.gain_max),
+            "unstable_frequency_hz": _finite(r.frequency_at_max),
+            "stable_at_gain": bool(max(p.real for p in loop.poles(kind)) < 0),
+            "frame_mode_damping_ratio": -mode.real / abs(mode),
+        }
+    out["file_compensation"] = in_file
+    out["p_gain"] = hyd.p_gain
+    out["epsilon"] = comp.epsilon
+    out["natural_velocity_damping"] = hyd.natural_velocity_damping
+    out["frame_frequency_hz"] = frame.natural_frequency
+    out["frame_damping_ratio"] = frame.damping_ratio
+    return out
+
+
+UNITS = {
+    "gain_min": "V/V",
+    "gain_max": "V/V",
+    "unstable_frequency_hz": "Hz",
+    "frame_mode_damping_ratio": "",
+    "natural_velocity_damping": "N*s/m",
+}
+
+
+def cmd_eft_stability(args: argparse.Namespace) -> int:
+    """Print the report (text or JSON)."""
+    rep = eft_stability_report(args.file)
+    if args.json:
+        rep["units"] = UNITS
+        print(json.dumps(rep, indent=2))
+        return 0
+    print(
+        f"EFT loop of {args.file}: frame {rep['frame_frequency_hz']:.3f} Hz, "
+        f"{100 * rep['frame_damping_ratio']:.2f} %; G_p = {rep['p_gain']:g}, "
+        f"epsilon = {100 * rep['epsilon']:+.1f} %; c_nat = "
+        f"{rep['natural_velocity_damping'] / 1e3:.1f} kN*s/m"
+    )
+    for kind in ("none", "exact", "003"):
+        r = rep[kind]
+        lo = "-" if r["gain_min"] is None else f"{r['gain_min']:.3g}"
+        hi = "-" if r["gain_max"] is None else f"{r['gain_max']:.3g}"
+        fq = (
+            "" if r["unstable_frequency_hz"] is None else f" ({r['unstable_frequency_hz']:.1f} Hz)"
+        )
+        state = "stable" if r["stable_at_gain"] else "UNSTABLE"
+        print(
+            f"  {kind:>5}: G_p from {lo} to {hi}{fq}; at the file's gain {state}, frame mode "
+            f"{100 * r['frame_mode_damping_ratio']:.3f} % damped"
+        )
+    return 0
