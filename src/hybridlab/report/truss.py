@@ -22,9 +22,11 @@ _DPI = 110
 def stability_map_figure(g1: np.ndarray, g2: np.ndarray, max_real: np.ndarray, gains=None):
     """Largest real part of the closed-loop poles over (g₁, g₂), S/U marked (002 Table 6)."""
     g1, g2, z = np.asarray(g1), np.asarray(g2), np.asarray(max_real)
-    fig, ax = plt.subplots(figsize=(7.5, 5.0), layout="constrained")
-    span = max(float(np.max(np.abs(z))), 1e-9)
-    norm = TwoSlopeNorm(vmin=-span, vcenter=0.0, vmax=span)
+    fig, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
+    # blue for the (small) negative real parts, red for the positive ones, each to its end
+    norm = TwoSlopeNorm(
+        vmin=min(float(z.min()), -1e-9), vcenter=0.0, vmax=max(float(z.max()), 1e-9)
+    )
     step1 = g1[1] - g1[0] if g1.size > 1 else 1.0
     step2 = g2[1] - g2[0] if g2.size > 1 else 1.0
     extent = (g1[0] - step1 / 2, g1[-1] + step1 / 2, g2[0] - step2 / 2, g2[-1] + step2 / 2)
@@ -36,7 +38,7 @@ def stability_map_figure(g1: np.ndarray, g2: np.ndarray, max_real: np.ndarray, g
         ax.contour(g1, g2, z, levels=[0.0], colors="k", linewidths=1.2)
     if gains is not None and np.any(np.asarray(gains) != 0.0):
         ax.plot(*gains, marker="*", ms=14, color="gold", mec="k", label="gains of the test")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0))
+        ax.legend(loc="lower right", fontsize=8)
     fig.colorbar(image, ax=ax, label="largest real part of the poles [1/s]")
     ax.set_xlabel("g₁ (sensor 1) [N·s/m]")
     ax.set_ylabel("g₂ (sensor 2) [N·s/m]")
