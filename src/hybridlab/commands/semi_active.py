@@ -1,0 +1,127 @@
+"""``hybridlab compare`` (two results signal by signal, 001 Table 3) and
+``hybridlab identify mr`` (MR damper models from a component-test result)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from hybridlab.errors import HybridlabError
+
+
+def register(sub: Any) -> None:
+    """Add ``hybridlab compare`` and ``hybridlab identify mr``."""
+    p = sub.add_parser(
+        "compare",
+        help="correlation coefficients and peak/RMS differences of two results",
+        description="For every signal two results have in common: the correlation "
+        "coefficient (001 Table 3), the peaks max|a|, max|b| and the RMS values with the "
+        "relative differences (b − a)/a — e.g. an RTHS against the pure numerical "
+        "simulation of the same test file ([lab] type = 'numerical').",
+    )
+    p.add_argument("first", help="result file A (HDF5)")
+    p.add_argument("second", help="result file B (HDF5)")
+    p.add_argument("--member", type=int, default=0, help="batch member compared")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_compare)
+    ident = sub.add_parser("identify", help="identify a device model from a result")
+    what = ident.add_subparsers(dest="model", required=True, metavar="MODEL")
+    mr = what.add_parser(
+        "mr",
+        help="Gavin (000 §4.3.2) and Bingham (001 Eq. 1) MR damper models",
+        description="Fits the Gavin model by the four steps of 000 §4.3.2 and the Bingham "
+        "model of 001 Eq. (1) to a component-test result with one constant current per "
+        "batch member (examples/mr_identification.toml); prints the parameters in SI and "
+        "the energy each test absorbs, measured and modelled (000 Table 4.3).",
+        formatter_class=ident.formatter_class,
+    )
+    mr.add_argument("data", help="result file of a component test (HDF5)")
+    mr.add_argument(
+        "--reference-current", type=float, default=0.25, help="current of step 1 (A)"
+    )
+    mr.add_argument("--json", action="store_true", help="print one JSON object")
+    mr.set_defaults(func=cmd_identify_mr)
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``hybridlab compare A.h5 B.h5``."""
+    from hybridlab.analysis.compare import compare_results
+    from hybridlab.engine.result import Result
+
+    if args.member < 0:
+        raise HybridlabError(f"--member {args.member}: expected 0 or more")
+    rows = compare_results(Result.load(args.first), Result.load(args.second), args.member)
+    if args.json:
+        out = {r.name: {k: _finite(v) if isinstance(v, float) else v
+                        for k, v in r.as_dict().items()} for r in rows}  # fmt: skip
+        print(json.dumps({"first": args.first, "second": args.second, "signals": out}))
+        return 0
+    print(f"A = {args.first}\nB = {args.second}")
+    print(f"{'signal':32s} {'corr':>8s} {'peak A':>11s} {'peak B':>11s} {'Δpeak':>8s} "
+          f"{'rms A':>11s} {'rms B':>11s} {'Δrms':>8s}  unit")  # fmt: skip
+    for r in rows:
+        print(
+            f"{r.name:32s} {r.correlation:8.4f} {r.peak_a:11.4g} {r.peak_b:11.4g} "
+            f"{100 * r.peak_difference:7.2f}% {r.rms_a:11.4g} {r.rms_b:11.4g} "
+            f"{100 * r.rms_difference:7.2f}%  {r.unit}"
+        )
+    return 0
+
+
+def cmd_identify_mr(args: argparse.Namespace) -> int:
+    """``hybridlab identify mr DATA.h5``."""
+    from hybridlab.engine.result import Result
+    from hybridlab.identify.mr import fit_bingham, fit_gavin, tests_from_result
+
+    tests = tests_from_result(Result.load(args.data))
+    gavin = fit_gavin(tests, args.reference_current)
+    out: dict[str, Any] = {
+        "gavin": {
+            "f0_a": gavin.f0_a, "f0_b": gavin.f0_b, "d0": gavin.d0, "v0": gavin.v0,
+            "k0": gavin.k0, "c0": gavin.c0,
+        },  # fmt: skip
+        "tests": [
+            {
+                "current": float(i),
+                "yield_level": float(f0),
+                "energy_measured": float(em),
+                "energy_model": float(ef),
+            }
+            for i, f0, em, ef in zip(
+                gavin.currents, gavin.yield_levels, gavin.energy_measured, gavin.energy_model,
+                strict=True,
+            )  # fmt: skip
+        ],
+    }
+    if len({t.current for t in tests}) >= 3:
+        c2, c1, c0, c = fit_bingham(tests)
+        out["bingham"] = {"c2": c2, "c1": c1, "c0": c0, "damping": c}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    g = out["gavin"]
+    print(f"Gavin model (000 Eq. 4.1/4.3), four steps of 000 §4.3.2 ({len(tests)} tests):")
+    print(f"  f0_a = {g['f0_a']:.6g} N/A   f0_b = {g['f0_b']:.6g} N")
+    print(f"  d0 = {g['d0'] * 100:.5g} cm   v0 = {g['v0'] * 100:.5g} kine")
+    print(f"  k0 = {g['k0']:.5g} N/m   c0 = {g['c0']:.6g} N·s/m")
+    print("  current (A)   f0 (kN)   energy measured (J)   model (J)   error")
+    for t in out["tests"]:
+        err = (t["energy_model"] - t["energy_measured"]) / t["energy_measured"]
+        print(
+            f"  {t['current']:10.3f} {t['yield_level'] / 1e3:9.4f} "
+            f"{t['energy_measured']:20.4g} {t['energy_model']:11.4g} {100 * err:7.2f}%"
+        )
+    if "bingham" in out:
+        b = out["bingham"]
+        print("Bingham model (001 Eq. 1):")
+        print(
+            f"  F = ({b['c2'] / 1e3:.4g} I² + {b['c1'] / 1e3:.4g} I + {b['c0'] / 1e3:.4g}) "
+            f"sign(v) + {b['damping'] / 1e3:.4g} v   (kN, A, m/s)"
+        )
+    return 0
