@@ -101,17 +101,18 @@ class Processes:
 
 
 class DaskCluster:
-    """The workers of the Dask scheduler at ``address`` (``tcp://HOST:PORT``)."""
+    """The workers of the Dask scheduler at ``address`` (``tcp://HOST:PORT``); the
+    connection waits as long as Dask's ``distributed.comm.timeouts.connect`` says."""
 
     threads = 1
 
-    def __init__(self, address: str, timeout: float = 10.0) -> None:
+    def __init__(self, address: str) -> None:
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - distributed is a dependency
             raise HybridlabError("--scheduler needs the 'distributed' package") from None
         try:
-            self.client = Client(address, timeout=timeout, set_as_default=False)
+            self.client = Client(address, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as err:
             raise HybridlabError(
                 f"--scheduler {address}: cannot connect ({err}); expected a running Dask "
@@ -129,7 +130,7 @@ class DaskCluster:
 
         futures = {self.client.submit(evaluate, task, pure=False): chunk for chunk, task in tasks}
         try:
-            for future in as_completed(futures):
+            for future in as_completed(futures, loop=self.client.loop):
                 chunk = futures.pop(future)  # dropping the future releases its result
                 yield chunk, future.result()
         finally:
