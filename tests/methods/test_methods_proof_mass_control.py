@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hybridlab.cli import main
@@ -38,3 +39,25 @@ def test_a_bad_actuator_key_is_one_line(
     err = capsys.readouterr().err
     assert "actuator.node" in err and "Traceback" not in err
     assert not (tmp_path / "x.h5").exists()
+
+
+@pytest.mark.slow  # compiles the run loop
+def test_a_batch_of_gains_is_its_members_run_one_by_one(tmp_path: Path) -> None:
+    from hybridlab.config import load_test
+    from hybridlab.engine.executor import run_virtual
+
+    text = (EXAMPLES / "truss_active_feedback.toml").read_text()
+    one = 'gains = ["-5 N*s/m", "10 N*s/m"]'
+    assert one in text
+    batch = tmp_path / "batch.toml"
+    batch.write_text(
+        text.replace(one, 'gains = [["-5 N*s/m", "10 N*s/m"], ["0 N*s/m", "5 N*s/m"]]')
+    )
+    single = tmp_path / "single.toml"
+    single.write_text(text.replace(one, 'gains = ["0 N*s/m", "5 N*s/m"]'))
+    overrides = {"run": {"duration": "0.5 s"}}
+    both = run_virtual(load_test(batch, overrides).method)
+    alone = run_virtual(load_test(single, overrides).method)
+    assert both.batch == 2
+    np.testing.assert_array_equal(both["acceleration_w1"][1], alone["acceleration_w1"][0])
+    assert not np.array_equal(both["acceleration_w1"][0], both["acceleration_w1"][1])

@@ -216,3 +216,21 @@ def test_eq_1_modal_damping_gives_the_ratios_and_frequencies() -> None:
     undamped = 2 * np.pi * eigen(r.stiffness, r.mass)[0]
     np.testing.assert_allclose(omega, undamped, rtol=1e-10)
     np.testing.assert_allclose(-lam.real / omega, zetas, rtol=1e-10)
+
+
+def test_the_fe_structure_type_builds_the_reduced_damped_truss() -> None:
+    from hybridlab.registry import Context
+
+    config = tomllib.loads(EXAMPLE.read_text())
+    config["structure"]["device_node"] = 8
+    structure = Context(config, EXAMPLE.parent).build("structure")
+    model = _standin()
+    k, m = model.matrices()
+    r = guyan(k, m, model.translation_dofs)
+    np.testing.assert_allclose(structure.stiffness, r.stiffness, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(structure.mass, r.mass, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        structure.damping, modal_damping(r.mass, r.stiffness, 0.01), rtol=1e-7, atol=1e-9
+    )
+    assert structure.dof_names[7] == "w8" and structure.devices[7, 0] == 1.0
+    assert np.all(structure.influence == 1.0)
