@@ -35,6 +35,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MultipleLocator, NullFo
 from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError, HybridlabError
 from hybridlab.identify import FRF, FittedTF
+from hybridlab.report.eft import plot_eft_forces
 from hybridlab.report.truss import plot_hammer, plot_result_stability_map
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.units import parse_quantity
@@ -471,6 +472,12 @@ _FIGURES = (
     ),
     ("hammer_test.png", "hammer test", plot_hammer, ("hammer_force",)),
     ("stability_map.png", "stability map", plot_result_stability_map, ("generated_force",)),
+    (
+        "eft_forces.png",
+        "EFT force command and applied force",
+        plot_eft_forces,
+        ("effective_force_command", "applied_force"),
+    ),
 )
 
 
