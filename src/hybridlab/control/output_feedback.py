@@ -49,7 +49,10 @@ def velocity_output_matrix(n_dof: int, sensor_dofs: ArrayLike) -> FloatArray:
     return c
 
 
-def _check(mass: ArrayLike, damping: ArrayLike, stiffness: ArrayLike, b: ArrayLike, c: ArrayLike):
+def _check(
+    mass: ArrayLike, damping: ArrayLike, stiffness: ArrayLike, b: ArrayLike, c: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The model as float arrays, shapes checked."""
     m = np.asarray(mass, dtype=np.float64)
     d = np.asarray(damping, dtype=np.float64)
     k = np.asarray(stiffness, dtype=np.float64)

@@ -258,7 +258,21 @@ P_NSTATE, P_NOUT, P_CMD, P_PHI, P_GAMMA, P_OUT, P_FEED = range(7)
 
 
 class ProofMassControlTest:
-    """Impulse-hammer test of :class:`TrussControlModel` as a compiled linear block."""
+    """Impulse-hammer test of :class:`TrussControlModel` as a compiled linear block.
+
+    Parameters
+    ----------
+    truss
+        The truss, its actuator and its feedback law.
+    hammer_node
+        Node struck by the hammer.
+    responses
+        Nodes whose accelerations are recorded.
+    force
+        ``(N,)`` hammer force at the samples (N).
+    dt
+        Sample time (s); the loop is discretised exactly (ZOH) at it.
+    """
 
     name = "proof_mass_control"
     summary: tuple[tuple[str, float, str], ...] = ()
@@ -298,12 +312,14 @@ class ProofMassControlTest:
         self.phi, self.gamma = zoh[:size, :size], zoh[:size, size]
         rows, feed, channels = [], [], [Channel("hammer_force", "N")]
         for r, node in zip(response, responses, strict=True):
-            rows.append(a[n + r]), feed.append(load[n + r])
+            rows.append(a[n + r])
+            feed.append(load[n + r])
             channels.append(Channel(f"acceleration_w{node}", "m/s^2"))
         for r, node in zip(truss.sensor_dofs, _sensor_nodes(truss), strict=True):
             row = np.zeros(size)
             row[n + r] = 1.0
-            rows.append(row), feed.append(0.0)
+            rows.append(row)
+            feed.append(0.0)
             channels.append(Channel(f"velocity_w{node}", "m/s"))
         if truss.actuator is not None:
             stroke = np.zeros(size)

@@ -12,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 
 from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError
@@ -19,7 +21,9 @@ from hybridlab.errors import DataFileError
 _DPI = 110
 
 
-def stability_map_figure(g1: np.ndarray, g2: np.ndarray, max_real: np.ndarray, gains=None):
+def stability_map_figure(
+    g1: ArrayLike, g2: ArrayLike, max_real: ArrayLike, gains: ArrayLike | None = None
+) -> Figure:
     """Largest real part of the closed-loop poles over (g₁, g₂), S/U marked (002 Table 6)."""
     g1, g2, z = np.asarray(g1), np.asarray(g2), np.asarray(max_real)
     fig, ax = plt.subplots(figsize=(8.0, 5.0), layout="constrained")
@@ -46,7 +50,9 @@ def stability_map_figure(g1: np.ndarray, g2: np.ndarray, max_real: np.ndarray, g
     return fig
 
 
-def plot_stability_map(g1, g2, max_real, path: Path, gains=None) -> Path:
+def plot_stability_map(
+    g1: ArrayLike, g2: ArrayLike, max_real: ArrayLike, path: Path, gains: ArrayLike | None = None
+) -> Path:
     """Write :func:`stability_map_figure` to ``path`` (PNG)."""
     fig = stability_map_figure(g1, g2, max_real, gains)
     fig.savefig(path, dpi=_DPI)
@@ -54,7 +60,7 @@ def plot_stability_map(g1, g2, max_real, path: Path, gains=None) -> Path:
     return path
 
 
-def hammer_figure(result: Result, b: int = 0):
+def hammer_figure(result: Result, b: int = 0) -> Figure:
     """The hammer force, the recorded accelerations, and their inertance estimates.
 
     The inertance is the ratio of the Fourier transforms ``A(f) / F(f)`` of the whole
