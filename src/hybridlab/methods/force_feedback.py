@@ -405,10 +405,9 @@ def _from_toml(ctx: Context) -> ForceFeedbackTest:
                 vd["reduced_velocity"],
                 "a positive reduced velocity",
             )
-        vd["natural_frequency"] = (
-            2 * math.pi * fluid.towing_speed / (vd["reduced_velocity"] * vd["diameter"])
-        )
-    omega_n = vd["natural_frequency"]
+        omega_n = 2 * math.pi * fluid.towing_speed / (vd["reduced_velocity"] * vd["diameter"])
+    else:
+        omega_n = vd["natural_frequency"]
     volume = math.pi / 4 * vd["diameter"] ** 2 * vd["span"]
     with within("virtual_dynamics"):
         desired = DesiredSystem.from_viv(
