@@ -109,9 +109,7 @@ def warburton(mu: float, excitation: Excitation) -> AbsorberTuning:
             math.sqrt(1.0 - mu / 2.0) / (1.0 + mu),
             math.sqrt(mu * (1.0 - 0.25 * mu) / (4.0 * (1.0 + mu) * (1.0 - mu / 2.0))),
         )
-    raise ConfigError(
-        "excitation", excitation, "'harmonic_base', 'random_force' or 'random_base'"
-    )
+    raise ConfigError("excitation", excitation, "'harmonic_base', 'random_force' or 'random_base'")
 
 
 class MDOFTuning(NamedTuple):
