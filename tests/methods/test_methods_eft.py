@@ -73,3 +73,22 @@ def test_identification_from_virtual_tests_with_noise():
     assert valve.frequency == pytest.approx(57.5, rel=0.005)
     assert valve.damping == pytest.approx(0.8, rel=0.005)
     assert valve.delay == pytest.approx(4.43e-3, rel=0.01)
+
+
+@pytest.mark.slow
+def test_plot_writes_the_force_figure(tmp_path):
+    from hybridlab.report.figures import write_figures
+
+    test = load_test(EXAMPLES / "eft_two_dampers_chirp.toml", {"run": {"duration": "2 s"}})
+    written = write_figures(run_virtual(test.method), tmp_path)
+    assert (tmp_path / "eft_forces.png") in written
+
+
+def test_eft_stability_report_keys():
+    from hybridlab.commands.eft import eft_stability_report
+
+    rep = eft_stability_report(str(EXAMPLES / "eft_two_dampers_chirp.toml"))
+    for kind in ("none", "exact", "003"):
+        assert rep[kind]["gain_min"] < 1.0 < rep[kind]["gain_max"]
+        assert rep[kind]["stable_at_gain"]
+    assert rep["natural_velocity_damping"] == pytest.approx(H.natural_velocity_damping)
