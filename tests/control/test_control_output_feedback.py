@@ -127,3 +127,32 @@ def test_the_compiled_hammer_run_equals_scipy_lsim() -> None:
     np.testing.assert_allclose(
         result["acceleration_w1"][0], y, rtol=1e-7, atol=1e-9 * np.abs(y).max()
     )
+
+
+def test_the_map_with_integrating_accelerometers(tmp_path: Path) -> None:
+    text = ACTIVE.read_text().replace(
+        "sensors = [1, 4]\n",
+        'sensors = [1, 4]\nsensor_type = "integrated_acceleration"\n'
+        'integrator_corner = "0.1 Hz"\n',
+    )
+    path = tmp_path / "integrated.toml"
+    path.write_text(text)
+    truss = load_truss(path)
+    assert truss.corner == pytest.approx(0.1)
+    grid = truss.map()
+    m, d, k, b, c = _args(truss)
+    n, wc = m.shape[0], 2 * np.pi * 0.1
+    for j, i in ((0, 0), (4, 4), (6, 3), (8, 10)):
+        g = np.array([grid.g1[i], grid.g2[j]])
+        # E ż = A z for z = [q, q̇, v̂]: M q̈ + D q̇ + K q = b g·v̂, v̂' = C q̈ − ω_c v̂
+        e = np.eye(2 * n + 2)
+        e[n : 2 * n, n : 2 * n] = m
+        e[2 * n :, n : 2 * n] = -c
+        a = np.zeros_like(e)
+        a[:n, n : 2 * n] = np.eye(n)
+        a[n : 2 * n, :n] = -k
+        a[n : 2 * n, n : 2 * n] = -d
+        a[n : 2 * n, 2 * n :] = np.outer(b, g)
+        a[2 * n :, 2 * n :] = -wc * np.eye(2)
+        values = scipy.linalg.eigvals(a, e)
+        assert _distance(grid.eigenvalues[j, i], values) < 1e-8 * np.abs(values).max()

@@ -141,11 +141,13 @@ def stability_map(
     c: ArrayLike,
     g1: ArrayLike,
     g2: ArrayLike,
+    corner_hz: float | None = None,
 ) -> StabilityMap:
     """Closed-loop eigenvalues at every ``(g₁, g₂)`` as one batched eigenvalue computation.
 
-    The ``n1·n2`` matrices of :func:`closed_loop_matrix` are stacked and solved by one
-    call of :func:`numpy.linalg.eigvals` (002 §4, Table 6).
+    The ``n1·n2`` matrices of :func:`closed_loop_matrix` (or, with ``corner_hz``, of
+    :func:`integrating_accelerometers`) are stacked and solved by one call of
+    :func:`numpy.linalg.eigvals` (002 §4, Table 6).
 
     Parameters
     ----------
@@ -153,11 +155,16 @@ def stability_map(
         As in :func:`closed_loop_matrix`, with two sensors.
     g1, g2
         (n1,) and (n2,) gains of the two sensors (N·s/m).
+    corner_hz
+        Integrator corner of integrated accelerometers (Hz); ``None``: velocity sensors.
     """
     x = np.asarray(g1, dtype=np.float64).ravel()
     y = np.asarray(g2, dtype=np.float64).ravel()
     grid = np.stack(np.meshgrid(x, y), axis=-1).reshape(-1, 2)
-    a = closed_loop_matrix(mass, damping, stiffness, b, c, grid)
+    if corner_hz is None:
+        a = closed_loop_matrix(mass, damping, stiffness, b, c, grid)
+    else:
+        a = integrating_accelerometers(mass, damping, stiffness, b, c, grid, corner_hz)
     values = np.linalg.eigvals(a)
     order = np.argsort(values.real, axis=-1, kind="stable")
     values = np.take_along_axis(values, order, axis=-1)
@@ -227,7 +234,7 @@ def integrating_accelerometers(
     gains: ArrayLike,
     corner_hz: float,
 ) -> FloatArray:
-    """First-order matrix of the loop fed by leaky-integrated accelerations.
+    """First-order matrices of the loop fed by leaky-integrated accelerations.
 
     State ``[q, q̇, v̂]`` (v̂ the integrated accelerometer signals): ``q̈ = M⁻¹(−K q − D q̇
     + b F v̂)``, ``v̂̇ = C q̈ − ω_c v̂`` with ``ω_c = 2π f_c``.
@@ -235,32 +242,38 @@ def integrating_accelerometers(
     Parameters
     ----------
     mass, damping, stiffness, b, c, gains
-        As in :func:`closed_loop_matrix` (one gain row).
+        As in :func:`closed_loop_matrix` (one gain row, or a stack of them).
     corner_hz
         f_c of the integrator's leak (Hz), ≥ 0.
 
     Returns
     -------
     ndarray
-        (2n + s, 2n + s) matrix (1/s, 1/s²).
+        (2n + s, 2n + s) or (G, 2n + s, 2n + s) matrices (1/s, 1/s²).
     """
     m, d, k, bb, cc = _check(mass, damping, stiffness, b, c)
-    g = np.asarray(gains, dtype=np.float64).ravel()
-    if g.shape != (cc.shape[0],):
-        raise ConfigError("gains", g.tolist(), f"{cc.shape[0]} gains (one per sensor)")
+    g = np.asarray(gains, dtype=np.float64)
+    single = g.ndim == 1
+    g = np.atleast_2d(g)
+    if g.shape[1] != cc.shape[0]:
+        raise ConfigError("gains", g.shape, f"{cc.shape[0]} gains (one per sensor)")
     if not (math.isfinite(corner_hz) and corner_hz >= 0.0):
         raise ConfigError("corner", corner_hz, "a corner frequency >= 0 Hz")
     n, s = m.shape[0], cc.shape[0]
-    acc = np.zeros((n, 2 * n + s))  # q̈ as a function of the state
+    size = 2 * n + s
+    acc = np.zeros((n, size))  # q̈ as a function of the state, without the feedback
     acc[:, :n] = -np.linalg.solve(m, k)
     acc[:, n : 2 * n] = -np.linalg.solve(m, d)
-    acc[:, 2 * n :] = np.outer(np.linalg.solve(m, bb), g)
-    a = np.zeros((2 * n + s, 2 * n + s))
-    a[:n, n : 2 * n] = np.eye(n)
-    a[n : 2 * n] = acc
-    a[2 * n :] = cc @ acc
-    a[2 * n :, 2 * n :] -= 2.0 * math.pi * corner_hz * np.eye(s)
-    return a
+    a0 = np.zeros((size, size))
+    a0[:n, n : 2 * n] = np.eye(n)
+    a0[n : 2 * n] = acc
+    a0[2 * n :] = cc @ acc
+    a0[2 * n :, 2 * n :] -= 2.0 * math.pi * corner_hz * np.eye(s)
+    m_inv_b = np.linalg.solve(m, bb)
+    push = np.concatenate([np.zeros(n), m_inv_b, cc @ m_inv_b])  # where f_g = F v̂ acts
+    a = np.broadcast_to(a0, (g.shape[0], size, size)).copy()
+    a[:, :, 2 * n :] += push[None, :, None] * g[:, None, :]
+    return a[0] if single else a
 
 
 def free_response(a: ArrayLike, z0: ArrayLike, dt: float, steps: int) -> FloatArray:

@@ -154,13 +154,14 @@ class TrussControlModel:
         return integrating_accelerometers(*args, self.gains, self.corner)
 
     def map(self) -> StabilityMap:
-        """The stability map over :attr:`g1` × :attr:`g2` (velocity sensors)."""
+        """The stability map over :attr:`g1` × :attr:`g2` (with the integrating
+        accelerometers when :attr:`corner` is set)."""
         if self.actuator is None:
             raise ConfigError("actuator.tuning", "inactive", "an active actuator for a gain map")
         m = self.model
         return stability_map(
             m.mass, m.damping, m.stiffness, self.actuator_input, self.output_matrix,
-            self.g1, self.g2,
+            self.g1, self.g2, self.corner,
         )  # fmt: skip
 
 
@@ -272,6 +273,9 @@ class ProofMassControlTest:
         ``(N,)`` hammer force at the samples (N).
     dt
         Sample time (s); the loop is discretised exactly (ZOH) at it.
+    keep_map
+        Compute the stability map and keep it with the result (a batch keeps the first
+        member's attributes, so the other members skip it).
     """
 
     name = "proof_mass_control"
@@ -286,6 +290,7 @@ class ProofMassControlTest:
         responses: tuple[int, ...],
         force: np.ndarray,
         dt: float,
+        keep_map: bool = True,
     ) -> None:
         self.truss = truss
         self.dt = dt
@@ -346,7 +351,7 @@ class ProofMassControlTest:
             "response_nodes": list(responses),
             "dof_names": list(model.dof_names),
         }
-        if truss.actuator is not None and truss.corner is None:
+        if keep_map and truss.actuator is not None:
             grid = truss.map()
             self.attributes["stability_map"] = {
                 "g1": grid.g1.tolist(),
@@ -431,4 +436,6 @@ def _from_toml(ctx: Context) -> ProofMassControlTest:
     n_steps = int(np.floor(duration / ctx.dt + 1e-9)) + 1
     force = hammer_pulse(hv["peak_force"], hv["pulse_duration"], ctx.dt, n_steps)
     ctx.excitation_frequency = 0.5 / hv["pulse_duration"]  # the half sine's own frequency
-    return ProofMassControlTest(truss, hv["node"], tuple(hv["responses"]), force, ctx.dt)
+    return ProofMassControlTest(
+        truss, hv["node"], tuple(hv["responses"]), force, ctx.dt, keep_map=ctx.member == 0
+    )
