@@ -112,7 +112,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         at_once = min(engine.workers, plan.chunks) * plan.chunk_bytes
         print(
             f"  each member records {plan.signals} signals × {plan.samples:,} samples; "
-            f"{plan.chunks} chunks of {plan.size} members, about {_size(plan.chunk_bytes)} "
+            f"{plan.chunks} chunk{'s' if plan.chunks > 1 else ''} of {plan.size} "
+            f"member{'s' if plan.size > 1 else ''}, about {_size(plan.chunk_bytes)} "
             f"each; {engine.name}: about {_size(at_once)} at once",
             flush=True,
         )

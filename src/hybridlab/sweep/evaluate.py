@@ -105,15 +105,32 @@ def member_events(result: Any) -> list[list[Any]]:
     return out
 
 
-def _summary(task: ChunkTask, result: Any) -> ChunkOutput:
+def _padded(values: np.ndarray, samples: int) -> np.ndarray:
+    """``(B, n)`` samples as ``(B, samples)``, NaN after the end (a run of one member that
+    stopped early is shorter than a batch's)."""
+    out = np.full((values.shape[0], samples), np.nan)
+    out[:, : values.shape[1]] = values
+    return out
+
+
+def _summary(task: ChunkTask, result: Any, samples: int) -> ChunkOutput:
+    """Indices, peaks, RMS, status and events of every member of ``result``.
+
+    A member stopped before its end (limit trip, non-finite state) has NaN indices, as a
+    batch's NaN-padded recording gives, whatever the size of its chunk; its peaks and
+    RMS are those of the samples it ran.
+    """
     from hybridlab.analysis import criteria as criteria_sets
 
+    if any(e.kind == "interrupted" for e in result.events):
+        raise KeyboardInterrupt  # Ctrl-C in the run: the chunk is not finished
     criteria = criteria_sets.get(task.criteria, result)
     columns: dict[str, np.ndarray] = {}
     units: dict[str, str] = {}
     for key, values in criteria.compute(result).items():
-        columns[key] = np.asarray(values, dtype=float)
+        columns[key] = np.array(values, dtype=float)
         units[key] = criteria.units.get(key, "")
+    indices = list(columns)
     with warnings.catch_warnings(), np.errstate(invalid="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows of stopped members
         for name, signal in result.signals.items():
@@ -123,7 +140,10 @@ def _summary(task: ChunkTask, result: Any) -> ChunkOutput:
     status, event, event_time = [], [], []
     for member, events in enumerate(member_events(result)):
         stops = [e for kind in STOP_KINDS for e in events if e.kind == kind]
-        finite = all(np.isfinite(columns[k][member]) for k in criteria.units if k in columns)
+        if stops:
+            for key in indices:
+                columns[key][member] = np.nan
+        finite = all(np.isfinite(columns[key][member]) for key in indices)
         status.append(stops[0].kind if stops else ("completed" if finite else "non_finite"))
         event_time.append(stops[0].time if stops else np.nan)
         event.append("; ".join(f"{e.time:.6g} s: {e.kind}: {e.message}" for e in events))
@@ -133,7 +153,7 @@ def _summary(task: ChunkTask, result: Any) -> ChunkOutput:
     units["event_time"] = "s"
     histories = {}
     for name in task.keep:
-        histories[name] = np.array(result[name], dtype=float)
+        histories[name] = _padded(result[name], samples)
         units[name] = result.units.get(name, "")
     return ChunkOutput(columns, units, histories, result.dt, result.timing["member_ticks"])
 
@@ -202,7 +222,7 @@ def evaluate(task: ChunkTask) -> ChunkOutput:
         )
     else:
         result = run_virtual(test.method, test.n_steps, record_every=test.record_every)
-        out = _summary(task, result)
+        out = _summary(task, result, -(-test.n_steps // test.record_every))
         if refused:
             out = _placed(out, members, refused)
     out.seconds = time.perf_counter() - started

@@ -5,7 +5,8 @@ file wrote them in), ``status`` (``completed``, ``limit_trip``,
 ``numerical_instability``, ``non_finite`` or ``config_error``), ``event_time`` (s) and
 ``event`` (the member's events), the indices of the criteria set (in its units), then
 ``peak_<signal>`` and ``rms_<signal>`` of every recorded signal (SI). A member that did
-not run has NaN indices.
+not run to its end (refused, tripped, non-finite) has NaN indices; the peaks and RMS of a
+member that ran are those of the samples it ran.
 """
 
 from __future__ import annotations
