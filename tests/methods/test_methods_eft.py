@@ -92,3 +92,19 @@ def test_eft_stability_report_keys():
         assert rep[kind]["gain_min"] < 1.0 < rep[kind]["gain_max"]
         assert rep[kind]["stable_at_gain"]
     assert rep["natural_velocity_damping"] == pytest.approx(H.natural_velocity_damping)
+
+
+@pytest.mark.slow
+def test_eft_identify_from_the_command_line(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "sweep.h5"
+    assert (
+        main(["run", str(EXAMPLES / "eft_identification_valve_sweep.toml"), "-o", str(out)]) == 0
+    )
+    capsys.readouterr()
+    assert main(["eft-identify", str(out), "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["valve_frequency"] == pytest.approx(57.5, rel=0.005)
+    assert fit["delay"] == pytest.approx(4.43e-3, rel=0.01)
+    assert main(["eft-identify", str(tmp_path / "missing.h5")]) == 2

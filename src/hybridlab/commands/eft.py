@@ -1,10 +1,16 @@
-"""``hybridlab eft-stability``: the linear stability of an EFT test file's loop (003).
+"""``hybridlab eft-stability`` and ``hybridlab eft-identify`` (003).
+
+``eft-stability FILE.toml``: the linear stability of an EFT test file's loop.
 
 For the frame, servo-system and compensation of an ``[run] method = "eft"`` file: the
 P-gain range of the three compensations (none, the exact inverse of the valve, 003's
 lead), the frequency of the pole pair that goes unstable at the upper limit, the damping
 of the natural velocity feedback ``c_nat`` and, at the file's gain, whether the loop is
 stable and the damping ratio of the frame's mode (:mod:`hybridlab.analysis.eft`).
+
+``eft-identify RESULT.h5``: the fit of an identification test's result
+(:mod:`hybridlab.identify.servovalve`): the 21-point flow curve of the stroke tests, or
+``K_s``, ``f_v``, ``ζ_v`` and the delay of the valve sweep.
 """
 
 from __future__ import annotations
@@ -32,6 +38,18 @@ def register(sub: Any) -> None:
         "--json", action="store_true", help='print one JSON object, with a "units" object'
     )
     p.set_defaults(func=cmd_eft_stability)
+    q = sub.add_parser(
+        "eft-identify",
+        help="fit the flow curve or the servovalve of an EFT identification test (003)",
+        description="Fits the result of a [run] method = 'servovalve_identification' test: "
+        "the 21-point no-load flow curve (flow_curve) or Eq. (4)'s K_s, f_v, zeta_v and its "
+        "low-frequency delay (valve_sweep), from the measured signals.",
+    )
+    q.add_argument("result", help="result file (HDF5) of an identification test")
+    q.add_argument(
+        "--json", action="store_true", help='print one JSON object, with a "units" object'
+    )
+    q.set_defaults(func=cmd_eft_identify)
 
 
 def _finite(x: float) -> float | None:
@@ -109,4 +127,74 @@ def cmd_eft_stability(args: argparse.Namespace) -> int:
             f"  {kind:>5}: G_p from {lo} to {hi}{fq}; at the file's gain {state}, frame mode "
             f"{100 * r['frame_mode_damping_ratio']:.3f} % damped"
         )
+    return 0
+
+
+def eft_identification_fit(path: str) -> dict[str, Any]:
+    """The fit of ``hybridlab eft-identify`` for one result file (see the module)."""
+    import numpy as np
+
+    from hybridlab.engine.result import Result
+    from hybridlab.identify.servovalve import fit_flow_curve, fit_servovalve
+
+    result = Result.load(path)
+    test = result.attributes.get("identification_test")
+    if test not in ("flow_curve", "valve_sweep"):
+        raise HybridlabError(f"{path}: not the result of a servovalve identification test")
+    spool = result.signals.get("measured_spool_opening", result.signals["spool_opening"])
+    if test == "flow_curve":
+        stroke = result.signals.get(
+            "measured_frame_displacement", result.signals["frame_displacement"]
+        )
+        fit = fit_flow_curve(stroke, spool, result.dt, float(result.attributes["piston_area"]))
+        return {
+            "test": test,
+            "spool_opening": [float(x) for x in fit.spool],
+            "flow": [float(q) for q in fit.flow],
+            "flow_fraction": [float(q) for q in fit.flow / np.max(np.abs(fit.flow))],
+            "samples": fit.samples,
+        }
+    valve = fit_servovalve(
+        result.signals["stroke_command_voltage"][0],
+        spool[0],
+        result.dt,
+        p_gain=float(result.attributes.get("p_gain", 1.0)),
+    )
+    return {
+        "test": test,
+        "valve_gain": valve.valve_gain,
+        "valve_frequency": valve.frequency,
+        "valve_damping": valve.damping,
+        "delay": valve.delay,
+    }
+
+
+FIT_UNITS = {
+    "spool_opening": "",
+    "flow": "m^3/s",
+    "flow_fraction": "",
+    "valve_gain": "1/V",
+    "valve_frequency": "Hz",
+    "valve_damping": "",
+    "delay": "s",
+}
+
+
+def cmd_eft_identify(args: argparse.Namespace) -> int:
+    """Print the fit (text or JSON)."""
+    fit = eft_identification_fit(args.result)
+    if args.json:
+        fit["units"] = {k: v for k, v in FIT_UNITS.items() if k in fit}
+        print(json.dumps(fit, indent=2))
+        return 0
+    if fit["test"] == "flow_curve":
+        print(f"no-load flow curve from {fit['samples']} samples (l/min):")
+        for x, q in zip(fit["spool_opening"], fit["flow"], strict=True):
+            print(f"  {100 * x:+6.0f} %  {q * 60e3:9.2f}")
+        return 0
+    print(
+        f"servovalve Eq. (4): K_s = {fit['valve_gain']:.5f} /V, f_v = "
+        f"{fit['valve_frequency']:.3f} Hz, zeta_v = {fit['valve_damping']:.4f}; "
+        f"delay 2 zeta_v/omega_v = {1e3 * fit['delay']:.3f} ms"
+    )
     return 0
