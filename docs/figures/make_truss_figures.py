@@ -22,6 +22,7 @@ import numpy as np
 
 from hybridlab.control.output_feedback import closed_loop_matrix, free_response
 from hybridlab.methods.proof_mass_control import load_truss
+from hybridlab.plants.proof_mass import LOWEST_TUNING_HZ, PROOF_MASS_002, ProofMassActuator
 from hybridlab.report.truss import plot_stability_map
 from hybridlab.structures.fe import eigen
 from hybridlab.structures.frequency_response import inertance
@@ -135,7 +136,30 @@ def stability_figures() -> None:
     plt.close(fig)
 
 
+def actuator_figure() -> None:
+    """The stroke per coil force of the grounded actuator (002 Fig. 5, Eq. 6)."""
+    f = np.linspace(1.0, 60.0, 3000)
+    fig, (mag, phase) = plt.subplots(2, 1, figsize=(9, 5.5), layout="constrained", sharex=True)
+    for tuning in (8.0, 14.4, 25.0):
+        act = ProofMassActuator.tuned(PROOF_MASS_002, 0.5, tuning, 0.05)
+        h = act.stroke_response(f)
+        label = f"tuned to {tuning:g} Hz (k = {act.stiffness:.0f} N/m), ζ = 5 %"
+        mag.semilogy(f, 1e3 * np.abs(h), label=label)
+        phase.plot(f, np.degrees(np.angle(-h)), label=label)
+    for ax in (mag, phase):
+        ax.axvspan(0, LOWEST_TUNING_HZ, color="0.9")
+    mag.text(1.5, 2e-1, "over-damped by friction\n(no tuning below 8 Hz)", fontsize=8)
+    mag.set_ylabel("|stroke / coil force| [mm/N]")
+    phase.set_ylabel("phase of −stroke/force [°]")
+    phase.set_xlabel("frequency [Hz]")
+    mag.legend(loc="upper right", fontsize=8)
+    mag.set_title("proof-mass actuator with its housing held (002 Fig. 5): f_a = √(k/m)/2π")
+    fig.savefig(HERE / "truss_actuator_frf.png", dpi=110)
+    plt.close(fig)
+
+
 if __name__ == "__main__":
+    actuator_figure()
     modes_figure()
     inertance_figure()
     stability_figures()
