@@ -24,9 +24,8 @@ from hybridlab.control.output_feedback import closed_loop_matrix, free_response
 from hybridlab.methods.proof_mass_control import load_truss
 from hybridlab.plants.proof_mass import LOWEST_TUNING_HZ, PROOF_MASS_002, ProofMassActuator
 from hybridlab.report.truss import plot_stability_map
-from hybridlab.structures.fe import eigen
 from hybridlab.structures.frequency_response import inertance
-from hybridlab.structures.modal import eigen as structure_eigen
+from hybridlab.structures.modal import eigen
 from hybridlab.structures.reduction import guyan, point_mass_frequencies
 
 HERE = Path(__file__).parent
@@ -37,9 +36,10 @@ def modes_figure() -> None:
     truss = load_truss(EXAMPLES / "truss_standin.toml")
     model = truss.grillage
     k, m = model.matrices()
-    full, modes = eigen(k, m, 14)
+    full, modes = eigen(m, k)
+    full, modes = full[:14], modes[:, :14]
     r = guyan(k, m, model.translation_dofs)
-    reduced, _ = eigen(r.stiffness, r.mass)
+    reduced, _ = eigen(r.mass, r.stiffness)
     print("mode  full 42-DOF [Hz]  Guyan 14-DOF [Hz]  difference")
     for i, (a, b) in enumerate(zip(full, reduced, strict=True), 1):
         print(f"{i:4d}  {a:16.3f}  {b:17.3f}  {100 * (b / a - 1):+9.3f} %")
@@ -86,7 +86,7 @@ def inertance_figure() -> None:
     for label, name in cases.items():
         truss = load_truss(EXAMPLES / name)
         if f4 is None:
-            f4 = structure_eigen(truss.structure)[0][3]
+            f4 = eigen(truss.structure)[0][3]
         m = truss.model
         n = m.n_dof
         d = m.damping - np.outer(truss.actuator_input, truss.gains @ truss.output_matrix)

@@ -9,7 +9,8 @@ import pytest
 from scipy.optimize import brentq
 
 from hybridlab.errors import ConfigError
-from hybridlab.structures.fe import GrillageModel, Section, eigen, ladder
+from hybridlab.structures.fe import GrillageModel, Section, ladder
+from hybridlab.structures.modal import eigen
 
 TUBE = Section.tube(0.025, 0.023, 70e9, 0.33, 2700.0)
 EI = TUBE.youngs_modulus * TUBE.second_moment
@@ -55,7 +56,7 @@ def test_l_frame_tip_deflection(angle_deg: float) -> None:
 
 def test_rotating_a_structure_in_its_plane_changes_no_frequency() -> None:
     model = ladder(4, 0.5, 0.5, TUBE, joint_mass=0.2)
-    f0, _ = eigen(*model.matrices())
+    f0, _ = eigen(*model.matrices()[::-1])
     for angle in (0.4, 2.0, -1.1):
         r = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
         turned = GrillageModel(
@@ -65,14 +66,14 @@ def test_rotating_a_structure_in_its_plane_changes_no_frequency() -> None:
             model.point_masses,
             model.clamped,
         )
-        f, _ = eigen(*turned.matrices())
+        f, _ = eigen(*turned.matrices()[::-1])
         assert np.max(np.abs(f / f0 - 1.0)) < 1e-8
 
 
 def test_free_free_truss_has_three_rigid_modes_and_its_total_mass() -> None:
     model = ladder(5, 0.5, 0.4, TUBE, joint_mass=0.3, clamp_last=False)
     k, m = model.matrices()
-    f, _ = eigen(k, m)
+    f, _ = eigen(m, k)
     scale = f[-1]
     assert np.sum(f < 1e-6 * scale) == 3
     assert f[3] > 1e-3 * scale
@@ -92,7 +93,7 @@ def _beam(n_el: int, length: float, clamped: tuple[int, ...]) -> GrillageModel:
 
 def _bending_frequencies(model: GrillageModel, count: int) -> np.ndarray:
     """The lowest frequencies whose modes move in w (the twist modes decouple)."""
-    f, modes = eigen(*model.matrices())
+    f, modes = eigen(*model.matrices()[::-1])
     w = np.linalg.norm(modes[model.translation_dofs], axis=0)
     return f[w > 1e-8 * np.linalg.norm(modes, axis=0)][:count]
 

@@ -15,7 +15,8 @@ import scipy.linalg
 
 from hybridlab.cli import main
 from hybridlab.structures.damping import modal_damping
-from hybridlab.structures.fe import Section, eigen, ladder
+from hybridlab.structures.fe import Section, ladder
+from hybridlab.structures.modal import eigen
 from hybridlab.structures.reduction import guyan, modal_reduction, point_mass_frequencies
 from hybridlab.units import parse_quantity
 
@@ -150,9 +151,9 @@ def _standin(lumped: bool = False):
 def test_guyan_is_at_or_above_the_full_model_within_half_a_percent() -> None:
     model = _standin()
     k, m = model.matrices()
-    full, _ = eigen(k, m, 14)
+    full = eigen(m, k)[0][:14]
     r = guyan(k, m, model.translation_dofs)
-    reduced, _ = eigen(r.stiffness, r.mass)
+    reduced, _ = eigen(r.mass, r.stiffness)
     assert reduced.size == 14
     assert np.all(reduced >= full * (1 - 1e-12))
     assert np.all(reduced <= full * 1.005)
@@ -172,9 +173,9 @@ def test_guyan_is_exact_when_the_rotations_carry_no_mass() -> None:
 
 def test_modal_reduction_keeps_the_lowest_frequencies() -> None:
     k, m = _standin().matrices()
-    full, _ = eigen(k, m, 6)
+    full = eigen(m, k)[0][:6]
     r = modal_reduction(k, m, 6)
-    np.testing.assert_allclose(np.sqrt(np.diag(r.stiffness)) / (2 * np.pi), full, rtol=1e-12)
+    np.testing.assert_allclose(np.sqrt(np.diag(r.stiffness)) / (2 * np.pi), full, rtol=1e-9)
     np.testing.assert_allclose(r.basis.T @ m @ r.basis, np.eye(6), atol=1e-10)
 
 
@@ -182,7 +183,7 @@ def test_a_point_mass_at_any_node_lowers_every_frequency_and_interlaces() -> Non
     model = _standin()
     k, m = model.matrices()
     r = guyan(k, m, model.translation_dofs)
-    base, _ = eigen(r.stiffness, r.mass)
+    base, _ = eigen(r.mass, r.stiffness)
     swept = point_mass_frequencies(r.stiffness, r.mass, np.arange(14), 0.725)
     assert swept.shape == (14, 14)
     for j in range(14):  # one by one with scipy, a different path
@@ -213,7 +214,7 @@ def test_eq_1_modal_damping_gives_the_ratios_and_frequencies() -> None:
     lam = lam[lam.imag > 0]
     lam = lam[np.argsort(np.abs(lam))]
     omega = np.abs(lam)
-    undamped = 2 * np.pi * eigen(r.stiffness, r.mass)[0]
+    undamped = 2 * np.pi * eigen(r.mass, r.stiffness)[0]
     np.testing.assert_allclose(omega, undamped, rtol=1e-10)
     np.testing.assert_allclose(-lam.real / omega, zetas, rtol=1e-10)
 

@@ -67,8 +67,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
     import numpy as np
 
     from hybridlab.registry import Context
-    from hybridlab.structures.fe.model import eigen
     from hybridlab.structures.fe.tables import GRILLAGE_FIELDS, read_grillage
+    from hybridlab.structures.modal import eigen
     from hybridlab.structures.reduction import guyan
 
     path = Path(args.file)
@@ -87,7 +87,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
         kept = model.translation_dofs
         reduced = guyan(k, m, kept)
         k, m, names = reduced.stiffness, reduced.mass, tuple(names[i] for i in kept)
-    frequencies, modes = eigen(k, m, args.count)
+    frequencies, modes = eigen(m, k)
+    frequencies, modes = frequencies[: args.count], modes[:, : args.count]
     label = "Guyan-reduced to the translations" if args.reduced else "full"
     if out is not None:
         import h5py

@@ -13,8 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from hybridlab.errors import ConfigError
 from hybridlab.structures.fe.elements import (
@@ -184,43 +183,3 @@ class GrillageModel:
         k, m = self.assemble()
         index = np.ix_(self._free, self._free)
         return k[index], m[index]
-
-
-def eigen(
-    stiffness: ArrayLike, mass: ArrayLike, count: int | None = None
-) -> tuple[FloatArray, FloatArray]:
-    """Natural frequencies and mass-normalised modes of ``K φ = ω² M φ`` (scipy ``eigh``).
-
-    Parameters
-    ----------
-    stiffness, mass
-        (n, n) symmetric matrices; M positive definite.
-    count
-        Number of lowest modes to return (default all).
-
-    Returns
-    -------
-    frequencies_hz
-        (count,) natural frequencies (Hz), ascending; rigid-body modes as 0.
-    modes
-        (n, count) modes, ``Φᵀ M Φ = I``; each column's largest entry positive.
-
-    Raises
-    ------
-    ConfigError
-        When M is not positive definite.
-    """
-    k = np.asarray(stiffness, dtype=np.float64)
-    m = np.asarray(mass, dtype=np.float64)
-    n = k.shape[0]
-    top = n if count is None else min(int(count), n)
-    try:
-        values, modes = scipy.linalg.eigh(k, m, subset_by_index=(0, top - 1))
-    except np.linalg.LinAlgError:
-        raise ConfigError(
-            "mass", "a matrix that is not positive definite", "mass on every DOF"
-        ) from None
-    largest = np.argmax(np.abs(modes), axis=0)
-    signs = np.sign(modes[largest, np.arange(top)])
-    modes = modes * np.where(signs == 0.0, 1.0, signs)
-    return np.sqrt(np.clip(values, 0.0, None)) / (2.0 * np.pi), modes
