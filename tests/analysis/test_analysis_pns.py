@@ -24,7 +24,7 @@ def simulated_maxima(gamma: float, h: float) -> tuple[float, float, float]:
     w1 = np.sqrt(1 + gamma) * OMEGA
     a_mat = np.array([[0.0, 1.0], [-(w1**2), -2 * h * w1]])
     span = 2.0 * np.pi / (w1 * np.sqrt(max(1 - h * h, 1e-3)))
-    n = 40000
+    n = 8000
     step = expm(a_mat * span / n)
     y = np.empty((n + 1, 2))
     y[0] = (0.0, -1.0)
@@ -67,8 +67,11 @@ def test_overdamped_acceleration_is_the_initial_value() -> None:
     w1 = np.sqrt(1.5) * OMEGA
     h = 1.4
     a_mat = np.array([[0.0, 1.0], [-(w1**2), -2 * h * w1]])
-    t = np.linspace(0, 10, 20001)
-    ys = np.array([expm(a_mat * ti) @ [0.0, -1.0] for ti in t[::50]])
+    step = expm(a_mat * 1e-3)
+    ys = np.empty((10001, 2))
+    ys[0] = (0.0, -1.0)
+    for i in range(10000):
+        ys[i + 1] = step @ ys[i]
     acc = np.abs(-(w1**2) * ys[:, 0] - 2 * h * w1 * ys[:, 1]).max()
     assert impulse_maxima(0.5, h, OMEGA)[2] == pytest.approx(acc, rel=1e-9)
 

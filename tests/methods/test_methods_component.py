@@ -12,7 +12,12 @@ from hybridlab.config import load_test
 from hybridlab.devices.mr_damper import GavinMRDamper
 from hybridlab.engine.executor import run_virtual
 from hybridlab.engine.result import Result
-from hybridlab.identify.mr import driven_current, fit_gavin, force_errors, tests_from_result
+from hybridlab.identify.mr import (
+    driven_current,
+    fit_gavin,
+    force_errors,
+    loading_tests_from_result,
+)
 from hybridlab.methods.component_test import loading_waveform
 
 EXAMPLES = Path(__file__).parents[2] / "examples"
@@ -73,7 +78,7 @@ def test_loading_waveforms() -> None:
 def test_identification_example_from_the_cli(tmp_path: Path, capsys) -> None:
     out = tmp_path / "mrid.h5"
     assert main(["run", str(EXAMPLES / "mr_identification.toml"), "-o", str(out)]) == 0
-    fit = fit_gavin(tests_from_result(Result.load(out)))
+    fit = fit_gavin(loading_tests_from_result(Result.load(out)))
     true = GavinMRDamper.eq_4_5()
     assert fit.f0_a == pytest.approx(true.f0_a, rel=0.02)
     assert fit.c0 == pytest.approx(true.c0, rel=0.02)

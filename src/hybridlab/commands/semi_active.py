@@ -38,9 +38,7 @@ def register(sub: Any) -> None:
         formatter_class=ident.formatter_class,
     )
     mr.add_argument("data", help="result file of a component test (HDF5)")
-    mr.add_argument(
-        "--reference-current", type=float, default=0.25, help="current of step 1 (A)"
-    )
+    mr.add_argument("--reference-current", type=float, default=0.25, help="current of step 1 (A)")
     mr.add_argument("--json", action="store_true", help="print one JSON object")
     mr.set_defaults(func=cmd_identify_mr)
 
@@ -77,15 +75,19 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_identify_mr(args: argparse.Namespace) -> int:
     """``hybridlab identify mr DATA.h5``."""
     from hybridlab.engine.result import Result
-    from hybridlab.identify.mr import fit_bingham, fit_gavin, tests_from_result
+    from hybridlab.identify.mr import fit_bingham, fit_gavin, loading_tests_from_result
 
-    tests = tests_from_result(Result.load(args.data))
+    tests = loading_tests_from_result(Result.load(args.data))
     gavin = fit_gavin(tests, args.reference_current)
     out: dict[str, Any] = {
         "gavin": {
-            "f0_a": gavin.f0_a, "f0_b": gavin.f0_b, "d0": gavin.d0, "v0": gavin.v0,
-            "k0": gavin.k0, "c0": gavin.c0,
-        },  # fmt: skip
+            "f0_a": gavin.f0_a,
+            "f0_b": gavin.f0_b,
+            "d0": gavin.d0,
+            "v0": gavin.v0,
+            "k0": gavin.k0,
+            "c0": gavin.c0,
+        },
         "tests": [
             {
                 "current": float(i),
@@ -94,9 +96,12 @@ def cmd_identify_mr(args: argparse.Namespace) -> int:
                 "energy_model": float(ef),
             }
             for i, f0, em, ef in zip(
-                gavin.currents, gavin.yield_levels, gavin.energy_measured, gavin.energy_model,
+                gavin.currents,
+                gavin.yield_levels,
+                gavin.energy_measured,
+                gavin.energy_model,
                 strict=True,
-            )  # fmt: skip
+            )
         ],
     }
     if len({t.current for t in tests}) >= 3:

@@ -1,8 +1,9 @@
 """From a desired damper force to a command current: inverse MR models and driver compensation.
 
 - :func:`inverse_gavin` — 000 §4.3.2 Eq. (4.4), clipped to ``[0, i_max]``; 0 A where the
-  demanded controllable force has the sign opposite to ``tanh(x/d0 + ẋ/v0)`` (the device
-  cannot deliver it).
+  desired force would not dissipate (``F ẋ ≤ 0``: the device's minimum force stands in,
+  000 §6.3) or where the demanded controllable force has the sign opposite to
+  ``tanh(x/d0 + ẋ/v0)`` (the device cannot deliver it).
 - :func:`inverse_bingham` — 001 Eq. (1) solved for the current: a desired force of the sign
   of the velocity sets the Coulomb level ``|f| − c|v|``; the smaller root of
   ``c₂ I² + c₁ I + c₀ = level`` is taken (the polynomial's rising branch), clipped.
@@ -39,7 +40,7 @@ def inverse_gavin(
     """
     th = math.tanh(x / q[2] + v / q[3])
     demand = force - q[4] * x - q[5] * v
-    if abs(th) < 1e-6 or demand * th <= 0.0:
+    if force * v <= 0.0 or abs(th) < 1e-6 or demand * th <= 0.0:
         return 0.0
     current = demand / (q[0] * th) - q[1] / q[0]
     return min(max(current, 0.0), i_max)

@@ -197,7 +197,7 @@ def force_errors(f_meas: ArrayLike, f_est: ArrayLike, dt: float) -> tuple[float,
     return float(e_l1), float(e_619)
 
 
-def tests_from_result(result: object) -> list[LoadingTest]:
+def loading_tests_from_result(result: object) -> list[LoadingTest]:
     """One :class:`LoadingTest` per batch member of a ``component_test`` result: the
     measured stroke, velocity and force, and the member's (constant) commanded current."""
     needed = ("table_displacement", "table_velocity", "damper_force", "damper_current")

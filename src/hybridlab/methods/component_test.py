@@ -146,7 +146,9 @@ def _from_toml(ctx: Context) -> ComponentTest:
     ``amplitude``, ``frequency`` and ``cycles`` or ``duration``."""
     v = ctx.values("loading", _LOADING, required=True)
     if not (v["amplitude"] > 0 and v["frequency"] > 0):
-        raise ConfigError("loading.amplitude", v["amplitude"], "a positive amplitude and frequency")
+        raise ConfigError(
+            "loading.amplitude", v["amplitude"], "a positive amplitude and frequency"
+        )
     if (v["cycles"] is None) == (v["duration"] is None):
         raise ConfigError("loading.cycles", v["cycles"], "either cycles or duration, not both")
     duration = v["duration"] if v["duration"] is not None else v["cycles"] / v["frequency"]
@@ -154,7 +156,5 @@ def _from_toml(ctx: Context) -> ComponentTest:
     stroke = loading_waveform(v["waveform"], v["amplitude"], v["frequency"], duration, ctx.dt)
     specimen = ctx.build("specimen", default={"type": "gavin"})
     law = ctx.build("control_law", default={"type": "passive"})
-    lab = ctx.build("lab", default={"type": "shake_table", "delay": "0 s"}).with_specimen(
-        specimen
-    )
+    lab = ctx.build("lab", default={"type": "shake_table", "delay": "0 s"}).with_specimen(specimen)
     return ComponentTest(lab, stroke, ctx.dt, law)
