@@ -109,12 +109,13 @@ CALIBRATION_DEFAULTS = {
     "forcing_frequencies": [f"{w:g} rad/s" for w in np.arange(2.0, 8.01, 0.5)],
     "damping_ratio": 0.01,
     "amplitude": "1 N",
-    "settle": "60 s",
+    "settle": "120 s",
     "cycles": 20,
 }
 """``[calibration]`` of a ``viv-calibrate`` file: the frequency-response tests of 004
 (ω from 2 to 8 rad/s for each ``ω_n``), the commanded damping, the software force, the time
-left for the transient to decay and the number of steady cycles analysed."""
+before the analysis (the force is ramped in over its first half, so that the lightly damped
+transient stays small) and the number of steady cycles analysed."""
 
 
 def _calibration_table(config: Mapping[str, Any]) -> dict[str, Any]:
@@ -173,12 +174,13 @@ def calibration_runs(
     omega = np.array(cal["forcing_frequencies"])
     lines = []
     for wn in cal["natural_frequencies"]:
-        vd["natural_frequency"] = f"{wn!r} rad/s"
-        duration = cal["settle"] + cal["cycles"] * 2 * math.pi / omega.min()
+        vd["natural_frequency"] = f"{float(wn)!r} rad/s"
+        duration = float(cal["settle"] + cal["cycles"] * 2 * math.pi / omega.min())
         base["excitation"] = {
             "type": "sine_force",
             "amplitude": f"{cal['amplitude']!r} N",
-            "frequency": [f"{w!r} rad/s" for w in omega],
+            "frequency": [f"{float(w)!r} rad/s" for w in omega],
+            "ramp": f"{0.5 * cal['settle']!r} s",
             "duration": f"{duration!r} s",
         }
         test = prepare(base, base_dir)

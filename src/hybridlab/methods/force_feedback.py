@@ -63,7 +63,7 @@ from hybridlab.plants.linear_drive import (
     butterworth_coefficients,
 )
 from hybridlab.plants.virtual_lab import VirtualLab
-from hybridlab.registry import Context, Field, method, read_limits, within
+from hybridlab.registry import Context, Field, excitation_samples, method, read_limits, within
 
 FREE, FORCED = 0.0, 1.0
 _FIELDS = ("mode", "dt", "n_steps", "feedback", "controller", "filter", "ctl_state", "flt_state")
@@ -417,6 +417,7 @@ def _from_toml(ctx: Context) -> ForceFeedbackTest:
         plant = _plant(ctx, lab, desired.mass)
     dt = ctx.dt
     excitation, free = _excitation(ctx, desired, dt)
+    excitation = excitation_samples(ctx, excitation)  # run.duration, when given
     if len(vd["roll_off_frequencies"]) != len(vd["roll_off_damping"]):
         raise ConfigError(
             "virtual_dynamics.roll_off_damping",

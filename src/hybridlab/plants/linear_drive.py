@@ -187,9 +187,10 @@ class Rig:
     modal_damping: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("table_mass", "cylinder_mass"):
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(name, getattr(self, name), "a positive mass")
+        if not self.table_mass > 0.0:
+            raise ConfigError("table_mass", self.table_mass, "a positive mass")
+        if not self.cylinder_mass >= 0.0:
+            raise ConfigError("cylinder_mass", self.cylinder_mass, "a mass of 0 kg or more")
         if not self.rigid:
             for name in (
                 "beam_mass",
