@@ -50,7 +50,7 @@ def test_time_domain_run_is_the_sampled_loop_model(tmp_path: Path) -> None:
                 "duration": "8 s",
             },
             damping_ratio=0.05,
-        ),  # fmt: skip
+        ),
         tmp_path,
     )
     result = run_virtual(test.method)
@@ -100,14 +100,14 @@ def test_pluck_log_decrement_is_the_closed_loop_pole_damping(
 
 def test_bad_input_names_the_key(tmp_path: Path) -> None:
     cfg = config({"type": "sine_force", "frequency": "5 rad/s", "duration": "1 s"})
-    with pytest.raises(ConfigError, match="excitation.amplitude"):
+    with pytest.raises(ConfigError, match=r"excitation\.amplitude"):
         prepare(cfg, tmp_path)
     cfg = config({"type": "none", "duration": "1 s"}, reduced_velocity=6.0)
     with pytest.raises(ConfigError, match="natural_frequency or reduced_velocity"):
         prepare(cfg, tmp_path)
     cfg = config({"type": "none", "duration": "1 s"})
     cfg["lab"]["rigid"] = False
-    with pytest.raises(ConfigError, match="lab.rigid.*unstable.*rad/s"):
+    with pytest.raises(ConfigError, match=r"lab\.rigid.*unstable.*rad/s"):
         prepare(cfg, tmp_path)
 
 

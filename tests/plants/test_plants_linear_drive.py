@@ -15,8 +15,8 @@ from hybridlab.plants.linear_drive import (
     FI,
     REFERENCE_DRIVE,
     REFERENCE_RIG,
-    Y,
     LinearDrivePlant,
+    Y,
     butterworth_coefficients,
     pade_delay,
 )
@@ -31,7 +31,7 @@ def plant(rig=REFERENCE_RIG) -> LinearDrivePlant:
 
 
 def test_butterworth_coefficients_are_scipys_filter() -> None:
-    b, a = sig.butter(3, OMEGA_F, analog=True)
+    _, a = sig.butter(3, OMEGA_F, analog=True)
     f = butterworth_coefficients(OMEGA_F)
     np.testing.assert_allclose(f / f[0], a / a[0], rtol=1e-12)
     assert f[-1] == 1.0
