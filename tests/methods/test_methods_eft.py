@@ -82,6 +82,10 @@ def test_plot_writes_the_force_figure(tmp_path):
     test = load_test(EXAMPLES / "eft_two_dampers_chirp.toml", {"run": {"duration": "2 s"}})
     written = write_figures(run_virtual(test.method), tmp_path)
     assert (tmp_path / "eft_forces.png") in written
+    assert (tmp_path / "frame_response.png") in written
+    table = load_test(EXAMPLES / "eft_table_two_dampers_chirp.toml", {"run": {"duration": "2 s"}})
+    written = write_figures(run_virtual(table.method), tmp_path / "table")
+    assert [p.name for p in written] == ["frame_response.png"]
 
 
 def test_eft_stability_report_keys():

@@ -73,6 +73,33 @@ def eft_comparison_figure(eft: Result, table: Result, b: int = 0) -> Figure:
     return fig
 
 
+def frame_response_figure(result: Result, b: int = 0) -> Figure:
+    """The frame's displacement relative to its base and the force that loads it: the
+    applied force in EFT, the table acceleration × mass on the shake table."""
+    t = result.time
+    force = "applied_force" if "applied_force" in result.signals else "effective_force"
+    fig, (a0, a1) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, constrained_layout=True)
+    a0.plot(t, result.signals["frame_displacement"][b] * 1e3, lw=0.9)
+    a0.set_ylabel("frame displacement [mm]")
+    if force in result.signals:
+        a1.plot(t, result.signals[force][b] * 1e-3, lw=0.9, color="C1")
+    a1.set_ylabel(f"{force.replace('_', ' ')} [kN]")
+    a1.set_xlabel("time [s]")
+    for ax in (a0, a1):
+        ax.grid(alpha=0.3)
+    what = "EFT" if force == "applied_force" else "shake table"
+    fig.suptitle(f"Frame response ({what})")
+    return fig
+
+
+def plot_frame_response(result: Result, path: Path, b: int = 0) -> Path:
+    """Write :func:`frame_response_figure` to ``path`` (PNG)."""
+    fig = frame_response_figure(result, b)
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
 def plot_eft_forces(result: Result, path: Path, b: int = 0) -> Path:
     """Write :func:`eft_forces_figure` to ``path`` (PNG)."""
     fig = eft_forces_figure(result, b)

@@ -35,7 +35,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MultipleLocator, NullFo
 from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError, HybridlabError
 from hybridlab.identify import FRF, FittedTF
-from hybridlab.report.eft import plot_eft_forces
+from hybridlab.report.eft import plot_eft_forces, plot_frame_response
 from hybridlab.report.truss import plot_hammer, plot_result_stability_map
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.units import parse_quantity
@@ -478,6 +478,7 @@ _FIGURES = (
         plot_eft_forces,
         ("effective_force_command", "applied_force"),
     ),
+    ("frame_response.png", "frame response", plot_frame_response, ("frame_displacement",)),
 )
 
 
