@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from hybridlab.errors import HybridlabError
+from hybridlab.sweep.plan import DEFAULT_MEMORY_MIB
 
 _MIB = 1 << 20
 
@@ -194,7 +195,7 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--memory",
         type=float,
-        default=1024.0,
+        default=float(DEFAULT_MEMORY_MIB),
         metavar="MIB",
         help="memory one worker's chunk may use (MiB); sets the chunk size",
     )

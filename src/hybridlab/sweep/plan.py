@@ -16,6 +16,8 @@ from typing import Any
 
 from hybridlab.errors import HybridlabError
 
+DEFAULT_MEMORY_MIB = 1024
+"""Memory one worker's chunk may use by default (MiB)."""
 SUMMARY_ROWS = 5
 """Extra ``(B, samples)`` arrays a chunk may hold besides its recording: the temporaries
 of the indices, peaks and RMS, and a per-member excitation."""

@@ -21,13 +21,10 @@ import tomli_w
 from hybridlab.errors import ConfigError, DataFileError, HybridlabError
 from hybridlab.sweep.engines import Engine
 from hybridlab.sweep.evaluate import ChunkTask
-from hybridlab.sweep.plan import ChunkPlan, plan_chunks, recorded_names
+from hybridlab.sweep.plan import DEFAULT_MEMORY_MIB, ChunkPlan, plan_chunks, recorded_names
 from hybridlab.sweep.spec import SweepSpec, parse_sweep, with_values
 from hybridlab.sweep.store import SweepStore, content_hash
 from hybridlab.sweep.table import SweepTable, assemble
-
-DEFAULT_MEMORY = 1 << 30
-"""Memory one worker's chunk may use by default (1 GiB)."""
 
 
 @dataclass
@@ -215,7 +212,7 @@ def prepare_plan(
     store: SweepStore,
     engine: Engine,
     *,
-    memory: float = DEFAULT_MEMORY,
+    memory: float = DEFAULT_MEMORY_MIB * 2**20,
     chunk: int | None = None,
     restart: bool = False,
 ) -> ChunkPlan:
