@@ -156,3 +156,34 @@ def test_the_map_with_integrating_accelerometers(tmp_path: Path) -> None:
         a[2 * n :, 2 * n :] = -wc * np.eye(2)
         values = scipy.linalg.eigvals(a, e)
         assert _distance(grid.eigenvalues[j, i], values) < 1e-8 * np.abs(values).max()
+
+
+@pytest.mark.slow  # compiles the run loop; 99 members of 30 000 ticks
+def test_the_compiled_batch_over_the_gain_grid_agrees_in_sign(truss, tmp_path: Path) -> None:
+    grid = truss.map()
+    pairs = [(g1, g2) for g2 in grid.g2 for g1 in grid.g1]
+    batch = ", ".join(f'["{a:g} N*s/m", "{b:g} N*s/m"]' for a, b in pairs)
+    text = ACTIVE.read_text()
+    for old, new in (
+        ('gains = ["-5 N*s/m", "10 N*s/m"]', f"gains = [{batch}]"),
+        ('dt = "0.5 ms"', 'dt = "2 ms"'),  # the loop is discretised exactly
+        ('duration = "20 s"', 'duration = "60 s"'),
+        ('pulse_duration = "2 ms"', 'pulse_duration = "10 ms"'),
+    ):
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / "grid.toml"
+    path.write_text(text)
+    result = run_virtual(load_test(path).method)
+    assert result.batch == len(pairs)
+    v = np.nan_to_num(result["velocity_w1"], nan=np.inf)  # a member that overflowed
+    n = v.shape[1]
+    rms = [
+        np.sqrt(np.mean(v[:, a:b] ** 2, axis=1))
+        for a, b in ((n // 2, 3 * n // 4), (3 * n // 4, n))
+    ]
+    growth = np.nan_to_num(np.log(rms[1]) - np.log(rms[0]), nan=1.0)
+    max_real = grid.max_real.ravel()
+    decided = np.abs(max_real) >= 0.02
+    assert decided.sum() >= 0.9 * decided.size
+    assert np.all(np.sign(growth[decided]) == np.sign(max_real[decided]))
