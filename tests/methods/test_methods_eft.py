@@ -112,3 +112,17 @@ def test_eft_identify_from_the_command_line(tmp_path, capsys):
     assert fit["valve_frequency"] == pytest.approx(57.5, rel=0.005)
     assert fit["delay"] == pytest.approx(4.43e-3, rel=0.01)
     assert main(["eft-identify", str(tmp_path / "missing.h5")]) == 2
+
+
+def test_identification_needs_the_matching_setup(tmp_path):
+    text = (EXAMPLES / "eft_identification_valve_sweep.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('mode = "blocked"', 'mode = "stroke"'))
+    with pytest.raises(ConfigError, match=r"lab\.mode"):
+        load_test(bad)
+    bad.write_text(text.replace("amplitude = 0.2", "amplitude = 1.5"))
+    with pytest.raises(ConfigError, match=r"command\.amplitude"):
+        load_test(bad)
+    bad.write_text(text.replace("[lab]", "[compensation]\ntype = 'none'\n[lab]"))
+    with pytest.raises(ConfigError, match="compensation"):
+        load_test(bad)

@@ -139,6 +139,21 @@ class ActuatorSetup:
         return VirtualLab(ForceActuator(self.hydraulics, dt, mass, self.mode), frame, self.sensors)
 
 
+@dataclass(frozen=True)
+class TableSetup:
+    """The ``[lab] type = "eft_shake_table"`` table: the table's tracking."""
+
+    frequency: float
+    damping_ratio: float
+    substeps: int
+
+    def table(self, dt: float, mass: float, mass_estimate: float | None) -> EFTShakeTable:
+        """The table carrying a frame of ``mass`` (kg)."""
+        return EFTShakeTable(
+            mass, dt, self.frequency, self.damping_ratio, mass_estimate, self.substeps
+        )
+
+
 _HYD_KINDS = {
     "piston_area": "area", "supply_pressure": "pressure", "rated_flow": "flow_rate",
     "valve_gain": "dimensionless", "valve_frequency": "frequency", "valve_damping": "ratio",
@@ -197,9 +212,9 @@ def _eft_actuator(v: dict[str, Any], ctx: Context) -> ActuatorSetup:
         "substeps": Field("int", 4),
     },
 )
-def _eft_table(v: dict[str, Any], ctx: Context) -> dict[str, Any]:
+def _eft_table(v: dict[str, Any], ctx: Context) -> TableSetup:
     """The shake table's tracking (defaults, not 003's: it gives none)."""
-    return dict(v)
+    return TableSetup(v["frequency"], v["damping_ratio"], v["substeps"])
 
 
 _COMPENSATION = {
@@ -363,13 +378,10 @@ def _build(ctx: Context) -> EFTTest:
     ag = excitation_samples(ctx, ctx.build("excitation"))
     lab = ctx.build("lab")
     extra = ctx.values("eft", {"mass_estimate": Field("mass", None)})
-    if isinstance(lab, dict):  # the shake table
+    if isinstance(lab, TableSetup):
         if ctx.table("compensation", required=False):
             raise ConfigError("compensation", "(table)", "no [compensation] on a shake table")
-        table = EFTShakeTable(
-            frame.mass, ctx.dt, lab["frequency"], lab["damping_ratio"], extra["mass_estimate"],
-            lab["substeps"],
-        )  # fmt: skip
+        table = lab.table(ctx.dt, frame.mass, extra["mass_estimate"])
         limits = read_limits(ctx, table.limit_kinds, table.limit_presets)
         ramp = limits.pop("ramp_time")
         side = VirtualLab(table, frame.restoring)
