@@ -31,6 +31,7 @@ import itertools
 import math
 
 import numpy as np
+import scipy.signal
 
 from hybridlab.analysis.criteria import CriteriaSet, register
 from hybridlab.engine.result import Result
@@ -141,6 +142,74 @@ def growth_rate(t: np.ndarray, x: np.ndarray, period: float, skip: float = 0.0) 
     return float(np.polyfit(peaks_t, np.log(peaks), 1)[0])
 
 
+def split_sdof_growth_rates(
+    mass: float,
+    frequency: float,
+    damping_ratio: float,
+    specimen_share: float,
+    delays: np.ndarray,
+    dt: float,
+    periods: float = 60.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Growth rates of the split SDOF in free vibration, simulated as an actuator RTHS.
+
+    The SDOF ``m``, ``f``, ``ζ`` (``k = m(2πf)²``, ``c = 2ζm(2πf)``) keeps ``m``, ``c`` and
+    ``k_n = (1 − share)·k`` numerical; the specimen is the spring ``k_e = share·k``,
+    reached through a :class:`~hybridlab.plants.delayed_actuator.DelayedActuator` of
+    ``n`` whole samples, all delays one batched run. A ground-acceleration half-sine
+    pulse of one period starts the motion; :func:`growth_rate` fits the log of the
+    per-period peaks after it.
+
+    Parameters
+    ----------
+    mass, frequency, damping_ratio, specimen_share
+        kg, Hz, –, ``k_e/k`` (–).
+    delays
+        Whole-sample delays ``n`` of the members.
+    dt
+        Sample time (s).
+    periods
+        Length of the free vibration in periods.
+
+    Returns
+    -------
+    tau, sigma
+        The equivalent delays ``(n + ½)·dt`` (s) and growth rates (1/s).
+    """
+    from hybridlab.devices.specimen import LinearSpring
+    from hybridlab.engine.executor import run_virtual
+    from hybridlab.integrators import make_integrator
+    from hybridlab.methods.rths import RTHSTest
+    from hybridlab.plants.delayed_actuator import DelayedActuator
+    from hybridlab.plants.virtual_lab import VirtualLab
+    from hybridlab.structures.builders import sdof
+
+    delays = np.asarray(delays, dtype=int)
+    period = 1.0 / frequency
+    k = mass * (2.0 * math.pi * frequency) ** 2
+    whole = sdof(mass, frequency, damping_ratio, device_names=("specimen",))
+    numerical = type(whole)(
+        mass=whole.mass,
+        damping=whole.damping,
+        stiffness=whole.stiffness - specimen_share * k,
+        influence=whole.influence,
+        devices=whole.devices,
+        dof_names=whole.dof_names,
+        device_names=whole.device_names,
+    )
+    n = round((periods + 1.0) * period / dt) + 1
+    t = np.arange(n) * dt
+    ag = np.where(t < period, np.sin(2.0 * math.pi * t / period), 0.0)
+    lab = VirtualLab(DelayedActuator(dt, delays), LinearSpring(specimen_share * k))
+    test = RTHSTest([make_integrator("exact-zoh", numerical, dt)], ag, lab, batch=delays.size)
+    every = max(1, round(period / dt / 200))
+    result = run_virtual(test, record_every=every)
+    x = result["floor_displacement_1"]
+    tr = np.arange(x.shape[1]) * result.dt
+    sigma = np.array([growth_rate(tr, x[b], period, skip=2.0 * period) for b in range(x.shape[0])])
+    return (delays + 0.5) * dt, sigma
+
+
 def estimate_delay(command: np.ndarray, response: np.ndarray, dt: float, max_lag: int) -> float:
     """Delay (s) of ``response`` behind ``command``: the lag of the largest cross
     correlation over ``0 … max_lag`` samples, refined by a parabola through the peak and
@@ -170,10 +239,19 @@ def _std(x: np.ndarray) -> float:
     return float(np.std(x, ddof=1))
 
 
-def _pearson(a: np.ndarray, b: np.ndarray) -> float:
-    a = a - a.mean()
-    b = b - b.mean()
-    return float(np.dot(a, b) / math.sqrt(np.dot(a, a) * np.dot(b, b)))
+def lagged_correlations(x: np.ndarray, y: np.ndarray, lags: int) -> np.ndarray:
+    """Pearson correlation of ``x[j:]`` with ``y[:N−j]`` for ``j = 0 … lags − 1``, each
+    with its own means (the sums by FFT cross-correlation and cumulative sums)."""
+    n = x.size
+    j = np.arange(lags)
+    m = n - j
+    xy = scipy.signal.correlate(x, y, mode="full", method="fft")[n - 1 : n - 1 + lags]
+    cx, cxx = np.concatenate(([0.0], np.cumsum(x))), np.concatenate(([0.0], np.cumsum(x * x)))
+    cy, cyy = np.concatenate(([0.0], np.cumsum(y))), np.concatenate(([0.0], np.cumsum(y * y)))
+    sx, sxx = cx[n] - cx[j], cxx[n] - cxx[j]
+    sy, syy = cy[m], cyy[m]
+    cov = xy - sx * sy / m
+    return cov / np.sqrt((sxx - sx * sx / m) * (syy - sy * sy / m))
 
 
 def benchmark_criteria(
@@ -195,9 +273,7 @@ def benchmark_criteria(
     dict
         ``J1`` in ms (rounded to 0.1 ms), ``J2`` … ``J9`` in %.
     """
-    n = xm.size
-    rho = [_pearson(xm[j:], y[0, : n - j]) for j in range(MAX_LAG)]
-    lag = int(np.argmax(rho))  # I − 1 of the 1-based index I
+    lag = int(np.argmax(lagged_correlations(xm, y[0], MAX_LAG)))  # I − 1 of the index I
     out = {"J1": round(lag * dt * 1e3, 1)}
     out["J2"] = 100.0 * _std(xm - y[0]) / _std(y[0])
     out["J3"] = 100.0 * np.max(np.abs(xm - y[0])) / np.max(np.abs(y[0]))

@@ -6,6 +6,7 @@ from typing import Any
 
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.base import DiscreteMaps, StructureIntegrator
+from hybridlab.integrators.chen_ricles import CentralDifference, ChenRicles
 from hybridlab.integrators.exact import GROUND_HOLDS, ExactDiscretization
 from hybridlab.integrators.newmark import Newmark
 from hybridlab.integrators.rk4 import RK4, rk4_ode_step
@@ -15,6 +16,8 @@ INTEGRATORS: dict[str, type[StructureIntegrator]] = {
     "rk4": RK4,
     "newmark": Newmark,
     "exact": ExactDiscretization,
+    "cr": ChenRicles,
+    "central-difference": CentralDifference,
 }
 """Integrator classes by configuration name."""
 
@@ -28,7 +31,8 @@ def make_integrator(
     ----------
     kind
         ``"rk4"``, ``"newmark"`` (options ``beta``, ``gamma``), ``"exact"`` (option
-        ``ground_hold``), or the shorthands ``"exact-zoh"`` / ``"exact-foh"``.
+        ``ground_hold``), ``"cr"`` (Chen & Ricles 2008), ``"central-difference"``, or the
+        shorthands ``"exact-zoh"`` / ``"exact-foh"``.
     structure
         The linear structure (SI).
     dt
@@ -57,6 +61,8 @@ __all__ = [
     "GROUND_HOLDS",
     "INTEGRATORS",
     "RK4",
+    "CentralDifference",
+    "ChenRicles",
     "DiscreteMaps",
     "ExactDiscretization",
     "Newmark",

@@ -159,7 +159,7 @@ _NONLINEAR = {
     "valve_gain": Field("dimensionless", 1.0),
     "valve_frequency": Field("angular_frequency", 316.19),
     "valve_damping": Field("ratio", 0.672),
-    "flow_gain": Field("dimensionless", 50.3),
+    "flow_gain": Field("dimensionless", 0.0503),
     "supply_pressure": Field("pressure", 20.7e6),
     "area": Field("area", 1.0e-3),
     "bulk_modulus": Field("pressure", 6.9e8),

@@ -29,7 +29,9 @@ dependence of 003 Eq. (5), oil-column compressibility and leakage)::
     Ṗ_L = (4β_e/V_t) (Q_L − A ẋ − C_l P_L)               (oil column, leakage C_l)
     m_e ẍ = A P_L − f_s(x, ẋ)
 
-At small load pressure it is the linear form with ``β₂ = ω_v²``, ``β₁ = 2ζ_vω_v``,
+Beyond the supply pressure the root is taken with its sign (the flow reverses) and it is
+continued linearly in a narrow band about ``P_L = P_s`` (:func:`_signed_root`). At small
+load pressure it is the linear form with ``β₂ = ω_v²``, ``β₁ = 2ζ_vω_v``,
 ``a₂ = 4β_eA²/V_t``, ``a₃ = 4β_eC_l/V_t``, ``a₁β₀ = (4β_eA/V_t) K_v K_s k_p ω_v²``;
 :meth:`NonlinearServoHydraulicActuator.equivalent_to` builds it so.
 
@@ -209,7 +211,7 @@ class NonlinearServoHydraulicActuator(_Actuator):
     valve_gain: float | np.ndarray = 1.0
     valve_frequency: float | np.ndarray = 316.19
     valve_damping: float | np.ndarray = 0.672
-    flow_gain: float | np.ndarray = 50.3
+    flow_gain: float | np.ndarray = 0.0503
     supply_pressure: float | np.ndarray = 20.7e6
     area: float | np.ndarray = 1.0e-3
     bulk_modulus: float | np.ndarray = 6.9e8
@@ -259,6 +261,20 @@ class NonlinearServoHydraulicActuator(_Actuator):
         )
 
 
+ROOT_LINEAR = 1e-4
+"""Below this ``|1 − sgn(x_v) P_L/P_s|`` the orifice root is continued linearly."""
+
+
+@njit(cache=True)
+def _signed_root(r: float) -> float:
+    """``sgn(r)√|r|``, continued linearly (slope ``1/√ε``) for ``|r| < ε``: beyond the
+    supply pressure the flow reverses, and the root's infinite slope at ``P_L = P_s``
+    would make the oil column infinitely stiff there (ε = :data:`ROOT_LINEAR`)."""
+    if abs(r) < ROOT_LINEAR:
+        return r / math.sqrt(ROOT_LINEAR)
+    return math.copysign(math.sqrt(abs(r)), r)
+
+
 @njit(cache=True)
 def _derivative(
     kind: int, p: np.ndarray, z: np.ndarray, u: float,
@@ -280,7 +296,7 @@ def _derivative(
         dz[1] = wv * wv * (ks * kp * (g * u - x) - z[0]) - 2.0 * zv * wv * z[1]
         pl = z[2]
         ratio = 1.0 - (pl / ps if z[0] >= 0.0 else -pl / ps)
-        flow = kv * z[0] * math.sqrt(ratio) if ratio > 0.0 else 0.0
+        flow = kv * z[0] * _signed_root(ratio)
         dz[2] = 4.0 * be / vt * (flow - area * v - cl * pl)
         force = area * pl
     dz[3] = v
