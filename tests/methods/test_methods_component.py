@@ -86,6 +86,24 @@ def test_identification_example_from_the_cli(tmp_path: Path, capsys) -> None:
     assert "f0_a" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("name", ["pns_loading_test.toml"])
-def test_examples_run_from_the_cli(tmp_path: Path, name: str) -> None:
-    assert main(["run", str(EXAMPLES / name), "-o", str(tmp_path / "out.h5")]) == 0
+@pytest.mark.parametrize(
+    "name",
+    [
+        "pns_loading_test.toml",
+        *(f"base_isolation_rths_{law}.toml" for law in ("passive0A", "lqr1", "lqr2", "lqr3")),
+        "base_isolation_rths_ef1.toml",
+        "base_isolation_rths_ef2.toml",
+    ],
+)
+def test_examples_run_from_the_cli(tmp_path: Path, name: str, records_dir: Path) -> None:
+    assert main(["run", str(EXAMPLES / name), "-o", str(tmp_path / "out.h5"), "-q"]) == 0
+
+
+@pytest.mark.slow
+def test_pns_sweep_3dof_runs_from_the_cli(tmp_path: Path, records_dir: Path) -> None:
+    """000 §6.4: the 21 × 21 grid on the 3-DOF frame, one batched run of 441 members."""
+    out = tmp_path / "pns3.h5"
+    assert main(["run", str(EXAMPLES / "pns_sweep_3dof.toml"), "-o", str(out), "-q"]) == 0
+    r = Result.load(out)
+    assert r.batch == 441
+    assert np.all(np.isfinite(r["floor_absolute_acceleration_3"]))
