@@ -29,7 +29,11 @@ EX = ROOT / "examples"
 KD = np.linspace(-250, 250, 21)
 CD = np.linspace(0, 100, 21)
 RECORDS = ("El Centro ×1", "Takatori ×0.4", "Sylmar ×0.4")
-EL_CENTRO = {"path": "../../shared/records/elcentro_1940_ns_peknold.dat", "column": 0, "scale": 1.0}
+EL_CENTRO = {
+    "path": "../../shared/records/elcentro_1940_ns_peknold.dat",
+    "column": 0,
+    "scale": 1.0,
+}
 
 
 def run(name: str, **overrides: dict) -> Result:
@@ -80,8 +84,10 @@ def pns_sweep_figure() -> None:
         r = run("pns_sweep_sdof.toml", excitation={"path": path})
         peak = np.max(np.abs(r["absolute_acceleration"]), axis=1).reshape(21, 21) * 100
         neg, pos = peak[KD < 0].min(), peak[KD >= 0].min()
-        print(f"SDOF {label}: best K_D<0 {neg:.2f} gal, best K_D>=0 {pos:.2f} gal "
-              f"({100 * (neg / pos - 1):+.1f} %); bare K_D=C_D=0 {peak[10, 0]:.2f} gal")  # fmt: skip
+        print(
+            f"SDOF {label}: best K_D<0 {neg:.2f} gal, best K_D>=0 {pos:.2f} gal "
+            f"({100 * (neg / pos - 1):+.1f} %); bare K_D=C_D=0 {peak[10, 0]:.2f} gal"
+        )
         cs = ax.contourf(CD, KD, peak, 20, cmap="viridis")
         fig.colorbar(cs, ax=ax, label="peak absolute acceleration [gal]")
         i, j = np.unravel_index(np.argmin(peak), peak.shape)
@@ -95,8 +101,10 @@ def pns_sweep_figure() -> None:
     a3 = np.max(np.abs(r["floor_absolute_acceleration_3"]), axis=1)
     j_index = (index_j(fd, a3, 61.17e3) / 1e3).reshape(21, 21)
     i, j = np.unravel_index(np.argmin(j_index), j_index.shape)
-    print(f"3-DOF El Centro: min J {j_index[i, j]:.2f} kN at K_D {KD[i]:g} kN/m, C_D {CD[j]:g}; "
-          f"J at K_D=C_D=0 {j_index[10, 0]:.2f} kN")  # fmt: skip
+    print(
+        f"3-DOF El Centro: min J {j_index[i, j]:.2f} kN at K_D {KD[i]:g} kN/m, C_D {CD[j]:g}; "
+        f"J at K_D=C_D=0 {j_index[10, 0]:.2f} kN"
+    )
     cs = axes[2].contourf(CD, KD, j_index, 20, cmap="magma")
     fig.colorbar(cs, ax=axes[2], label="J = max|f_D| + M max|ẍ_3F| [kN]")
     axes[2].plot(CD[j], KD[i], "c*", ms=12)
@@ -129,8 +137,10 @@ def base_isolation_figures() -> None:
         pd, pa = np.max(np.abs(d), axis=1), np.max(np.abs(a), axis=1)
         rd, ra = np.sqrt(np.mean(d**2, axis=1)), np.sqrt(np.mean(a**2, axis=1))
         for b, rec in enumerate(RECORDS):
-            print(f"{name} | {rec} | {pd[b] * 1e3:.1f} | {pa[b] * 100:.1f} | "
-                  f"{rd[b] * 1e3:.1f} | {ra[b] * 100:.1f}")  # fmt: skip
+            print(
+                f"{name} | {rec} | {pd[b] * 1e3:.1f} | {pa[b] * 100:.1f} | "
+                f"{rd[b] * 1e3:.1f} | {ra[b] * 100:.1f}"
+            )
         for b in range(3):
             kw = {"color": f"C{b}", "marker": mk, "ls": "none", "ms": 7}
             axes[0].plot(pd[b] * 1e3, pa[b] * 100, label=name if b == 0 else None, **kw)
@@ -156,11 +166,17 @@ def base_isolation_figures() -> None:
     for pure, total in (("0.019 s", "0.03 s"), ("0.089 s", "0.1 s")):
         r = run(laws["0 A"], excitation=EL_CENTRO, lab={"delay": pure})
         c = {x.name: x.correlation for x in compare_results(r, numerical)}
-        print(f"passive 0 A, El Centro, response delay {total}: correlation displacement "
-              f"{c['isolation_displacement']:.5f}, force {c['damper_force']:.4f}, "
-              f"acceleration {c['absolute_acceleration']:.4f}")  # fmt: skip
-        ax.plot(t, r["damper_force"][0] / 1e3, lw=0.9,
-                label=f"RTHS, delay {total} (ρ = {c['damper_force']:.3f})")  # fmt: skip
+        print(
+            f"passive 0 A, El Centro, response delay {total}: correlation displacement "
+            f"{c['isolation_displacement']:.5f}, force {c['damper_force']:.4f}, "
+            f"acceleration {c['absolute_acceleration']:.4f}"
+        )
+        ax.plot(
+            t,
+            r["damper_force"][0] / 1e3,
+            lw=0.9,
+            label=f"RTHS, delay {total} (ρ = {c['damper_force']:.3f})",
+        )
     ax.set_xlim(1, 9)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("damper force [kN]")
@@ -201,8 +217,12 @@ def mr_model_figures() -> None:
     for f_est, label in ((f_mod, "driver modelled"), (f_plain, "driver not modelled")):
         e_l1, e_619 = force_errors(f_meas, f_est, dt)
         print(f"driver test, {label}: E_L1 {100 * e_l1:.2f} %, Eq. 6.19 {100 * e_619:.2f} %")
-        axes[2].plot(tt, f_est / 1e3, lw=1,
-                     label=f"{label}: E_L1 {100 * e_l1:.1f} %, E(6.19) {100 * e_619:.1f} %")  # fmt: skip
+        axes[2].plot(
+            tt,
+            f_est / 1e3,
+            lw=1,
+            label=f"{label}: E_L1 {100 * e_l1:.1f} %, E(6.19) {100 * e_619:.1f} %",
+        )
     axes[2].plot(tt, f_meas / 1e3, "k", lw=0.6, alpha=0.6, label="'measured'")
     axes[2].set_xlabel("time [s]")
     axes[2].set_title("Driver of 000 Eq. (6.18): 1 cm 0.5 Hz, 0/2 A square at 1 Hz", fontsize=10)

@@ -107,3 +107,19 @@ def test_pns_sweep_3dof_runs_from_the_cli(tmp_path: Path, records_dir: Path) -> 
     r = Result.load(out)
     assert r.batch == 441
     assert np.all(np.isfinite(r["floor_absolute_acceleration_3"]))
+
+
+def test_cli_errors_are_one_line(tmp_path: Path, capsys) -> None:
+    passive = tmp_path / "passive.h5"
+    assert main(["run", str(EXAMPLES / "pns_loading_test.toml"), "-o", str(passive), "-q"]) == 0
+    capsys.readouterr()
+    assert main(["identify", "mr", str(tmp_path / "missing.h5")]) == 2
+    assert "no such result file" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[run]\nmethod = "component_test"\n[loading]\namplitude = "1 cm"\n')
+    assert main(["run", str(bad), "-o", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err
+    assert "loading.frequency" in err and "Traceback" not in err
+    assert not (tmp_path / "x.h5").exists()
+    assert main(["compare", str(passive), str(passive), "--json"]) == 0
+    assert '"correlation": 1.0' in capsys.readouterr().out
