@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import scipy.signal
 
@@ -112,3 +114,26 @@ def test_batched_specimen_and_structure_equal_separate_runs() -> None:
         got = both["floor_displacement_1"][b]
         assert np.max(np.abs(got - alone)) <= 1e-12 * np.max(np.abs(alone))
     assert np.max(np.abs(both["floor_displacement_1"][0] - both["floor_displacement_1"][1])) > 0
+
+
+def test_rths_figures_compare_the_target_with_the_reading_at_the_same_instant(
+    tmp_path: Path,
+) -> None:
+    from hybridlab.plants.delayed_actuator import DelayedActuator
+    from hybridlab.report.figures import write_figures
+    from hybridlab.report.rths import _aligned
+
+    dt = 1e-3
+    ag = ground(dt, 1.0)
+    structure = frame(0.0, np.array([1.0, 0.0]))
+    lab = VirtualLab(DelayedActuator(dt, np.array([0, 3])), LinearSpring(K1))
+    result = run_virtual(RTHSTest([RK4(structure, dt)], ag, lab, batch=2))
+    # the ideal actuator reaches the command of t_k at t_{k+1}: one sample late, then n more
+    target, measured = _aligned(result, 0)
+    assert np.array_equal(target[:-1], measured[1:])
+    assert not np.array_equal(target, measured)
+    target, measured = _aligned(result, 1)
+    assert np.array_equal(target[:-4], measured[4:])
+    written = write_figures(result, tmp_path, 1)
+    names = {p.name for p in written}
+    assert {"synchronisation.png", "tracking_error.png"} <= names

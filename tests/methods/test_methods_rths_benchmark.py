@@ -91,7 +91,7 @@ def monte_carlo_overrides(draws: int, seed: int) -> dict[str, dict]:
     rng = np.random.default_rng(seed)
     ke = rng.normal(1.19e6, 5e4, draws)
     return {
-        "specimen": {"stiffness": [f"{k!r} N/m" for k in ke]},
+        "specimen": {"stiffness": [f"{float(k)!r} N/m" for k in ke]},
         "lab": {
             "beta1": rng.normal(425.0, 3.3, draws).tolist(),
             "beta2": rng.normal(9.9976e4, 3.3e3, draws).tolist(),

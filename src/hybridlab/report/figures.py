@@ -36,6 +36,7 @@ from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError, HybridlabError
 from hybridlab.identify import FRF, FittedTF
 from hybridlab.report.eft import plot_eft_forces, plot_frame_response
+from hybridlab.report.rths import plot_synchronisation, plot_tracking_error
 from hybridlab.report.truss import plot_hammer, plot_result_stability_map
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.units import parse_quantity
@@ -479,6 +480,18 @@ _FIGURES = (
         ("effective_force_command", "applied_force"),
     ),
     ("frame_response.png", "frame response", plot_frame_response, ("frame_displacement",)),
+    (
+        "synchronisation.png",
+        "synchronisation subspace plot",
+        plot_synchronisation,
+        ("target_displacement_1", "actuator_displacement"),
+    ),
+    (
+        "tracking_error.png",
+        "actuator tracking error",
+        plot_tracking_error,
+        ("target_displacement_1", "actuator_displacement"),
+    ),
 )
 
 
