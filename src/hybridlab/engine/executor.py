@@ -7,7 +7,14 @@ Per tick ``k`` of each batch member (DESIGN "The one picture")::
     measurement, truth = side.exchange(k, command)          (one sample later)
     record sample k (every ``record_every``-th tick)
     stop on a non-finite value (numerical_instability), or when the ramp has reached 0
-    check the limits on the truth; a trip starts the ramp at tick k + 1
+    check the limits (value or rate of a true or a command channel); a trip starts the
+    ramp at tick k + 1
+
+The tick is three compiled pieces — ``begin_tick`` (scale and method step),
+``side_tick`` (the exchange) and ``end_tick`` (record, stops, limits) — which the
+compiled loop of a virtual run calls in turn, and which the real-time executor calls one
+by one so that it can time the exchange, or exchange frames with a remote physical side
+in between.
 
 Safety, ramp-down, recording, timing and events are written once, here. The method and
 the side are compiled parts (:mod:`hybridlab.contracts`); a virtual run is one compiled
@@ -147,7 +154,7 @@ def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, o
                status):
     for k in range(k0, k1):
         scale = begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status)
-        side_exchange(k, lp[b], ls[b], command[b], measured[b], truth[b])
+        side_tick(k, b, lp, ls, command, measured, truth)
         if end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
                     limit_channel, limit_rate, limit_value, limit_last, status):
             return
