@@ -195,7 +195,9 @@ def _member_values(result: Result) -> list[dict[str, float]]:
     run = config.get("run", {})
 
     def pick(table: dict, key: str, kind: str, default: float | None) -> list[float | None]:
-        value = table.get(key, default)
+        if key not in table:  # the default, in SI
+            return [default] * b
+        value = table[key]
         values = value if isinstance(value, list) else [value] * b
         return [None if v is None else parse_quantity(v, kind, key) for v in values]
 
@@ -237,6 +239,8 @@ def viv_coefficients(result: Result, window: float = 0.5) -> dict[str, np.ndarra
         )
     y_all = result["cylinder_displacement"]
     members = _member_values(result)
+    if any(m["natural_frequency"] is None for m in members):
+        raise DataFileError("the result's configuration does not give the natural frequency")
     fluid = members[0]["towing_speed"] is not None
     keys = ("A_D", "omega", "omega_ratio", "omega_water_ratio", "V_rn", "C_lv", "C_la", "C_m",
             "C_m_frequency", "zeta_energy", "zeta_phase")  # fmt: skip
