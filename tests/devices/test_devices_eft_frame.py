@@ -62,3 +62,42 @@ def test_bouc_wen_against_scipy():
     ref = 0.02 * 1.5e6 * x + 0.98 * 1.5e6 * 0.019 * z
     assert np.max(np.abs(f - ref)) < 2e-3 * np.max(np.abs(ref))
     assert np.max(np.abs(f)) < 1.5e6 * 0.019 * 1.1  # saturates near the yield force
+
+
+def test_hysteretic_specimen_keeps_its_state_in_a_virtual_lab(tmp_path):
+    """A Bouc–Wen specimen behind the ideal actuator of an RTHS: the recorded force along
+    the recorded stroke is the model's loop (the lab keeps the specimen's state)."""
+    from hybridlab.config import load_test
+    from hybridlab.engine.executor import run_virtual
+
+    path = tmp_path / "bw.toml"
+    path.write_text("""
+[run]
+method = "rths"
+dt = "1 ms"
+[structure]
+type = "sdof"
+mass = "5 t"
+frequency = "1 Hz"
+damping_ratio = "2 %"
+[excitation]
+type = "sine"
+amplitude = "300 gal"
+frequency = "1 Hz"
+duration = "4 s"
+[specimen]
+type = "bouc_wen"
+stiffness = "200 kN/m"
+yield_displacement = "10 mm"
+[lab]
+type = "actuator"
+""")
+    r = run_virtual(load_test(path).method)
+    x = r.signals["actuator_displacement"][0]
+    f = r.signals["specimen_force"][0]
+    # the ideal actuator reads the force before it commits the sample (its contract), so
+    # the hysteretic variable is the one of the sample before
+    z = (hysteresis_loop(BoucWen(200e3, 0.01, 0.02), x) - 0.02 * 200e3 * x) / (0.98 * 2e3)
+    ref = 0.02 * 200e3 * x + 0.98 * 200e3 * 0.01 * np.concatenate(([0.0], z[:-1]))
+    assert np.max(np.abs(x)) > 0.02  # well beyond yield
+    assert np.max(np.abs(f - ref)) < 1e-9 * np.max(np.abs(ref))

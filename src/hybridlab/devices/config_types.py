@@ -12,6 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from hybridlab.devices.fluid_dampers import ShockAbsorber, TaylorDamper
+from hybridlab.devices.friction import CoulombFriction
+from hybridlab.devices.hysteretic import Bilinear, BoucWen
 from hybridlab.devices.mr_damper import GavinMRDamper
 from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
 from hybridlab.devices.viscous import LinearViscousDamper
@@ -81,3 +84,67 @@ def _kelvin_voigt(v: dict[str, Any], ctx: Context) -> KelvinVoigt:
         raise ConfigError("mass", v["mass"], "a positive mass for damping_ratio")
     damping = 2.0 * v["damping_ratio"] * np.sqrt(v["stiffness"] * v["mass"])
     return KelvinVoigt(v["stiffness"], damping)
+
+
+@part("specimen", "taylor_damper", {"c": Field("damping"), "alpha": Field("dimensionless", 1.0)})
+def _taylor(v: dict[str, Any], ctx: Context) -> TaylorDamper:
+    """Taylor fluid damper ``F = C |v|^α sgn v`` (``c``: the force at 1 m/s)."""
+    return TaylorDamper(v["c"], v["alpha"])
+
+
+@part(
+    "specimen",
+    "shock_absorber",
+    {
+        "c_positive": Field("damping"),
+        "c_negative": Field("damping"),
+        "alpha": Field("dimensionless", 1.0),
+    },
+)
+def _shock(v: dict[str, Any], ctx: Context) -> ShockAbsorber:
+    """Asymmetric shock absorber (003 Fig. 11(a)); ``c_±``: the forces at ±1 m/s."""
+    return ShockAbsorber(v["c_positive"], v["c_negative"], v["alpha"])
+
+
+@part(
+    "specimen",
+    "coulomb_friction",
+    {"force": Field("force"), "regularisation_velocity": Field("velocity", 1e-3)},
+)
+def _coulomb(v: dict[str, Any], ctx: Context) -> CoulombFriction:
+    """Coulomb friction ``F_c tanh(v / v_r)``."""
+    return CoulombFriction(v["force"], v["regularisation_velocity"])
+
+
+_HYSTERETIC = {
+    "stiffness": Field("stiffness"),
+    "yield_displacement": Field("length"),
+    "post_yield_ratio": Field("ratio", 0.02),
+}
+
+
+@part(
+    "specimen",
+    "bouc_wen",
+    {
+        **_HYSTERETIC,
+        "a": Field("dimensionless", 1.0),
+        "beta": Field("dimensionless", 0.5),
+        "gamma": Field("dimensionless", 0.5),
+        "n": Field("dimensionless", 2.0),
+    },
+)
+def _bouc_wen(v: dict[str, Any], ctx: Context) -> BoucWen:
+    """Bouc–Wen hysteretic spring (``devices/hysteretic.py``)."""
+    if not v["yield_displacement"] > 0:
+        raise ConfigError("yield_displacement", v["yield_displacement"], "a positive length")
+    return BoucWen(v["stiffness"], v["yield_displacement"], v["post_yield_ratio"], v["a"],
+                   v["beta"], v["gamma"], v["n"])  # fmt: skip
+
+
+@part("specimen", "bilinear", _HYSTERETIC)
+def _bilinear(v: dict[str, Any], ctx: Context) -> Bilinear:
+    """Bilinear elasto-plastic spring with kinematic hardening (``devices/hysteretic.py``)."""
+    if not v["yield_displacement"] > 0:
+        raise ConfigError("yield_displacement", v["yield_displacement"], "a positive length")
+    return Bilinear(v["stiffness"], v["yield_displacement"], v["post_yield_ratio"])
