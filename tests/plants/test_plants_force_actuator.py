@@ -37,6 +37,10 @@ def test_reference_set_derived_values():
     assert c_nat == pytest.approx(110e3, rel=0.01)
     assert H.valve_delay == pytest.approx(2 * 0.8 / (2 * math.pi * 57.5), rel=1e-12)
     assert H.valve_delay == pytest.approx(4.43e-3, abs=5e-6)
+    # the oil column 4βA²/V_t against the EFT frame's mass: about 21 Hz
+    k_h = 4 * 689e6 * H.piston_area**2 / 1.92e-3
+    assert H.hydraulic_stiffness == pytest.approx(k_h, rel=1e-12)
+    assert math.sqrt(k_h / 4682) / (2 * math.pi) == pytest.approx(21.0, abs=0.5)
 
 
 def test_flow_curve_shape_and_interpolation():
