@@ -57,7 +57,9 @@ def round_trip_figure(folder: Path) -> None:
         config = tomllib.loads(text)
         config["run"]["dt"] = DT
         config["excitation"]["duration"] = "10 s"
-        config["lab"] = {"type": "remote", "port": port, "rig": copy.deepcopy(config["lab"])}
+        rig = copy.deepcopy(config["lab"])  # a deadline of 10 dt: the watchdog stays out of it
+        config["lab"] = {"type": "remote", "port": port, "rig": rig, "deadline": "10 ms",
+                         "max_lost": 10_000}  # fmt: skip
         result = run_realtime(prepare(config, EXAMPLES).method)
     finally:
         proc.send_signal(signal.SIGINT)
@@ -77,7 +79,7 @@ def round_trip_figure(folder: Path) -> None:
                   label=f"{key.split('_')[-1]} {timing[key] * 1e6:.0f} µs")  # fmt: skip
     a.set_xlabel("round trip [µs]")
     a.set_ylabel("frames")
-    a.set_title(f"{t.size} frames at 1024 Hz, {timing['frames_lost']:.0f} lost")
+    a.set_title(f"{t.size} frames at 1024 Hz, {timing['frames_lost']:.0f} later than 10 ms")
     a.legend(fontsize=8)
     b.plot(t, result.tick_timing["lateness"] * 1e6, ".", ms=1.5, label="lateness")
     b.plot(t, result.tick_timing["exchange"] * 1e6, ".", ms=1.5, label="exchange")
