@@ -9,8 +9,9 @@ For each rate (1024, 2048 and 4096 Hz by default) two loops run for the same tim
   (``examples/ifdl_sdof_sine_lab.toml``, shaker, PID + band-pass compensation, sensors) at
   that rate.
 
-It prints p50/p99/p99.9/max lateness and the overrun count of each, and the ratio of the
-executor's p99 lateness to the floor's (the goal is at most 1.2). Usage::
+It prints p50/p99/p99.9/max lateness and the overrun count of each (for the executor also
+its tick and exchange times), and the ratio of the executor's p99 lateness to the floor's
+(the goal is at most 1.2). Usage::
 
     .venv/bin/python benchmarks/realtime_jitter.py [--seconds 60] [--cpu 1]
 
@@ -66,7 +67,14 @@ def executor(rate: float, seconds: float) -> dict[str, float]:
 def _line(name: str, t: dict[str, float]) -> str:
     keys = ("lateness_p50", "lateness_p99", "lateness_p999", "lateness_max")
     figures = ", ".join(f"{k.split('_')[1]} {t[k] * 1e6:8.1f} µs" for k in keys)
-    return f"   {name:<9} lateness {figures}; overruns {t['overruns']:.0f}"
+    line = f"   {name:<9} lateness {figures}; overruns {t['overruns']:.0f}"
+    if "exchange_p99" in t:  # the executor's tick and the exchange inside it
+        line += (
+            f"\n   {'':<9} tick p50 {t['compute_p50'] * 1e6:.1f} µs, p99 "
+            f"{t['compute_p99'] * 1e6:.1f} µs; exchange p50 {t['exchange_p50'] * 1e6:.1f} µs, "
+            f"p99 {t['exchange_p99'] * 1e6:.1f} µs"
+        )
+    return line
 
 
 def main() -> None:
