@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import signal
+from scipy.signal import lfilter
 
 from hybridlab.config import prepare
 from hybridlab.control.mr_inverse import driver_compensation, inverse_bingham, inverse_gavin
@@ -192,10 +193,13 @@ def test_driver_compensation_inverts_the_driver_below_its_roll_off() -> None:
         comp = driver_compensation(u, state, pole, roll, dt)
         y = a * y + (1 - a) * comp
         realised[k] = y
-    # a 1 Hz command is realised with a lag of about 1/roll_off + dt/2, not 1/pole = 88 ms
+    # a 1 Hz command is realised about 4 ms late; the driver alone lags it by 77 ms
     tail = slice(2000, None)
     lag = np.argmax(np.correlate(realised[tail] - 1, cmd[tail] - 1, "full")) - (t[tail].size - 1)
-    assert abs(lag * dt) < 0.012
+    assert abs(lag * dt) < 0.008
+    plain = lfilter([1 - a], [1, -a], cmd)
+    lag = np.argmax(np.correlate(plain[tail] - 1, cmd[tail] - 1, "full")) - (t[tail].size - 1)
+    assert abs(lag * dt) > 0.07
     assert np.ptp(realised[tail]) == pytest.approx(np.ptp(cmd[tail]), rel=0.03)
     state[:] = 0.0
     for _ in range(5000):
