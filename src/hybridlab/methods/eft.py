@@ -162,11 +162,12 @@ _HYD_KINDS = {
     "stroke_full_scale": "length", "flow_scatter": "ratio",
 }  # fmt: skip
 _NOISE_KINDS = {
-    "frame_displacement": ("length", "stroke_full_scale"),
-    "frame_velocity": ("velocity", None),
-    "applied_force": ("force", "load_cell_full_scale"),
-    "spool_opening": ("dimensionless", None),
+    "frame_displacement": "length",
+    "frame_velocity": "velocity",
+    "applied_force": "force",
+    "spool_opening": "dimensionless",
 }
+"""Measured channels that may carry additive sensor noise (RMS, SI; no range, no A/D)."""
 
 
 @part(
@@ -196,10 +197,8 @@ def _eft_actuator(v: dict[str, Any], ctx: Context) -> ActuatorSetup:
     for name, value in v["noise"].items():
         if name not in _NOISE_KINDS:
             raise ConfigError(f"noise.{name}", value, "one of " + ", ".join(_NOISE_KINDS))
-        kind, scale = _NOISE_KINDS[name]
-        noise = ctx.quantity(value, kind, f"lab.noise.{name}")
-        full = getattr(hyd, scale) if scale else {"frame_velocity": 2.0}.get(name, 1.0)
-        sensors[name] = SensorChannel(10.0 / full, noise, 10.0, 0)
+        noise = ctx.quantity(value, _NOISE_KINDS[name], f"lab.noise.{name}")
+        sensors[name] = SensorChannel(1.0, noise, full_scale=np.inf, bits=0)
     return ActuatorSetup(hyd, v["mode"], sensors)
 
 
