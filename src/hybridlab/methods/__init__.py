@@ -9,8 +9,10 @@ from hybridlab.methods import (
 )
 from hybridlab.methods import eft, eft_identification
 from hybridlab.methods import force_feedback
+from hybridlab.methods import component_test
 
 __all__ = [
+    "component_test",
     "eft",
     "eft_identification",
     "force_feedback",
