@@ -10,6 +10,7 @@ from __future__ import annotations
 EXTENSIONS: tuple[str, ...] = (
     "hybridlab.commands.eft",
     "hybridlab.commands.lab",
+    "hybridlab.commands.semi_active",
     "hybridlab.commands.site",
     "hybridlab.commands.sweep",
     "hybridlab.commands.truss",

@@ -28,9 +28,17 @@ from hybridlab.devices.hysteretic import (
     bouc_wen_commit,
     bouc_wen_force,
 )
+from hybridlab.devices.mr_specimens import (
+    MRSpecimen,
+    bingham_force,
+    frequency_mr_force,
+    gavin_driven_force,
+    lagged,
+)
 
 GAVIN, VISCOUS, LINEAR_SPRING, KELVIN_VOIGT = 0, 1, 2, 3
 TAYLOR, SHOCK_ABSORBER, COULOMB, BOUC_WEN, BILINEAR, FRAME = 20, 21, 22, 23, 24, 25
+GAVIN_DRIVEN, BINGHAM, FREQUENCY_MR = 30, 31, 32
 SPECIMEN_KINDS: dict[str, int] = {
     "gavin": GAVIN,
     "viscous": VISCOUS,
@@ -42,6 +50,9 @@ SPECIMEN_KINDS: dict[str, int] = {
     "bilinear": BILINEAR,
     "frame": FRAME,
     "kelvin_voigt": KELVIN_VOIGT,
+    "gavin_driven": GAVIN_DRIVEN,
+    "bingham": BINGHAM,
+    "frequency_mr": FREQUENCY_MR,
 }
 """Configuration ``type`` → kernel code of every specimen model."""
 
@@ -50,6 +61,10 @@ STATE_SIZE: dict[int, int] = {GAVIN: 0, VISCOUS: 0, LINEAR_SPRING: 0, KELVIN_VOI
 PARAMETER_SIZE.update({TAYLOR: 2, SHOCK_ABSORBER: 3, COULOMB: 2, BOUC_WEN: 7, BILINEAR: 3})
 PARAMETER_SIZE[FRAME] = 19
 STATE_SIZE.update({TAYLOR: 0, SHOCK_ABSORBER: 0, COULOMB: 0, BOUC_WEN: 2, BILINEAR: 2, FRAME: 2})
+# MR dampers with a state (:mod:`hybridlab.devices.mr_specimens`): the coil current behind
+# a driver, or the lagged Coulomb level of 001 Eq. (3)
+PARAMETER_SIZE.update({GAVIN_DRIVEN: 8, BINGHAM: 8, FREQUENCY_MR: 5})
+STATE_SIZE.update({GAVIN_DRIVEN: 1, BINGHAM: 1, FREQUENCY_MR: 1})
 
 
 @njit(cache=True)
@@ -84,6 +99,12 @@ def specimen_force(
         return frame_force(p, s, x, v)
     if kind == KELVIN_VOIGT:  # f = k x + c ẋ
         return p[0] * x + p[1] * v
+    if kind == GAVIN_DRIVEN:  # [Gavin 6, driver pole, dt]; s = [coil current]
+        return gavin_driven_force(p, x, v, lagged(s[0], current, p[6], p[7]))
+    if kind == BINGHAM:  # [c2, c1, c0, c, clamp, v_smooth, driver pole, dt]; s = [coil current]
+        return bingham_force(p, v, lagged(s[0], current, p[6], p[7]))
+    if kind == FREQUENCY_MR:  # [K, ω_c, c, v_smooth, dt]; s = [Coulomb level]
+        return frequency_mr_force(p, v, lagged(s[0], p[0] * current, p[1], p[4]))
     return p[0] * x  # LINEAR_SPRING: f = k x
 
 
@@ -98,6 +119,10 @@ def specimen_commit(
         bilinear_commit(p, s, x)
     elif kind == FRAME:
         frame_commit(p, s, x)
+    elif kind == GAVIN_DRIVEN or kind == BINGHAM:
+        s[0] = lagged(s[0], current, p[6], p[7])
+    elif kind == FREQUENCY_MR:
+        s[0] = lagged(s[0], p[0] * current, p[1], p[4])
 
 
 class LinearSpring:
@@ -144,10 +169,29 @@ def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
     from hybridlab.devices.frame import Frame
     from hybridlab.devices.friction import CoulombFriction
     from hybridlab.devices.hysteretic import Bilinear, BoucWen
-    from hybridlab.devices.mr_damper import GavinMRDamper
+    from hybridlab.devices.mr_damper import (
+        BinghamMRDamper,
+        FrequencyDependentMRDamper,
+        GavinMRDamper,
+    )
     from hybridlab.devices.viscous import LinearViscousDamper
 
-    if isinstance(model, GavinMRDamper):
+    if isinstance(model, MRSpecimen):
+        m = model.model
+        dt = model.dt
+        if isinstance(m, GavinMRDamper):
+            kind = GAVIN_DRIVEN
+            values = [m.f0_a, m.f0_b, m.d0, m.v0, m.k0, m.c0, model.driver_pole, dt]
+        elif isinstance(m, BinghamMRDamper):
+            kind = BINGHAM
+            values = [m.c2, m.c1, m.c0, m.c_visc, float(model.clamp), m.v_smooth]
+            values += [model.driver_pole, dt]
+        elif isinstance(m, FrequencyDependentMRDamper):
+            kind = FREQUENCY_MR
+            values = [m.gain, 2.0 * np.pi * np.asarray(m.corner_hz), m.c_visc, m.v_smooth, dt]
+        else:
+            raise TypeError(f"{type(m).__name__} has no compiled kernel")
+    elif isinstance(model, GavinMRDamper):
         kind = GAVIN
         values = [model.f0_a, model.f0_b, model.d0, model.v0, model.k0, model.c0]
     elif isinstance(model, LinearViscousDamper):

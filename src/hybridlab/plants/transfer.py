@@ -21,8 +21,10 @@ from hybridlab.plants.servo_hydraulic import (
     ServoHydraulicActuator,
     servo_hydraulic_step,
 )
+from hybridlab.plants.shake_table import ShakeTable, shake_table_step
 
 IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED, SERVO_LINEAR, SERVO_NONLINEAR, DELAYED = range(6)
+SHAKE_TABLE = 10
 FORCE_ACTUATOR, EFT_TABLE = 30, 31
 TRANSFER_KINDS: dict[type, int] = {
     IFDLRig: IFDL_RIG,
@@ -31,6 +33,7 @@ TRANSFER_KINDS: dict[type, int] = {
     ServoHydraulicActuator: SERVO_LINEAR,
     NonlinearServoHydraulicActuator: SERVO_NONLINEAR,
     DelayedActuator: DELAYED,
+    ShakeTable: SHAKE_TABLE,
     ForceActuator: FORCE_ACTUATOR,
     EFTShakeTable: EFT_TABLE,
 }
@@ -43,6 +46,7 @@ TransferSystem = (
     | ServoHydraulicActuator
     | NonlinearServoHydraulicActuator
     | DelayedActuator
+    | ShakeTable
     | ForceActuator
     | EFTShakeTable
 )
@@ -63,6 +67,8 @@ def transfer_step(
         servo_hydraulic_step(kind - SERVO_LINEAR, p, s, specimen, sp, ss, command, truth)
     elif kind == DELAYED:
         delayed_actuator_step(k, p, s, specimen, sp, ss, command, truth)
+    elif kind == SHAKE_TABLE:
+        shake_table_step(k, p, s, specimen, sp, ss, command, truth)
     elif kind == FORCE_ACTUATOR:
         force_actuator_step(k, p, s, specimen, sp, ss, command, truth)
     elif kind == EFT_TABLE:
