@@ -16,7 +16,11 @@ import numpy as np
 from hybridlab.engine.result import Result
 from hybridlab.errors import HybridlabError
 
-PROVIDERS: tuple[str, ...] = ("hybridlab.analysis.indices", "hybridlab.analysis.rths")
+PROVIDERS: tuple[str, ...] = (
+    "hybridlab.analysis.indices",
+    "hybridlab.analysis.rths",
+    "hybridlab.analysis.viv",
+)
 """Modules that register criteria sets when imported."""
 
 

@@ -18,6 +18,7 @@ from hybridlab.devices.hysteretic import Bilinear, BoucWen
 from hybridlab.devices.mr_damper import GavinMRDamper
 from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
 from hybridlab.devices.viscous import LinearViscousDamper
+from hybridlab.devices.wake_oscillator import WakeOscillator
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field, part
 
@@ -84,6 +85,28 @@ def _kelvin_voigt(v: dict[str, Any], ctx: Context) -> KelvinVoigt:
         raise ConfigError("mass", v["mass"], "a positive mass for damping_ratio")
     damping = 2.0 * v["damping_ratio"] * np.sqrt(v["stiffness"] * v["mass"])
     return KelvinVoigt(v["stiffness"], damping)
+
+
+@part(
+    "specimen",
+    "wake_oscillator",
+    {
+        "towing_speed": Field("velocity", 0.25),
+        "diameter": Field("length", 0.0762),
+        "span": Field("length", 0.6),
+        "density": Field("density", 1000.0),
+        "strouhal": Field("dimensionless", 0.2),
+        "epsilon": Field("dimensionless", 0.3),
+        "coupling": Field("dimensionless", 12.0),
+        "drag_coefficient": Field("dimensionless", 2.0),
+        "added_mass_coefficient": Field("dimensionless", 1.0),
+        "lift_coefficient": Field("dimensionless", 0.6),
+        "initial_wake": Field("dimensionless", 2.0),
+    },
+)
+def _wake_oscillator(v: dict[str, Any], ctx: Context) -> WakeOscillator:
+    """Facchinetti's wake oscillator (``devices/wake_oscillator.py``), 004's towing case."""
+    return WakeOscillator(**{k: val for k, val in v.items() if k != "type"})
 
 
 @part("specimen", "taylor_damper", {"c": Field("damping"), "alpha": Field("dimensionless", 1.0)})
