@@ -3,6 +3,11 @@ Monte Carlo example runs from the command line."""
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import signal
+import threading
+import time
 import tomllib
 from pathlib import Path
 
@@ -12,7 +17,10 @@ import pytest
 import tomli_w
 
 from hybridlab.cli import main
+from hybridlab.errors import HybridlabError
+from hybridlab.sweep.engines import Processes
 from hybridlab.sweep.evaluate import ChunkTask, evaluate
+from hybridlab.sweep.runner import load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -70,3 +78,24 @@ def test_monte_carlo_example_runs_and_draws_its_histogram(
     assert main(["sweep-plot", str(out), "--hist", "E_s"]) == 0
     assert "E_s: mean" in capsys.readouterr().out
     assert (out / "figures" / "hist_E_s.png").is_file()
+
+
+def test_a_worker_process_that_dies_is_reported_in_one_line(write_sweep) -> None:
+    sweep = load_sweep(write_sweep('[sweep]\ngrid = { "specimen.f0_b" = ["1 kN", "2 kN"] }'))
+    engine = Processes(1)
+
+    def kill_the_worker() -> None:
+        deadline = time.monotonic() + 60
+        while not multiprocessing.active_children() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        for child in multiprocessing.active_children():
+            os.kill(child.pid, signal.SIGKILL)
+
+    killer = threading.Thread(target=kill_the_worker)
+    try:
+        killer.start()
+        with pytest.raises(HybridlabError, match="a worker process ended while running a chunk"):
+            list(engine.run([(0, sweep.task(0, 2, 1))]))
+    finally:
+        killer.join()
+        engine.close()

@@ -26,6 +26,10 @@ from hybridlab.errors import HybridlabError
 from hybridlab.sweep.evaluate import ChunkOutput, ChunkTask, evaluate
 
 Tasks = Iterable[tuple[int, ChunkTask]]
+_LOST = (
+    "{what} ended while running a chunk (out of memory?); the finished chunks are kept: "
+    "rerun the command to continue, with a smaller --memory if memory ran out"
+)
 
 
 def local_cores() -> int:
@@ -87,11 +91,17 @@ class Processes:
 
     def run(self, tasks: Tasks) -> Iterator[tuple[int, ChunkOutput]]:
         from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
         futures = {self.pool.submit(evaluate, task): chunk for chunk, task in tasks}
         try:
             for future in as_completed(futures):
-                yield futures[future], future.result()
+                chunk = futures.pop(future)  # dropping the future releases its result
+                try:
+                    output = future.result()
+                except BrokenProcessPool:
+                    raise HybridlabError(_LOST.format(what="a worker process")) from None
+                yield chunk, output
         finally:
             for future in futures:
                 future.cancel()
@@ -127,12 +137,17 @@ class DaskCluster:
 
     def run(self, tasks: Tasks) -> Iterator[tuple[int, ChunkOutput]]:
         from distributed import as_completed
+        from distributed.scheduler import KilledWorker
 
         futures = {self.client.submit(evaluate, task, pure=False): chunk for chunk, task in tasks}
         try:
             for future in as_completed(futures, loop=self.client.loop):
                 chunk = futures.pop(future)  # dropping the future releases its result
-                yield chunk, future.result()
+                try:
+                    output = future.result()
+                except KilledWorker:
+                    raise HybridlabError(_LOST.format(what="Dask workers")) from None
+                yield chunk, output
         finally:
             self.client.cancel(list(futures))
 
