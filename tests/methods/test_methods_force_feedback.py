@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hybridlab.analysis.viv import viv_coefficients
 from hybridlab.cli import main
 from hybridlab.config import prepare
 from hybridlab.control.virtual_dynamics import discrete_closed_loop
@@ -130,3 +131,48 @@ def test_example_through_the_command_line(
     # the damping error line of 004 Fig. 7: about 0.0034 s per rad/s of ω_mod
     slope = np.polyfit(5.0 * (1 - (omega / 5.0) ** 2), zeta, 1)[0]
     assert slope == pytest.approx(0.0034, rel=0.05)
+
+
+@pytest.mark.slow
+def test_forced_vibration_energy_crossing_brackets_the_free_amplitude(tmp_path: Path) -> None:
+    """004 Fig. 15: at V_r = 6 the forced C_lv changes sign between A/D 0.5 and 0.8, where
+    free vibration settles (A/D ≈ 0.66 for ζ = 0.01); C_lv > 0 feeds the motion."""
+    cfg = config(
+        {
+            "type": "sine_motion",
+            "amplitude": ["38.1 mm", "60.96 mm"],
+            "frequency": "3.4355 rad/s",
+            "ramp": "10 s",
+            "duration": "80 s",
+        },
+    )
+    cfg["virtual_dynamics"] = {"mass_ratio": 4, "reduced_velocity": 6.0}
+    cfg["specimen"] = {"type": "wake_oscillator"}
+    test = prepare(cfg, tmp_path)
+    c = viv_coefficients(run_virtual(test.method, config=test.config_text), 0.4)
+    np.testing.assert_allclose(c["A_D"], [0.5, 0.8], rtol=2e-3)
+    np.testing.assert_allclose(c["omega"], 3.4355, rtol=1e-4)
+    assert c["C_lv"][0] > 0.0 > c["C_lv"][1]
+
+
+@pytest.mark.slow
+def test_viv_calibrate_runs_agree_with_the_model(capsys: pytest.CaptureFixture[str],
+                                                 tmp_path: Path) -> None:  # fmt: skip
+    src = (EXAMPLES / "force_feedback_calibration.toml").read_text()
+    small = src.replace(
+        'natural_frequencies = ["3 rad/s", "5 rad/s", "7 rad/s"]',
+        'natural_frequencies = ["7 rad/s"]\n'
+        'forcing_frequencies = ["4 rad/s", "5.5 rad/s", "8 rad/s", "9.5 rad/s"]',
+    )
+    small = small.replace('settle = "120 s"', 'settle = "40 s"').replace(
+        "cycles = 20", "cycles = 8"
+    )
+    path = tmp_path / "cal.toml"
+    path.write_text(small)
+    reports = []
+    for extra in ([], ["--model"]):
+        assert main(["viv-calibrate", str(path), "--json", *extra]) == 0
+        reports.append(json.loads(capsys.readouterr().out)["lines"][0])
+    runs, model = reports
+    assert runs["slope"] == pytest.approx(model["slope"], rel=0.01)
+    assert runs["intercept"] == pytest.approx(model["intercept"], abs=5e-5)
