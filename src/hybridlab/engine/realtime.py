@@ -147,6 +147,19 @@ def run_realtime(
     n = method.n_steps if n_steps is None else n_steps
     shared = SharedBuffers() if stream_to is not None else None
     run = prepare_run(method, record_every, allocate=shared)
+    (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed,
+     limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+     status) = run.arrays  # fmt: skip
+    begin, side_tick, end = run.loop.begin_tick, run.loop.side_tick, run.loop.end_tick
+    _warm_up(run)  # compile or load the three pieces before the clock starts
+    remote = method.side if getattr(method.side, "remote", False) else None
+    if remote is not None:  # before the result file exists: a lab that refuses leaves none
+        try:
+            remote.open(n, measured[0], truth[0])
+        except BaseException:
+            if shared is not None:
+                shared.release()
+            raise
     writer = None
     if shared is not None:
         channels = [(c.name, c.unit) for c in run.names]
@@ -154,12 +167,6 @@ def run_realtime(
             Path(stream_to), shared, channels, method.dt * record_every, record_every,
             config, method.name, dict(method.attributes),
         )  # fmt: skip
-    (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed,
-     limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
-     status) = run.arrays  # fmt: skip
-    begin, side_tick, end = run.loop.begin_tick, run.loop.side_tick, run.loop.end_tick
-    _warm_up(run)  # compile or load the three pieces before the clock starts
-    remote = method.side if getattr(method.side, "remote", False) else None
     dt_ns = round(method.dt * 1e9)
     spin_ns = round(spin * 1e9)
     lateness = np.zeros(n)
@@ -171,8 +178,6 @@ def run_realtime(
     k = 0
     gc_was_enabled = gc.isenabled()
     stop_asked: list[int] = []
-    if remote is not None:
-        remote.open(n, measured[0], truth[0])
     granted = _grant(affinity, realtime_priority)
     handlers = _catch_stop_signals(stop_asked)
     gc.disable()
