@@ -24,7 +24,10 @@ HDF5 layout (other tools read it)::
     /events/kind      str (E,)
     /events/message   str (E,)
     /timing           attrs: wall_time (s), ticks (ticks run), record_every; in a real-time
-                      run also datasets lateness, compute (s, one per tick)
+                      run also the summary (lateness_p50 …, overruns, exchange_p50 …) and
+                      datasets lateness, compute, exchange (s, one per tick); with a remote
+                      lab also frames_lost, frames_dropped, round_trip_p50 … and datasets
+                      round_trip (s, NaN when lost) and lost (0/1)
 
 Files written before /time, /vectors, n_ticks and stored_as existed load the same way.
 """
@@ -174,7 +177,8 @@ class Result:
     vectors: dict[str, VectorSpec] = field(default_factory=dict)
     tick_timing: dict[str, np.ndarray] = field(default_factory=dict)
     """Per-tick timing of a real-time run (s), ``(ticks,)`` each: ``lateness`` of the tick's
-    start after its deadline, ``compute`` time of the tick (step + exchange + record)."""
+    start after its deadline, ``compute`` time of the tick (step + exchange + record),
+    ``exchange`` time; with a remote lab ``round_trip`` (NaN when lost) and ``lost`` (0/1)."""
 
     def __post_init__(self) -> None:
         self.vectors = {
