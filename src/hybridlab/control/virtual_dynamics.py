@@ -32,6 +32,7 @@ step uses.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -371,7 +372,9 @@ def continuous_response(
     return np.array([(c[Y] @ np.linalg.solve(si * eye - a, b))[0] for si in s])
 
 
-def achieved_natural_frequency(response: object, omega_n: float, span: float = 0.3) -> float:
+def achieved_natural_frequency(
+    response: Callable[[np.ndarray], np.ndarray], omega_n: float, span: float = 0.3
+) -> float:
     """The frequency where ``Re(F/y) = 0`` (rad/s): the achieved natural frequency.
 
     Parameters
@@ -383,7 +386,7 @@ def achieved_natural_frequency(response: object, omega_n: float, span: float = 0
     """
 
     def re_inverse(w: float) -> float:
-        return float(np.real(1.0 / response(np.array([w]))[0]))  # type: ignore[operator]
+        return float(np.real(1.0 / response(np.array([w]))[0]))
 
     return float(opt.brentq(re_inverse, omega_n * (1 - span), omega_n * (1 + span), xtol=1e-12))
 

@@ -217,8 +217,6 @@ def force_feedback_step(
     f_soft = 0.0
     if k > 0:  # step 2: the software force of the last sample, through the filter copy
         f_soft = _filter_step(pf, sf, x[k - 1])
-    else:
-        f_soft = 0.0
     force = measured[int(p[P_FB])] + f_soft  # step 1 + 2
     v = virtual_dynamics_step(p[int(p[P_CTL]) :], s[int(p[P_CS]) :], force)  # step 3
     command[0] = v * scale

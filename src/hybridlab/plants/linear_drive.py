@@ -61,7 +61,7 @@ dynamics below 4000 rad/s").
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -69,7 +69,7 @@ import scipy.linalg as sla
 import scipy.signal as sig
 from numba import njit
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, Pack
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 
@@ -631,8 +631,6 @@ class LinearDriveRig:
 
     def parameters(self, batch: int) -> np.ndarray:
         """Packed ``[n, dt, Φ, Γ_v, Γ_w, C]`` for every member."""
-        from hybridlab.contracts import Pack
-
         d = self.sampled
         pack = Pack(_FIELDS, batch)
         pack.add("n", d.n_states)
@@ -646,10 +644,6 @@ class LinearDriveRig:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """The drive reports nothing."""
         return []
-
-    def with_rig(self, rig: Rig) -> LinearDriveRig:
-        """The same drive on another rig."""
-        return LinearDriveRig(replace(self.plant, rig=rig), self.dt)
 
 
 @njit(cache=True)
