@@ -99,3 +99,9 @@ def test_nonlinear_force_is_bounded_by_the_supply_pressure() -> None:
     assert abs(force[-1] - force[-2]) < 1e-6 * force[-1]  # at rest, no sample-rate cycle
     linear = drive(ServoHydraulicActuator(DT), command)[:, 2]
     assert linear[-1] > 1.3 * area * ps  # the linear form knows no such bound
+
+
+def test_nonlinear_defaults_are_the_benchmark_equivalent() -> None:
+    default = NonlinearServoHydraulicActuator(DT).parameters(1)[0]
+    equivalent = NonlinearServoHydraulicActuator.equivalent_to(ServoHydraulicActuator(DT))
+    assert np.allclose(default, equivalent.parameters(1)[0], rtol=1e-4, atol=0.0)

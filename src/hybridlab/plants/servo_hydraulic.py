@@ -174,7 +174,9 @@ class ServoHydraulicActuator(_Actuator):
 
 @dataclass
 class NonlinearServoHydraulicActuator(_Actuator):
-    """The nonlinear actuator (module docstring), SI units throughout.
+    """The nonlinear actuator (module docstring), SI units throughout. The defaults are
+    the small-load equivalent of the benchmark's nominal linear form with a 10 cm² piston,
+    oil of 690 MPa and a 20.7 MPa supply (:meth:`equivalent_to`, to four digits).
 
     Parameters
     ----------
@@ -210,13 +212,13 @@ class NonlinearServoHydraulicActuator(_Actuator):
     kp: float | np.ndarray = 1.0
     valve_gain: float | np.ndarray = 1.0
     valve_frequency: float | np.ndarray = 316.19
-    valve_damping: float | np.ndarray = 0.672
-    flow_gain: float | np.ndarray = 0.0503
+    valve_damping: float | np.ndarray = 0.6721
+    flow_gain: float | np.ndarray = 0.05033
     supply_pressure: float | np.ndarray = 20.7e6
     area: float | np.ndarray = 1.0e-3
     bulk_modulus: float | np.ndarray = 6.9e8
-    volume: float | np.ndarray = 6.5e-4
-    leakage: float | np.ndarray = 7.8e-13
+    volume: float | np.ndarray = 6.5253e-4
+    leakage: float | np.ndarray = 7.802e-13
     gain: float | np.ndarray = 1.0261
     moving_mass: float | np.ndarray = 29.13
     substeps: int = 2
