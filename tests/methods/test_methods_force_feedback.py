@@ -176,3 +176,17 @@ def test_viv_calibrate_runs_agree_with_the_model(capsys: pytest.CaptureFixture[s
     runs, model = reports
     assert runs["slope"] == pytest.approx(model["slope"], rel=0.01)
     assert runs["intercept"] == pytest.approx(model["intercept"], abs=5e-5)
+
+
+@pytest.mark.slow
+def test_report_figure_of_a_sweep(tmp_path: Path) -> None:
+    from hybridlab.report.figures import write_figures
+
+    cfg = config({"type": "none", "duration": "20 s"}, damping_ratio=0.05)
+    cfg["virtual_dynamics"] = {"mass_ratio": 4, "reduced_velocity": [5.0, 6.0]}
+    cfg["specimen"] = {"type": "wake_oscillator"}
+    test = prepare(cfg, tmp_path)
+    result = run_virtual(test.method, config=test.config_text)
+    written = write_figures(result, tmp_path)
+    assert (tmp_path / "viv_response.png") in written
+    assert (tmp_path / "viv_response.png").stat().st_size > 10_000

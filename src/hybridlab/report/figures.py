@@ -38,6 +38,7 @@ from hybridlab.identify import FRF, FittedTF
 from hybridlab.report.eft import plot_eft_forces, plot_frame_response
 from hybridlab.report.rths import plot_synchronisation, plot_tracking_error
 from hybridlab.report.truss import plot_hammer, plot_result_stability_map
+from hybridlab.report.viv import plot_viv_response
 from hybridlab.signals import fourier_amplitude_spectrum
 from hybridlab.units import parse_quantity
 
@@ -491,6 +492,12 @@ _FIGURES = (
         "actuator tracking error",
         plot_tracking_error,
         ("target_displacement_1", "actuator_displacement"),
+    ),
+    (
+        "viv_response.png",
+        "force-feedback response",
+        plot_viv_response,
+        ("cylinder_displacement", "load_cell_force", "feedback_force"),
     ),
 )
 
