@@ -12,7 +12,9 @@ tick ``k`` until ``deadline`` after sending. In time, it is the sample of ``t_{k
 exactly what an in-process lab returns (DESIGN "Time and the clock"): a remote run adds
 no latency in samples. Late or never, the frame is *lost*: the last measurement is held,
 and ``max_lost`` consecutive losses trip the test (the communication watchdog). The round
-trip of every answered frame and which frames were lost go into the result.
+trip of every answered frame and which frames were lost go into the result. The deadline
+bounds the wait: a frame that arrived within it is used even when this process is
+preempted before it reads the clock, so a recorded round trip may exceed the deadline.
 """
 
 from __future__ import annotations
