@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 import scipy.signal
 
 from hybridlab.contracts import Channel
@@ -137,3 +138,24 @@ def test_rths_figures_compare_the_target_with_the_reading_at_the_same_instant(
     written = write_figures(result, tmp_path, 1)
     names = {p.name for p in written}
     assert {"synchronisation.png", "tracking_error.png"} <= names
+
+
+@pytest.mark.parametrize(("name", "order"), [("cr", 2.0), ("central-difference", 1.0)])
+def test_explicit_integrators_in_the_loop(name: str, order: float) -> None:
+    """The CR algorithm steps ``t_{k−1} → t_k`` with the force at ``t_{k−1}`` only — just
+    what the loop measured — so the one-sample lag costs nothing and the RTHS converges
+    at the scheme's own second order; central difference needs the force at ``t_k`` for
+    its velocity and, holding the earlier one, converges at first order."""
+    from hybridlab.integrators import make_integrator
+
+    errors = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        ag = ground(dt)
+        exact = numerical_reference(dt, ag)
+        structure = frame(0.0, np.array([1.0, 0.0]))
+        lab = VirtualLab(IdealActuator(dt), LinearSpring(K1))
+        test = RTHSTest([make_integrator(name, structure, dt)], ag, lab)
+        got = run_virtual(test)["floor_displacement_1"][0]
+        errors.append(np.max(np.abs(got - exact)) / np.max(np.abs(exact)))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(orders - order) < 0.15), (errors, orders)
