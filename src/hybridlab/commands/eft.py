@@ -63,8 +63,10 @@ def eft_stability_report(path: str) -> dict[str, Any]:
 
     test = load_test(path)
     method = test.method
-    if method.name != "eft" or method.batch != 1:
-        raise HybridlabError(f"{path}: eft-stability needs one (B = 1) effective force test")
+    if method.name != "eft" or method.batch != 1 or not hasattr(method, "frame"):
+        raise HybridlabError(
+            f"{path}: eft-stability needs one (B = 1) effective force test of a [frame]"
+        )
     hyd = method.side.plant.hydraulics
     comp = method.compensation
     frame = method.frame

@@ -12,6 +12,7 @@ from numba import njit
 
 from hybridlab.plants.actuator import IdealActuator, ideal_actuator_step
 from hybridlab.plants.delayed_actuator import DelayedActuator, delayed_actuator_step
+from hybridlab.plants.eft_shear_frame import ShearFrameLab, shear_frame_step
 from hybridlab.plants.eft_table import EFTShakeTable, eft_table_step
 from hybridlab.plants.force_actuator import ForceActuator, force_actuator_step
 from hybridlab.plants.ifdl import IFDLRig, ifdl_rig_step
@@ -25,7 +26,7 @@ from hybridlab.plants.shake_table import ShakeTable, shake_table_step
 
 IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED, SERVO_LINEAR, SERVO_NONLINEAR, DELAYED = range(6)
 SHAKE_TABLE = 10
-FORCE_ACTUATOR, EFT_TABLE = 30, 31
+FORCE_ACTUATOR, EFT_TABLE, SHEAR_FRAME = 30, 31, 32
 TRANSFER_KINDS: dict[type, int] = {
     IFDLRig: IFDL_RIG,
     IdealActuator: IDEAL_ACTUATOR,
@@ -36,6 +37,7 @@ TRANSFER_KINDS: dict[type, int] = {
     ShakeTable: SHAKE_TABLE,
     ForceActuator: FORCE_ACTUATOR,
     EFTShakeTable: EFT_TABLE,
+    ShearFrameLab: SHEAR_FRAME,
 }
 """Python class → kernel code of every transfer system."""
 
@@ -49,6 +51,7 @@ TransferSystem = (
     | ShakeTable
     | ForceActuator
     | EFTShakeTable
+    | ShearFrameLab
 )
 
 
@@ -73,5 +76,7 @@ def transfer_step(
         force_actuator_step(k, p, s, specimen, sp, ss, command, truth)
     elif kind == EFT_TABLE:
         eft_table_step(k, p, s, specimen, sp, ss, command, truth)
+    elif kind == SHEAR_FRAME:
+        shear_frame_step(k, p, s, specimen, sp, ss, command, truth)
     else:
         scripted_step(k, p, truth)

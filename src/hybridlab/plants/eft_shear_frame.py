@@ -1,0 +1,265 @@
+"""A lumped multi-story frame under EFT (one actuator per floor) or on the shake table.
+
+The frame is a shear building: floor ``i`` (mass ``m_i``) sits on story ``i``, whose
+restoring force ``S_i`` is an EFT frame element (:mod:`hybridlab.devices.frame`: columns,
+damping, dampers, friction) on the story drift ``d_i = x_i − x_{i−1}`` (``x_0 = 0``, the
+base). Relative to the base::
+
+    m_i ẍ_i = F_i − S_i + S_{i+1}
+
+with ``F_i`` the force on floor ``i``:
+
+- ``mode = "eft"``: the piston force ``A P_i`` of actuator ``i``, each the servo-system of
+  :mod:`hybridlab.plants.force_actuator` (Eq. 3–5, oil column, leakage) in force control on
+  its own command voltage (the EFT of an MDOF structure: ``P_eff,i = −m_i ẍ_g``);
+- ``mode = "table"``: ``−m_i a_t`` with the table acceleration ``a_t`` following its command
+  through ``ω_t²/(s² + 2ζ_t ω_t s + ω_t²)`` (as :mod:`hybridlab.plants.eft_table`).
+
+Within one sample the commands are held and ``substeps`` RK4 steps integrate everything;
+the stories' hysteretic states are committed after each substep.
+
+Truth, per floor ``i = 1…n``: ``floor_displacement_i``, ``floor_velocity_i``,
+``floor_acceleration_i``, ``floor_force_i`` (the actuator's load cell, or ``−m_est,i a_t``
+on the table — 003's "shake table" force), ``spool_opening_i`` (0 on the table),
+``story_shear_i``; then ``table_acceleration``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.devices.frame import PARAMETER_SIZE as STORY_SIZE
+from hybridlab.devices.frame import Frame, frame_commit, frame_force
+from hybridlab.errors import ConfigError
+from hybridlab.plants.force_actuator import (
+    H_A,
+    H_BETA,
+    H_CL,
+    H_GLC,
+    H_GP,
+    H_KS,
+    H_VT,
+    H_WV,
+    H_ZV,
+    ForceActuator,
+    ServoHydraulics,
+    valve_flow,
+)
+
+PER_FLOOR = 6
+(S_MODE, S_DT, S_NSUB, S_N, S_WT, S_ZT, S_HYD, S_MASS, S_MEST, S_STORY) = range(10)
+MAX_FLOORS = 20
+
+
+def floor_channels(n: int) -> tuple[Channel, ...]:
+    """The truth channels of an ``n``-floor frame (module docstring)."""
+    out = []
+    for i in range(1, n + 1):
+        out += [
+            Channel(f"floor_displacement_{i}", "m"),
+            Channel(f"floor_velocity_{i}", "m/s"),
+            Channel(f"floor_acceleration_{i}", "m/s^2"),
+            Channel(f"floor_force_{i}", "N"),
+            Channel(f"spool_opening_{i}", ""),
+            Channel(f"story_shear_{i}", "N"),
+        ]
+    return (*out, Channel("table_acceleration", "m/s^2"))
+
+
+class ShearFrameLab:
+    """The frame of the module docstring with its actuators or its table.
+
+    Parameters
+    ----------
+    masses
+        Floor masses ``m_i`` (kg), bottom up.
+    stories
+        One :class:`~hybridlab.devices.frame.Frame` per story, bottom up.
+    dt
+        Sample time (s).
+    hydraulics
+        The servo-system of every actuator (``mode = "eft"``).
+    table
+        ``(frequency (Hz), damping ratio)`` of the table's tracking (``mode = "table"``).
+    mass_estimates
+        ``m_est,i`` of the table's effective force (kg); default ``m_i``.
+    substeps
+        RK4 steps per sample.
+    """
+
+    limit_kinds: ClassVar[dict[str, str]] = {"floor_drift": "length"}
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {}
+    controller_default: dict | None = None
+
+    def __init__(
+        self,
+        masses: Sequence[float],
+        stories: Sequence[Frame],
+        dt: float,
+        hydraulics: ServoHydraulics | None = None,
+        table: tuple[float, float] | None = None,
+        mass_estimates: Sequence[float] | None = None,
+        substeps: int = 8,
+    ) -> None:
+        n = len(masses)
+        if not 1 <= n <= MAX_FLOORS or len(stories) != n:
+            raise ConfigError("masses", list(masses), f"1 to {MAX_FLOORS} floors, one story each")
+        if not all(m > 0 for m in masses):
+            raise ConfigError("masses", list(masses), "positive floor masses")
+        if (hydraulics is None) == (table is None):
+            raise ConfigError("lab", "(both or neither)", "actuators (EFT) or a shake table")
+        self.masses = np.asarray(masses, dtype=float)
+        self.stories = list(stories)
+        self.dt = dt
+        self.hydraulics = hydraulics
+        self.table = table
+        self.mass_estimates = (
+            self.masses if mass_estimates is None else np.asarray(mass_estimates, dtype=float)
+        )
+        self.substeps = substeps
+        self.n = n
+        if hydraulics is None:
+            self.command_channels = (Channel("table_acceleration_command", "m/s^2"),)
+            self.title = f"shake table with a {n}-story frame"
+        else:
+            self.command_channels = tuple(
+                Channel(f"force_command_voltage_{i + 1}", "V") for i in range(n)
+            )
+            self.title = f"{n} servo-hydraulic actuators in force control on a {n}-story frame"
+        self.truth_channels = floor_channels(n)
+        size = 5 * n + 2
+        self.state_size = size + 2 * n + 5 * size
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """Trip limit ``floor_drift`` (m) on every floor's displacement."""
+        if given.get("floor_drift") is None:
+            return []
+        value = given["floor_drift"]
+        return [
+            Limit("floor_drift", f"floor_displacement_{i + 1}", value, "mm", 1e3)
+            for i in range(self.n)
+        ]
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """The packed row of :func:`shear_frame_step`, per member."""
+        n = self.n
+        hyd = ForceActuator(self.hydraulics or ServoHydraulics(), self.dt, 1.0).parameters(1)[0]
+        ft, zt = self.table or (1.0, 1.0)
+        head = np.zeros(S_STORY + 1)
+        head[S_MODE] = 0.0 if self.hydraulics is not None else 1.0
+        head[S_DT], head[S_NSUB], head[S_N] = self.dt, self.substeps, n
+        head[S_WT], head[S_ZT] = 2 * np.pi * ft, zt
+        head[S_HYD] = len(head)
+        head[S_MASS] = head[S_HYD] + hyd.size
+        head[S_MEST] = head[S_MASS] + n
+        head[S_STORY] = head[S_MEST] + n
+        stories = np.concatenate([s.parameters() for s in self.stories])
+        row = np.concatenate([head, hyd, self.masses, self.mass_estimates, stories])
+        return np.tile(row, (batch, 1))
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """Nothing to report."""
+        return []
+
+
+@njit(cache=True)
+def _story_force(p: np.ndarray, s: np.ndarray, y: np.ndarray, i: int, n: int) -> float:
+    """``S_i`` at the drift of story ``i`` (0-based) with its committed state."""
+    x0 = y[i - 1] if i > 0 else 0.0
+    v0 = y[n + i - 1] if i > 0 else 0.0
+    ps = p[int(p[S_STORY]) + i * STORY_SIZE :]
+    ss = s[5 * n + 2 + 2 * i :]
+    return frame_force(ps, ss, y[i] - x0, y[n + i] - v0)
+
+
+@njit(cache=True)
+def _rates(p: np.ndarray, s: np.ndarray, y: np.ndarray, dy: np.ndarray, cmd: np.ndarray) -> None:
+    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v (n each), a_t, ȧ_t]``."""
+    n = int(p[S_N])
+    ph = p[int(p[S_HYD]) :]
+    table = p[S_MODE] > 0.0
+    at = y[5 * n]
+    below = _story_force(p, s, y, 0, n)
+    for i in range(n):
+        above = _story_force(p, s, y, i + 1, n) if i + 1 < n else 0.0
+        m = p[int(p[S_MASS]) + i]
+        if table:
+            force = -m * at
+            dy[2 * n + i] = 0.0
+            dy[3 * n + i] = 0.0
+            dy[4 * n + i] = 0.0
+        else:
+            a, pl, xv = ph[H_A], y[2 * n + i], y[3 * n + i]
+            q = valve_flow(ph, min(max(xv, -1.0), 1.0), pl)
+            dy[2 * n + i] = 4.0 * ph[H_BETA] / ph[H_VT] * (q - a * y[n + i] - ph[H_CL] * pl)
+            volts = ph[H_GP] * (cmd[i] - ph[H_GLC] * a * pl)
+            wv, zv = ph[H_WV], ph[H_ZV]
+            dy[3 * n + i] = y[4 * n + i]
+            dy[4 * n + i] = wv * wv * (ph[H_KS] * volts - xv) - 2.0 * zv * wv * y[4 * n + i]
+            force = a * pl
+        dy[i] = y[n + i]
+        dy[n + i] = (force - below + above) / m
+        below = above
+    if table:
+        wt, zt = p[S_WT], p[S_ZT]
+        dy[5 * n] = y[5 * n + 1]
+        dy[5 * n + 1] = wt * wt * (cmd[0] - at) - 2.0 * zt * wt * y[5 * n + 1]
+    else:
+        dy[5 * n] = 0.0
+        dy[5 * n + 1] = 0.0
+
+
+@njit(cache=True)
+def shear_frame_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the frame and its actuators or table (module docstring)."""
+    n = int(p[S_N])
+    size = 5 * n + 2
+    y = s[:size]
+    base = size + 2 * n
+    k1, k2 = s[base : base + size], s[base + size : base + 2 * size]
+    k3, k4 = s[base + 2 * size : base + 3 * size], s[base + 3 * size : base + 4 * size]
+    tmp = s[base + 4 * size : base + 5 * size]
+    h = p[S_DT] / int(p[S_NSUB])
+    for _ in range(int(p[S_NSUB])):
+        _rates(p, s, y, k1, command)
+        for j in range(size):
+            tmp[j] = y[j] + 0.5 * h * k1[j]
+        _rates(p, s, tmp, k2, command)
+        for j in range(size):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        _rates(p, s, tmp, k3, command)
+        for j in range(size):
+            tmp[j] = y[j] + h * k3[j]
+        _rates(p, s, tmp, k4, command)
+        for j in range(size):
+            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        for i in range(n):  # the spools stop at ±100 %
+            if y[3 * n + i] > 1.0 or y[3 * n + i] < -1.0:
+                y[3 * n + i] = min(max(y[3 * n + i], -1.0), 1.0)
+                y[4 * n + i] = 0.0
+        for i in range(n):
+            x0 = y[i - 1] if i > 0 else 0.0
+            frame_commit(p[int(p[S_STORY]) + i * STORY_SIZE :], s[size + 2 * i :], y[i] - x0)
+    _rates(p, s, y, k1, command)
+    a = p[int(p[S_HYD]) + H_A]
+    for i in range(n):
+        r = PER_FLOOR * i
+        truth[r] = y[i]
+        truth[r + 1] = y[n + i]
+        truth[r + 2] = k1[n + i]
+        if p[S_MODE] > 0.0:
+            truth[r + 3] = -p[int(p[S_MEST]) + i] * y[5 * n]
+            truth[r + 4] = 0.0
+        else:
+            truth[r + 3] = a * y[2 * n + i]
+            truth[r + 4] = y[3 * n + i]
+        truth[r + 5] = _story_force(p, s, y, i, n)
+    truth[PER_FLOOR * n] = y[5 * n]
