@@ -14,5 +14,6 @@ EXTENSIONS: tuple[str, ...] = (
     "hybridlab.commands.site",
     "hybridlab.commands.sweep",
     "hybridlab.commands.truss",
+    "hybridlab.commands.viv",
 )
 """Modules that add sub-commands, in the order they appear in ``hybridlab --help``."""

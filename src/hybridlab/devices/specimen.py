@@ -35,10 +35,12 @@ from hybridlab.devices.mr_specimens import (
     gavin_driven_force,
     lagged,
 )
+from hybridlab.devices.wake_oscillator import WakeOscillator, wake_commit, wake_force
 
 GAVIN, VISCOUS, LINEAR_SPRING, KELVIN_VOIGT = 0, 1, 2, 3
 TAYLOR, SHOCK_ABSORBER, COULOMB, BOUC_WEN, BILINEAR, FRAME = 20, 21, 22, 23, 24, 25
 GAVIN_DRIVEN, BINGHAM, FREQUENCY_MR = 30, 31, 32
+WAKE_OSCILLATOR = 40
 SPECIMEN_KINDS: dict[str, int] = {
     "gavin": GAVIN,
     "viscous": VISCOUS,
@@ -53,6 +55,7 @@ SPECIMEN_KINDS: dict[str, int] = {
     "gavin_driven": GAVIN_DRIVEN,
     "bingham": BINGHAM,
     "frequency_mr": FREQUENCY_MR,
+    "wake_oscillator": WAKE_OSCILLATOR,
 }
 """Configuration ``type`` → kernel code of every specimen model."""
 
@@ -65,6 +68,10 @@ STATE_SIZE.update({TAYLOR: 0, SHOCK_ABSORBER: 0, COULOMB: 0, BOUC_WEN: 2, BILINE
 # a driver, or the lagged Coulomb level of 001 Eq. (3)
 PARAMETER_SIZE.update({GAVIN_DRIVEN: 8, BINGHAM: 8, FREQUENCY_MR: 5})
 STATE_SIZE.update({GAVIN_DRIVEN: 1, BINGHAM: 1, FREQUENCY_MR: 1})
+# a fluid (:mod:`hybridlab.devices.wake_oscillator`): s = [q, q̇, started]; its third input
+# is the cylinder's acceleration (m/s²), which the linear drive passes in place of a current
+PARAMETER_SIZE[WAKE_OSCILLATOR] = 7
+STATE_SIZE[WAKE_OSCILLATOR] = 3
 
 
 @njit(cache=True)
@@ -105,6 +112,8 @@ def specimen_force(
         return bingham_force(p, v, lagged(s[0], current, p[6], p[7]))
     if kind == FREQUENCY_MR:  # [K, ω_c, c, v_smooth, dt]; s = [Coulomb level]
         return frequency_mr_force(p, v, lagged(s[0], p[0] * current, p[1], p[4]))
+    if kind == WAKE_OSCILLATOR:  # `current` is the cylinder's acceleration
+        return wake_force(p, s, x, v, current)
     return p[0] * x  # LINEAR_SPRING: f = k x
 
 
@@ -123,6 +132,8 @@ def specimen_commit(
         s[0] = lagged(s[0], current, p[6], p[7])
     elif kind == FREQUENCY_MR:
         s[0] = lagged(s[0], p[0] * current, p[1], p[4])
+    elif kind == WAKE_OSCILLATOR:  # `current` is the cylinder's acceleration
+        wake_commit(p, s, x, v, current, dt)
 
 
 class LinearSpring:
@@ -209,6 +220,8 @@ def specimen_part(model: object, batch: int) -> tuple[int, np.ndarray]:
     elif isinstance(model, BoucWen | Bilinear | Frame):
         kind = {BoucWen: BOUC_WEN, Bilinear: BILINEAR, Frame: FRAME}[type(model)]
         values = list(model.parameters())
+    elif isinstance(model, WakeOscillator):
+        kind, values = WAKE_OSCILLATOR, model.parameters()
     else:
         raise TypeError(f"{type(model).__name__} has no compiled kernel")
     columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in values]

@@ -16,6 +16,7 @@ from hybridlab.plants.eft_shear_frame import ShearFrameLab, shear_frame_step
 from hybridlab.plants.eft_table import EFTShakeTable, eft_table_step
 from hybridlab.plants.force_actuator import ForceActuator, force_actuator_step
 from hybridlab.plants.ifdl import IFDLRig, ifdl_rig_step
+from hybridlab.plants.linear_drive import LinearDriveRig, linear_drive_step
 from hybridlab.plants.scripted import ScriptedSide, scripted_step
 from hybridlab.plants.servo_hydraulic import (
     NonlinearServoHydraulicActuator,
@@ -27,6 +28,7 @@ from hybridlab.plants.shake_table import ShakeTable, shake_table_step
 IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED, SERVO_LINEAR, SERVO_NONLINEAR, DELAYED = range(6)
 SHAKE_TABLE = 10
 FORCE_ACTUATOR, EFT_TABLE, SHEAR_FRAME = 30, 31, 32
+LINEAR_DRIVE = 40
 TRANSFER_KINDS: dict[type, int] = {
     IFDLRig: IFDL_RIG,
     IdealActuator: IDEAL_ACTUATOR,
@@ -38,6 +40,7 @@ TRANSFER_KINDS: dict[type, int] = {
     ForceActuator: FORCE_ACTUATOR,
     EFTShakeTable: EFT_TABLE,
     ShearFrameLab: SHEAR_FRAME,
+    LinearDriveRig: LINEAR_DRIVE,
 }
 """Python class → kernel code of every transfer system."""
 
@@ -52,6 +55,7 @@ TransferSystem = (
     | ForceActuator
     | EFTShakeTable
     | ShearFrameLab
+    | LinearDriveRig
 )
 
 
@@ -78,5 +82,7 @@ def transfer_step(
         eft_table_step(k, p, s, specimen, sp, ss, command, truth)
     elif kind == SHEAR_FRAME:
         shear_frame_step(k, p, s, specimen, sp, ss, command, truth)
+    elif kind == LINEAR_DRIVE:
+        linear_drive_step(p, s, specimen, sp, ss, command, truth)
     else:
         scripted_step(k, p, truth)
