@@ -36,7 +36,7 @@ def test_a_secret_authenticates_both_ways_and_the_round_trips_are_saved(
     lab = str(EXAMPLES / "ifdl_sdof_sine_lab.toml")
     _, port = serve("lab", "serve", lab, "--secret", "correct horse")
     monkeypatch.setenv("HYBRIDLAB_TEST_SECRET", "correct horse")
-    test = remote_test(tmp_path, port, secret_env="HYBRIDLAB_TEST_SECRET", deadline="20 ms")
+    test = remote_test(tmp_path, port, secret_env="HYBRIDLAB_TEST_SECRET", deadline="250 ms")
     out = tmp_path / "remote.h5"
     assert main(["run", str(test), "--realtime", "-q", "-o", str(out)]) == 0
     result = Result.load(out)

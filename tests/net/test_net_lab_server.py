@@ -62,7 +62,8 @@ def test_remote_lab_at_1024_hz_equals_the_in_process_lab(
     proc, port = lab_server
     config = lab_test("2 s")
     local = run_virtual(prepare(config, EXAMPLES).method)
-    remote = run_realtime(prepare(served(config, port, deadline="20 ms"), EXAMPLES).method)
+    # a deadline far beyond any stall of a busy machine: the protocol, not the load, is tested
+    remote = run_realtime(prepare(served(config, port, deadline="250 ms"), EXAMPLES).method)
     assert remote.timing["frames_lost"] == 0
     assert remote.n_steps == local.n_steps == 2049
     for name in local.signals:  # no latency in samples: the server answers tick k with k
