@@ -201,6 +201,9 @@ class SiteServer:
                 except SiteError as err:
                     self.counters[err.reason] += 1
                     print(f"hybridlab site: connection closed: {err.reason}", file=sys.stderr)
+                except OSError as err:  # the element went away mid-message (reset, pipe)
+                    self.counters["truncated"] += 1
+                    print(f"hybridlab site: connection lost: {err}", file=sys.stderr)
             if once:
                 break
 
