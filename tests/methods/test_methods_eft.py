@@ -43,7 +43,8 @@ def test_bad_inputs_name_the_key(tmp_path):
 def test_every_example_builds_and_runs_briefly(name):
     test = load_test(EXAMPLES / name, {"run": {"duration": "1 s"}} if "ident" not in name else {})
     result = run_virtual(test.method, n_steps=min(test.n_steps, 2000))
-    assert np.all(np.isfinite(result.signals["frame_displacement"]))
+    x = result.signals.get("frame_displacement", result.signals.get("floor_displacement_1"))
+    assert x is not None and np.all(np.isfinite(x))
 
 
 @pytest.mark.slow
@@ -125,4 +126,15 @@ def test_identification_needs_the_matching_setup(tmp_path):
         load_test(bad)
     bad.write_text(text.replace("[lab]", "[compensation]\ntype = 'none'\n[lab]"))
     with pytest.raises(ConfigError, match="compensation"):
+        load_test(bad)
+
+
+def test_frame_or_shear_frame_not_both(tmp_path):
+    text = (EXAMPLES / "eft_two_story_chirp.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text + '\n[frame]\ncase = "eft_two_dampers"\n')
+    with pytest.raises(ConfigError, match="shear_frame"):
+        load_test(bad)
+    bad.write_text(text.replace('"2000 kN/m"]', '"2000 kN/m", "1 kN/m"]'))
+    with pytest.raises(ConfigError, match=r"shear_frame\.stiffnesses"):
         load_test(bad)
