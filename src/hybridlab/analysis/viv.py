@@ -230,8 +230,8 @@ def viv_coefficients(result: Result, window: float = 0.5) -> dict[str, np.ndarra
     samples). Keys: ``A_D``, ``omega``, ``omega_ratio`` (``ω/ω_n``), ``omega_water_ratio``
     (``ω/ω_a``, Eq. 33 with the fluid's potential ``C_M``), ``V_rn``, ``C_lv``, ``C_la``,
     ``C_m`` (from ``C_la``) and ``C_m_frequency`` (Eq. 6), ``zeta_energy``, ``zeta_phase``
-    and standard deviations over the cycles (``*_std``); the flow's coefficients are NaN
-    in air.
+    and standard deviations over the cycles (``*_std``); in air (no flow) only ``A_D``,
+    ``omega``, ``omega_ratio``, ``zeta_energy`` (with its ``_std``) and ``zeta_phase``.
     """
     if result.method != "force_feedback":
         raise HybridlabError(
@@ -286,11 +286,9 @@ def viv_coefficients(result: Result, window: float = 0.5) -> dict[str, np.ndarra
             out["C_m_frequency"].append(
                 float(np.mean(added_mass_from_frequency(cyc.frequency, wn, ms)))
             )
-        else:
-            for key in ("omega_water_ratio", "V_rn", "C_lv", "C_la", "C_m", "C_m_frequency",
-                        "C_lv_std", "C_la_std"):  # fmt: skip
-                out[key].append(math.nan)
-    return {k: np.array(v) for k, v in out.items()}
+    flow = ("omega_water_ratio", "V_rn", "C_lv", "C_la", "C_m", "C_m_frequency", "C_lv_std",
+            "C_la_std")  # fmt: skip
+    return {k: np.array(v) for k, v in out.items() if fluid or k not in flow}
 
 
 VIV_UNITS = {

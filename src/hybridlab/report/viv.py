@@ -9,7 +9,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-import numpy as np
 from matplotlib.figure import Figure
 
 from hybridlab.engine.result import Result
@@ -32,7 +31,7 @@ def viv_response_figure(result: Result, b: int = 0) -> Figure:
             coefficients = viv_coefficients(result)
         except HybridlabError as err:
             raise DataFileError(f"no VIV coefficients ({err})") from None
-        if np.all(np.isnan(coefficients["V_rn"])):
+        if "V_rn" not in coefficients:  # in air: no reduced velocity
             coefficients = None
         else:
             rows = 3
