@@ -8,8 +8,10 @@ Prints the wall time and member-ticks per second of
 - a Dask cluster of one worker and of two workers (``LocalCluster``, one thread each);
 
 and the ratios local / one core and Dask two workers / one worker (goal on an idle 2-core
-machine: at least 1.7 each). Every engine is warmed up first (worker processes started,
-kernels loaded) on a small sweep; the tables of all engines must be identical.
+machine: at least 1.7 each), after the anatomy of one chunk on one core (the share of its
+time outside the compiled loop bounds numba's parallel batch). Every engine is warmed up
+first (worker processes started, kernels loaded) on a small sweep; the tables of all
+engines must be identical.
 
     .venv/bin/python benchmarks/sweep_engines.py [--draws 256] [--chunk 32]
 """
@@ -49,6 +51,41 @@ def _sweep(engine, path: Path, out: Path, chunk: int) -> tuple[float, float, pd.
     return time.perf_counter() - started, run.member_ticks, run.table.frame
 
 
+def chunk_anatomy(path: Path, size: int) -> None:
+    """Where one chunk's time goes on one core: the compiled loop, which numba's parallel
+    batch spreads over the cores, and the rest (building the members, allocating and
+    filling the recording, the summary), which only separate processes run in parallel.
+    Amdahl's law then bounds numba's parallel batch on ``n`` cores by
+    ``1 / (s + (1 − s)/n)`` with ``s`` the serial share."""
+    import numba
+
+    from hybridlab.engine.executor import run_virtual
+    from hybridlab.sweep.evaluate import _build, _summary
+
+    numba.set_num_threads(1)
+    sweep = load_sweep(path)
+    warm = _build(sweep.task(0, 1, 1), [0])
+    run_virtual(warm.method, warm.n_steps)  # kernels loaded before the clock
+    task = sweep.task(0, size, 1)
+    t0 = time.perf_counter()
+    test = _build(task, list(range(size)))
+    t1 = time.perf_counter()
+    result = run_virtual(test.method, test.n_steps)
+    t2 = time.perf_counter()
+    _summary(task, result, test.n_steps)
+    t3 = time.perf_counter()
+    loop = result.timing["wall_time"]
+    total = t3 - t0
+    serial = (total - loop) / total
+    cores = local_cores()
+    print(
+        f"  one chunk of {size} on one core: build {t1 - t0:.2f} s, run {t2 - t1:.2f} s "
+        f"(compiled loop {loop:.2f} s), summary {t3 - t2:.2f} s; outside the loop "
+        f"{100 * serial:.0f} % → numba's parallel batch at most "
+        f"{1 / (serial + (1 - serial) / cores):.2f}x on {cores} cores"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--draws", type=int, default=256, help="members of the timed sweep")
@@ -74,6 +111,7 @@ def main() -> None:
             f"Monte Carlo of the SDOF IFDL sine test (10 s at 1 ms): {args.draws} members in "
             f"chunks of {args.chunk}, {cores} cores"
         )
+        chunk_anatomy(timed, args.chunk)
         for label, make, dask_workers in engines:
             cluster = None
             if dask_workers is not None:

@@ -67,8 +67,12 @@ def test_grid_table_equals_separate_runs(grid16, tmp_path: Path) -> None:
             assert row["specimen.c0"] == float(c.split()[0])
             for key, value in table_5_4_indices(result).items():
                 np.testing.assert_allclose(row[key], value[0], rtol=1e-12, atol=0, err_msg=key)
-            peak = np.max(np.abs(result["slab_displacement"][0]))
-            np.testing.assert_allclose(row["peak_slab_displacement"], peak, rtol=1e-12)
+            stroke = result["slab_displacement"][0]
+            np.testing.assert_allclose(
+                row["peak_slab_displacement"], np.max(np.abs(stroke)), rtol=1e-12
+            )
+            rms = np.sqrt(np.mean(stroke**2))
+            np.testing.assert_allclose(row["rms_slab_displacement"], rms, rtol=1e-12)
             np.testing.assert_array_equal(kept[member], result["damper_force"][0])
             member += 1
 

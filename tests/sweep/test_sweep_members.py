@@ -19,7 +19,7 @@ import tomli_w
 from hybridlab.cli import main
 from hybridlab.errors import HybridlabError
 from hybridlab.sweep.engines import Processes
-from hybridlab.sweep.evaluate import ChunkTask, evaluate
+from hybridlab.sweep.evaluate import ChunkTask, evaluate, peak_and_rms
 from hybridlab.sweep.runner import load_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -99,3 +99,11 @@ def test_a_worker_process_that_dies_is_reported_in_one_line(write_sweep) -> None
     finally:
         killer.join()
         engine.close()
+
+
+def test_peak_and_rms_cover_the_samples_a_member_ran() -> None:
+    signal = np.array([[3.0, -4.0, np.nan, np.nan], [1.0, 1.0, -1.0, 1.0], [np.nan] * 4])
+    peak, rms = peak_and_rms(signal)
+    np.testing.assert_array_equal(peak[:2], [4.0, 1.0])
+    np.testing.assert_allclose(rms[:2], [np.sqrt(12.5), 1.0], rtol=1e-15)
+    assert np.isnan(peak[2]) and np.isnan(rms[2])

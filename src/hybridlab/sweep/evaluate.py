@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import re
 import time
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -113,6 +112,18 @@ def _padded(values: np.ndarray, samples: int) -> np.ndarray:
     return out
 
 
+def peak_and_rms(signal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per member of a ``(B, N)`` signal, ``max|x|`` and ``√(mean x²)`` over the samples
+    that are not NaN (the samples a member ran); NaN for a member without any."""
+    ran = ~np.isnan(signal)
+    work = np.abs(signal)
+    peak = np.fmax.reduce(work, axis=1)  # fmax skips NaN
+    np.square(signal, out=work)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.sum(work, axis=1, where=ran) / ran.sum(axis=1))
+    return peak, rms
+
+
 def _summary(task: ChunkTask, result: Any, samples: int) -> ChunkOutput:
     """Indices, peaks, RMS, status and events of every member of ``result``.
 
@@ -131,12 +142,9 @@ def _summary(task: ChunkTask, result: Any, samples: int) -> ChunkOutput:
         columns[key] = np.array(values, dtype=float)
         units[key] = criteria.units.get(key, "")
     indices = list(columns)
-    with warnings.catch_warnings(), np.errstate(invalid="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows of stopped members
-        for name, signal in result.signals.items():
-            columns[f"peak_{name}"] = np.nanmax(np.abs(signal), axis=1)
-            columns[f"rms_{name}"] = np.sqrt(np.nanmean(np.square(signal), axis=1))
-            units[f"peak_{name}"] = units[f"rms_{name}"] = result.units.get(name, "")
+    for name, signal in result.signals.items():
+        columns[f"peak_{name}"], columns[f"rms_{name}"] = peak_and_rms(signal)
+        units[f"peak_{name}"] = units[f"rms_{name}"] = result.units.get(name, "")
     status, event, event_time = [], [], []
     for member, events in enumerate(member_events(result)):
         stops = [e for kind in STOP_KINDS for e in events if e.kind == kind]
