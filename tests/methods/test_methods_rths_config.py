@@ -70,3 +70,14 @@ def test_nonlinear_actuator_from_the_file_tracks_like_the_linear_one(records_dir
     assert j2[1] == pytest.approx(j2[0], rel=0.1)
     assert j2[1] > j2[0]  # the load pressure only ever reduces the flow
     assert np.all(np.isfinite(j2))
+
+
+def test_benchmark_sensor_noise_levels(records_dir: Path) -> None:
+    """σ = √(cov·f_s) of the benchmark's band-limited white noise: 1.6e-5 m and 2.18 N."""
+    result = run_virtual(load_test(CASE_1, SHORT).method)
+    for name, sigma in (("actuator_displacement", 1.6e-5), ("specimen_force", 2.18)):
+        noise = result[f"measured_{name}"][0] - result[name][0]
+        assert np.std(noise) == pytest.approx(sigma, rel=0.02)
+        assert abs(np.mean(noise)) < 0.02 * sigma
+    assert np.sqrt(6.25e-14 * 4096) == pytest.approx(1.6e-5, rel=1e-3)
+    assert np.sqrt(1.16e-3 * 4096) == pytest.approx(2.18, rel=1e-3)
