@@ -31,11 +31,11 @@ def serve() -> Iterator[Callable[..., Server]]:
         started.append(proc)
         assert proc.stdout is not None
         line = proc.stdout.readline()
-        found = re.search(r"127\.0\.0\.1:(\d+)", line)
+        found = re.findall(r"127\.0\.0\.1:(\d+)", line)  # its own address comes last
         if not found:
             _, err = proc.communicate(timeout=10)
             raise AssertionError(f"the server did not start: {line}{err}")
-        return proc, int(found.group(1))
+        return proc, int(found[-1])
 
     yield start
     for proc in started:

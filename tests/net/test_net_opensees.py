@@ -119,3 +119,27 @@ def test_served_mr_damper_story_completes_and_balances_energy(
     f = r["story_force"][:, 0]
     work = np.sum(np.diff(r["drift"][:, 0]) * 0.5 * (f[1:] + f[:-1]))
     assert work > 0.05 * supplied
+
+
+@pytest.mark.slow
+def test_a_site_can_serve_a_remote_lab(tmp_path: Path, serve: Callable[..., Server]) -> None:
+    """OpenSees → site serve → (UDP) → lab serve of the spring: the same displacements."""
+    lab, lab_port = serve("lab", "serve", str(SITE))  # the spring lab, as a lab server
+    site = tmp_path / "site_remote.toml"
+    site.write_text(
+        f'[run]\ndt = "10 ms"\n\n[lab]\ntype = "remote"\nport = {lab_port}\n'
+        'deadline = "1 s"\nrig = { type = "actuator" }\n\n'
+        '[setup]\ntype = "one_actuator"\nstiffness = "2.0e6 N/m"\n'
+    )
+    proc, port = serve("site", "serve", str(site), "--once")
+    hybrid = shear_frame(tmp_path / "hybrid.npz", "--port", str(port))
+    counts = finished(proc)
+    native = shear_frame(tmp_path / "native.npz", "--native", "2.0e6")
+    peak = np.abs(native["u"]).max()
+    assert np.abs(hybrid["u"] - native["u"]).max() <= 1e-9 * peak
+    assert counts["commits"] == 1000
+    lab.send_signal(signal.SIGTERM)
+    out, _ = lab.communicate(timeout=10)
+    served = json.loads(out.strip().splitlines()[-1])
+    assert served["sessions"] == 1 and served["steps"] >= 1000  # every trial went to the lab
+    assert served["frames"] == served["steps"] + 1

@@ -64,8 +64,8 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
         raise DataFileError(f"{path}: not valid TOML ({err})") from None
 
 
-def build_lab(config: dict[str, Any], base_dir: Path) -> tuple[VirtualLab, float]:
-    """The virtual lab of ``[lab]`` (default the ideal one) loading ``[specimen]`` (when
+def build_side(config: dict[str, Any], base_dir: Path) -> tuple[Any, float]:
+    """The physical side of ``[lab]`` (default the ideal lab) loading ``[specimen]`` (when
     given), and ``run.dt`` (s), from a parsed TOML document (a whole test file will do)."""
     from hybridlab.config import RUN_FIELDS
     from hybridlab.registry import Context
@@ -74,12 +74,18 @@ def build_lab(config: dict[str, Any], base_dir: Path) -> tuple[VirtualLab, float
     ctx.dt = ctx.values("run", RUN_FIELDS)["dt"]
     if not ctx.dt > 0:
         raise ConfigError("run.dt", ctx.dt, "a positive sample time such as '1 ms'")
-    lab = ctx.build("lab", default={"type": "ideal"})
+    side = ctx.build("lab", default={"type": "ideal"})
+    if "specimen" in config:
+        side = side.with_specimen(ctx.build("specimen"))
+    return side, ctx.dt
+
+
+def build_lab(config: dict[str, Any], base_dir: Path) -> tuple[VirtualLab, float]:
+    """:func:`build_side` for a virtual lab (a lab server serves one in this process)."""
+    lab, dt = build_side(config, base_dir)
     if not isinstance(lab, VirtualLab):
         raise ConfigError("lab.type", config["lab"].get("type"), "a virtual lab to serve")
-    if "specimen" in config:
-        lab = lab.with_specimen(ctx.build("specimen"))
-    return lab, ctx.dt
+    return lab, dt
 
 
 def check_bind(bind: str, secret: bytes | None) -> None:

@@ -27,6 +27,10 @@ step see the same specimen), and ``commitState`` keeps it. ``k_t`` is the centra
 difference of the measured force over ±``h`` of the command around the trial (the
 initial one around the lab at rest), ``h = 1e-6 · max(|d|, 1 mm)``.
 
+A SITE.toml whose ``[lab]`` is ``type = "remote"`` serves a lab of ``hybridlab lab serve``
+instead (:class:`RemoteSite`): every trial is then one command frame — a remote side
+cannot be put back — and the tangent is ``[setup] stiffness``.
+
 Unknown actions, impossible sizes or a short read end the connection, never the server.
 """
 
@@ -44,7 +48,8 @@ import numpy as np
 
 from hybridlab.contracts import channel_index
 from hybridlab.errors import ConfigError, HybridlabError
-from hybridlab.net.lab_server import build_lab, check_bind
+from hybridlab.net.lab_server import build_side, check_bind
+from hybridlab.net.remote import RemoteLab
 from hybridlab.plants.virtual_lab import VirtualLab, lab_exchange, lab_reset
 from hybridlab.registry import Context, Field
 
@@ -65,9 +70,13 @@ SETUP_FIELDS = {
     "displacement": Field("str", "actuator_displacement"),
     "velocity": Field("str", "actuator_velocity"),
     "force": Field("str", "specimen_force"),
+    "stiffness": Field("stiffness", None),
 }
 """``[setup]``: the lab channels read back as the element's displacement, velocity and
-force (the lab measures no acceleration: it is read back as zero)."""
+force (the lab measures no acceleration: it is read back as zero); the tangent stiffness
+of a remote lab (N/m; a virtual lab's is computed)."""
+MAX_TRIALS = 1 << 20
+"""Trials one element may send to a remote lab (the link's per-frame record is this long)."""
 
 
 class SiteError(Exception):
@@ -143,14 +152,77 @@ class Site:
         return (up - down) / (2.0 * h)
 
 
-def build_site(config: dict[str, Any], base_dir: Path) -> Site:
+class RemoteSite:
+    """A lab served by ``hybridlab lab serve`` behind the same setup.
+
+    A remote side cannot be put back: every trial is one command frame (the actuator goes
+    to each trial, as in a laboratory), ``commitState`` only counts the step, and the
+    tangent is ``[setup] stiffness``. A frame lost beyond the lab's deadline ends the
+    connection.
+    """
+
+    def __init__(
+        self, lab: RemoteLab, displacement: str, velocity: str, force: str, stiffness: float
+    ) -> None:
+        self.lab = lab
+        names = lab.measurement_channels
+        self.i_disp = channel_index(names, displacement)
+        self.i_vel = channel_index(names, velocity)
+        self.i_force = channel_index(names, force)
+        self.stiffness = stiffness
+        n_ch = len(lab.truth_channels)
+        self.measured, self.truth = np.zeros(n_ch), np.zeros(n_ch)
+        self.frames = 0
+        self.step = 0
+        self.d = self.time = 0.0
+        self.sample = self.measured.copy()
+
+    def reset(self) -> None:
+        """A new session: the served lab at rest."""
+        self.lab.close()
+        try:
+            self.lab.open(MAX_TRIALS, self.measured, self.truth)
+        except HybridlabError as err:
+            print(f"hybridlab site: {err}", file=sys.stderr)
+            raise SiteError("lab_unreachable") from None
+        self.frames = self.step = 0
+        self.d = self.time = 0.0
+        self.sample = self.measured.copy()
+
+    def set_trial(self, d: float, time: float) -> None:
+        """Send trial displacement ``d`` (m); its measurement becomes the sample."""
+        if self.frames >= MAX_TRIALS:
+            raise SiteError("trial_limit")
+        answered = self.lab.exchange(self.frames, np.array([d]), self.measured, self.truth)
+        self.frames += 1
+        if not answered:
+            raise SiteError("lab_lost")
+        self.sample = self.measured.copy()
+        self.d, self.time = d, time
+
+    def commit(self) -> None:
+        """Count the step (the lab has already moved)."""
+        self.step += 1
+
+    def tangent(self, initial: bool) -> float:
+        """``[setup] stiffness`` (N/m)."""
+        return self.stiffness
+
+
+def build_site(config: dict[str, Any], base_dir: Path) -> Site | RemoteSite:
     """The site of a parsed SITE.toml: ``[lab]``, ``[specimen]``, ``run.dt``, ``[setup]``."""
-    lab, _ = build_lab(config, base_dir)
+    lab, _ = build_side(config, base_dir)
     if len(lab.command_channels) != 1:
         raise ConfigError("lab.type", config.get("lab", {}).get("type"), "a one-actuator lab")
     v = Context(config, base_dir).values("setup", SETUP_FIELDS)
+    remote = isinstance(lab, RemoteLab)
+    if remote and v["stiffness"] is None:
+        raise ConfigError("setup.stiffness", "(missing)", "the tangent stiffness of a remote lab")
+    if not remote and v["stiffness"] is not None:
+        raise ConfigError("setup.stiffness", v["stiffness"], "none: a virtual lab's is computed")
+    channels = v["displacement"], v["velocity"], v["force"]
     try:
-        return Site(lab, v["displacement"], v["velocity"], v["force"])
+        return RemoteSite(lab, *channels, v["stiffness"]) if remote else Site(lab, *channels)
     except KeyError as err:
         raise ConfigError("setup", v, str(err.args[0])) from None
 
@@ -167,7 +239,7 @@ class SiteServer:
         (the stream ended inside a message).
     """
 
-    def __init__(self, site: Site, bind: str = "127.0.0.1", port: int = 8090) -> None:
+    def __init__(self, site: Site | RemoteSite, bind: str = "127.0.0.1", port: int = 8090) -> None:
         check_bind(bind, None)
         self.site = site
         self.counters: Counter[str] = Counter()
