@@ -78,6 +78,10 @@ def test_monte_carlo_example_runs_and_draws_its_histogram(
     assert main(["sweep-plot", str(out), "--hist", "E_s"]) == 0
     assert "E_s: mean" in capsys.readouterr().out
     assert (out / "figures" / "hist_E_s.png").is_file()
+    # a map over two drawn parameters: a contour of the points' triangulation
+    args = ["sweep-plot", str(out), "--x", "specimen.f0_b", "--y", "specimen.c0"]
+    assert main([*args, "--z", "E_s", "-o", str(tmp_path / "map.png")]) == 0
+    assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_a_worker_process_that_dies_is_reported_in_one_line(write_sweep) -> None:
