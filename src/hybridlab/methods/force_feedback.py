@@ -363,9 +363,16 @@ def _plant(ctx: Context, lab: dict[str, Any], mass: float) -> LinearDrivePlant:
     return LinearDrivePlant(drive, rig, lab["delay"], lab["filter_frequency"])
 
 
-@method("force_feedback", ("virtual_dynamics", "lab", "excitation", "specimen", "limits"))
+@method(
+    "force_feedback",
+    ("virtual_dynamics", "lab", "excitation", "specimen", "limits", "calibration"),
+)
 def _from_toml(ctx: Context) -> ForceFeedbackTest:
-    """``[run] method = "force_feedback"``: one batch member of a force-feedback test."""
+    """``[run] method = "force_feedback"``: one batch member of a force-feedback test.
+
+    A ``[calibration]`` table is read by ``hybridlab viv-calibrate`` only
+    (:mod:`hybridlab.analysis.damping_error`); a run leaves it alone.
+    """
     vd = ctx.values("virtual_dynamics", DYNAMICS_FIELDS)
     lab = ctx.values("lab", LAB_FIELDS)
     fluid = None
