@@ -49,7 +49,11 @@ RUN_FIELDS = {
     "method": Field("str", "ifdl", choices=tuple(METHODS)),
     "dt": Field("time", 1e-3),
     "duration": Field("time", None),
-    "integrator": Field("str", "rk4", choices=("rk4", "newmark", "exact_zoh", "exact_foh")),
+    "integrator": Field(
+        "str",
+        "rk4",
+        choices=("rk4", "newmark", "exact_zoh", "exact_foh", "cr", "central_difference"),
+    ),
     "log_interval": Field("time", None),
 }
 

@@ -159,3 +159,15 @@ def test_explicit_integrators_in_the_loop(name: str, order: float) -> None:
         errors.append(np.max(np.abs(got - exact)) / np.max(np.abs(exact)))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(np.abs(orders - order) < 0.15), (errors, orders)
+
+
+@pytest.mark.parametrize(
+    ("name", "cls"), [("cr", "ChenRicles"), ("central_difference", "CentralDifference")]
+)
+def test_run_integrator_names_the_explicit_schemes(name: str, cls: str) -> None:
+    """``run.integrator = "cr"`` / ``"central_difference"`` in a test file builds that scheme."""
+    from hybridlab.config import load_test
+
+    path = Path(__file__).parents[2] / "examples" / "rths_benchmark_case1.toml"
+    test = load_test(path, {"run": {"integrator": name, "duration": "0.5 s"}})
+    assert {type(i).__name__ for i in test.method.integrators} == {cls}
