@@ -704,6 +704,10 @@ def _print_loop(name: str, gains: PIDGains, info: dict[str, float | bool]) -> No
 
 
 def cmd_stability(args: argparse.Namespace) -> int:
+    if args.file is not None:
+        from hybridlab.commands.eft import cmd_eft_stability
+
+        return cmd_eft_stability(args)
     from hybridlab.control.pid import PIDGains
 
     dt = args.dt * 1e-3
@@ -960,7 +964,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help=json_help)
     p.set_defaults(func=cmd_feasibility)
 
-    p = sub.add_parser("stability", help="stability of the compensated shaker loop")
+    p = sub.add_parser(
+        "stability",
+        help="stability of the compensated shaker loop, or of an EFT test's loop",
+        description="Without FILE: the IFDL shaker loop of 000 Fig. 4.20 for the gain sets "
+        "of Tables 5.2/5.3. With an EFT test file (003): the P-gain range (gain_min, "
+        "gain_max) for no compensation, the exact valve inverse and 003's compensation, the "
+        "frequency of the pole pair that crosses at the upper limit and the frame mode at the "
+        "file's gain.",
+    )
+    p.add_argument("file", nargs="?", help='EFT test file (TOML, [run] method = "eft"); see above')
     p.add_argument(
         "--gains",
         default="all",

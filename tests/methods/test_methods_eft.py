@@ -89,10 +89,13 @@ def test_plot_writes_the_force_figure(tmp_path):
     assert [p.name for p in written] == ["frame_response.png"]
 
 
-def test_eft_stability_report_keys():
-    from hybridlab.commands.eft import eft_stability_report
+def test_eft_stability_report_keys(capsys):
+    """``hybridlab stability FILE.toml --json`` on an EFT file: the P-gain range per
+    compensation around the file's G_p = 1."""
+    import json
 
-    rep = eft_stability_report(str(EXAMPLES / "eft_two_dampers_chirp.toml"))
+    assert main(["stability", str(EXAMPLES / "eft_two_dampers_chirp.toml"), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
     for kind in ("none", "exact", "003"):
         assert rep[kind]["gain_min"] < 1.0 < rep[kind]["gain_max"]
         assert rep[kind]["stable_at_gain"]
@@ -108,11 +111,11 @@ def test_eft_identify_from_the_command_line(tmp_path, capsys):
         main(["run", str(EXAMPLES / "eft_identification_valve_sweep.toml"), "-o", str(out)]) == 0
     )
     capsys.readouterr()
-    assert main(["eft-identify", str(out), "--json"]) == 0
+    assert main(["identify", "servovalve", str(out), "--json"]) == 0
     fit = json.loads(capsys.readouterr().out)
     assert fit["valve_frequency"] == pytest.approx(57.5, rel=0.005)
     assert fit["delay"] == pytest.approx(4.43e-3, rel=0.01)
-    assert main(["eft-identify", str(tmp_path / "missing.h5")]) == 2
+    assert main(["identify", "servovalve", str(tmp_path / "missing.h5")]) == 2
 
 
 def test_identification_needs_the_matching_setup(tmp_path):

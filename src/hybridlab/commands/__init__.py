@@ -8,9 +8,9 @@ only light modules at import time and the heavy ones inside its command function
 from __future__ import annotations
 
 EXTENSIONS: tuple[str, ...] = (
-    "hybridlab.commands.eft",
     "hybridlab.commands.lab",
     "hybridlab.commands.semi_active",
+    "hybridlab.commands.identify",
     "hybridlab.commands.site",
     "hybridlab.commands.sweep",
     "hybridlab.commands.truss",

@@ -1,6 +1,8 @@
-"""``hybridlab eft-stability`` and ``hybridlab eft-identify`` (003).
+"""The EFT commands (003): ``hybridlab stability FILE.toml`` and
+``hybridlab identify servovalve RESULT.h5`` (registered by :mod:`hybridlab.cli` and
+:mod:`hybridlab.commands.identify`).
 
-``eft-stability FILE.toml``: the linear stability of an EFT test file's loop.
+``stability FILE.toml``: the linear stability of an EFT test file's loop.
 
 For the frame, servo-system and compensation of an ``[run] method = "eft"`` file: the
 P-gain range of the three compensations (none, the exact inverse of the valve, 003's
@@ -8,7 +10,7 @@ lead), the frequency of the pole pair that goes unstable at the upper limit, the
 of the natural velocity feedback ``c_nat`` and, at the file's gain, whether the loop is
 stable and the damping ratio of the frame's mode (:mod:`hybridlab.analysis.eft`).
 
-``eft-identify RESULT.h5``: the fit of an identification test's result
+``identify servovalve RESULT.h5``: the fit of an identification test's result
 (:mod:`hybridlab.identify.servovalve`): the 21-point flow curve of the stroke tests, or
 ``K_s``, ``f_v``, ``ζ_v`` and the delay of the valve sweep.
 """
@@ -23,41 +25,12 @@ from typing import Any
 from hybridlab.errors import HybridlabError
 
 
-def register(sub: Any) -> None:
-    """Add ``hybridlab eft-stability``."""
-    p = sub.add_parser(
-        "eft-stability",
-        help="P-gain range and frame-mode stability of an EFT test (003)",
-        description="The linearised EFT loop of FILE.toml: the stable range of the "
-        "controller's P gain for no compensation, the exact inverse of the valve and 003's "
-        "lead compensation, with the frequency of the pole pair that crosses at the upper "
-        "limit, and the frame mode's damping at the file's gain and over-compensation.",
-    )
-    p.add_argument("file", help='test file (TOML) with [run] method = "eft"')
-    p.add_argument(
-        "--json", action="store_true", help='print one JSON object, with a "units" object'
-    )
-    p.set_defaults(func=cmd_eft_stability)
-    q = sub.add_parser(
-        "eft-identify",
-        help="fit the flow curve or the servovalve of an EFT identification test (003)",
-        description="Fits the result of a [run] method = 'servovalve_identification' test: "
-        "the 21-point no-load flow curve (flow_curve) or Eq. (4)'s K_s, f_v, zeta_v and its "
-        "low-frequency delay (valve_sweep), from the measured signals.",
-    )
-    q.add_argument("result", help="result file (HDF5) of an identification test")
-    q.add_argument(
-        "--json", action="store_true", help='print one JSON object, with a "units" object'
-    )
-    q.set_defaults(func=cmd_eft_identify)
-
-
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
 def eft_stability_report(path: str) -> dict[str, Any]:
-    """The report of ``hybridlab eft-stability`` for one test file (see the module)."""
+    """The report of ``hybridlab stability FILE.toml`` for one test file (see the module)."""
     from hybridlab.analysis.eft import COMPENSATION_KINDS, EFTLoop, gain_range
     from hybridlab.config import load_test
 
@@ -65,7 +38,7 @@ def eft_stability_report(path: str) -> dict[str, Any]:
     method = test.method
     if method.name != "eft" or method.batch != 1 or not hasattr(method, "frame"):
         raise HybridlabError(
-            f"{path}: eft-stability needs one (B = 1) effective force test of a [frame]"
+            f"{path}: stability needs one (B = 1) effective force test of a [frame]"
         )
     hyd = method.side.plant.hydraulics
     comp = method.compensation
@@ -133,7 +106,7 @@ def cmd_eft_stability(args: argparse.Namespace) -> int:
 
 
 def eft_identification_fit(path: str) -> dict[str, Any]:
-    """The fit of ``hybridlab eft-identify`` for one result file (see the module)."""
+    """The fit of ``hybridlab identify servovalve`` for one result file (see the module)."""
     import numpy as np
 
     from hybridlab.engine.result import Result

@@ -1,5 +1,6 @@
-"""``hybridlab compare`` (two results signal by signal, 001 Table 3) and
-``hybridlab identify mr`` (MR damper models from a component-test result)."""
+"""``hybridlab compare`` (two results signal by signal, 001 Table 3) and the command
+function of ``hybridlab identify mr`` (MR damper models from a component-test result,
+registered by :mod:`hybridlab.commands.identify`)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from hybridlab.errors import HybridlabError
 
 
 def register(sub: Any) -> None:
-    """Add ``hybridlab compare`` and ``hybridlab identify mr``."""
+    """Add ``hybridlab compare``."""
     p = sub.add_parser(
         "compare",
         help="correlation coefficients and peak/RMS differences of two results",
@@ -26,21 +27,6 @@ def register(sub: Any) -> None:
     p.add_argument("--member", type=int, default=0, help="batch member compared")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_compare)
-    ident = sub.add_parser("identify", help="identify a device model from a result")
-    what = ident.add_subparsers(dest="model", required=True, metavar="MODEL")
-    mr = what.add_parser(
-        "mr",
-        help="Gavin (000 §4.3.2) and Bingham (001 Eq. 1) MR damper models",
-        description="Fits the Gavin model by the four steps of 000 §4.3.2 and the Bingham "
-        "model of 001 Eq. (1) to a component-test result with one constant current per "
-        "batch member (examples/mr_identification.toml); prints the parameters in SI and "
-        "the energy each test absorbs, measured and modelled (000 Table 4.3).",
-        formatter_class=ident.formatter_class,
-    )
-    mr.add_argument("data", help="result file of a component test (HDF5)")
-    mr.add_argument("--reference-current", type=float, default=0.25, help="current of step 1 (A)")
-    mr.add_argument("--json", action="store_true", help="print one JSON object")
-    mr.set_defaults(func=cmd_identify_mr)
 
 
 def _finite(value: float) -> float | None:
