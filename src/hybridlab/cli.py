@@ -400,8 +400,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from hybridlab.report.figures import write_figures
 
     result = Result.load(args.result)
+    reference = Result.load(args.reference) if args.reference else None
     out = Path(args.output) if args.output else Path(args.result).with_suffix("")
-    figures = write_figures(result, out, args.member)
+    figures = write_figures(result, out, args.member, reference)
     for path in figures:
         print(f"wrote {path}")
     for note in figures.notes:
@@ -903,6 +904,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("result", help="result file (HDF5)")
     p.add_argument("-o", "--output", help="directory; default next to the result")
     p.add_argument("--member", type=int, default=0, help="batch member to plot")
+    p.add_argument(
+        "--reference",
+        metavar="REF",
+        help="reference result (HDF5), e.g. the shake-table twin of an EFT test: adds the "
+        "figures comparing the two",
+    )
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser(

@@ -85,8 +85,15 @@ def test_plot_writes_the_force_figure(tmp_path):
     assert (tmp_path / "eft_forces.png") in written
     assert (tmp_path / "frame_response.png") in written
     table = load_test(EXAMPLES / "eft_table_two_dampers_chirp.toml", {"run": {"duration": "2 s"}})
-    written = write_figures(run_virtual(table.method), tmp_path / "table")
+    table_result = run_virtual(table.method)
+    written = write_figures(table_result, tmp_path / "table")
     assert [p.name for p in written] == ["frame_response.png"]
+    # hybridlab plot EFT.h5 --reference TABLE.h5 adds the comparison of the two
+    eft_path = run_virtual(test.method).save(tmp_path / "eft.h5")
+    table_path = table_result.save(tmp_path / "table.h5")
+    out = tmp_path / "compared"
+    assert main(["plot", str(eft_path), "--reference", str(table_path), "-o", str(out)]) == 0
+    assert (out / "eft_vs_shake_table.png").stat().st_size > 10_000
 
 
 def test_eft_stability_report_keys(capsys):

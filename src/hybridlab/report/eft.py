@@ -100,6 +100,14 @@ def plot_frame_response(result: Result, path: Path, b: int = 0) -> Path:
     return path
 
 
+def plot_eft_comparison(eft: Result, table: Result, path: Path, b: int = 0) -> Path:
+    """Write :func:`eft_comparison_figure` to ``path`` (PNG)."""
+    fig = eft_comparison_figure(eft, table, b)
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
 def plot_eft_forces(result: Result, path: Path, b: int = 0) -> Path:
     """Write :func:`eft_forces_figure` to ``path`` (PNG)."""
     fig = eft_forces_figure(result, b)

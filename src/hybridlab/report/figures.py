@@ -35,7 +35,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MultipleLocator, NullFo
 from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError, HybridlabError
 from hybridlab.identify import FRF, FittedTF
-from hybridlab.report.eft import plot_eft_forces, plot_frame_response
+from hybridlab.report.eft import plot_eft_comparison, plot_eft_forces, plot_frame_response
 from hybridlab.report.rths import plot_synchronisation, plot_tracking_error
 from hybridlab.report.truss import plot_hammer, plot_result_stability_map
 from hybridlab.report.viv import plot_viv_response
@@ -501,6 +501,17 @@ _FIGURES = (
     ),
 )
 
+_COMPARISONS = (
+    (
+        "eft_vs_shake_table.png",
+        "EFT against the shake-table test",
+        plot_eft_comparison,
+        ("frame_displacement",),
+    ),
+)
+"""Figures of a result against a reference result (``hybridlab plot --reference``): file
+name, label, ``plot(result, reference, path, b)`` and the signals both must have."""
+
 
 class WrittenFigures(list[Path]):
     """The paths of the figures written (a list), and :attr:`notes` on those skipped.
@@ -514,8 +525,11 @@ class WrittenFigures(list[Path]):
         self.notes: list[str] = list(notes)
 
 
-def write_figures(result: Result, directory: Path, b: int = 0) -> WrittenFigures:
-    """Write the standard figures whose signals the result has.
+def write_figures(
+    result: Result, directory: Path, b: int = 0, reference: Result | None = None
+) -> WrittenFigures:
+    """Write the standard figures whose signals the result has, and with a ``reference``
+    result the comparisons whose signals both have.
 
     Returns the paths written (a list) with a note for each figure skipped
     (:class:`WrittenFigures`).
@@ -534,6 +548,14 @@ def write_figures(result: Result, directory: Path, b: int = 0) -> WrittenFigures
         except DataFileError as err:
             plt.close("all")
             out.notes.append(f"{label} skipped: {err}")
+    if reference is None:
+        return out
+    for name, label, compare, needs in _COMPARISONS:
+        missing = [n for n in needs if n not in result.signals or n not in reference.signals]
+        if missing:
+            out.notes.append(f"{label} skipped: the two results do not both have {missing[0]}")
+            continue
+        out.append(compare(result, reference, directory / name, min(b, reference.batch - 1)))
     return out
 
 
