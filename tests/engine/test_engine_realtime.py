@@ -63,3 +63,12 @@ def test_timing_summary_counts_ticks_that_end_after_the_next_deadline() -> None:
     summary = timing_summary(lateness, compute, 1e-3)
     assert summary["overruns"] == 2.0
     assert summary["lateness_max"] == 5e-4 and summary["compute_max"] == 1.2e-3
+
+
+def test_ready_is_called_once_right_before_the_clock_starts() -> None:
+    test = prepare(sine("1 s"), EXAMPLES)
+    called: list[float] = []
+    result = run_realtime(test.method, ready=lambda: called.append(time.perf_counter()))
+    after = time.perf_counter() - called[0]
+    assert len(called) == 1
+    assert result.timing["wall_time"] <= after < result.timing["wall_time"] + 0.5

@@ -110,6 +110,7 @@ def run_realtime(
     realtime_priority: int | None = None,
     monitor: Monitor | None = None,
     stream_to: Path | None = None,
+    ready: Callable[[], None] | None = None,
 ) -> Result:
     """Run ``method`` at its own rate ``1/dt`` against the wall clock.
 
@@ -139,6 +140,9 @@ def run_realtime(
     stream_to
         Write the samples to this HDF5 file as the run goes, from another process
         (:mod:`hybridlab.engine.recording`): a crash loses at most the last flush period.
+    ready
+        Called once everything is compiled, connected and recording, right before the
+        clock starts (e.g. to tell the user the run has begun).
     """
     if method.batch != 1:
         raise ConfigError("batch", method.batch, "one member for a real-time run")
@@ -180,6 +184,8 @@ def run_realtime(
     stop_asked: list[int] = []
     granted = _grant(affinity, realtime_priority)
     handlers = _catch_stop_signals(stop_asked)
+    if ready is not None:
+        ready()
     gc.disable()
     start = time.perf_counter_ns()
     try:
