@@ -301,16 +301,21 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
     m = test.method
     live = not args.quiet and sys.stderr.isatty()
 
-    def monitor(k: int, n: int, lateness: float, overruns: int) -> None:
+    def monitor(
+        k: int, n: int, lateness: float, overruns: int, margin: tuple[str, float] | None
+    ) -> None:
+        closest = f"   {margin[0]} at {100 * margin[1]:5.1f} % of its limit" if margin else ""
         print(
             f"\r  {k * m.dt:8.2f} s of {n * m.dt:.2f} s   lateness {lateness * 1e6:7.1f} µs   "
-            f"overruns {overruns}",
+            f"overruns {overruns}{closest}",
             end="",
             file=sys.stderr,
             flush=True,
         )
 
-    print(f"  real time at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
+    def ready() -> None:  # compiled, connected, recording: the clock starts now
+        print(f"  real time at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
+
     result = run_realtime(
         m,
         test.n_steps,
@@ -321,6 +326,7 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
         affinity=args.cpu,
         realtime_priority=args.rt_priority,
         monitor=monitor if live else None,
+        ready=ready,
         stream_to=args.stream_to,
     )
     if live:
@@ -336,6 +342,17 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
                 t["compute_p99"] * 1e6,
                 t["overruns"],
             )
+        )
+    if "exchange_p50" in t:
+        print(
+            f"  exchange with the physical side: p50 {t['exchange_p50'] * 1e6:.1f} µs, "
+            f"p99 {t['exchange_p99'] * 1e6:.1f} µs"
+        )
+    if "round_trip_p50" in t:
+        print(
+            f"  network: round trip p50 {t['round_trip_p50'] * 1e6:.1f} µs, "
+            f"p99 {t['round_trip_p99'] * 1e6:.1f} µs, max {t['round_trip_max'] * 1e6:.1f} µs; "
+            f"{t['frames_lost']:.0f} frames lost, {t['frames_dropped']:.0f} dropped"
         )
     for key, label in (("affinity_granted", "CPU affinity"), ("realtime_granted", "SCHED_FIFO")):
         if key in t:

@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from hybridlab.config import prepare
 from hybridlab.engine.executor import run_virtual
@@ -72,3 +73,29 @@ def test_ready_is_called_once_right_before_the_clock_starts() -> None:
     after = time.perf_counter() - called[0]
     assert len(called) == 1
     assert result.timing["wall_time"] <= after < result.timing["wall_time"] + 0.5
+
+
+def test_the_live_monitor_names_the_limit_closest_to_tripping() -> None:
+    """The margin passed to the live line is max |x|/limit over the value limits at that
+    tick, computed here from the recorded truth."""
+    limits = {"preset": "table_5_1"}
+    test = prepare(sine("0.5 s", limits), EXAMPLES)
+    calls: list[tuple[int, tuple[str, float] | None]] = []
+
+    def monitor(k: int, n: int, lateness: float, overruns: int, margin: object) -> None:
+        calls.append((k, margin))
+
+    result = run_realtime(test.method, monitor=monitor)
+    assert len(calls) >= 4
+    bounds = {
+        "slab_stroke": ("slab_displacement", 0.10),
+        "shaker_stroke": ("shaker_relative_displacement", 0.50),
+        "shaker_velocity": ("shaker_relative_velocity", 1.50),
+    }
+    for k, margin in calls[1:]:
+        expected = {
+            name: abs(result[channel][0, k]) / bound for name, (channel, bound) in bounds.items()
+        }
+        name, fraction = margin
+        assert name == max(expected, key=expected.__getitem__)
+        assert fraction == pytest.approx(expected[name], rel=1e-12)

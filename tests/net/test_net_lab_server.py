@@ -90,7 +90,7 @@ def test_a_dead_lab_trips_the_watchdog_and_ramps_down(
     class Killer:
         """Stops the server half a second into the run (a monitor is called every 0.1 s)."""
 
-        def __call__(self, k: int, n: int, lateness: float, overruns: int) -> None:
+        def __call__(self, k: int, n: int, lateness: float, overruns: int, margin: object) -> None:
             if k >= lost_from and proc.poll() is None:
                 proc.kill()
                 proc.wait()

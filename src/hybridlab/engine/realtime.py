@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hybridlab.contracts import channel_index
 from hybridlab.engine.executor import (
     ST_LIMIT,
     ST_STOP,
@@ -58,8 +59,10 @@ from hybridlab.engine.recording import SharedBuffers, StreamWriter
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError
 
-Monitor = Callable[[int, int, float, int], None]
-"""``monitor(k, n, lateness_s, overruns)``, called about ten times a second."""
+Monitor = Callable[[int, int, float, int, tuple[str, float] | None], None]
+"""``monitor(k, n, lateness_s, overruns, margin)``, called about ten times a second;
+``margin`` is the value limit closest to tripping at tick ``k``, as ``(name, |x|/limit)``
+(``None`` when the test has no value limits)."""
 
 
 def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, float]:
@@ -217,7 +220,7 @@ def run_realtime(
                 _ask_stop(status, k, STOP_OVERRUNS)
             if monitor is not None and k % every_monitor == 0:
                 overruns = int(np.count_nonzero(lateness[:k] + compute[:k] > method.dt))
-                monitor(k, n, lateness[k], overruns)
+                monitor(k, n, lateness[k], overruns, _closest_limit(method, truth, command))
             k += 1
     finally:
         wall = (time.perf_counter_ns() - start) * 1e-9
@@ -264,6 +267,21 @@ def _warm_up(run: Prepared) -> None:
     run.loop.side_tick(0, 0, lp, ls, command, measured, truth)
     run.loop.end_tick(0, scale, 0, 1, command, measured, truth, out, rec, sensed,
                       limit_channel, limit_rate, limit_value, limit_last, status)  # fmt: skip
+
+
+def _closest_limit(
+    method: CompiledMethod, truth: np.ndarray, command: np.ndarray
+) -> tuple[str, float] | None:
+    """The value limit nearest its bound now, ``(name, |x|/limit)``, for the live line."""
+    side = method.side
+    monitored = tuple(side.truth_channels) + tuple(side.command_channels)
+    values = np.concatenate((truth[0], command[0]))
+    margins = [
+        (lim.name, abs(float(values[channel_index(monitored, lim.channel)])) / lim.value)
+        for lim in method.limits
+        if not lim.rate
+    ]
+    return max(margins, key=lambda m: m[1]) if margins else None
 
 
 def percentiles(name: str, series: np.ndarray) -> dict[str, float]:
