@@ -36,7 +36,7 @@ from hybridlab.engine.guards import (
     samples_per_period_warning,
 )
 from hybridlab.errors import ConfigError, DataFileError
-from hybridlab.registry import METHODS, Context, Field
+from hybridlab.registry import METHODS, Context, Field, channel_limits
 from hybridlab.units import parse_quantity
 
 FAMILIES = ("structures", "signals", "devices", "plants", "control", "methods")
@@ -175,12 +175,15 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
     )
     ctx.dt = run["dt"]
     first = kind.build(ctx)
+    first.limits = [*first.limits, *channel_limits(ctx, first.side)]
     batch = _batch_size(ctx.batch_lists)
     members, resolved = [first], [ctx.resolved]
     for b in range(1, batch):
         member = Context(config, base_dir, member=b, shared=ctx.shared, dt=ctx.dt)
         member.values("run", RUN_FIELDS)
-        members.append(kind.build(member))
+        built = kind.build(member)
+        built.limits = [*built.limits, *channel_limits(member, built.side)]
+        members.append(built)
         resolved.append(member.resolved)
     test = Batch(members)
     warnings = _guards(first, ctx, run) + ctx.warnings

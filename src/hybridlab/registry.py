@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from hybridlab.contracts import Limit
 from hybridlab.errors import ConfigError
-from hybridlab.units import SI_UNIT, parse_quantity
+from hybridlab.units import SI_UNIT, parse_in, parse_quantity
 
 REQUIRED: Any = object()
 """Default of a field that must be given."""
@@ -325,12 +326,16 @@ def read_limits(ctx: Context, kinds: Mapping[str, str], presets: Mapping[str, di
     """``[limits]``: a preset of the transfer system and/or single limits (SI).
 
     Returns ``{name: value}`` of the limits given and ``"ramp_time"`` (s, default 0.2 s):
-    after a trip the executor ramps the command to zero over it.
+    after a trip the executor ramps the command to zero over it. The tables ``channels``
+    (``|x| ≤ value``) and ``rates`` (``|dx/dt| ≤ value``) bound any true or command channel
+    of the physical side by name; :func:`channel_limits` builds them once the side exists.
     """
     fields = {
         "preset": Field("str", "none", choices=("none", *presets)),
         **{name: Field(kind, None) for name, kind in kinds.items()},
         "ramp_time": Field("time", 0.2),
+        "channels": Field("table", {}),
+        "rates": Field("table", {}),
     }
     v = ctx.values("limits", fields)
     chosen = dict(presets.get(v["preset"], {}))
@@ -344,6 +349,37 @@ def read_limits(ctx: Context, kinds: Mapping[str, str], presets: Mapping[str, di
         raise ConfigError("limits.ramp_time", v["ramp_time"], "a time of 0 s or more")
     v.update(chosen)
     return {**chosen, "ramp_time": v["ramp_time"]}
+
+
+def channel_limits(ctx: Context, side: Any) -> list[Limit]:
+    """The limits of ``[limits] channels`` and ``[limits] rates`` on the channels of
+    ``side`` (its true and command channels), each value in any unit of the channel's
+    dimension (per second for a rate): ``channels = { actuator_command = "25 mm" }``,
+    ``rates = { actuator_command = "300 mm/s" }``.
+
+    Raises
+    ------
+    ConfigError
+        For a channel the side does not have, or a value that is not a positive quantity
+        of the channel's dimension.
+    """
+    given = ctx.resolved.get("limits", {})
+    known = {c.name: c.unit for c in (*side.truth_channels, *side.command_channels)}
+    out = []
+    for table, rate in (("channels", False), ("rates", True)):
+        for name, value in (given.get(table) or {}).items():
+            key = f"limits.{table}.{name}"
+            if name not in known:
+                raise ConfigError(
+                    key, value, "a channel of the physical side: " + ", ".join(known)
+                )
+            unit = known[name]
+            si = (f"{unit}/s" if unit else "1/s") if rate else unit
+            bound = parse_in(value, si, key)
+            if not bound > 0:
+                raise ConfigError(key, value, "a positive limit")
+            out.append(Limit(f"{name}_rate" if rate else name, name, bound, si, 1.0, rate))
+    return out
 
 
 def excitation_samples(ctx: Context, ag: np.ndarray) -> np.ndarray:

@@ -269,6 +269,38 @@ def parse_quantity(value: object, kind: str, key: str = "value") -> float:
     return number
 
 
+def parse_in(value: object, si_unit: str, key: str = "value") -> float:
+    """Parse a quantity of the dimension of ``si_unit`` (any SI unit string: ``"m"``,
+    ``"m/s"``, ``"N/s"``; ``""`` for a plain number) into that unit.
+
+    For values whose kind is known only at run time, such as the limit of a named channel
+    (``"20 mm"`` for a channel in ``m``, ``"50 kN/s"`` for the rate of one in ``N``).
+
+    Raises
+    ------
+    ConfigError
+        When the value has no unit of that dimension or is not finite.
+    """
+    expected = (
+        f"a value in {si_unit} or another unit of its dimension" if si_unit else ("a plain number")
+    )
+    if isinstance(value, int | float) and not isinstance(value, bool) and not si_unit:
+        number = float(value)
+    else:
+        match = _QUANTITY.match(value) if isinstance(value, str) else None
+        if match is None:
+            raise ConfigError(key, value, expected)
+        try:
+            unit = _UREG.parse_units(_normalise(match.group(2)) or "dimensionless")
+            target = _UREG.parse_units(si_unit or "dimensionless")
+            number = float(_UREG.Quantity(float(match.group(1)), unit).to(target).magnitude)
+        except Exception:  # pint raises several kinds (undefined unit, dimensionality…)
+            raise ConfigError(key, value, expected) from None
+    if not math.isfinite(number):
+        raise ConfigError(key, value, expected)
+    return number
+
+
 def to_unit(value_si: float, unit: str, kind: str) -> float:
     """Convert an SI value to ``unit`` (for reports): ``to_unit(0.011, "cm", "length")``."""
     return value_si / unit_factor(unit, kind)

@@ -62,3 +62,54 @@ def test_a_rate_limit_trips_at_the_first_backward_difference_beyond_it() -> None
     message = next(e.message for e in limited.events if e.kind == "limit_trip")
     assert f"{rate[first - 1] * 1e3:.3f} mm/s exceeds the limit {value * 1e3:.3f} mm/s" in message
     np.testing.assert_array_equal(limited["actuator_displacement"][0, :first], x[:first])
+
+
+def _sine_lab(limits: dict) -> dict:
+    import tomllib
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    config = tomllib.loads((examples / "ifdl_sdof_sine_lab.toml").read_text())
+    config["excitation"]["duration"] = "2 s"
+    config["limits"] = limits
+    return config
+
+
+def test_limits_on_any_channel_by_name_from_the_test_file() -> None:
+    """``[limits] channels`` and ``rates`` bound a channel of the side by name, in any unit
+    of its dimension; each trips at the first sample beyond it in the unlimited run."""
+    from pathlib import Path
+
+    from hybridlab.config import prepare
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    free = run_virtual(prepare(_sine_lab({}), examples).method)
+    x = free["slab_displacement"][0]
+    bound_mm = 0.6 * np.abs(x).max() * 1e3
+    test = prepare(_sine_lab({"channels": {"slab_displacement": f"{bound_mm} mm"}}), examples)
+    assert trip_tick(run_virtual(test.method)) == int(
+        np.flatnonzero(np.abs(x) > bound_mm / 1e3)[0]
+    )
+
+    v = free["shaker_relative_velocity"][0]
+    rate = np.abs(np.diff(v)) / DT
+    bound = 0.8 * rate.max()  # m/s², written in gal
+    test = prepare(
+        _sine_lab({"rates": {"shaker_relative_velocity": f"{bound * 100} gal"}}), examples
+    )
+    assert trip_tick(run_virtual(test.method)) == int(np.flatnonzero(rate > bound)[0]) + 1
+
+
+def test_a_limit_on_an_unknown_channel_or_in_a_wrong_unit_is_refused() -> None:
+    from pathlib import Path
+
+    import pytest
+
+    from hybridlab.config import prepare
+    from hybridlab.errors import ConfigError
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    with pytest.raises(ConfigError, match=r"limits\.channels\.slab_stroke.*a channel of"):
+        prepare(_sine_lab({"channels": {"slab_stroke": "5 mm"}}), examples)
+    with pytest.raises(ConfigError, match=r"limits\.rates\.slab_displacement.*m/s"):
+        prepare(_sine_lab({"rates": {"slab_displacement": "5 mm"}}), examples)
