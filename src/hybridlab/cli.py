@@ -357,6 +357,9 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
     for key, label in (("affinity_granted", "CPU affinity"), ("realtime_granted", "SCHED_FIFO")):
         if key in t:
             print(f"  {label}: {'granted' if t[key] else 'not granted by the OS'}")
+    timing_check = getattr(m, "timing_check", None)  # a method whose design assumes dt
+    if timing_check is not None and "lateness" in result.tick_timing:
+        print("  " + timing_check(result.tick_timing["lateness"], result.tick_timing["compute"]))
     return result
 
 

@@ -129,3 +129,24 @@ def test_sigkill_in_real_time_leaves_a_readable_file_up_to_the_last_flush(tmp_pa
     assert result.n_steps <= killed_after / dt + 1
     assert np.all(np.isfinite(result["slab_displacement"]))
     assert not any(e.kind == "limit_trip" for e in result.events)
+
+
+def test_a_force_feedback_run_in_real_time_reports_its_loop_timing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The force-feedback controller is discretised for its dt (004): a real-time run says
+    whether the loop kept it."""
+    from hybridlab.cli import main
+
+    path = variant(
+        tmp_path,
+        "force_feedback_pluck.toml",
+        ("damping_ratio = [0.0, 0.01]", "damping_ratio = 0.01"),
+        ('ramp = "2 s"', 'ramp = "0.3 s"'),
+        ('hold = "1 s"', 'hold = "0.1 s"'),
+        ('duration = "40 s"', 'duration = "0.6 s"'),
+    )
+    assert main(["run", str(path), "--realtime", "-o", str(tmp_path / "ff.h5")]) == 0
+    out = capsys.readouterr().out
+    assert "loop timing" in out
+    assert Result.load(tmp_path / "ff.h5").timing["ticks"] == 601

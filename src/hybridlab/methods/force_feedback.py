@@ -48,6 +48,7 @@ from hybridlab.control.virtual_dynamics import (
     LoopShapingDesign,
     RollOff,
     VirtualDynamicsController,
+    check_loop_timing,
     damping_error_line,
     virtual_dynamics_step,
 )
@@ -147,6 +148,11 @@ class ForceFeedbackTest:
         """One line saying what this test is."""
         mode = "free vibration" if self.controller else "forced vibration"
         return f"force-feedback VIV test, {mode}, {getattr(self.side, 'title', '')}"
+
+    def timing_check(self, lateness: np.ndarray, compute: np.ndarray) -> str:
+        """After a real-time run: whether the loop kept the sample time its Tustin map and
+        Padé delay were built for (:func:`check_loop_timing`), as one line."""
+        return check_loop_timing(lateness, compute, self.dt).message
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`force_feedback_step`."""
