@@ -2,6 +2,6 @@
 
 from hybridlab._kernel_cache import configure_kernel_cache
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 configure_kernel_cache()
