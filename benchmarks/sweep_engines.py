@@ -13,7 +13,7 @@ time outside the compiled loop bounds numba's parallel batch). Every engine is w
 first (worker processes started, kernels loaded) on a small sweep; the tables of all
 engines must be identical.
 
-    .venv/bin/python benchmarks/sweep_engines.py [--draws 256] [--chunk 32]
+    .venv/bin/python benchmarks/sweep_engines.py [--draws 1024] [--chunk 64]
 """
 
 from __future__ import annotations
@@ -88,8 +88,8 @@ def chunk_anatomy(path: Path, size: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--draws", type=int, default=256, help="members of the timed sweep")
-    parser.add_argument("--chunk", type=int, default=32, help="members per chunk")
+    parser.add_argument("--draws", type=int, default=1024, help="members of the timed sweep")
+    parser.add_argument("--chunk", type=int, default=64, help="members per chunk")
     args = parser.parse_args()
     from distributed import LocalCluster
 
