@@ -126,7 +126,9 @@ def test_sigkill_in_real_time_leaves_a_readable_file_up_to_the_last_flush(tmp_pa
     result = Result.load(out)
     dt = result.dt
     assert result.n_steps >= (killed_after - 0.5 - 0.3) / dt  # all but the last 0.5 s
-    assert result.n_steps <= killed_after / dt + 1
+    # never more than it can have run: the line reaches this process a little (here up to
+    # 0.1 s on a loaded machine) after the child's clock started
+    assert result.n_steps <= (killed_after + 0.1) / dt + 1
     assert np.all(np.isfinite(result["slab_displacement"]))
     assert not any(e.kind == "limit_trip" for e in result.events)
 

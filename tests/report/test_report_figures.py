@@ -57,11 +57,13 @@ def test_write_figures_notes_each_figure_it_skips(tmp_path: Path) -> None:
     written = write_figures(_small(), tmp_path)
     assert [p.name for p in written] == ["time_histories.png", "fourier_spectra.png"]
     assert all(p.read_bytes()[:4] == b"\x89PNG" for p in written)
-    assert written.notes == [
-        "hysteresis skipped: the result has no damper_force",
-        "shaker velocity skipped: the result has no shaker_velocity_command and no "
-        "shaker_relative_velocity",
-    ]
+    # noted: a figure the result has some signals of; passed over: figures of other tests
+    assert written.notes == ["hysteresis skipped: the result has no damper_force"]
+    with_shaker = _small(shaker_velocity_command=np.zeros(N))
+    assert (
+        "shaker velocity skipped: the result has no shaker_relative_velocity"
+        in write_figures(with_shaker, tmp_path).notes
+    )
     with_damper = _small(damper_force=np.zeros(N))
     assert "hysteresis skipped" not in " ".join(write_figures(with_damper, tmp_path).notes)
 

@@ -33,6 +33,12 @@ KINDS = (
     "current",
     "voltage",
     "energy",
+    "density",
+    "pressure",
+    "area",
+    "volume",
+    "flow_rate",
+    "leakage",
     "ratio",
     "dimensionless",
 )
@@ -42,6 +48,13 @@ KINDS = (
     ("text", "kind", "si"),
     [
         ("30 gal", "acceleration", 0.30),
+        ("3000 psi", "pressure", 3000 * 6894.757293168361),
+        ("20 MPa", "pressure", 20e6),
+        ("11.7 in^2", "area", 11.7 * 0.0254**2),
+        ("1.92 l", "volume", 1.92e-3),
+        ("341 l/min", "flow_rate", 341e-3 / 60),
+        ("5e-11 m^3/(s*Pa)", "leakage", 5e-11),
+        ("2.7 t/m^3", "density", 2700.0),
         ("0.3 g", "acceleration", 0.3 * 9.80665),
         ("1 m/s2", "acceleration", 1.0),
         ("1 m/s^2", "acceleration", 1.0),
@@ -216,3 +229,25 @@ def test_format_quantity() -> None:
     assert format_quantity(G_STANDARD, "g", "acceleration") == "1 g"
     assert format_quantity(15_680.0, "kN", "force") == "15.68 kN"
     assert to_unit(2 * math.pi, "Hz", "angular_frequency") == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "unit", "si"),
+    [("20 mm", "m", 0.02), ("50 kN/s", "N/s", 5e4), ("300 gal", "m/s/s", 3.0), (1.5, "", 1.5)],
+)
+def test_parse_in_reads_any_unit_of_a_channel_dimension(
+    text: object, unit: str, si: float
+) -> None:
+    from hybridlab.units import parse_in
+
+    assert parse_in(text, unit) == pytest.approx(si, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("text", "unit"), [("20 kN", "m"), (20, "m"), ("x mm", "m"), ("inf m", "m")]
+)
+def test_parse_in_refuses_another_dimension_or_a_bare_number(text: object, unit: str) -> None:
+    from hybridlab.units import parse_in
+
+    with pytest.raises(ConfigError, match="expected"):
+        parse_in(text, unit, "limits.channels.x")

@@ -531,8 +531,9 @@ def write_figures(
     """Write the standard figures whose signals the result has, and with a ``reference``
     result the comparisons whose signals both have.
 
-    Returns the paths written (a list) with a note for each figure skipped
-    (:class:`WrittenFigures`).
+    Returns the paths written (a list) with a note for each figure skipped because the
+    result has only some of its signals (:class:`WrittenFigures`); figures of other kinds
+    of test, none of whose signals the result has, are passed over in silence.
     """
     if not 0 <= b < result.batch:
         raise DataFileError(f"batch member {b}: the result has members 0 to {result.batch - 1}")
@@ -540,6 +541,8 @@ def write_figures(
     out = WrittenFigures()
     for name, label, plot, needs in _FIGURES:
         missing = [n for n in needs if n not in result.signals]
+        if len(missing) == len(needs):
+            continue  # a figure of another kind of test
         if missing:
             out.notes.append(f"{label} skipped: the result has no {' and no '.join(missing)}")
             continue
