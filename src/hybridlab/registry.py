@@ -272,7 +272,9 @@ class Context:
         raw = self.table(family, required=default is None) or dict(default or {})
         types = PARTS.get(family, {})
         kind = raw.get("type")
-        if kind not in types:
+        if isinstance(kind, list):
+            raise ConfigError(f"{family}.type", kind, "one type for the whole batch")
+        if not isinstance(kind, str) or kind not in types:
             raise ConfigError(
                 f"{family}.type", kind, "one of " + ", ".join(repr(t) for t in types)
             )

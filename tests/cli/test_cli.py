@@ -142,6 +142,11 @@ def test_report_page_embeds_its_figures(sine_result: Path, tmp_path: Path) -> No
     assert "E_de" in text and "kJ" in text and "[run]" in text
 
 
+def test_a_list_of_part_types_is_refused(tmp_path: Path) -> None:
+    proc = _bad(tmp_path, SINE.replace('type = "gavin"', 'type = ["gavin", "viscous"]'))
+    assert "specimen.type" in proc.stderr and "one type for the whole batch" in proc.stderr
+
+
 def test_constructor_errors_name_the_table(tmp_path: Path) -> None:
     proc = _bad(tmp_path, SINE.replace('mass = "248.53 t"', 'mass = "-5 t"'))
     assert "structure.mass" in proc.stderr
