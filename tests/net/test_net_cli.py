@@ -34,7 +34,7 @@ def test_a_secret_authenticates_both_ways_and_the_round_trips_are_saved(
     tmp_path: Path, serve: Callable[..., Server], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     lab = str(EXAMPLES / "ifdl_sdof_sine_lab.toml")
-    _, port = serve("lab", "serve", lab, "--secret", "correct horse")
+    _, port = serve("lab", "serve", lab, "--secret", "correct horse", "--spin")
     monkeypatch.setenv("HYBRIDLAB_TEST_SECRET", "correct horse")
     test = remote_test(tmp_path, port, secret_env="HYBRIDLAB_TEST_SECRET", deadline="250 ms")
     out = tmp_path / "remote.h5"

@@ -34,6 +34,12 @@ def register(sub: Any) -> None:
         help="shared secret: every frame carries its HMAC-SHA256 tag (the test's "
         "lab.secret_env names the environment variable that holds the same secret)",
     )
+    s.add_argument(
+        "--spin",
+        action="store_true",
+        help="poll the socket instead of sleeping: a shorter round trip for one busy core "
+        "(give the server its own core, e.g. with taskset)",
+    )
     s.set_defaults(func=cmd_lab_serve)
 
 
@@ -55,7 +61,7 @@ def cmd_lab_serve(args: argparse.Namespace) -> int:
         f"serving {lab.title} at {args.bind}:{server.port} over UDP, dt = {dt * 1e3:g} ms, {auth}",
         flush=True,
     )
-    server.serve()
+    server.serve(spin=args.spin)
     server.stop()
     print(json.dumps(dict(server.counters)), flush=True)
     sys.stdout.flush()

@@ -163,12 +163,16 @@ class LabServer:
     def _scratch(self) -> tuple[np.ndarray, np.ndarray]:
         return self.measured[0].copy(), self.truth[0].copy()
 
-    def serve(self) -> None:
-        """Answer frames until :meth:`stop` (or until the socket is closed)."""
+    def serve(self, spin: bool = False) -> None:
+        """Answer frames until :meth:`stop` (or until the socket is closed); with ``spin``,
+        poll the socket instead of sleeping in ``recvfrom`` — a round trip shorter by the
+        wake-up of a sleeping process (about 80 µs here), for a core kept busy."""
+        if spin:
+            self.sock.setblocking(False)
         while not self.stopped.is_set():
             try:
                 data, peer = self.sock.recvfrom(RECEIVE_SIZE)
-            except TimeoutError:
+            except (TimeoutError, BlockingIOError):
                 continue
             except OSError:
                 break

@@ -138,6 +138,7 @@ class RemoteLab:
         into ``measured`` and ``truth``."""
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.connect(self.address)
+        self.sock.setblocking(False)
         self.session = secrets.randbits(64)
         self.seq = 0
         self.seq_in = 0
@@ -199,15 +200,13 @@ class RemoteLab:
         malformed datagrams are skipped and counted in :attr:`dropped`."""
         assert self.sock is not None
         n_values = 2 * len(self.truth_channels)
-        while True:
-            left = until - time.perf_counter_ns()
-            if left <= 0:
+        while True:  # poll: waking a sleeping thread costs more than the round trip
+            if time.perf_counter_ns() >= until:
                 return None
-            self.sock.settimeout(left * 1e-9)
             try:
                 data = self.sock.recv(MAX_FRAME + 1)
-            except TimeoutError:
-                return None
+            except BlockingIOError:
+                continue
             except ConnectionRefusedError:  # nobody at the port (ICMP): wait out the deadline
                 continue
             try:
