@@ -238,7 +238,8 @@ def _print_run_summary(args: argparse.Namespace, test: Any, result: Result, out:
 def cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
     _check_output(out)
-    test = load_test(args.file, {"run": {"dt": args.dt}} if args.dt else None)
+    run = {k: v for k, v in (("dt", args.dt), ("duration", args.duration)) if v is not None}
+    test = load_test(args.file, {"run": run} if run else None)
     for warning in test.warnings:
         print(f"hybridlab: warning: {warning}", file=sys.stderr)
     n = test.n_steps
@@ -871,6 +872,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--dt", metavar="TIME", help="sample time with its unit, e.g. '0.25 ms' (replaces run.dt)"
+    )
+    p.add_argument(
+        "--duration",
+        metavar="TIME",
+        help="length of the run with its unit, e.g. '2 s' (replaces run.duration: the "
+        "excitation is cut, or padded with zeros)",
     )
     p.add_argument(
         "--overrun",

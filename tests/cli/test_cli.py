@@ -152,3 +152,28 @@ def test_constructor_errors_name_the_table(tmp_path: Path) -> None:
     assert "structure.mass" in proc.stderr
     proc = _bad(tmp_path, SINE.replace('duration = "10 s"', 'duration = "-1 s"'))
     assert "excitation.duration" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("example", "dt"),
+    [("ifdl_sdof_sine.toml", 1e-3), ("pns_loading_test.toml", None)],
+)
+def test_duration_option_cuts_the_run(tmp_path: Path, example: str, dt: float | None) -> None:
+    """``--duration`` replaces run.duration: the run has duration/dt + 1 samples."""
+    from hybridlab.engine.result import Result
+
+    out = tmp_path / "short.h5"
+    proc = hybridlab("run", str(EXAMPLES / example), "--duration", "0.25 s", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr
+    result = Result.load(out)
+    assert dt is None or result.dt == dt
+    assert result.n_steps == round(0.25 / result.dt) + 1
+
+
+def test_duration_option_needs_a_time(tmp_path: Path) -> None:
+    out = tmp_path / "x.h5"
+    proc = hybridlab(
+        "run", str(EXAMPLES / "ifdl_sdof_sine.toml"), "--duration", "5", "-o", str(out)
+    )
+    assert proc.returncode == 2 and "run.duration" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and not out.exists()

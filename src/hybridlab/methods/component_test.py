@@ -23,7 +23,7 @@ from hybridlab.contracts import Channel, Pack, PhysicalSide, channel_index
 from hybridlab.control.semi_active import STATE_SIZE as LAW_STATE
 from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
 from hybridlab.errors import ConfigError
-from hybridlab.registry import Context, Field, method
+from hybridlab.registry import Context, Field, excitation_samples, method
 
 FIELDS = ("dt", "stroke", "velocity", "force", "law")
 (P_DT, P_STROKE, P_VEL, P_FORCE, P_LAW) = range(5)
@@ -157,4 +157,4 @@ def _from_toml(ctx: Context) -> ComponentTest:
     specimen = ctx.build("specimen", default={"type": "gavin"})
     law = ctx.build("control_law", default={"type": "passive"})
     lab = ctx.build("lab", default={"type": "shake_table", "delay": "0 s"}).with_specimen(specimen)
-    return ComponentTest(lab, stroke, ctx.dt, law)
+    return ComponentTest(lab, excitation_samples(ctx, stroke), ctx.dt, law)

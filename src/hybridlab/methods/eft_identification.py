@@ -29,7 +29,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Pack
 from hybridlab.errors import ConfigError
 from hybridlab.methods.eft import ActuatorSetup
-from hybridlab.registry import Context, Field, method
+from hybridlab.registry import Context, Field, excitation_samples, method
 
 
 class ServoSystemTest:
@@ -135,4 +135,5 @@ def _from_toml(ctx: Context) -> ServoSystemTest:
         expected = f"'{want}' for a {v['type']} test (lab type 'eft_actuator')"
         raise ConfigError("lab.mode", getattr(setup, "mode", None), expected)
     ctx.excitation_frequency = v["frequency"] if v["type"] == "flow_curve" else v["f_end"]
-    return ServoSystemTest(setup, stroke_command(v, ctx.dt), ctx.dt, v["type"])
+    command = excitation_samples(ctx, stroke_command(v, ctx.dt))  # run.duration, if given
+    return ServoSystemTest(setup, command, ctx.dt, v["type"])

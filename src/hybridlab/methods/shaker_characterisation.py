@@ -19,7 +19,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Pack, PhysicalSide, channel_index
 from hybridlab.control.shaker_compensation import ShakerCompensator, compensator_step
 from hybridlab.errors import ConfigError
-from hybridlab.registry import Context, Field, method
+from hybridlab.registry import Context, Field, excitation_samples, method
 from hybridlab.signals.generators import band_limited_white_noise
 
 FIELDS = ("controller", "shaker_relative_velocity", "shaker_relative_displacement", "compensator")
@@ -152,4 +152,5 @@ def _from_toml(ctx: Context) -> ShakerCharacterisation:
         compensator = ctx.build("controller", default={"type": "pid"})
     elif ctx.table("controller", required=False):
         raise ConfigError("controller", "(table)", "no [controller] for an open-loop voltage test")
-    return ShakerCharacterisation(lab, noise.acceleration, ctx.dt, compensator=compensator)
+    command = excitation_samples(ctx, noise.acceleration)  # run.duration, if given
+    return ShakerCharacterisation(lab, command, ctx.dt, compensator=compensator)
