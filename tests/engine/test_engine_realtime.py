@@ -99,3 +99,23 @@ def test_the_live_monitor_names_the_limit_closest_to_tripping() -> None:
         name, fraction = margin
         assert name == max(expected, key=expected.__getitem__)
         assert fraction == pytest.approx(expected[name], rel=1e-12)
+
+
+def test_the_recording_writer_is_moved_off_the_loops_core() -> None:
+    """With ``--cpu N`` the writer process may run anywhere but on core N."""
+    import os
+    import subprocess
+    import sys
+
+    from hybridlab.engine.realtime import _keep_off
+
+    cpus = sorted(os.sched_getaffinity(0))
+    if len(cpus) < 2:
+        pytest.skip("needs a machine with two CPUs to move a process between")
+    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        _keep_off(proc.pid, cpus[-1])
+        assert os.sched_getaffinity(proc.pid) == set(cpus[:-1])
+    finally:
+        proc.kill()
+        proc.wait()

@@ -83,6 +83,17 @@ def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, flo
     return granted
 
 
+def _keep_off(pid: int, cpu: int) -> None:
+    """Move process ``pid`` (the recording writer) off the loop's core ``cpu``, when it may
+    run on another one."""
+    try:
+        others = os.sched_getaffinity(pid) - {cpu}
+        if others:
+            os.sched_setaffinity(pid, others)
+    except OSError:  # it has ended, or the OS refuses: it only competes for the core
+        pass
+
+
 def _restore_scheduler(granted: dict[str, float]) -> None:
     if granted.get("realtime_granted"):
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
@@ -186,6 +197,8 @@ def run_realtime(
     gc_was_enabled = gc.isenabled()
     stop_asked: list[int] = []
     granted = _grant(affinity, realtime_priority)
+    if writer is not None and affinity is not None and granted.get("affinity_granted"):
+        _keep_off(writer.process.pid, affinity)
     handlers = _catch_stop_signals(stop_asked)
     if ready is not None:
         ready()
