@@ -193,6 +193,26 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
     return PreparedTest(test, test.n_steps, _merged(resolved), every, warnings, ctx.schemas)
 
 
+def read_test_file(path: Path) -> tuple[dict[str, Any], str, bytes]:
+    """The parsed TOML document of a test file, its text and its bytes.
+
+    Raises
+    ------
+    DataFileError
+        When the file does not exist, is not UTF-8 text or is not valid TOML.
+    """
+    if not path.is_file():
+        raise DataFileError(f"{path}: no such test file")
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+        return tomllib.loads(text), text, raw
+    except tomllib.TOMLDecodeError as err:
+        raise DataFileError(f"{path}: not valid TOML ({err})") from None
+    except UnicodeDecodeError:
+        raise DataFileError(f"{path}: not a text file") from None
+
+
 def load_test(
     path: str | Path, overrides: Mapping[str, Mapping[str, Any]] | None = None
 ) -> PreparedTest:
@@ -207,16 +227,7 @@ def load_test(
         When a value is wrong.
     """
     path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"{path}: no such test file")
-    raw = path.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-        config = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise DataFileError(f"{path}: not valid TOML ({err})") from None
-    except UnicodeDecodeError:
-        raise DataFileError(f"{path}: not a text file") from None
+    config, text, raw = read_test_file(path)
     for table, values in (overrides or {}).items():
         config.setdefault(table, {}).update(values)
     test = prepare(config, path.parent)

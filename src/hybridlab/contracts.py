@@ -24,6 +24,7 @@ executor runs the method.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -73,6 +74,21 @@ class Limit:
     display_unit: str
     display_scale: float
     rate: bool = False
+
+
+def named_limits(
+    known: Mapping[str, tuple[str, str, float]], given: Mapping[str, float | None]
+) -> list[Limit]:
+    """The limits a transfer system declares, for the names given a value.
+
+    ``known`` maps each limit's name to ``(channel, display unit, display scale)``;
+    ``given`` maps names to values (SI), ``None`` or absent for no limit.
+    """
+    return [
+        Limit(name, channel, value, unit, scale)
+        for name, (channel, unit, scale) in known.items()
+        if (value := given.get(name)) is not None
+    ]
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 
 ACTUATOR_TRUTH: tuple[Channel, ...] = (
@@ -56,11 +56,7 @@ class IdealActuator:
             "actuator_stroke": ("actuator_displacement", "mm", 1e3),
             "actuator_force": ("specimen_force", "kN", 1e-3),
         }
-        return [
-            Limit(name, channel, given[name], unit, scale)
-            for name, (channel, unit, scale) in known.items()
-            if given.get(name) is not None
-        ]
+        return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
         """``[dt]`` for every member."""

@@ -49,7 +49,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.plants.sensors import standard_normal
@@ -264,11 +264,7 @@ class ForceActuator:
             "actuator_stroke": ("frame_displacement", "mm", 1e3),
             "actuator_force": ("applied_force", "kN", 1e-3),
         }
-        return [
-            Limit(name, channel, given[name], unit, scale)
-            for name, (channel, unit, scale) in known.items()
-            if given.get(name) is not None
-        ]
+        return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
         """The packed parameter vector of :func:`force_actuator_step`, per member."""

@@ -37,7 +37,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
@@ -215,11 +215,7 @@ class IFDLRig:
         }
         if self.shaker is None:
             known["motor_force"] = ("shaker_force", "kN", 1e-3)
-        return [
-            Limit(name, channel, given[name], unit, scale)
-            for name, (channel, unit, scale) in known.items()
-            if given.get(name) is not None
-        ]
+        return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
         """The rig's parameter vector (common to all members), see ``R_*``."""

@@ -69,7 +69,7 @@ import scipy.linalg as sla
 import scipy.signal as sig
 from numba import njit
 
-from hybridlab.contracts import Channel, Event, Limit, Pack
+from hybridlab.contracts import Channel, Event, Limit, Pack, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 
@@ -623,11 +623,7 @@ class LinearDriveRig:
             "drive_stroke": ("cylinder_displacement", "mm", 1e3),
             "drive_velocity": ("cylinder_velocity", "mm/s", 1e3),
         }
-        return [
-            Limit(name, channel, given[name], unit, scale)
-            for name, (channel, unit, scale) in known.items()
-            if given.get(name) is not None
-        ]
+        return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
         """Packed ``[n, dt, Φ, Γ_v, Γ_w, C]`` for every member."""

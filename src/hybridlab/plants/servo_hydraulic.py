@@ -49,7 +49,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 
@@ -99,11 +99,7 @@ class _Actuator:
             "actuator_stroke": ("actuator_displacement", "mm", 1e3),
             "actuator_force": ("specimen_force", "kN", 1e-3),
         }
-        return [
-            Limit(name, channel, given[name], unit, scale)
-            for name, (channel, unit, scale) in known.items()
-            if given.get(name) is not None
-        ]
+        return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
         """``[dt, substeps, model parameters in declaration order]`` per member."""

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 from scipy.linalg import expm
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field, part
@@ -107,11 +107,7 @@ class ShakeTable:
             "table_stroke": ("table_displacement", "mm", 1e3),
             "damper_force": ("damper_force", "kN", 1e-3),
         }
-        return [
-            Limit(name, channel, given[name], unit, scale)
-            for name, (channel, unit, scale) in known.items()
-            if given.get(name) is not None
-        ]
+        return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
         """``[ideal, A_d (4), B_d (2), delay samples, dt]`` for every member."""

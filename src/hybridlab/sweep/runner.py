@@ -9,7 +9,6 @@ on an engine, writes each one as it completes, and joins them into the table.
 from __future__ import annotations
 
 import time
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from hybridlab.errors import ConfigError, DataFileError, HybridlabError
+from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.sweep.engines import Engine
 from hybridlab.sweep.evaluate import ChunkTask
 from hybridlab.sweep.plan import DEFAULT_MEMORY_MIB, ChunkPlan, plan_chunks, recorded_names
@@ -146,17 +145,10 @@ def load_sweep(path: str | Path) -> SweepFile:
     HybridlabError
         Naming the sweep key and what was expected.
     """
+    from hybridlab.config import read_test_file
+
     path = Path(path)
-    if not path.is_file():
-        raise DataFileError(f"{path}: no such test file")
-    raw = path.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-        document = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise DataFileError(f"{path}: not valid TOML ({err})") from None
-    except UnicodeDecodeError:
-        raise DataFileError(f"{path}: not a text file") from None
+    document, text, _ = read_test_file(path)
     if "sweep" not in document:
         raise ConfigError("sweep", "(missing)", "a [sweep] table with a grid or a montecarlo")
     config = {k: v for k, v in document.items() if k != "sweep"}
