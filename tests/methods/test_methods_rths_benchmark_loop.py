@@ -107,8 +107,15 @@ def elcentro(records: Path) -> np.ndarray:
     return 0.4 * np.interp(np.arange(n) * DT, t, acc)
 
 
-def benchmark_loop(ag: np.ndarray, cases: list[int], lead_pole: float = LEAD[2]) -> dict:
-    """The benchmark's discrete loop for each case (one column each), without noise.
+def benchmark_loop(
+    ag: np.ndarray,
+    cases: list[int],
+    lead_pole: float = LEAD[2],
+    noise: tuple[np.ndarray, np.ndarray] | None = None,
+) -> dict:
+    """The benchmark's discrete loop for each case (one column each), without noise unless
+    ``noise`` gives the samples ``(n_x, n_f)`` (shape ``(n, cases)``, m and N) added to the
+    measured displacement and force.
 
     Tick ``k``: read ``y_k`` (numerical floors), ``r_k`` (reference), ``x_m,k`` and ``f_k``
     (the plant at ``t_k``); ``y_p = DA(G_T(AD(y_k,1)))``, ``u_k = DA(G_c(AD(y_p − x_m,k)))``;
@@ -146,6 +153,9 @@ def benchmark_loop(ag: np.ndarray, cases: list[int], lead_pole: float = LEAD[2])
     lead_in = lead_out = err = pi_out = np.zeros(n_b)
     for k in range(n):
         y[k], r[k], xm[k], f[k] = zn[:, :3], zr[:, :3], zp[:, 3], zp[:, 2]
+        if noise is not None:
+            xm[k] += noise[0][k]
+            f[k] += noise[1][k]
         x_in = _ad(y[k, :, 0])
         lead = bt[0] * x_in + bt[1] * lead_in - at[1] * lead_out
         lead_in, lead_out = x_in, lead
@@ -224,21 +234,39 @@ def test_the_four_example_cases_run_the_distributed_loop(transcription: list[dic
         assert got[key][0] == pytest.approx(value, abs=0.3 if key in RMS else 0.6), key
 
 
+SEEDS = 8  # noise realisations on each side of the noise-on comparison
+
+
 @pytest.mark.slow
-def test_with_the_benchmark_noise_case_1_stays_near_the_rebuild(records_dir: Path) -> None:
-    """RMS criteria within 0.6, peaks of the numerical floors within 1.0 of the noise-free
-    rebuild. J3 and J5 take the peak of the noisy reading, so they may exceed it by the
-    noise's own peak: ``max|x_m − y| ≤ max|x − y| + max|n|``."""
-    result = run_virtual(load_test(CASE_1).method)
+def test_with_the_benchmark_noise_case_1_matches_the_noisy_transcription(
+    records_dir: Path,
+) -> None:
+    """Noise on: the project's case 1 over eight noise seeds against the transcription fed
+    with eight realisations of its own (numpy's generator, the definition's standard
+    deviations 1.6e-5 m and √(1.16e-3·4096) N on the measured displacement and force).
+
+    The two sets are independent draws of the same distribution, so their means agree
+    within a few standard errors: 0.05 for the RMS criteria (spread ≈ 0.002–0.03), 0.35 for
+    the peaks (spread ≈ 0.2, as a peak of the noisy reading is an extreme value). Their
+    means stay within 0.6 (RMS) and 1.0 (peaks) of the noise-free rebuild. One realisation
+    can exceed that: the example's own seed 0 gives J3 = 11.96, the top of the spread.
+    """
+    ag = elcentro(records_dir)
+    rng = np.random.default_rng(20261224)
+    shape = (ag.size, SEEDS)
+    noise = (rng.normal(0.0, 1.6e-5, shape), rng.normal(0.0, math.sqrt(1.16e-3 * FS), shape))
+    out = benchmark_loop(ag, [1] * SEEDS, noise=noise)
+    ref = [criteria(out["xm"][b], out["y"][b], out["r"][b]) for b in range(SEEDS)]
+    result = run_virtual(load_test(CASE_1, {"lab": {"seed": list(range(SEEDS))}}).method)
     got = rths_benchmark_criteria(result)
-    assert got["J1"][0] == pytest.approx(4.6, abs=0.15)
-    for key in ("J2", "J4", "J6", "J7", "J8", "J9"):
-        assert got[key][0] == pytest.approx(REBUILD[key], abs=0.6 if key in RMS else 1.0), key
-    noise = result["measured_actuator_displacement"][0] - result["actuator_displacement"][0]
-    assert np.std(noise) == pytest.approx(1.6e-5, rel=0.02)
-    for key, target in (("J3", "floor_displacement_1"), ("J5", "reference_displacement_1")):
-        share = 100.0 * np.max(np.abs(noise)) / np.max(np.abs(result[target][0]))
-        assert REBUILD[key] - 0.6 < got[key][0] < REBUILD[key] + share + 0.6, (key, share)
+    measured = result["measured_actuator_displacement"] - result["actuator_displacement"]
+    assert np.std(measured) == pytest.approx(1.6e-5, rel=0.01)
+    assert np.all(np.asarray(got["J1"]) == 4.6)
+    for key in RMS + PEAK:
+        mean = float(np.mean(got[key]))
+        expected = float(np.mean([r[key] for r in ref]))
+        assert mean == pytest.approx(expected, abs=0.05 if key in RMS else 0.35), key
+        assert mean == pytest.approx(REBUILD[key], abs=0.6 if key in RMS else 1.0), key
 
 
 @pytest.mark.slow
