@@ -9,6 +9,7 @@ from __future__ import annotations
 
 EXTENSIONS: tuple[str, ...] = (
     "hybridlab.commands.lab",
+    "hybridlab.commands.check",
     "hybridlab.commands.semi_active",
     "hybridlab.commands.identify",
     "hybridlab.commands.records",
