@@ -68,6 +68,7 @@ DRIVES: dict[str, str] = {
     "actuator_displacement_command": "actuator_displacement",
     "velocity_command": "cylinder_velocity",
     "table_acceleration_command": "table_acceleration",
+    "shaker_force": "shaker_force",  # the ideal drive of 000 §5.4 (a pure delay, §3.5)
 }
 """Drive (command) channel of a transfer system → the response channel identified."""
 
@@ -483,6 +484,38 @@ def _segment(n: int) -> int:
     return max(n // 4, 8)
 
 
+def _index(channels: tuple[Channel, ...], name: str, key: str) -> int:
+    """Position of channel ``name``; a :class:`ConfigError` naming ``key`` when absent."""
+    try:
+        return channel_index(channels, name)
+    except KeyError as err:
+        raise ConfigError(
+            key, name, str(err.args[0]).removeprefix(f"no channel {name!r}; ")
+        ) from None
+
+
+def _mismatches(
+    points: list[FrequencyPoint],
+    what: str,
+    mismatch: Any,
+    scale: float,
+    unit: str,
+    tolerance: float,
+) -> list[str]:
+    """One failed item naming the frequencies where ``|mismatch| · scale`` exceeds the
+    tolerance (in ``unit``), and the largest; none when every point is within it."""
+    over = [p for p in points if mismatch(p) is not None and abs(mismatch(p) * scale) > tolerance]
+    if not over:
+        return []
+    worst = max(over, key=lambda p: abs(mismatch(p)))
+    where = ", ".join(f"{p.frequency:.3g}" for p in over)
+    return [
+        f"{what} mismatch: the lab's {what} differs from the test file's model by up to "
+        f"{mismatch(worst) * scale:+.2f} {unit} (at {worst.frequency:.3g} Hz; beyond "
+        f"{tolerance:g} {unit} at {where} Hz)"
+    ]
+
+
 def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     """The pre-test check of the test file ``path`` (module docstring)."""
     from hybridlab.analysis.capacity import capacity_check
@@ -497,11 +530,11 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     lab = config.get("lab", {})
     side_type = str(lab.get("type", "?")) if isinstance(lab, dict) else "?"
     drive_name = settings.drive or side.command_channels[0].name
-    drive = side.command_channels[channel_index(side.command_channels, drive_name)]
+    drive = side.command_channels[_index(side.command_channels, drive_name, "--drive")]
     response_name = settings.response or DRIVES.get(drive_name)
     if response_name is None:
         raise ConfigError("--response", None, f"the channel {drive_name} drives (--response)")
-    response = side.truth_channels[channel_index(side.truth_channels, response_name)]
+    response = side.truth_channels[_index(side.truth_channels, response_name, "--response")]
     model, model_method = model_side(test, config, path.parent)
     sensors = described_sensors(test, config, path.parent)
     limits = list(method.limits)
@@ -618,18 +651,12 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     model_delay = (
         float(np.mean([p.model_delay for p in good])) if good and model is not None else None
     )
-    for p in good:
-        if p.gain_mismatch is not None and abs(p.gain_mismatch) > settings.max_gain_mismatch:
-            failures.append(
-                f"gain mismatch: {p.gain_mismatch:+.2f} dB at {p.frequency:.3g} Hz against the "
-                f"test file's model (tolerance {settings.max_gain_mismatch:g} dB)"
-            )
-        if p.delay_mismatch is not None and abs(p.delay_mismatch) > settings.max_delay_mismatch:
-            failures.append(
-                f"delay mismatch: {p.delay_mismatch * 1e3:+.2f} ms at {p.frequency:.3g} Hz "
-                f"against the test file's model (tolerance "
-                f"{settings.max_delay_mismatch * 1e3:g} ms)"
-            )
+    failures += _mismatches(
+        good, "gain", lambda p: p.gain_mismatch, 1.0, "dB", settings.max_gain_mismatch
+    )
+    failures += _mismatches(
+        good, "delay", lambda p: p.delay_mismatch, 1e3, "ms", settings.max_delay_mismatch * 1e3
+    )
     label, lo, hi = compensated_delay(getattr(method, "compensator", None))
     compensated = None
     if lo is not None and hi is not None and np.isfinite(delay):

@@ -1,0 +1,291 @@
+"""``hybridlab check``: the pre-test check, in process and against ``lab serve`` on loopback."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tomllib
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_cli import EXAMPLES, ROOT
+
+SINE_LAB = EXAMPLES / "ifdl_sdof_sine_lab.toml"
+
+# The sensor model of the shaker lab as the seed states it (000 §2.3): the sensitivities of
+# Tables 2.2–2.5 and the shaker's ±10 V over ±200 kine, through a 12-bit A/D over ±10 V
+# (Table 2.8); the noise RMS is the test file's [sensors] noise.
+SENSITIVITY = {  # V per SI unit
+    "damper_force": 5.0 / 100e3,
+    "slab_acceleration": 5e-3 / 0.01,
+    "shaker_relative_velocity": 10.0 / 2.0,
+}
+NOISE = {"damper_force": 20.0, "slab_acceleration": 0.2e-2, "shaker_relative_velocity": 0.02e-2}
+LSB = {name: 20.0 / 2**12 / s for name, s in SENSITIVITY.items()}
+
+
+def hybridlab(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    exe = shutil.which("hybridlab", path=str(Path(sys.executable).parent))
+    cmd = [exe] if exe else [sys.executable, "-m", "hybridlab.cli"]
+    return subprocess.run(
+        [*cmd, *args], capture_output=True, text=True, cwd=ROOT, timeout=600, env=env
+    )
+
+
+def reading_rms(sigma: float, step: float) -> float:
+    """RMS of Gaussian noise read through the A/D: 4·10⁶ draws, rounded to the step."""
+    z = np.random.default_rng(11).standard_normal(4_000_000)
+    return float(np.sqrt(np.mean((step * np.round(sigma * z / step)) ** 2)))
+
+
+@pytest.fixture(scope="module")
+def sine_check(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, dict[str, str]]:
+    tmp = tmp_path_factory.mktemp("check")
+    env = dict(os.environ, HYBRIDLAB_CATALOGUE=str(tmp / "catalogue.sqlite"))
+    out = tmp / "sine_check.h5"
+    args = ["check", str(SINE_LAB), "-o", str(out), "--rest-time", "20 s", "--json"]
+    proc = hybridlab(*args, env=env)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout), out, env
+
+
+@pytest.mark.slow
+def test_noise_and_offsets_at_rest_match_the_sensor_model(
+    sine_check: tuple[dict, Path, dict[str, str]],
+) -> None:
+    data = sine_check[0]
+    channels = {c["name"]: c for c in data["channels"]}
+    for name, sigma in NOISE.items():
+        c = channels[name]
+        expected = reading_rms(sigma, LSB[name])
+        assert c["noise_rms"] == pytest.approx(expected, rel=0.10), name
+        assert abs(c["offset"]) < 0.1 * expected, name  # the model has no offset
+        assert c["stated_noise_rms"] == pytest.approx(sigma, rel=1e-12)
+        assert c["resolution"] == pytest.approx(LSB[name], rel=1e-12)
+    # the channels without noise read their rest exactly: 0, no noise, no drift
+    for name in ("slab_displacement", "slab_velocity", "shaker_relative_displacement"):
+        assert channels[name]["offset"] == channels[name]["noise_rms"] == 0.0
+        assert channels[name]["drift"] == 0.0
+    assert data["passed"] and data["failures"] == []
+    # a virtual lab is its own model: the mismatch is the sensor noise only
+    for p in data["frequencies"]:
+        assert abs(p["gain_db"] - p["model_gain_db"]) < 0.1
+        assert abs(p["delay"] - p["model_delay"]) < 0.2e-3
+
+
+@pytest.mark.slow
+def test_delay_equals_the_frf_command_on_the_same_lab(
+    sine_check: tuple[dict, Path, dict[str, str]], tmp_path: Path
+) -> None:
+    """The check's phase delays against ``hybridlab frf`` of a shaker characterisation of
+    the same lab driven by the same signal (its seed, band, RMS and length)."""
+    data, _, env = sine_check
+    config = tomllib.loads(SINE_LAB.read_text())
+    lab, sensors, specimen = config["lab"], config["sensors"], config["specimen"]
+    noise = ", ".join(f'{k} = "{v}"' for k, v in sensors["noise"].items())
+    slab = ", ".join(f'{k} = "{v}"' for k, v in lab["slab"].items())
+    characterisation = tmp_path / "characterisation.toml"
+    characterisation.write_text(
+        f"""[run]
+method = "shaker_characterisation"
+dt = "1 ms"
+[command]
+type = "white_noise"
+quantity = "voltage"
+rms = "{data["amplitude"]!r} V"
+f_low = "0.5 Hz"
+f_high = "20 Hz"
+duration = "8 s"
+seed = 0
+[specimen]
+type = "{specimen["type"]}"
+parameters = "{specimen["parameters"]}"
+[lab]
+type = "ifdl"
+slab = {{ {slab} }}
+shaker_mass = "{lab["shaker_mass"]}"
+motor_force = "{lab["motor_force"]}"
+[sensors]
+bits = {sensors["bits"]}
+full_scale = "{sensors["full_scale"]}"
+noise = {{ {noise} }}
+seed = {sensors["seed"]}
+"""
+    )
+    out = tmp_path / "characterisation.h5"
+    assert hybridlab("run", "-q", str(characterisation), "-o", str(out), env=env).returncode == 0
+    points = [p for p in data["frequencies"] if p["coherence"] >= 0.9]
+    assert len(points) >= 4
+    freqs = ",".join(repr(p["frequency"]) for p in points)
+    args = ["frf", str(out), "--input", "shaker_command_voltage"]
+    args += ["--output", "measured_shaker_relative_velocity", "--nperseg", "2000"]
+    proc = hybridlab(*args, "--frequencies", freqs, "--json", env=env)
+    assert proc.returncode == 0, proc.stderr
+    frf = json.loads(proc.stdout)
+    for p, phase in zip(points, frf["phase_deg"], strict=True):
+        # Eq. (4.7) inverts the sign (H(0) < 0): the phase is 180° − 360° f τ
+        tau = (180.0 - phase) / (360.0 * p["frequency"])
+        assert abs(p["delay"] - tau) < 0.2e-3, p["frequency"]
+    assert len({round(p["delay"], 3) for p in points}) > 1  # not one constant
+
+
+@pytest.mark.slow
+def test_a_check_is_catalogued_with_its_numbers(
+    sine_check: tuple[dict, Path, dict[str, str]],
+) -> None:
+    data, out, env = sine_check
+    listed = json.loads(hybridlab("runs", "list", "--json", env=env).stdout)
+    entry = next(e for e in listed if e["result_path"] == str(out.resolve()))
+    assert entry["kind"] == "check" and entry["side_type"] == "ifdl"
+    stored = {r["name"]: r for r in entry["indices"]}
+    assert stored["failed_items"]["value"] == 0
+    assert (
+        stored["delay"]["value"] == pytest.approx(data["delay"]) and stored["delay"]["unit"] == "s"
+    )
+    assert stored["noise_damper_force"]["unit"] == "N"
+    page = out.with_suffix("") / "index.html"
+    text = page.read_text()
+    assert "PASSED" in text and "data:image/png;base64," in text and "damper_force" in text
+
+
+SERVO = """[run]
+method = "rths"
+dt = "1 ms"
+integrator = "exact_foh"
+[structure]
+type = "sdof"
+mass = "1000 kg"
+frequency = "2 Hz"
+damping_ratio = "2 %"
+[specimen]
+type = "kelvin_voigt"
+stiffness = "1.19e6 N/m"
+damping_ratio = "0.97 %"
+mass = "29.13 kg"
+[lab]
+LAB
+[compensator]
+type = "extrapolation"
+delay = "24 ms"
+order = 2
+[excitation]
+type = "sine"
+amplitude = "5 gal"
+frequency = "1 Hz"
+duration = "5 s"
+[limits]
+preset = "benchmark"
+channels = { actuator_displacement = "20 mm" }
+"""
+NOMINAL = 'type = "servo_hydraulic"\nmoving_mass = "29.13 kg"'
+# the benchmark's loop gain a₁β₀ lowered 1.3 times: its dominant time constant
+# β₂a₂/(a₁β₀) (the slow real pole, -48 rad/s) is 30 % longer
+SLOW = NOMINAL + f"\na1_beta0 = {2.1283e13 / 1.3!r}"
+
+
+@pytest.fixture
+def served(tmp_path: Path) -> Iterator[dict[str, int]]:
+    """``lab serve`` of the nominal and of the slow actuator, each on a free port."""
+    procs, ports = [], {}
+    for name, lab in (("nominal", NOMINAL), ("slow", SLOW)):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(SERVO.replace("LAB", lab))
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "hybridlab.cli", "lab", "serve", str(path), "--port", "0"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        )
+        procs.append(proc)
+        assert proc.stdout is not None
+        line = proc.stdout.readline()
+        found = re.findall(r"127\.0\.0\.1:(\d+)", line)
+        assert found, line + proc.stderr.read() if proc.stderr else line
+        ports[name] = int(found[-1])
+    yield ports
+    for proc in procs:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+
+
+def _remote(tmp_path: Path, port: int) -> Path:
+    rig = 'rig = { type = "servo_hydraulic", moving_mass = "29.13 kg" }'
+    link = f'type = "remote"\nport = {port}\ndeadline = "20 ms"\nmax_lost = 50\n{rig}'
+    path = tmp_path / f"remote_{port}.toml"
+    path.write_text(SERVO.replace("LAB", link))
+    return path
+
+
+@pytest.mark.slow
+def test_served_lab_passes_and_a_30_percent_slower_actuator_fails(
+    served: dict[str, int], tmp_path: Path
+) -> None:
+    short = ["--rest-time", "1 s", "--identification-time", "4 s", "--json"]
+    results = {}
+    for name, port in served.items():
+        out = tmp_path / f"{name}.h5"
+        proc = hybridlab("check", str(_remote(tmp_path, port)), "-o", str(out), *short)
+        results[name] = proc
+    nominal, slow = results["nominal"], results["slow"]
+    assert nominal.returncode == 0, nominal.stderr
+    data = json.loads(nominal.stdout)
+    assert data["side_type"] == "remote" and data["passed"]
+    channels = {c["name"]: c for c in data["channels"]}  # the benchmark's noise, no A/D
+    assert channels["actuator_displacement"]["noise_rms"] == pytest.approx(1.6e-5, rel=0.1)
+    assert channels["specimen_force"]["noise_rms"] == pytest.approx(2.18, rel=0.1)
+    assert slow.returncode == 1, slow.stderr
+    failed = json.loads(slow.stdout)["failures"]
+    assert any(f.startswith("delay mismatch") for f in failed), failed
+    assert any(f.startswith("gain mismatch") for f in failed), failed
+    assert "hybridlab: check failed: delay mismatch" in slow.stderr
+    # the slower actuator lags more and passes less at every judged frequency
+    for p in json.loads(slow.stdout)["frequencies"]:
+        if p["coherence"] >= 0.9:
+            assert p["delay"] > p["model_delay"] and p["gain_db"] < p["model_gain_db"]
+
+
+def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> None:
+    # the load cell's noise (2.18 N RMS) reads beyond 10 % of a 10 N limit at rest
+    path = tmp_path / "tight.toml"
+    path.write_text(
+        SERVO.replace("LAB", NOMINAL).replace(
+            'actuator_displacement = "20 mm"', 'specimen_force = "10 N"'
+        )
+    )
+    out = tmp_path / "tight.h5"
+    proc = hybridlab("check", str(path), "-o", str(out), "--identification-time", "2 s")
+    assert proc.returncode == 1, proc.stderr
+    assert "hybridlab: check failed: sensor out of range: specimen_force reads" in proc.stderr
+    # the demo at 30 gal: its shaker stroke demand exceeds the Table 5.1 limit (000 §3.6)
+    demo = tmp_path / "demo_30gal.toml"
+    text = (EXAMPLES / "ifdl_sdof_demo.toml").read_text()
+    demo.write_text(text.replace('peak = "12 gal"', 'peak = "30 gal"'))
+    proc = hybridlab("check", str(demo), "-o", str(tmp_path / "demo.h5"))
+    assert proc.returncode == 1, proc.stderr
+    assert re.search(r"check failed: shaker stroke limit 50 cm is closer than", proc.stderr)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--band", "20,5"], "band: got (20.0, 5.0), expected LOW,HIGH"),
+        (["--fraction", "150 %"], "fraction: got 1.5, expected a share of each limit"),
+        (["--amplitude", "3 V"], "--amplitude 3 V: the model uses"),
+        (["--response", "nope"], "no channel 'nope'"),
+    ],
+)
+def test_bad_settings_are_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+    out = tmp_path / "x.h5"
+    proc = hybridlab("check", str(SINE_LAB), "-o", str(out), "--rest-time", "0.2 s", *args)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
