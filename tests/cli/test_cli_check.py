@@ -265,6 +265,16 @@ def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> No
     proc = hybridlab("check", str(path), "-o", str(out), "--identification-time", "2 s")
     assert proc.returncode == 1, proc.stderr
     assert "hybridlab: check failed: sensor out of range: specimen_force reads" in proc.stderr
+    # an extrapolation set for 5 ms against the actuator's 20-odd ms of phase delay
+    late = tmp_path / "late.toml"
+    late.write_text(SERVO.replace("LAB", NOMINAL).replace('delay = "24 ms"', 'delay = "5 ms"'))
+    proc = hybridlab("check", str(late), "-o", str(tmp_path / "late.h5"), "--json")
+    assert proc.returncode == 1, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["compensated_delay"] == pytest.approx([4e-3, 6e-3])  # ± 20 %
+    (failure,) = data["failures"]
+    assert failure.startswith("delay ") and "beyond what the compensator handles" in failure
+    assert data["delay"] > 0.015
     # the demo at 30 gal: its shaker stroke demand exceeds the Table 5.1 limit (000 §3.6)
     demo = tmp_path / "demo_30gal.toml"
     text = (EXAMPLES / "ifdl_sdof_demo.toml").read_text()

@@ -323,7 +323,7 @@ class CheckReport:
     points: list[FrequencyPoint]
     delay: float
     model_delay: float | None
-    frf: FRF
+    frf: FRF | None
     model_frf: FRF | None
     compensator: str
     compensated: tuple[float, float] | None
@@ -356,7 +356,7 @@ def model_side(test: Any, config: dict[str, Any], base_dir: Path) -> tuple[Any, 
     return VirtualLab(side.plant, side.specimen), method
 
 
-def described_sensors(test: Any, config: dict[str, Any], base_dir: Path) -> dict[str, Any]:
+def described_sensors(test: Any) -> dict[str, Any]:
     """The sensors the test file states for its side (its own, or its ``rig``'s)."""
     side = _first(test.method).side
     return dict(
@@ -516,6 +516,38 @@ def _mismatches(
     ]
 
 
+def identify(
+    x: np.ndarray,
+    y: np.ndarray,
+    x_model: np.ndarray | None,
+    y_model: np.ndarray | None,
+    dt: float,
+    band: tuple[float, float],
+) -> tuple[FRF, FRF | None, list[FrequencyPoint]]:
+    """The FRF from command ``x`` to response ``y`` (and the model's, from its own pair)
+    and the gain and phase delay at the report frequencies (module docstring, 2.)."""
+    nperseg = _segment(np.size(x))
+    frf = estimate_frf(x, y, dt, nperseg=nperseg)
+    bins = _report_bins(frf, band)
+    delays = phase_delay(_oriented(frf, bins[0]), frf.frequency[bins])
+    model_frf, model_delays = None, None
+    if x_model is not None and y_model is not None:
+        model_frf = estimate_frf(x_model, y_model, dt, nperseg=nperseg)
+        model_delays = phase_delay(_oriented(model_frf, bins[0]), frf.frequency[bins])
+    points = [
+        FrequencyPoint(
+            float(frf.frequency[i]),
+            float(frf.magnitude_db()[i]),
+            float(delays[j]),
+            float(frf.coherence[i]),
+            None if model_frf is None else float(model_frf.magnitude_db()[i]),
+            None if model_delays is None else float(model_delays[j]),
+        )
+        for j, i in enumerate(bins)
+    ]
+    return frf, model_frf, points
+
+
 def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     """The pre-test check of the test file ``path`` (module docstring)."""
     from hybridlab.analysis.capacity import capacity_check
@@ -536,7 +568,7 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
         raise ConfigError("--response", None, f"the channel {drive_name} drives (--response)")
     response = side.truth_channels[_index(side.truth_channels, response_name, "--response")]
     model, model_method = model_side(test, config, path.parent)
-    sensors = described_sensors(test, config, path.parent)
+    sensors = described_sensors(test)
     limits = list(method.limits)
 
     n_rest = round(settings.rest_time / dt)
@@ -613,36 +645,20 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
                 f"full scale {c.full_scale:g} {ch.unit}"
             )
 
-    ident = slice(n_rest, result.n_steps)
-    x = np.asarray(result["check_drive"][0][ident])
-    y = _reading(result, response_name)[ident]
-    nperseg = _segment(x.size)
-    frf = estimate_frf(x, y, dt, nperseg=nperseg)
-    bins = _report_bins(frf, settings.band)
-    oriented = _oriented(frf, bins[0])
-    delays = phase_delay(oriented, frf.frequency[bins])
-    model_frf = None
-    model_delays: np.ndarray | None = None
-    if model is not None:
-        twin = play(Playback(model, drive_name, rms * unit, dt, []))
-        xm = np.asarray(twin["check_drive"][0][ident])
-        ym = np.asarray(twin[response_name][0][ident])
-        model_frf = estimate_frf(xm, ym, dt, nperseg=nperseg)
-        model_delays = phase_delay(_oriented(model_frf, bins[0]), frf.frequency[bins])
-    points = []
-    for j, i in enumerate(bins):
-        points.append(
-            FrequencyPoint(
-                float(frf.frequency[i]),
-                float(frf.magnitude_db()[i]),
-                float(delays[j]),
-                float(frf.coherence[i]),
-                None if model_frf is None else float(model_frf.magnitude_db()[i]),
-                None if model_delays is None else float(model_delays[j]),
-            )
+    frf, model_frf, points = None, None, []
+    if result.n_steps == playback.n_steps and not stopped:
+        ident = slice(n_rest, result.n_steps)
+        twin = play(Playback(model, drive_name, rms * unit, dt, [])) if model else None
+        frf, model_frf, points = identify(
+            result["check_drive"][0][ident],
+            _reading(result, response_name)[ident],
+            None if twin is None else twin["check_drive"][0][ident],
+            None if twin is None else twin[response_name][0][ident],
+            dt,
+            settings.band,
         )
     good = [p for p in points if p.coherence >= MIN_COHERENCE]
-    if not good:
+    if frf is not None and not good:
         failures.append(
             f"no frequency of the identification reached a coherence of {MIN_COHERENCE}: "
             "the response is lost in noise (raise --amplitude or --fraction)"
