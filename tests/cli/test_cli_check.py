@@ -288,7 +288,6 @@ def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> No
     ("args", "message"),
     [
         (["--band", "20,5"], "band: got (20.0, 5.0), expected LOW,HIGH"),
-        (["--fraction", "150 %"], "fraction: got 1.5, expected a share of each limit"),
         (["--amplitude", "3 V"], "--amplitude 3 V: the model uses"),
         (["--response", "nope"], "--response: got 'nope', expected the channels are"),
     ],

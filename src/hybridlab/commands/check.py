@@ -136,8 +136,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         print(json.dumps(as_json(report, out, page), indent=2))
     else:
         _print(report, args.file, out, page)
-    if line:
-        print(line, file=sys.stderr if line.startswith("hybridlab:") else sys.stdout)
+    if line:  # beside one JSON object on stdout, on stderr
+        print(line, file=sys.stderr if args.json or line.startswith("hybridlab:") else sys.stdout)
     for failure in report.failures:
         print(f"hybridlab: check failed: {failure}", file=sys.stderr)
     return 0 if report.passed else EXIT_CHECK_FAILED
