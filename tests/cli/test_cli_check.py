@@ -121,19 +121,23 @@ seed = {sensors["seed"]}
     )
     out = tmp_path / "characterisation.h5"
     assert hybridlab("run", "-q", str(characterisation), "-o", str(out), env=env).returncode == 0
-    points = [p for p in data["frequencies"] if p["coherence"] >= 0.9]
+    points = [p for p in data["frequencies"] if p["coherence"] >= 0.8]  # the judged ones
     assert len(points) >= 4
     freqs = ",".join(repr(p["frequency"]) for p in points)
     args = ["frf", str(out), "--input", "shaker_command_voltage"]
     args += ["--output", "measured_shaker_relative_velocity", "--nperseg", "2000"]
     proc = hybridlab(*args, "--frequencies", freqs, "--json", env=env)
     assert proc.returncode == 0, proc.stderr
-    frf = json.loads(proc.stdout)
-    for p, phase in zip(points, frf["phase_deg"], strict=True):
-        # Eq. (4.7) inverts the sign (H(0) < 0): the phase is 180° − 360° f τ
-        tau = (180.0 - phase) / (360.0 * p["frequency"])
-        assert abs(p["delay"] - tau) < 0.2e-3, p["frequency"]
-    assert len({round(p["delay"], 3) for p in points}) > 1  # not one constant
+    f = np.array([p["frequency"] for p in points])
+    # Eq. (4.7) inverts the sign (H(0) < 0): the phase is 180° − 360° f τ
+    tau = (180.0 - np.array(json.loads(proc.stdout)["phase_deg"])) / (360.0 * f)
+    delays = np.array([p["delay"] for p in points])
+    # the check's delay is the mean phase delay over its judged frequencies
+    assert data["delay"] == pytest.approx(delays.mean(), rel=1e-12)
+    assert abs(data["delay"] - tau.mean()) < 0.2e-3
+    # each frequency apart, within what two records of the sensor noise differ by
+    assert np.all(np.abs(delays - tau) < 0.5e-3)
+    assert np.ptp(delays) > 10e-3  # the shaker's phase delay is not one constant
 
 
 @pytest.mark.slow
