@@ -17,6 +17,8 @@ import numpy as np
 import pytest
 from test_cli import EXAMPLES, ROOT
 
+from hybridlab.cli import main
+
 SINE_LAB = EXAMPLES / "ifdl_sdof_sine_lab.toml"
 
 # The sensor model of the shaker lab as the seed states it (000 §2.3): the sensitivities of
@@ -53,6 +55,7 @@ def sine_check(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, di
     args = ["check", str(SINE_LAB), "-o", str(out), "--rest-time", "20 s", "--json"]
     proc = hybridlab(*args, env=env)
     assert proc.returncode == 0, proc.stderr
+    assert "catalogued as run" in proc.stderr  # beside the JSON object on stdout
     return json.loads(proc.stdout), out, env
 
 
@@ -257,7 +260,18 @@ def test_served_lab_passes_and_a_30_percent_slower_actuator_fails(
             assert p["delay"] > p["model_delay"] and p["gain_db"] < p["model_gain_db"]
 
 
-def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> None:
+def check(*args: str, capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    """``hybridlab check ARGS`` in this process (its compiled parts loaded once): status,
+    stdout, stderr."""
+    status = main(["check", *args])
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+@pytest.mark.slow
+def test_sensor_out_of_range_and_capacity_are_failed_items(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     # the load cell's noise (2.18 N RMS) reads beyond 10 % of a 10 N limit at rest
     path = tmp_path / "tight.toml"
     path.write_text(
@@ -266,15 +280,19 @@ def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> No
         )
     )
     out = tmp_path / "tight.h5"
-    proc = hybridlab("check", str(path), "-o", str(out), "--identification-time", "2 s")
-    assert proc.returncode == 1, proc.stderr
-    assert "hybridlab: check failed: sensor out of range: specimen_force reads" in proc.stderr
+    status, _, err = check(
+        str(path), "-o", str(out), "--identification-time", "2 s", capsys=capsys
+    )
+    assert status == 1, err
+    assert "hybridlab: check failed: sensor out of range: specimen_force reads" in err
     # an extrapolation set for 5 ms against the actuator's 20-odd ms of phase delay
     late = tmp_path / "late.toml"
     late.write_text(SERVO.replace("LAB", NOMINAL).replace('delay = "24 ms"', 'delay = "5 ms"'))
-    proc = hybridlab("check", str(late), "-o", str(tmp_path / "late.h5"), "--json")
-    assert proc.returncode == 1, proc.stderr
-    data = json.loads(proc.stdout)
+    status, out_text, err = check(
+        str(late), "-o", str(tmp_path / "late.h5"), "--json", capsys=capsys
+    )
+    assert status == 1, err
+    data = json.loads(out_text)
     assert data["compensated_delay"] == pytest.approx([4e-3, 6e-3])  # ± 20 %
     (failure,) = data["failures"]
     assert failure.startswith("delay ") and "beyond what the compensator handles" in failure
@@ -283,9 +301,9 @@ def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> No
     demo = tmp_path / "demo_30gal.toml"
     text = (EXAMPLES / "ifdl_sdof_demo.toml").read_text()
     demo.write_text(text.replace('peak = "12 gal"', 'peak = "30 gal"'))
-    proc = hybridlab("check", str(demo), "-o", str(tmp_path / "demo.h5"))
-    assert proc.returncode == 1, proc.stderr
-    assert re.search(r"check failed: shaker stroke limit 50 cm is closer than", proc.stderr)
+    status, _, err = check(str(demo), "-o", str(tmp_path / "demo.h5"), capsys=capsys)
+    assert status == 1, err
+    assert re.search(r"check failed: shaker stroke limit 50 cm is closer than", err)
 
 
 @pytest.mark.parametrize(
@@ -296,9 +314,13 @@ def test_sensor_out_of_range_and_capacity_are_failed_items(tmp_path: Path) -> No
         (["--response", "nope"], "--response: got 'nope', expected the channels are"),
     ],
 )
-def test_bad_settings_are_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+def test_bad_settings_are_one_line(
+    tmp_path: Path, args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "x.h5"
-    proc = hybridlab("check", str(SINE_LAB), "-o", str(out), "--rest-time", "0.2 s", *args)
-    assert proc.returncode == 2, proc.stderr
-    assert message in proc.stderr and "Traceback" not in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
+    status, _, err = check(
+        str(SINE_LAB), "-o", str(out), "--rest-time", "0.2 s", *args, capsys=capsys
+    )
+    assert status == 2, err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
