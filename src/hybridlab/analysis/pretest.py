@@ -161,7 +161,6 @@ class Playback:
     batch = 1
     kernel = ("hybridlab.analysis.pretest", "playback_step", "playback_reset")
     ramp_time = 0.2
-    summary = ()
 
     def __init__(
         self, side: Any, drive: str, signal: np.ndarray, dt: float, limits: list[Limit]
@@ -560,7 +559,7 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     side = method.side
     dt = method.dt
     lab = config.get("lab", {})
-    side_type = str(lab.get("type", "?")) if isinstance(lab, dict) else "?"
+    side_type = str(lab.get("type", "virtual")) if isinstance(lab, dict) else "virtual"
     drive_name = settings.drive or side.command_channels[0].name
     drive = side.command_channels[_index(side.command_channels, drive_name, "--drive")]
     response_name = settings.response or DRIVES.get(drive_name)

@@ -59,10 +59,17 @@ def register(sub: Any) -> None:
         "largest use of a limit at half of --fraction)",
     )
     p.add_argument(
-        "--max-gain-mismatch", type=float, default=1.0, metavar="DB", help="against the model"
+        "--max-gain-mismatch",
+        type=float,
+        default=1.0,
+        metavar="DB",
+        help="largest gain difference from the model at a well-coherent frequency",
     )
     p.add_argument(
-        "--max-delay-mismatch", default="1 ms", metavar="TIME", help="against the model"
+        "--max-delay-mismatch",
+        default="1 ms",
+        metavar="TIME",
+        help="largest phase-delay difference from the model at a well-coherent frequency",
     )
     p.add_argument(
         "--delay-tolerance",
@@ -73,7 +80,12 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--drive", metavar="CHANNEL", help="command channel driven (default: the first)"
     )
-    p.add_argument("--response", metavar="CHANNEL", help="channel identified (default: by drive)")
+    p.add_argument(
+        "--response",
+        metavar="CHANNEL",
+        help="channel identified (default: the drive's response, e.g. shaker_relative_velocity "
+        "for shaker_command_voltage, actuator_displacement for its command)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the identification signal")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_check)
