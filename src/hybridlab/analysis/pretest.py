@@ -39,6 +39,8 @@ The check fails, naming the item, when
 - a sensor reads out of range at rest: beyond ``fraction`` of a limit declared on its
   channel, or at its full scale;
 - the identification run stopped early (a trip at ``fraction`` of a limit, a lost link);
+- no report frequency reached the coherence :data:`MIN_COHERENCE` (the response is lost
+  in noise);
 - the gain or the delay differs from the model's by more than ``max_gain_mismatch`` (dB)
   or ``max_delay_mismatch`` (s) at a well-coherent frequency;
 - the delay lies outside what the test's delay compensator handles
@@ -564,7 +566,9 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     drive = side.command_channels[_index(side.command_channels, drive_name, "--drive")]
     response_name = settings.response or DRIVES.get(drive_name)
     if response_name is None:
-        raise ConfigError("--response", None, f"the channel {drive_name} drives (--response)")
+        raise ConfigError(
+            "--response", None, f"the channel to identify ({drive_name} has no default one)"
+        )
     response = side.truth_channels[_index(side.truth_channels, response_name, "--response")]
     model, model_method = model_side(test, config, path.parent)
     sensors = described_sensors(test)
