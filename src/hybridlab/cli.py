@@ -294,6 +294,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     args.timing_criterion = TimingCriterion.parse(
         args.max_overrun_fraction, args.max_overrun_length
     )
+    if args.monitor is not None and not args.realtime:
+        raise HybridlabError("--monitor: the live monitor watches a --realtime run")
     run = {k: v for k, v in (("dt", args.dt), ("duration", args.duration)) if v is not None}
     test = load_test(args.file, {"run": run} if run else None)
     for warning in test.warnings:
@@ -406,7 +408,15 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
             flush=True,
         )
 
+    live = None
+    if args.monitor is not None:
+        from hybridlab.monitor.process import LiveMonitor, parse_address
+
+        live = LiveMonitor(*parse_address(args.monitor), title=Path(args.file).name)
+
     def ready() -> None:  # compiled, connected, recording: the clock starts now
+        if live is not None:
+            print(f"  monitor: {live.url}  stop token: {live.token}", flush=True)
         print(f"  real time at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
 
     result = run_realtime(
@@ -421,6 +431,7 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
         monitor=monitor if live else None,
         ready=ready,
         stream_to=args.stream_to,
+        live=live,
     )
     if live:
         print(file=sys.stderr)
@@ -1035,6 +1046,15 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="refuse the run (exit 2) when the pre-run capacity check estimates a demand over "
         "a limit of the transfer system; without it that is a warning",
+    )
+    p.add_argument(
+        "--monitor",
+        nargs="?",
+        const="0",
+        metavar="[HOST:]PORT",
+        help="real time: serve the live monitor page on loopback (any free port unless "
+        "PORT is given; HOST:PORT serves another interface); its stop button needs the "
+        "token printed here (docs/monitor.md)",
     )
     p.add_argument("--cpu", type=int, metavar="N", help="real time: pin the loop to CPU N")
     p.add_argument(

@@ -19,5 +19,6 @@ EXTENSIONS: tuple[str, ...] = (
     "hybridlab.commands.viv",
     "hybridlab.commands.export",
     "hybridlab.commands.runs",
+    "hybridlab.commands.monitor",
 )
 """Modules that add sub-commands, in the order they appear in ``hybridlab --help``."""

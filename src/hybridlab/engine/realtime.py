@@ -43,6 +43,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -68,6 +69,9 @@ from hybridlab.engine.executor import (
 from hybridlab.engine.recording import SharedBuffers, StreamWriter, check_space
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError
+
+if TYPE_CHECKING:
+    from hybridlab.monitor.process import LiveMonitor
 
 Monitor = Callable[[int, int, float, int, tuple[str, float] | None], None]
 """``monitor(k, n, lateness_s, overruns, margin)``, called about ten times a second;
@@ -135,6 +139,7 @@ def run_realtime(
     monitor: Monitor | None = None,
     stream_to: Path | None = None,
     ready: Callable[[], None] | None = None,
+    live: LiveMonitor | None = None,
 ) -> Result:
     """Run ``method`` at its own rate ``1/dt`` against the wall clock.
 
@@ -167,7 +172,13 @@ def run_realtime(
     ready
         Called once everything is compiled, connected and recording, right before the
         clock starts (e.g. to tell the user the run has begun).
+    live
+        The browser monitor (:mod:`hybridlab.monitor`), with ``stream_to``: it is started
+        on the shared recording, status and tick timing before the clock starts and ends
+        with the run. It only reads them; its stop button sends this process SIGINT.
     """
+    if live is not None and stream_to is None:
+        raise ConfigError("live", "a monitor", "a streamed run (stream_to) to read from")
     n = method.n_steps if n_steps is None else n_steps
     check_realtime_arguments(method, n, overrun, max_overruns, affinity, realtime_priority)
     shared = None
@@ -192,13 +203,20 @@ def run_realtime(
             config, method.name, dict(method.attributes),
         )  # fmt: skip
     remote = method.side if getattr(method.side, "remote", False) else None
+    timing_arrays = shared if live is not None and shared is not None else np.zeros
     try:
+        lateness = timing_arrays((n,))  # in shared memory when the monitor reads them
+        compute = timing_arrays((n,))
         _warm_up(run)  # compile or load the three pieces before the clock starts
         if remote is not None:
             remote.open(n, measured[0], truth[0])
         if writer is not None:
             writer.wait_ready()
+        if live is not None and shared is not None:
+            live.start(_monitor_job(method, run, shared, record_every, n))
     except BaseException:  # a lab that refuses, a writer that cannot write: no result file
+        if live is not None:
+            live.close()
         if remote is not None:
             remote.close()
         if writer is not None:
@@ -219,8 +237,6 @@ def run_realtime(
 
     dt_ns = round(method.dt * 1e9)
     spin_ns = round(spin * 1e9)
-    lateness = np.zeros(n)
-    compute = np.zeros(n)
     exchanged = np.zeros(n)
     every_monitor = max(1, round(0.1 / method.dt))
     consecutive = 0
@@ -230,8 +246,10 @@ def run_realtime(
     gc_was_enabled = gc.isenabled()
     stop_asked: list[int] = []
     granted = _grant(affinity, realtime_priority)
-    if writer is not None and affinity is not None and granted.get("affinity_granted"):
-        _keep_off(writer.process.pid, affinity)
+    if affinity is not None and granted.get("affinity_granted"):
+        for helper in (writer, live):
+            if helper is not None and helper.process is not None:
+                _keep_off(helper.process.pid, affinity)
     handlers = _catch_stop_signals(stop_asked)
     if ready is not None:
         ready()
@@ -282,6 +300,8 @@ def run_realtime(
             signal.signal(signum, handler)
         if remote is not None:
             remote.close()
+        if live is not None:
+            live.close()
         if writer is not None:
             writer.close()
             if why := writer.failure():
@@ -290,9 +310,9 @@ def run_realtime(
     extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
     extra |= percentiles("exchange", exchanged[:ticks])
     extra["realtime"] = 1.0
-    series = {
-        "lateness": lateness[:ticks],
-        "compute": compute[:ticks],
+    series = {  # copies: the timing may be views of shared memory
+        "lateness": np.array(lateness[:ticks]),
+        "compute": np.array(compute[:ticks]),
         "exchange": exchanged[:ticks],
     }
     if remote is not None:
@@ -305,6 +325,33 @@ def run_realtime(
         result.signals = {name: np.array(v) for name, v in result.signals.items()}
         shared.release()
     return result
+
+
+def _monitor_job(
+    method: CompiledMethod, run: Prepared, shared: SharedBuffers, every: int, n: int
+) -> dict[str, object]:
+    """What the monitor process attaches to: the shared blocks (the recording first, the
+    status, then the lateness and compute time, the last two allocated), the channels,
+    the clock and the value limits (:class:`hybridlab.monitor.feeds.LiveFeed`)."""
+    names = shared.names()
+    recorded = {c.name for c in run.names}
+    limits = [
+        (lim.name, lim.channel, lim.value, lim.display_unit, lim.display_scale)
+        for lim in method.limits
+        if not lim.rate and lim.channel in recorded
+    ]
+    return {
+        "recording": names[0],
+        "status": names[-3],
+        "lateness": names[-2],
+        "compute": names[-1],
+        "channels": [(c.name, c.unit) for c in run.names],
+        "dt": method.dt,
+        "every": every,
+        "n_steps": n,
+        "limits": limits,
+        "limit_names": [lim.name for lim in method.limits],  # a trip names its index
+    }
 
 
 def _add_notes(result: Result, notes: dict[str, str], end: float) -> None:
