@@ -23,6 +23,7 @@ from typing import Any
 import h5py
 import numpy as np
 import pytest
+
 from browser import NO_CHROMIUM, DevTools, chromium_fixture  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -146,7 +147,7 @@ def test_live_monitor_of_a_real_time_run(tmp_path: Path, chromium) -> None:
         devtools = chromium(url)
         devtools.call("Emulation.setDeviceMetricsOverride", width=1280, height=1400,
                       deviceScaleFactor=1, mobile=False)  # fmt: skip
-        _wait(devtools, "monitor.header !== null && monitor.time > 1.5")
+        _wait(devtools, "monitor.header !== null && monitor.time > 4.5")
         first = devtools.evaluate("({time: monitor.time, n: monitor.t.length})")
         time.sleep(1.0)
         later = devtools.evaluate(SNAPSHOT)
@@ -208,9 +209,10 @@ def test_live_monitor_of_a_real_time_run(tmp_path: Path, chromium) -> None:
     # the page shows the last sample in its table
     for name, value in final["last"].items():
         assert value == signals[name][-1], name
-    # a 1 Hz sine test: the FEI's dominant frequency is the excitation's
-    assert final["fei"]["f_eq"] == pytest.approx(1.0, abs=0.1)
-    assert 0.5 < final["fei"]["A"] < 1.5
+    # a 1 Hz sine test: over its last 4 s before the stop the FEI's dominant frequency is
+    # the excitation's
+    assert later["fei"]["f_eq"] == pytest.approx(1.0, abs=0.1)
+    assert 0.5 < later["fei"]["A"] < 1.5
 
 
 def test_replay_shows_the_file_final_values(tmp_path: Path, chromium, records_dir) -> None:

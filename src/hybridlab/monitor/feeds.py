@@ -91,8 +91,11 @@ class LiveFeed:
         return min(self.recording.shape[1], -(-self._done() // self.every))
 
     def ticks(self) -> int:
+        """Ticks timed: the loop stores a tick's lateness and compute time after the tick
+        has counted itself done, so the last one is complete only once the run is over."""
         assert self.lateness is not None
-        return min(self._done(), self.lateness.size)
+        done = self._done() if self.over else self._done() - 1
+        return max(0, min(done, self.lateness.size))
 
     def finished(self) -> bool:
         return self.over
@@ -102,8 +105,13 @@ class LiveFeed:
         trip = st[ST_TRIP_TICK]
         if trip < 0:
             if st[ST_REASON] == NON_FINITE:
-                return [Event(st[ST_STOP] * self.tick_dt, "numerical_instability",
-                              "the state became non-finite")]  # fmt: skip
+                return [
+                    Event(
+                        st[ST_STOP] * self.tick_dt,
+                        "numerical_instability",
+                        "the state became non-finite",
+                    )
+                ]
             return []
         why = int(st[ST_LIMIT])
         t = trip * self.tick_dt
@@ -131,10 +139,11 @@ def _limits_of(result: Result) -> list[LimitBar]:
     if isinstance(use, str):
         use = json.loads(use)
     return [
-        LimitBar(name, u["channel"], float(u["limit"][0]), u["display_unit"],
-                 float(u["display_scale"]))
+        LimitBar(
+            name, u["channel"], float(u["limit"][0]), u["display_unit"], float(u["display_scale"])
+        )
         for name, u in use.items()
-    ]  # fmt: skip
+    ]
 
 
 class ReplayFeed:

@@ -181,10 +181,14 @@ class Scopes:
             "measured": self.measured,
             "unit": self.units[self.reference],
             "limits": [
-                {"name": lim.name, "channel": lim.channel, "unit": lim.display_unit,
-                 "limit": lim.limit * lim.display_scale}
+                {
+                    "name": lim.name,
+                    "channel": lim.channel,
+                    "unit": lim.display_unit,
+                    "limit": lim.limit * lim.display_scale,
+                }
                 for lim in self.limits
-            ],  # fmt: skip
+            ],
             "histogram_edges_us": _json(np.linspace(0.0, f.tick_dt, HISTOGRAM_BINS + 1) * 1e6),
             "fei_window": FEI_WINDOW,
             "timed": f.lateness is not None,
@@ -203,8 +207,11 @@ class Scopes:
         n = f.recorded()
         rec = f.recording
         points = np.arange(self.sent, n, self.step)
-        if finished and n > 0 and (points.size == 0 or points[-1] != n - 1) and (
-            self.last_index != n - 1
+        if (
+            finished
+            and n > 0
+            and (points.size == 0 or points[-1] != n - 1)
+            and (self.last_index != n - 1)
         ):
             points = np.append(points, n - 1)  # the last sample, whatever the step
         if points.size:
@@ -220,16 +227,14 @@ class Scopes:
         ref = rec[self.index[self.reference]]
         measured = self._aligned(points)
         out["subspace"] = {"x": _json(ref[points]), "y": _json(measured)}
-        # running RMS over every sample, read at the points
-        rms = np.zeros(points.size)
-        if n > self.summed:
-            new = np.arange(self.summed, n)
-            e2 = (self._aligned(new) - ref[new]) ** 2
-            cum = self.sum_e2 + np.cumsum(e2)
-            at = points - self.summed
-            rms = np.sqrt(cum[at] / (points + 1)) if points.size else rms
-            self.sum_e2 = float(cum[-1])
-            self.summed = n
+        # running RMS over every sample, read at the points (each at or after the last
+        # sample of the previous update: the cumulative sum there is sum_e2)
+        new = np.arange(self.summed, n)
+        cum = np.concatenate(
+            ([self.sum_e2], self.sum_e2 + np.cumsum((self._aligned(new) - ref[new]) ** 2))
+        )
+        rms = np.sqrt(cum[points - self.summed + 1] / (points + 1))
+        self.sum_e2, self.summed = float(cum[-1]), n
         out["error"] = _json(measured - ref[points])
         out["rms"] = _json(rms)
         out["fei"] = self._fei(n)
@@ -248,13 +253,19 @@ class Scopes:
         i = np.arange(start, n)
         ref = self.feed.recording[self.index[self.reference], start:n]
         try:
-            amplitude, delay, f_eq = frequency_evaluation_index(ref, self._aligned(i), self.feed.dt)
+            amplitude, delay, f_eq = frequency_evaluation_index(
+                ref, self._aligned(i), self.feed.dt
+            )
         except HybridlabError:  # the reference is constant (at rest)
             return None
         if not all(math.isfinite(v) for v in (amplitude, delay, f_eq)):
             return None
-        return {"time": (n - 1) * self.feed.dt, "A": amplitude, "delay_ms": delay * 1e3,
-                "f_eq": f_eq}  # fmt: skip
+        return {
+            "time": (n - 1) * self.feed.dt,
+            "A": amplitude,
+            "delay_ms": delay * 1e3,
+            "f_eq": f_eq,
+        }
 
     def _margins(self, n: int) -> list[dict[str, float]]:
         """``|x| / limit`` of each limit at the last sample, and the peak so far."""
@@ -266,9 +277,13 @@ class Scopes:
             self.peaks[j] = max(self.peaks[j], float(np.nanmax(fresh, initial=0.0)))
             now = abs(float(row[n - 1])) if n else 0.0
             out.append(
-                {"name": lim.name, "margin": now / lim.limit, "peak": self.peaks[j] / lim.limit,
-                 "value": now * lim.display_scale}
-            )  # fmt: skip
+                {
+                    "name": lim.name,
+                    "margin": now / lim.limit,
+                    "peak": self.peaks[j] / lim.limit,
+                    "value": now * lim.display_scale,
+                }
+            )
         self.peaked_to = n
         return out
 
