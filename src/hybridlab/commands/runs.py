@@ -8,6 +8,8 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hybridlab.errors import HybridlabError
 
 
@@ -37,6 +39,14 @@ def register(sub: Any) -> None:
     show.set_defaults(func=cmd_show)
     cmp = verbs.add_parser("compare", help="the indices of several runs side by side")
     cmp.add_argument("ids", type=int, nargs="+")
+    cmp.add_argument(
+        "--figures",
+        metavar="FOLDER",
+        help="base-isolation runs: also draw the planes of 001 Figs. 12–17, peak and RMS "
+        "isolation displacement against absolute acceleration, one point per run "
+        "(FOLDER/plane_peak.png, FOLDER/plane_rms.png)",
+    )
+    cmp.add_argument("--force", action="store_true", help="replace existing figures")
     cmp.set_defaults(func=cmd_compare)
     ex = verbs.add_parser("export", help="the catalogue as a table file, one row per member")
     _filters(ex)
@@ -192,7 +202,76 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for name, unit in names.items():
         cells = " ".join(f"{_number(values[i].get(name)):>12}" for i in args.ids)
         print(f"{name:<{width}} {unit:<7} {cells}")
+    if args.figures:
+        _draw_planes([entries[i] for i in args.ids], found, Path(args.figures), args.force)
     return 0
+
+
+def plane_points(
+    entries: list[dict[str, Any]], found: dict[int, list[dict[str, Any]]], plane: str
+) -> tuple[list[Any], list[str]]:
+    """The :class:`~hybridlab.report.damper.PlanePoint` of each catalogued run, from its
+    indices ``x_<plane>`` (cm) and ``a_<plane>`` (m/s²) of every member, labelled by its
+    test file and id; the panel titles (the ground motion of each member).
+
+    Raises
+    ------
+    HybridlabError
+        When a run has no base-isolation indices, or the runs' members differ in number.
+    """
+    from types import SimpleNamespace
+
+    from hybridlab.report.damper import PlanePoint, excitation_label
+
+    points, members = [], None
+    for entry in entries:
+        rows = found[entry["id"]]
+        x = [r["value"] for r in rows if r["name"] == f"x_{plane}"]
+        a = [r["value"] for r in rows if r["name"] == f"a_{plane}"]
+        if not x or len(x) != len(a):
+            raise HybridlabError(
+                f"runs compare --figures: run {entry['id']} has no base-isolation indices "
+                f"(x_{plane}, a_{plane}); the planes are drawn for base-isolation runs"
+            )
+        if members is not None and len(x) != members:
+            raise HybridlabError(
+                f"runs compare --figures: run {entry['id']} has {len(x)} members, the first "
+                f"has {members}; expected the same ground motions in every run"
+            )
+        members = len(x)
+        name = Path(entry["test_file"] or entry["result_path"]).stem
+        points.append(PlanePoint(f"{name} (#{entry['id']})", np.array(x), np.array(a)))
+    first = SimpleNamespace(config=entries[0]["config"] or "", batch=members)
+    titles = [excitation_label(first, b).lstrip(" —") or "run" for b in range(members or 0)]
+    return points, titles
+
+
+def _draw_planes(
+    entries: list[dict[str, Any]],
+    found: dict[int, list[dict[str, Any]]],
+    folder: Path,
+    force: bool,
+) -> None:
+    """Write ``plane_peak.png`` and ``plane_rms.png`` into ``folder`` (001 Figs. 12–17)."""
+    import matplotlib.pyplot as plt
+
+    from hybridlab.outputs import check_figure_output
+    from hybridlab.report.damper import plane_figure
+
+    drawn = {plane: plane_points(entries, found, plane) for plane in ("peak", "rms")}
+    outs = {plane: folder / f"plane_{plane}.png" for plane in drawn}
+    for out in outs.values():
+        check_figure_output(out, force=force, flag="--figures")
+    folder.mkdir(parents=True, exist_ok=True)
+    for plane, (points, titles) in drawn.items():
+        fig = plane_figure(points, plane, titles)
+        try:
+            fig.savefig(outs[plane], dpi=110)
+        except OSError as err:
+            raise HybridlabError(f"--figures {outs[plane]}: cannot write ({err})") from None
+        finally:
+            plt.close(fig)
+        print(f"wrote {outs[plane]}")
 
 
 def export_frame(entries: list[dict[str, Any]], found: dict[int, list[dict[str, Any]]]) -> Any:
