@@ -196,5 +196,5 @@ class ReplayFeed:
     def events(self) -> list[Event]:
         if self.finished():
             return list(self.all_events)
-        now = self.recorded() * self.dt
-        return [e for e in self.all_events if e.time < now]
+        last = (self.recorded() - 1) * self.dt  # the time of the last sample replayed
+        return [e for e in self.all_events if e.time <= last + 0.5 * self.dt]
