@@ -178,7 +178,7 @@ def run_realtime(
         with the run. It only reads them; its stop button sends this process SIGINT.
     """
     if live is not None and stream_to is None:
-        raise ConfigError("live", "a monitor", "a streamed run (stream_to) to read from")
+        raise ValueError("run_realtime: the live monitor reads a streamed run (stream_to)")
     n = method.n_steps if n_steps is None else n_steps
     check_realtime_arguments(method, n, overrun, max_overruns, affinity, realtime_priority)
     shared = None

@@ -67,9 +67,15 @@ TRACKED = (
         ("measured_shaker_relative_velocity", "shaker_relative_velocity"),
     ),
     Tracked("", "effective_force_command", ("applied_force",)),
+    Tracked("", "desired_force", ("measured_damper_force", "damper_force")),
+    Tracked(
+        "", "prescribed_displacement", ("measured_cylinder_displacement", "cylinder_displacement")
+    ),
 )
 """The tracked channels of each method family, in order of preference: actuator RTHS,
-IFDL (the shaker's velocity loop), EFT (the force loop)."""
+IFDL (the shaker's velocity loop), EFT (the force loop), the semi-active damper tests of
+a shake table or a component test (the control law's desired force against the damper's),
+force feedback (the prescribed displacement against the cylinder's)."""
 
 
 @dataclass(frozen=True)
