@@ -12,6 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
+from hybridlab.catalogue.entry import Entry
 from hybridlab.catalogue.store import Catalogue
 from hybridlab.commands.runs import plane_points
 
@@ -32,12 +33,18 @@ def test_compare_draws_the_peak_and_rms_planes_of_the_six_laws(
 ) -> None:
     catalogue = tmp_path / "catalogue.sqlite"
     env = dict(os.environ, HYBRIDLAB_CATALOGUE=str(catalogue), PYTHONPATH=str(ROOT / "src"))
-    outs = {}
-    for law in LAWS:
-        outs[law] = tmp_path / f"{law}.h5"
-        toml = ROOT / "examples" / f"base_isolation_rths_{law}.toml"
-        proc = _hybridlab("run", str(toml), "--duration", "3 s", "-o", str(outs[law]), env=env)
-        assert proc.returncode == 0, proc.stderr
+    runs = [  # the six at once, as a lab's parallel runs write one catalogue
+        subprocess.Popen(
+            [sys.executable, "-m", "hybridlab.cli", "run",
+             str(ROOT / "examples" / f"base_isolation_rths_{law}.toml"), "--duration", "3 s",
+             "-o", str(tmp_path / f"{law}.h5")],
+            cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        )
+        for law in LAWS
+    ]  # fmt: skip
+    for run in runs:
+        _, err = run.communicate(timeout=600)
+        assert run.returncode == 0, err
     store = Catalogue.open(str(catalogue))
     entries = store.select()
     assert len(entries) == 6
@@ -66,10 +73,10 @@ def test_compare_draws_the_peak_and_rms_planes_of_the_six_laws(
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"wrote {png}" in proc.stdout
     again = _hybridlab("runs", "compare", *ids, "--figures", str(figures), env=env)
     assert again.returncode == 2 and "--force" in again.stderr
-    demo = ROOT / "examples" / "ifdl_sdof_demo.toml"
-    proc = _hybridlab("run", str(demo), "--duration", "1 s", "-o", str(tmp_path / "d.h5"), env=env)
-    assert proc.returncode == 0, proc.stderr
-    demo_id = str(Catalogue.open(str(catalogue)).select()[-1]["id"])
+    ifdl = Entry(kind="run", result_path="/lab/ifdl.h5", result_sha256="0" * 64,
+                 stop_reason="completed", method="ifdl", config="", members=1, duration=1.0,
+                 indices={"E_s": (np.array([12.0]), "%")})  # fmt: skip
+    demo_id = str(store.add(ifdl))
     refused = _hybridlab(
         "runs", "compare", ids[0], demo_id, "--figures", str(tmp_path / "x"), env=env
     )

@@ -96,6 +96,15 @@ def test_replay_gives_the_closed_forms(tmp_path: Path) -> None:
     assert fei["A"] == pytest.approx(GAIN, rel=1e-3)
     assert fei["delay_ms"] == pytest.approx(DELAY * 1e3, rel=1e-3)
     assert fei["f_eq"] == pytest.approx(F, rel=1e-6)
+    # the running delay: a point every 0.25 s of test time, whatever the replay's pace;
+    # once the window holds 4 s (whole periods) each is the delay
+    delays = first["delays"] + last["delays"]
+    np.testing.assert_allclose(
+        [d["time"] for d in delays], (np.arange(250, 8001, 250) - 1) * DT, atol=1e-12
+    )
+    for d in delays:
+        if d["time"] > 4.0:
+            assert d["delay_ms"] == pytest.approx(DELAY * 1e3, rel=1e-3), d
     # running RMS after whole periods: |G e^{−iωτ} − 1| X / √2
     w = 2 * np.pi * F
     closed = abs(GAIN * np.exp(-1j * w * DELAY) - 1) * AMPLITUDE / np.sqrt(2)

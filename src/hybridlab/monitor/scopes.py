@@ -17,7 +17,7 @@ samples of the recording, never averages):
 - the **running delay estimate** and the **frequency evaluation index** (Guo et al. 2014,
   :func:`hybridlab.analysis.tracking.frequency_evaluation_index`) of the last
   :data:`FEI_WINDOW` seconds: amplitude ratio ``A₀``, delay ``δ`` and the dominant
-  (power-weighted) frequency ``f_eq``;
+  (power-weighted) frequency ``f_eq``, now and every :data:`FEI_STEP` s of test time;
 - each value limit's **margin** ``|x| / limit`` now and its peak so far;
 - the **lateness histogram** (bins of ``dt / 20`` from 0 to ``dt``, one more beyond) and
   the **overrun counter** (ticks with ``lateness + compute > dt``,
@@ -41,6 +41,9 @@ POINTS_PER_SECOND = 100.0
 """Points of each series sent per second of test time."""
 FEI_WINDOW = 4.0
 """Seconds of recording the running delay estimate and the FEI are computed over (s)."""
+FEI_STEP = 0.25
+"""Test time between two points of the running delay estimate (s): the same history at
+any replay speed."""
 HISTOGRAM_BINS = 20
 """Lateness bins between 0 and ``dt`` (one more holds the ticks later than ``dt``)."""
 
@@ -165,6 +168,8 @@ class Scopes:
         self.counts = np.zeros(HISTOGRAM_BINS + 1, dtype=np.int64)
         self.last_index = -1
         self.peaked_to = 0  # samples whose magnitudes are in peaks
+        self.fei_step = max(1, round(FEI_STEP / feed.dt))
+        self.fei_next = self.fei_step  # samples the next delay point is computed over
 
     def header(self) -> dict[str, Any]:
         """What the page needs before the first update: names, units, limits, bins."""
@@ -244,6 +249,11 @@ class Scopes:
         out["error"] = _json(measured - ref[points])
         out["rms"] = _json(rms)
         out["fei"] = self._fei(n)
+        out["delays"] = []
+        while self.fei_next <= n:
+            if (point := self._fei(self.fei_next)) is not None:
+                out["delays"].append(point)
+            self.fei_next += self.fei_step
         out["limits"] = self._margins(n)
         out |= self._timing()
         out["events"] = [

@@ -84,7 +84,8 @@ function update(u) {
   push(monitor.rms, u.rms);
   push(monitor.sx, u.subspace.x);
   push(monitor.sy, u.subspace.y);
-  if (u.fei) { monitor.fei.push(u.fei); monitor.feiNow = u.fei; }
+  push(monitor.fei, u.delays);
+  if (u.fei) monitor.feiNow = u.fei;
   monitor.limits = u.limits;
   monitor.histogram = u.histogram;
   monitor.overruns = u.overruns;
