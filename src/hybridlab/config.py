@@ -53,7 +53,10 @@ RUN_FIELDS = {
     "integrator": Field(
         "str",
         "rk4",
-        choices=("rk4", "newmark", "exact_zoh", "exact_foh", "cr", "central_difference"),
+        choices=(
+            *("rk4", "newmark", "exact_zoh", "exact_foh", "cr", "central_difference"),
+            *("kr_alpha", "explicit_newmark", "hht"),
+        ),
     ),
     "log_interval": Field("time", None),
 }

@@ -67,6 +67,7 @@ from hybridlab.integrators.substructure import (
     substructure_advance,
     substructure_reset,
 )
+from hybridlab.methods import nonlinear_rths
 from hybridlab.registry import (
     Context,
     Field,
@@ -76,6 +77,7 @@ from hybridlab.registry import (
     read_limits,
 )
 from hybridlab.structures.linear import LinearStructure
+from hybridlab.structures.nonlinear import NonlinearStructure
 
 FIELDS = (
     "n_dof",
@@ -357,8 +359,11 @@ def split_structure(
     ("structure", "excitation", "specimen", "lab", "compensator", "partition", "limits"),
 )
 def _from_toml(ctx: Context) -> RTHSTest:
-    """``[run] method = "rths"``: one batch member of an actuator RTHS (module docstring)."""
+    """``[run] method = "rths"``: one batch member of an actuator RTHS (module docstring);
+    a nonlinear ``[structure]`` is :mod:`hybridlab.methods.nonlinear_rths`'s."""
     structure = ctx.build("structure")
+    if isinstance(structure, NonlinearStructure):
+        return nonlinear_rths.from_toml(ctx, structure)
     ag = excitation_samples(ctx, ctx.build("excitation"))
     specimen = ctx.build("specimen")
     lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)

@@ -123,3 +123,67 @@ def _rths_benchmark(v: dict[str, Any], ctx: Context) -> LinearStructure:
     from hybridlab.structures.rths_benchmark import reference_frame
 
     return reference_frame(v["case"])
+
+
+_LAWS = ("linear", "bilinear", "bouc_wen")
+
+
+@part(
+    "structure",
+    "nonlinear_shear_building",
+    {
+        "masses": Field("mass", many=True),
+        "stiffnesses": Field("stiffness", many=True),
+        "law": Field("str", "bilinear", choices=_LAWS),
+        "yield_displacements": Field("length", None, many=True),
+        "post_yield_ratios": Field("ratio", None, many=True),
+        "bouc_wen_a": Field("dimensionless", 1.0),
+        "bouc_wen_beta": Field("dimensionless", 0.5),
+        "bouc_wen_gamma": Field("dimensionless", 0.5),
+        "bouc_wen_n": Field("dimensionless", 2.0),
+        "damping_ratio": Field("ratio"),
+        "damping": Field("str", "rayleigh", choices=("rayleigh", "modal")),
+        "device_story": Field("int"),
+        "rho_infinity": Field("dimensionless", 1.0),
+        "hht_alpha": Field("dimensionless", 0.0),
+        "newton_iterations": Field("int", 2),
+    },
+)
+def _nonlinear_shear(v: dict[str, Any], ctx: Context) -> Any:
+    """A yielding shear building (:mod:`hybridlab.structures.nonlinear`): one story law a
+    floor, the experimental device at ``device_story``; the integrator options of
+    ``run.integrator`` ride along."""
+    from hybridlab.devices.hysteretic import Bilinear, BoucWen
+    from hybridlab.structures.nonlinear import Linear, nonlinear_shear_building
+
+    n = len(v["masses"])
+    keys = ["stiffnesses"] if v["law"] == "linear" else [
+        "stiffnesses", "yield_displacements", "post_yield_ratios"]  # fmt: skip
+    for name in keys:
+        if v[name] is None or len(v[name]) != n:
+            given = None if v[name] is None else list(v[name])
+            raise ConfigError(f"structure.{name}", given, f"{n} values (one a story)")
+    if v["law"] == "linear":
+        laws: list[Any] = [Linear(k) for k in v["stiffnesses"]]
+    elif v["law"] == "bilinear":
+        laws = [
+            Bilinear(k, xy, a)
+            for k, xy, a in zip(
+                v["stiffnesses"], v["yield_displacements"], v["post_yield_ratios"], strict=True
+            )
+        ]
+    else:
+        shape = (v["bouc_wen_a"], v["bouc_wen_beta"], v["bouc_wen_gamma"], v["bouc_wen_n"])
+        laws = [
+            BoucWen(k, xy, a, *shape)
+            for k, xy, a in zip(
+                v["stiffnesses"], v["yield_displacements"], v["post_yield_ratios"], strict=True
+            )
+        ]
+    _floor("structure.device_story", v["device_story"], n)
+    options = {key: v[key] for key in ("rho_infinity", "hht_alpha", "newton_iterations")}
+    structure = nonlinear_shear_building(
+        v["masses"], laws, v["damping_ratio"], v["damping"], [v["device_story"]], options
+    )
+    ctx.attributes["damping"] = structure.damping_note
+    return structure

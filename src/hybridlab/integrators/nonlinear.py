@@ -1,0 +1,646 @@
+"""Real-time-safe integrators of a nonlinear structure, compiled, with an energy balance.
+
+For ``M ẍ + C ẋ + R(x) = p(t)``, ``p = −M ι ẍ_g − Γ f_dev``
+(:mod:`hybridlab.structures.nonlinear`), one step ``t_k → t_{k+1}`` of size ``h`` evaluates
+the element laws a fixed number of times and never iterates to a tolerance: the cost of a
+step is known before the test, as a real-time hybrid test needs. The device force ``f_dev``
+is held over the step (000 §3.4.3 Eq. (3.10)); ``K₀`` is the initial stiffness.
+The stability statements are for an SDOF whose tangent stiffness is ``δ k₀`` (``δ < 1``
+softening, ``δ > 1`` hardening), undamped, ``Ω₀ = ω₀ h``; :func:`stability_limit`
+computes them for any structure.
+
+**CR** (Chen & Ricles 2008, J. Eng. Mech. 134(8)), ``α = 4 (4M + 2hC + h²K₀)⁻¹ M``::
+
+    x_{k+1} = x_k + h v_k + h² α a_k,   v_{k+1} = v_k + h α a_k,
+    a_{k+1} = M⁻¹(p_{k+1} − C v_{k+1} − R(x_{k+1})).
+
+Second order. Unconditionally stable for linear and softening systems (``δ ≤ 1``); for
+hardening, stable for ``Ω₀ ≤ 2/√(δ − 1)``.
+
+**KR-α** (Kolay & Ricles 2014, Earthq. Eng. Struct. Dyn. 43(9)), with the
+generalized-α parameters of the user's ``ρ∞ ∈ [0, 1]``
+(``α_m = (2ρ∞ − 1)/(ρ∞ + 1)``, ``α_f = ρ∞/(ρ∞ + 1)``, ``γ = ½ − α_m + α_f``,
+``β = ¼(1 − α_m + α_f)²``) and ``D = M + γhC + βh²K₀``:
+``α₁ = D⁻¹M``, ``α₂ = (½ + γ) α₁``, ``α₃ = D⁻¹(α_m M + α_f γ h C + α_f β h² K₀)``::
+
+    x_{k+1} = x_k + h v_k + h² α₂ a_k,   v_{k+1} = v_k + h α₁ a_k,
+    M[(I − α₃) a_{k+1} + α₃ a_k] + C v_{k+1−α_f} + R(x_{k+1−α_f}) = p_{k+1−α_f},
+
+``(·)_{k+1−α_f} = (1 − α_f)(·)_{k+1} + α_f (·)_k``; the elements are stepped along
+``x_{k+1−α_f}``. Its characteristic equation for a linear system is that of the
+generalized-α method (Chung & Hulbert 1993): second order, spectral radius ``ρ∞`` at
+``Ω → ∞``. Unconditionally stable for linear and softening systems; conditionally for
+hardening (the limit falls with ``δ``, and is lower for smaller ``ρ∞``).
+
+**Central difference**, identical to **explicit Newmark** (``γ = ½, β = 0``)::
+
+    x_{k+1} = x_k + h v_k + ½ h² a_k,
+    (M + ½hC) a_{k+1} = p_{k+1} − R(x_{k+1}) − C (v_k + ½ h a_k),
+    v_{k+1} = v_k + ½ h (a_k + a_{k+1}).
+
+Second order. Stable for ``ω h ≤ 2`` with ``ω`` the highest frequency of the *tangent*
+stiffness: softening raises the limit on ``h`` (a step stable for ``K₀`` stays stable),
+hardening lowers it to ``Ω₀ ≤ 2/√δ``.
+
+**HHT-α / implicit Newmark** with a fixed number ``N`` of Newton iterations on the initial
+stiffness (real-time implementations of implicit schemes work so; α ∈ [−⅓, 0],
+``β = (1 − α)²/4``, ``γ = ½ − α``; α = 0 is Newmark's average acceleration)::
+
+    M a_{k+1} + (1 + α)(C v_{k+1} + R(x_{k+1})) − α (C v_k + R(x_k)) = (1 + α) p_{k+1} − α p_k,
+
+with Newmark's ``x_{k+1}``, ``v_{k+1}`` in ``a_{k+1}``; each iteration
+``x ← x + K̂⁻¹ r(x)``, ``K̂ = M/(βh²) + (1 + α)γ C/(βh) + (1 + α) K₀``. The residual
+``‖r‖₂`` (N) after the last iteration is recorded: it is zero for a linear system and
+shows when ``N`` does not converge the step. Unconditionally stable for linear systems;
+the initial-stiffness iteration contracts while ``|k̂_t − k̂₀| < k̂₀`` (any softening,
+hardening up to ``δ < 2 + M/((1 + α) β h² k₀)``).
+
+**Energy balance** (relative motion), accumulated per step with ``Δx = x_{k+1} − x_k``::
+
+    E_I = −Σ Δxᵀ M ι (ẍ_g,k + ẍ_g,k+1)/2          input
+    E_K = ½ vᵀ M v                                  kinetic
+    E_D = Σ Δxᵀ C (v_k + v_{k+1})/2                 damping
+    E_R = Σ_e Σ (f_e,k + f_e,k+1)(u_e,k+1 − u_e,k)/2   restoring (strain + hysteretic)
+    E_F = Σ Δxᵀ Γ f_dev                             interface (into the physical side)
+
+with the balance error ``E_I − E_K − E_D − E_R − E_F``; the hysteretic energy is
+``E_R − Σ_e f_e²/(2 k_e)`` (the recoverable strain energy removed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike
+
+from hybridlab.contracts import Pack
+from hybridlab.devices.hysteretic import (
+    bilinear_commit,
+    bilinear_force,
+    bouc_wen_commit,
+    bouc_wen_force,
+)
+from hybridlab.errors import ConfigError
+from hybridlab.structures.nonlinear import (
+    BILINEAR,
+    LAW_PARAMETERS,
+    LINEAR,
+    NonlinearStructure,
+    initial_stiffness,
+    law_code,
+)
+
+FloatArray = np.ndarray
+
+CR, KR_ALPHA, CENTRAL_DIFFERENCE, HHT = range(4)
+SCHEMES: dict[str, int] = {
+    "cr": CR,
+    "kr-alpha": KR_ALPHA,
+    "central-difference": CENTRAL_DIFFERENCE,
+    "explicit-newmark": CENTRAL_DIFFERENCE,
+    "hht": HHT,
+    "newmark": HHT,
+}
+"""Scheme codes by configuration name (``newmark`` is HHT with α = 0)."""
+
+ORDER = {CR: 2, KR_ALPHA: 2, CENTRAL_DIFFERENCE: 2, HHT: 2}
+"""Order of accuracy of each scheme."""
+
+FIELDS = (
+    "n", "n_elements", "n_devices", "scheme", "dt", "c1", "c2", "c3", "iterations",
+    "mass", "inverse_mass", "damping", "mass_influence", "connectivity", "gain", "gain3",
+    "effective", "element_i", "element_j", "law", "law_parameters", "element_stiffness",
+)  # fmt: skip
+(P_N, P_NE, P_ND, P_SCHEME, P_DT, P_C1, P_C2, P_C3, P_ITER) = range(9)
+(P_M, P_MINV, P_C, P_MI, P_GAMMA, P_GAIN, P_GAIN3, P_EFF) = range(9, 17)
+(P_EI, P_EJ, P_LAW, P_LP, P_KE) = range(17, 22)
+
+N_VECTORS = 12
+"""Vectors of length n in the state: x, v, a, R, C v, x_k, and six scratch vectors."""
+X, V, A, R, CV, X0, T1, T2, T3, T4, T5, T6 = range(N_VECTORS)
+E_INPUT, E_DAMPING, E_RESTORING, E_INTERFACE, RESIDUAL = range(5)
+ENERGIES = ("input", "kinetic", "damping", "strain", "hysteretic", "interface", "balance_error")
+"""The energy histories of :meth:`NonlinearIntegrator.simulate` (J), in column order."""
+
+
+def state_size(n: int, n_elements: int) -> int:
+    """Length of one member's state: the vectors, the elements' states and the energies."""
+    return N_VECTORS * n + 6 * n_elements + 5
+
+
+class NonlinearIntegrator:
+    """A real-time-safe integrator of a :class:`NonlinearStructure` (module docstring).
+
+    Parameters
+    ----------
+    structure
+        The nonlinear structure (SI).
+    dt
+        Time step h (s).
+    scheme
+        ``"cr"``, ``"kr-alpha"``, ``"central-difference"`` (= ``"explicit-newmark"``),
+        ``"hht"`` or ``"newmark"`` (HHT with α = 0).
+    rho_infinity
+        KR-α's spectral radius at infinite frequency, in [0, 1] (default 1: no numerical
+        damping).
+    hht_alpha
+        HHT's α in [−1/3, 0] (default 0).
+    newton_iterations
+        HHT's fixed number of Newton iterations per step, ≥ 1 (default 2).
+    gain_stiffness
+        The stiffness the model-based gains are built on (N/m); default the initial
+        stiffness ``K₀``. A different one models a wrong estimate of ``K₀``.
+    guard
+        Refuse a ``dt`` beyond the scheme's stability limit for ``K₀`` (default on).
+    """
+
+    name: ClassVar[str] = "nonlinear"
+
+    def __init__(
+        self,
+        structure: NonlinearStructure,
+        dt: float,
+        scheme: str = "cr",
+        *,
+        rho_infinity: float = 1.0,
+        hht_alpha: float = 0.0,
+        newton_iterations: int = 2,
+        gain_stiffness: ArrayLike | None = None,
+        guard: bool = True,
+    ) -> None:
+        if not isinstance(structure, NonlinearStructure):
+            raise ConfigError("structure", type(structure).__name__, "a NonlinearStructure")
+        key = str(scheme).lower().replace("_", "-")
+        if key not in SCHEMES:
+            raise ConfigError(
+                "run.integrator", scheme, f"one of {', '.join(SCHEMES)} for a nonlinear structure"
+            )
+        step = float(dt)
+        if not math.isfinite(step) or step <= 0.0:
+            raise ConfigError("run.dt", dt, "a positive time step in s")
+        if not 0.0 <= float(rho_infinity) <= 1.0:
+            raise ConfigError("rho_infinity", rho_infinity, "a spectral radius from 0 to 1")
+        if not -1.0 / 3.0 <= float(hht_alpha) <= 0.0:
+            raise ConfigError("hht_alpha", hht_alpha, "HHT's alpha from -1/3 to 0")
+        if isinstance(newton_iterations, bool) or not isinstance(newton_iterations, int):
+            raise ConfigError("newton_iterations", newton_iterations, "a whole number >= 1")
+        if newton_iterations < 1:
+            raise ConfigError("newton_iterations", newton_iterations, "a whole number >= 1")
+        self.structure = structure
+        self.dt = step
+        self.scheme_name = key
+        self.scheme = SCHEMES[key]
+        self.rho_infinity = float(rho_infinity)
+        self.hht_alpha = float(hht_alpha)
+        self.newton_iterations = newton_iterations
+        self.gain_stiffness = (
+            structure.stiffness if gain_stiffness is None else np.asarray(gain_stiffness, float)
+        )
+        self.n = structure.n_dof
+        self.n_elements = len(structure.laws)
+        self.n_devices = structure.n_devices
+        self.state_size = state_size(self.n, self.n_elements)
+        self.parameters = self._pack()
+        if guard:
+            self._guard()
+
+    # ------------------------------------------------------------------ parameters
+
+    def _gains(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]:
+        """``gain``, ``gain3``, ``effective`` and the scheme's three coefficients."""
+        s, h = self.structure, self.dt
+        m, c, k = s.mass, s.damping, self.gain_stiffness
+        zero = np.zeros_like(m)
+        if self.scheme == CR:
+            return (
+                4.0 * np.linalg.solve(4.0 * m + 2.0 * h * c + h * h * k, m),
+                zero,
+                zero,
+                (0, 0, 0),
+            )
+        if self.scheme == CENTRAL_DIFFERENCE:
+            return np.linalg.inv(m + 0.5 * h * c), zero, zero, (0.0, 0.0, 0.0)
+        if self.scheme == KR_ALPHA:
+            rho = self.rho_infinity
+            am, af = (2.0 * rho - 1.0) / (rho + 1.0), rho / (rho + 1.0)
+            gamma = 0.5 - am + af
+            beta = 0.25 * (1.0 - am + af) ** 2
+            d = m + gamma * h * c + beta * h * h * k
+            alpha1 = np.linalg.solve(d, m)
+            alpha3 = np.linalg.solve(d, am * m + af * gamma * h * c + af * beta * h * h * k)
+            mhat_inv = np.linalg.inv(m @ (np.eye(self.n) - alpha3))
+            return alpha1, mhat_inv @ m @ alpha3, mhat_inv, (af, gamma, 0.0)
+        alpha = self.hht_alpha
+        beta, gamma = 0.25 * (1.0 - alpha) ** 2, 0.5 - alpha
+        khat = m / (beta * h * h) + (1.0 + alpha) * gamma / (beta * h) * c + (1.0 + alpha) * k
+        return zero, zero, np.linalg.inv(khat), (alpha, beta, gamma)
+
+    def _pack(self) -> np.ndarray:
+        s = self.structure
+        n, ne, nd = self.n, self.n_elements, self.n_devices
+        gain, gain3, effective, (c1, c2, c3) = self._gains()
+        pack = Pack(FIELDS, 1)
+        for name, value in (
+            ("n", n), ("n_elements", ne), ("n_devices", nd), ("scheme", self.scheme),
+            ("dt", self.dt), ("c1", c1), ("c2", c2), ("c3", c3),
+            ("iterations", self.newton_iterations),
+        ):  # fmt: skip
+            pack.add(name, value)
+        pack.add("mass", s.mass, (n, n))
+        pack.add("inverse_mass", np.linalg.inv(s.mass), (n, n))
+        pack.add("damping", s.damping, (n, n))
+        pack.add("mass_influence", s.mass @ s.influence, (n,))
+        pack.add("connectivity", s.devices, (n, nd))
+        pack.add("gain", gain, (n, n))
+        pack.add("gain3", gain3, (n, n))
+        pack.add("effective", effective, (n, n))
+        pack.add("element_i", [float(i) for i, _ in s.elements], (ne,))
+        pack.add("element_j", [float(j) for _, j in s.elements], (ne,))
+        pack.add("law", [float(law_code(law)) for law in s.laws], (ne,))
+        laws = np.zeros((ne, LAW_PARAMETERS))
+        for e, law in enumerate(s.laws):
+            values = law.parameters()
+            laws[e, : values.size] = values
+        pack.add("law_parameters", laws, (ne, LAW_PARAMETERS))
+        pack.add("element_stiffness", [initial_stiffness(law) for law in s.laws], (ne,))
+        return pack.array()[0]
+
+    # ------------------------------------------------------------------ stability
+
+    def spectral_radius(self) -> float:
+        """Spectral radius of the one-step map of ``(x, v, a)`` with every element elastic."""
+        elastic = NonlinearIntegrator(
+            self.structure.elastic(), self.dt, self.scheme_name,
+            rho_infinity=self.rho_infinity, hht_alpha=self.hht_alpha,
+            newton_iterations=self.newton_iterations, gain_stiffness=self.gain_stiffness,
+            guard=False,
+        )  # fmt: skip
+        return float(np.max(np.abs(np.linalg.eigvals(one_step_map(elastic)))))
+
+    def _guard(self) -> None:
+        if self.spectral_radius() <= 1.0 + 1e-9:
+            return
+        limit = stability_limit(self)
+        omega = float(np.sqrt(np.max(np.linalg.eigvals(
+            np.linalg.solve(self.structure.mass, self.structure.stiffness)).real)))  # fmt: skip
+        raise ConfigError(
+            "run.dt",
+            f"{self.dt:g} s",
+            f"a step within the {self.scheme_name} stability limit for the initial stiffness, "
+            f"dt <= {limit:.4g} s (omega_max dt <= {omega * limit:.4g}, "
+            f"omega_max = {omega:.4g} rad/s)",
+        )
+
+    # ------------------------------------------------------------------ running
+
+    def simulate(
+        self, ground: ArrayLike, f_dev: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Run a record from rest with a prescribed device force (no feedback).
+
+        Parameters
+        ----------
+        ground
+            (N + 1,) ground acceleration at ``t_k = k h`` (m/s²).
+        f_dev
+            (N, n_dev) device forces held over step k (N); default zero.
+
+        Returns
+        -------
+        displacement, velocity
+            (N + 1, n) histories (m, m/s).
+        energy
+            (N + 1, 7) energies of :data:`ENERGIES` (J).
+        residual
+            (N + 1,) HHT's residual after the last iteration (N); zero for the others.
+        """
+        ag = np.ascontiguousarray(np.asarray(ground, dtype=float))
+        steps = ag.size - 1
+        if f_dev is None:
+            forces = np.zeros((max(steps, 0), self.n_devices))
+        else:
+            forces = np.ascontiguousarray(
+                np.broadcast_to(np.asarray(f_dev, dtype=float), (steps, self.n_devices))
+            )
+        x = np.empty((steps + 1, self.n))
+        v = np.empty((steps + 1, self.n))
+        energy = np.empty((steps + 1, len(ENERGIES)))
+        residual = np.empty(steps + 1)
+        s = np.zeros(self.state_size)
+        _simulate(self.parameters, s, ag, forces, x, v, energy, residual)
+        return x, v, energy, residual
+
+
+def one_step_map(integrator: NonlinearIntegrator) -> np.ndarray:
+    """(3n, 3n) one-step map of ``(x, v, a)``, probed on the compiled step (elastic laws)."""
+    n = integrator.n
+    p = integrator.parameters
+    out = np.empty((3 * n, 3 * n))
+    f = np.zeros(integrator.n_devices)
+    for col in range(3 * n):
+        s = np.zeros(integrator.state_size)
+        s[col] = 1.0
+        _settle(p, s)
+        nonlinear_advance(p, s, 0.0, 0.0, f)
+        out[:, col] = s[: 3 * n]
+    return out
+
+
+def stability_limit(integrator: NonlinearIntegrator, upper: float | None = None) -> float:
+    """The largest ``dt`` (s) whose elastic one-step map has spectral radius ≤ 1 + 1e-9.
+
+    ``math.inf`` when the scheme is stable up to ``ω_max dt = 1000``.
+    """
+    s = integrator.structure
+    omega = float(np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(s.mass, s.stiffness)).real)))
+
+    def stable(dt: float) -> bool:
+        trial = NonlinearIntegrator(
+            s, dt, integrator.scheme_name, rho_infinity=integrator.rho_infinity,
+            hht_alpha=integrator.hht_alpha, newton_iterations=integrator.newton_iterations,
+            gain_stiffness=integrator.gain_stiffness, guard=False,
+        )  # fmt: skip
+        return trial.spectral_radius() <= 1.0 + 1e-9
+
+    hi = upper if upper is not None else 1000.0 / omega
+    if stable(hi):
+        return math.inf
+    lo = 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
+
+
+def scheme_names() -> Sequence[str]:
+    """The configuration names of the schemes."""
+    return tuple(SCHEMES)
+
+
+# ---------------------------------------------------------------------- kernels
+
+
+@njit(cache=True)
+def _matvec(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
+    """``s[dst:dst+n] = P s[src:src+n]`` with the (n, n) matrix of ``field``."""
+    base = int(p[field])
+    for i in range(n):
+        total = 0.0
+        row = base + i * n
+        for j in range(n):
+            total += p[row + j] * s[src + j]
+        s[dst + i] = total
+
+
+@njit(cache=True)
+def _element_forces(p: np.ndarray, s: np.ndarray, xo: int, out: int, commit: bool) -> float:
+    """Restoring force ``R(x)`` at ``s[xo:]`` into ``s[out:]``; returns the restoring work.
+
+    ``commit`` steps each element's law state to its deformation and returns the work
+    ``(f_k + f_{k+1})(u_{k+1} − u_k)/2`` summed over the elements; otherwise the laws are
+    evaluated on a copy of their states (a trial) and the work is zero.
+    """
+    n, ne = int(p[P_N]), int(p[P_NE])
+    ls = N_VECTORS * n
+    lt = ls + 2 * ne
+    fe = lt + 2 * ne
+    ue = fe + ne
+    for i in range(n):
+        s[out + i] = 0.0
+    work = 0.0
+    for e in range(ne):
+        i = int(p[int(p[P_EI]) + e])
+        j = int(p[int(p[P_EJ]) + e])
+        u = s[xo + i] - (s[xo + j] if j >= 0 else 0.0)
+        lp = p[int(p[P_LP]) + e * LAW_PARAMETERS : int(p[P_LP]) + (e + 1) * LAW_PARAMETERS]
+        kind = int(p[int(p[P_LAW]) + e])
+        st = s[ls + 2 * e : ls + 2 * e + 2]
+        if kind == LINEAR:
+            f = lp[0] * u
+        elif kind == BILINEAR:
+            if commit:
+                bilinear_commit(lp, st, u)
+                f = st[1]
+            else:
+                f = bilinear_force(lp, st, u)
+        else:  # BOUC_WEN
+            if commit:
+                bouc_wen_commit(lp, st, u)
+                f = bouc_wen_force(lp, st, u)
+            else:
+                tr = s[lt + 2 * e : lt + 2 * e + 2]
+                tr[0] = st[0]
+                tr[1] = st[1]
+                bouc_wen_commit(lp, tr, u)
+                f = bouc_wen_force(lp, tr, u)
+        if commit:
+            work += 0.5 * (s[fe + e] + f) * (u - s[ue + e])
+            s[fe + e] = f
+            s[ue + e] = u
+        s[out + i] += f
+        if j >= 0:
+            s[out + j] -= f
+    return work
+
+
+@njit(cache=True)
+def _settle(p: np.ndarray, s: np.ndarray) -> None:
+    """``R`` and ``C v`` of the state's ``x`` and ``v`` (after setting them directly)."""
+    n = int(p[P_N])
+    _element_forces(p, s, X * n, R * n, True)
+    _matvec(p, P_C, n, s, V * n, CV * n)
+
+
+@njit(cache=True)
+def nonlinear_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
+    """At rest, virgin elements, ground acceleration ``ag`` (m/s²) at ``t_0``: ``a = −ι ag``
+    from ``M a = −M ι ag``."""
+    n = int(p[P_N])
+    s[:] = 0.0
+    mi = int(p[P_MI])
+    for i in range(n):
+        s[T1 * n + i] = -p[mi + i] * ag
+    _matvec(p, P_MINV, n, s, T1 * n, A * n)
+
+
+@njit(cache=True)
+def _load(p: np.ndarray, s: np.ndarray, ag: float, f_dev: np.ndarray, dst: int) -> None:
+    """``p = −M ι ag − Γ f_dev`` (N) into ``s[dst:]``."""
+    n, nd = int(p[P_N]), int(p[P_ND])
+    mi, g = int(p[P_MI]), int(p[P_GAMMA])
+    for i in range(n):
+        total = -p[mi + i] * ag
+        for j in range(nd):
+            total -= p[g + i * nd + j] * f_dev[j]
+        s[dst + i] = total
+
+
+@njit(cache=True)
+def nonlinear_advance(
+    p: np.ndarray, s: np.ndarray, ag0: float, ag1: float, f_dev: np.ndarray
+) -> None:
+    """One step ``t_k → t_{k+1}`` of the scheme (module docstring), ``f_dev`` (N) held;
+    ``ag0``, ``ag1`` the ground accelerations (m/s²) at both ends. Updates the energies."""
+    n, nd = int(p[P_N]), int(p[P_ND])
+    h = p[P_DT]
+    scheme = int(p[P_SCHEME])
+    x, v, a, r, cv, x0 = X * n, V * n, A * n, R * n, CV * n, X0 * n
+    t1, t2, t3, t4, t5, t6 = T1 * n, T2 * n, T3 * n, T4 * n, T5 * n, T6 * n
+    en = N_VECTORS * n + 6 * int(p[P_NE])
+    for i in range(n):
+        s[x0 + i] = s[x + i]
+    work = 0.0
+    if scheme == CR:
+        _matvec(p, P_GAIN, n, s, a, t1)
+        for i in range(n):
+            s[x + i] += h * s[v + i] + h * h * s[t1 + i]
+            s[v + i] += h * s[t1 + i]
+        work = _element_forces(p, s, x, r, True)
+        _matvec(p, P_C, n, s, v, t2)
+        _load(p, s, ag1, f_dev, t3)
+        for i in range(n):
+            s[t3 + i] -= s[t2 + i] + s[r + i]
+        _matvec(p, P_MINV, n, s, t3, a)
+    elif scheme == CENTRAL_DIFFERENCE:
+        for i in range(n):
+            s[x + i] += h * s[v + i] + 0.5 * h * h * s[a + i]
+            s[t1 + i] = s[v + i] + 0.5 * h * s[a + i]  # v_k + ½ h a_k
+        work = _element_forces(p, s, x, r, True)
+        _matvec(p, P_C, n, s, t1, t2)
+        _load(p, s, ag1, f_dev, t3)
+        for i in range(n):
+            s[t3 + i] -= s[r + i] + s[t2 + i]
+        _matvec(p, P_GAIN, n, s, t3, a)
+        for i in range(n):
+            s[v + i] = s[t1 + i] + 0.5 * h * s[a + i]
+    elif scheme == KR_ALPHA:
+        af, gamma = p[P_C1], p[P_C2]
+        _matvec(p, P_GAIN, n, s, a, t1)  # α₁ a_k
+        _matvec(p, P_GAIN3, n, s, a, t6)  # M̂⁻¹ M α₃ a_k
+        for i in range(n):
+            s[t4 + i] = s[v + i]  # v_k
+            s[x + i] += h * s[v + i] + (0.5 + gamma) * h * h * s[t1 + i]
+            s[v + i] += h * s[t1 + i]
+            s[t2 + i] = (1.0 - af) * s[x + i] + af * s[x0 + i]  # x_{k+1−α_f}
+            s[t3 + i] = (1.0 - af) * s[v + i] + af * s[t4 + i]  # v_{k+1−α_f}
+        work = _element_forces(p, s, t2, r, True)
+        _matvec(p, P_C, n, s, t3, t4)
+        _load(p, s, (1.0 - af) * ag1 + af * ag0, f_dev, t5)
+        for i in range(n):
+            s[t5 + i] -= s[t4 + i] + s[r + i]
+        _matvec(p, P_EFF, n, s, t5, a)
+        for i in range(n):
+            s[a + i] -= s[t6 + i]
+    else:  # HHT with a fixed number of initial-stiffness Newton iterations
+        alpha, beta, gamma = p[P_C1], p[P_C2], p[P_C3]
+        # t1 = x̃, t2 = ṽ, t3 = the constant part q of the residual, t4 = x_{k+1}
+        _load(p, s, ag1, f_dev, t5)
+        _load(p, s, ag0, f_dev, t6)
+        for i in range(n):
+            s[t1 + i] = s[x + i] + h * s[v + i] + (0.5 - beta) * h * h * s[a + i]
+            s[t2 + i] = s[v + i] + (1.0 - gamma) * h * s[a + i]
+            s[t3 + i] = (1.0 + alpha) * s[t5 + i] - alpha * s[t6 + i]
+            s[t3 + i] += alpha * (s[cv + i] + s[r + i])
+            s[t4 + i] = s[t1 + i]
+        iterations = int(p[P_ITER])
+        for it in range(iterations + 1):
+            last = it == iterations
+            for i in range(n):
+                s[a + i] = (s[t4 + i] - s[t1 + i]) / (beta * h * h)
+                s[v + i] = s[t2 + i] + gamma * h * s[a + i]
+            if last:
+                work = _element_forces(p, s, t4, r, True)
+            else:
+                _element_forces(p, s, t4, t5, False)
+            _matvec(p, P_M, n, s, a, t6)
+            for i in range(n):
+                s[t6 + i] = s[t3 + i] - s[t6 + i] - (1.0 + alpha) * s[(r if last else t5) + i]
+            _matvec(p, P_C, n, s, v, x)  # x is free until the end: C v_{k+1}
+            for i in range(n):
+                s[t6 + i] -= (1.0 + alpha) * s[x + i]
+            if last:
+                total = 0.0
+                for i in range(n):
+                    total += s[t6 + i] * s[t6 + i]
+                s[en + RESIDUAL] = math.sqrt(total)
+            else:
+                _matvec(p, P_EFF, n, s, t6, t5)
+                for i in range(n):
+                    s[t4 + i] += s[t5 + i]
+        for i in range(n):
+            s[x + i] = s[t4 + i]
+    # energies
+    _matvec(p, P_C, n, s, v, t1)
+    mi, g = int(p[P_MI]), int(p[P_GAMMA])
+    ag = 0.5 * (ag0 + ag1)
+    for i in range(n):
+        dx = s[x + i] - s[x0 + i]
+        s[en + E_INPUT] -= dx * p[mi + i] * ag
+        s[en + E_DAMPING] += dx * 0.5 * (s[cv + i] + s[t1 + i])
+        for j in range(nd):
+            s[en + E_INTERFACE] += dx * p[g + i * nd + j] * f_dev[j]
+        s[cv + i] = s[t1 + i]
+    s[en + E_RESTORING] += work
+
+
+@njit(cache=True)
+def energies(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """The energies of :data:`ENERGIES` (J) of the current state into ``out[:7]``."""
+    n, ne = int(p[P_N]), int(p[P_NE])
+    en = N_VECTORS * n + 6 * ne
+    m = int(p[P_M])
+    kinetic = 0.0
+    for i in range(n):
+        row = 0.0
+        for j in range(n):
+            row += p[m + i * n + j] * s[V * n + j]
+        kinetic += 0.5 * s[V * n + i] * row
+    fe = N_VECTORS * n + 4 * ne
+    strain = 0.0
+    for e in range(ne):
+        strain += 0.5 * s[fe + e] ** 2 / p[int(p[P_KE]) + e]
+    out[0] = s[en + E_INPUT]
+    out[1] = kinetic
+    out[2] = s[en + E_DAMPING]
+    out[3] = strain
+    out[4] = s[en + E_RESTORING] - strain
+    out[5] = s[en + E_INTERFACE]
+    out[6] = out[0] - kinetic - out[2] - s[en + E_RESTORING] - out[5]
+
+
+@njit(cache=True)
+def newton_residual(p: np.ndarray, s: np.ndarray) -> float:
+    """HHT's residual ``‖r‖₂`` (N) after the last iteration of the last step."""
+    return s[N_VECTORS * int(p[P_N]) + 6 * int(p[P_NE]) + RESIDUAL]
+
+
+@njit(cache=True)
+def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, float, float]:
+    """``Γᵀ x``, ``Γᵀ ẋ``, ``Γᵀ ẍ`` of device ``device`` (m, m/s, m/s²)."""
+    n, nd, g = int(p[P_N]), int(p[P_ND]), int(p[P_GAMMA])
+    d = 0.0
+    dv = 0.0
+    da = 0.0
+    for i in range(n):
+        w = p[g + i * nd + device]
+        d += w * s[X * n + i]
+        dv += w * s[V * n + i]
+        da += w * s[A * n + i]
+    return d, dv, da
+
+
+@njit(cache=True)
+def _simulate(p, s, ag, forces, x, v, energy, residual):  # type: ignore[no-untyped-def]
+    n = int(p[P_N])
+    nonlinear_reset(p, s, ag[0])
+    for k in range(ag.size):
+        if k > 0:
+            nonlinear_advance(p, s, ag[k - 1], ag[k], forces[k - 1])
+        x[k] = s[:n]
+        v[k] = s[n : 2 * n]
+        energies(p, s, energy[k])
+        residual[k] = newton_residual(p, s)

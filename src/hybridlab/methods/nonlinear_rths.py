@@ -1,0 +1,287 @@
+"""Actuator RTHS whose numerical substructure is a nonlinear (yielding) structure.
+
+The loop is that of :mod:`hybridlab.methods.rths` — the forces measured ``n`` samples
+before ``t_k`` held over the step, the deformation at each device commanded (through the
+compensator when there is one) — with the numerical substructure stepped by a
+real-time-safe integrator of :mod:`hybridlab.integrators.nonlinear` instead of a fixed
+linear map. Every tick records the energy balance of the numerical substructure (input,
+kinetic, damping, strain, hysteretic and interface energy, and the balance error), and
+the HHT scheme's Newton residual.
+
+``[run] method = "rths"`` with ``[structure] type = "nonlinear_shear_building"`` builds
+it; ``run.integrator`` is ``cr``, ``kr_alpha``, ``central_difference``,
+``explicit_newmark``, ``hht`` or ``newmark`` (HHT with α = 0). The structure minus the
+specimen (``[partition] remove_specimen``) is not offered: the yielding stories stay
+numerical and the specimen is added at ``device_story``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.control.compensation import Compensator, compensator_step
+from hybridlab.errors import ConfigError
+from hybridlab.integrators.nonlinear import (
+    ENERGIES,
+    NonlinearIntegrator,
+    device_response,
+    energies,
+    newton_residual,
+    nonlinear_advance,
+    nonlinear_reset,
+)
+from hybridlab.registry import Context, Field, excitation_samples, read_limits
+from hybridlab.structures.nonlinear import NonlinearStructure
+
+FIELDS = (
+    "n_dof", "n_devices", "forces", "displacements", "compensated", "compensator_size",
+    "coupling_delay", "history", "structure", "structure_state", "compensator",
+    "compensator_state",
+)  # fmt: skip
+(P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_DELAY, P_HIST) = range(8)
+(P_STRUCT, P_SSTATE, P_COMP, P_CSTATE) = range(8, 12)
+
+
+class NonlinearRTHSTest:
+    """Displacement-controlled actuator RTHS with a nonlinear numerical substructure.
+
+    Parameters
+    ----------
+    integrator
+        The nonlinear structure's integrator; its devices are the experimental DOFs.
+    ground_acceleration
+        ``(N,)`` ground acceleration (m/s²) at the samples.
+    side
+        The physical side: one displacement command and one measured force per device.
+    force_channels
+        The measurement channel of each device's restoring force.
+    limits, ramp_time
+        Trip limits and the ramp-down time (s).
+    compensator
+        The command's compensator, or ``None`` to command the target itself.
+    displacement_channels
+        The measured displacement of each device (for a compensator).
+    coupling_delay
+        ``n`` (samples): the step to ``t_k`` holds the forces measured at ``t_{k−n}``.
+    """
+
+    name = "rths"
+    summary = (
+        ("floor_displacement_1", 1e3, "mm"),
+        ("specimen_force", 1e-3, "kN"),
+        ("energy_input", 1e-3, "kJ"),
+    )
+    """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
+    kernel = ("hybridlab.methods.nonlinear_rths", "nonlinear_rths_step", "nonlinear_rths_reset")
+    batch = 1
+
+    def __init__(
+        self,
+        integrator: NonlinearIntegrator,
+        ground_acceleration: np.ndarray,
+        side: PhysicalSide,
+        force_channels: tuple[str, ...] = ("specimen_force",),
+        limits: list[Limit] | tuple[Limit, ...] = (),
+        ramp_time: float = 0.2,
+        *,
+        compensator: Compensator | None = None,
+        displacement_channels: tuple[str, ...] | None = None,
+        coupling_delay: int = 0,
+    ) -> None:
+        if isinstance(coupling_delay, bool) or not isinstance(coupling_delay, int):
+            raise ConfigError("coupling_delay", coupling_delay, "a whole number of samples")
+        if coupling_delay < 0:
+            raise ConfigError("coupling_delay", coupling_delay, "0 or more samples")
+        n_dev = integrator.n_devices
+        if n_dev < 1 or len(force_channels) != n_dev:
+            raise ConfigError(
+                "structure", n_dev, f"one experimental device per force channel ({force_channels})"
+            )
+        if len(side.command_channels) != n_dev:
+            raise ConfigError(
+                "lab", len(side.command_channels), f"{n_dev} actuator commands, one per device"
+            )
+        self.numerical = integrator
+        self.coupling_delay = coupling_delay
+        self.excitation = np.ascontiguousarray(np.atleast_2d(ground_acceleration), dtype=float)
+        self.n_steps = self.excitation.shape[1]
+        self.dt = integrator.dt
+        self.side = side
+        self.force_index = [channel_index(side.measurement_channels, c) for c in force_channels]
+        names = [c.name for c in side.measurement_channels]
+        if displacement_channels is None:
+            displacement_channels = ("actuator_displacement",) if n_dev == 1 else ()
+        self.displacement_index = [
+            channel_index(side.measurement_channels, c)
+            for c in displacement_channels
+            if c in names
+        ]
+        if compensator is not None and len(self.displacement_index) != n_dev:
+            raise ConfigError(
+                "compensator", compensator.form, "a measured displacement of every device"
+            )
+        self.compensator = compensator
+        self.limits = list(limits)
+        self.ramp_time = ramp_time
+        n = integrator.n
+        self.output_channels = (
+            Channel("ground_acceleration", "m/s^2"),
+            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
+            *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
+            *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
+            *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_dev)),
+            *(Channel(f"energy_{name}", "J") for name in ENERGIES),
+            Channel("newton_residual", "N"),
+        )
+        self.integrators: list[object] = []  # its guard is the integrator's own
+        self.attributes: dict[str, object] = {
+            "dof_names": list(integrator.structure.dof_names),
+            "integrator": integrator.scheme_name,
+            "damping": integrator.structure.damping_note,
+        }
+
+    @property
+    def title(self) -> str:
+        """One line saying what this test is."""
+        lab = getattr(self.side, "title", "remote physical side")
+        return (
+            f"actuator RTHS, {self.numerical.n}-DOF nonlinear numerical substructure "
+            f"({self.numerical.scheme_name}), {lab}"
+        )
+
+    def compiled(self) -> tuple[np.ndarray, int]:
+        """Packed parameters ``(1, P)`` and state size of :func:`nonlinear_rths_step`."""
+        pack = Pack(FIELDS, 1)
+        n_dev = self.numerical.n_devices
+        pack.add("n_dof", self.numerical.n)
+        pack.add("n_devices", n_dev)
+        pack.add("forces", np.array(self.force_index, dtype=float), (n_dev,))
+        disp = self.displacement_index or [-1] * n_dev
+        pack.add("displacements", np.array(disp, dtype=float), (n_dev,))
+        comp = self.compensator
+        c_size = comp.state_size if comp else 0
+        pack.add("compensated", float(comp is not None))
+        pack.add("compensator_size", c_size)
+        pack.add("coupling_delay", self.coupling_delay)
+        pack.add_block("structure", self.numerical.parameters)
+        row = comp.row() if comp else np.zeros(1)
+        pack.add_block("compensator", row)
+        history = 2 * n_dev
+        pack.add("history", history)
+        head = history + self.coupling_delay * n_dev
+        pack.add("structure_state", head)
+        size = head + self.numerical.state_size
+        pack.add("compensator_state", size)
+        size += n_dev * c_size
+        return pack.array(), size
+
+
+@njit(cache=True)
+def nonlinear_rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
+    """Numerical substructure at rest with virgin elements, no force measured yet."""
+    s[:] = 0.0
+    nonlinear_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+
+
+@njit(cache=True)
+def nonlinear_rths_step(
+    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` of :mod:`hybridlab.methods.rths`'s loop on the nonlinear substructure.
+
+    State: ``[f_dev (n_dev), last command (n_dev), forces of t_{k−1} … t_{k−n},
+    structure…, compensator of each device…]``. After a trip (``scale < 1``) the
+    structure is held and the last commands ramped to zero.
+    """
+    n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
+    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
+    f_dev = s[:n_dev]
+    forces, disp = int(p[P_FORCES]), int(p[P_DISP])
+    if scale == 1.0:
+        delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
+        for j in range(n_dev):
+            f_now = measured[int(p[forces + j])]
+            if delay == 0:
+                f_dev[j] = f_now
+                continue
+            f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
+            for i in range(delay - 1, 0, -1):
+                s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
+            s[h0 + j] = f_now
+    if scale == 1.0 and k > 0:
+        nonlinear_advance(ps, ss, ag[k - 1], ag[k], f_dev)
+    pc = p[int(p[P_COMP]) :]
+    c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
+    for j in range(n_dev):
+        d, v, a = device_response(ps, ss, j)
+        if scale == 1.0:
+            if p[P_COMPENSATED] > 0.0:
+                xm = measured[int(p[disp + j])]
+                sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
+                s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
+            else:
+                s[n_dev + j] = d
+        command[j] = s[n_dev + j] * scale
+        out[1 + 2 * n + n_dev + j] = d
+    out[0] = ag[k]
+    for i in range(n):
+        out[1 + i] = ss[i]
+        out[1 + n + i] = ss[n + i]
+    for j in range(n_dev):
+        out[1 + 2 * n + j] = command[j]
+    e0 = 1 + 2 * n + 2 * n_dev
+    energies(ps, ss, out[e0 : e0 + 7])
+    out[e0 + 7] = newton_residual(ps, ss)
+
+
+INTEGRATOR_NAMES = {
+    "cr": "cr",
+    "kr_alpha": "kr-alpha",
+    "central_difference": "central-difference",
+    "explicit_newmark": "explicit-newmark",
+    "hht": "hht",
+    "newmark": "newmark",
+}
+"""``run.integrator`` names that step a nonlinear structure."""
+
+
+def from_toml(ctx: Context, structure: NonlinearStructure) -> NonlinearRTHSTest:
+    """``[run] method = "rths"`` with a nonlinear ``[structure]`` (module docstring)."""
+    name = ctx.resolved["run"]["integrator"]
+    if name not in INTEGRATOR_NAMES:
+        raise ConfigError(
+            "run.integrator",
+            name,
+            f"one of {', '.join(INTEGRATOR_NAMES)} for a nonlinear structure",
+        )
+    integrator = NonlinearIntegrator(
+        structure, ctx.dt, INTEGRATOR_NAMES[name], **structure.integrator_options
+    )
+    ag = excitation_samples(ctx, ctx.build("excitation"))
+    specimen = ctx.build("specimen")
+    lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)
+    plant = lab.plant
+    split = ctx.values(
+        "partition", {"remove_specimen": Field("bool", False), "coupling_delay": Field("int", 0)}
+    )
+    if split["remove_specimen"]:
+        raise ConfigError(
+            "partition.remove_specimen", True, "false with a nonlinear structure (module docs)"
+        )
+    compensator = ctx.build("compensator", default={"type": "none"})
+    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    ramp_time = limits.pop("ramp_time")
+    test = NonlinearRTHSTest(
+        integrator,
+        ag,
+        lab,
+        limits=lab.limits(limits),
+        ramp_time=ramp_time,
+        compensator=compensator,
+        coupling_delay=split["coupling_delay"],
+    )
+    test.attributes.update(ctx.attributes)
+    return test
