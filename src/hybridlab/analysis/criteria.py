@@ -33,6 +33,7 @@ PROVIDERS: tuple[str, ...] = (
     "hybridlab.analysis.eft",
     "hybridlab.analysis.truss",
     "hybridlab.analysis.viv",
+    "hybridlab.analysis.energy",
 )
 """Modules that register criteria sets when imported."""
 

@@ -4,7 +4,9 @@ For ``M ẍ + C ẋ + R(x) = p(t)``, ``p = −M ι ẍ_g − Γ f_dev``
 (:mod:`hybridlab.structures.nonlinear`), one step ``t_k → t_{k+1}`` of size ``h`` evaluates
 the element laws a fixed number of times and never iterates to a tolerance: the cost of a
 step is known before the test, as a real-time hybrid test needs. The device force ``f_dev``
-is held over the step (000 §3.4.3 Eq. (3.10)); ``K₀`` is the initial stiffness.
+is held over the step (000 §3.4.3 Eq. (3.10)): where it changes at ``t_k`` the acceleration
+steps with it, ``a(t_k⁺) = a(t_k⁻) − M⁻¹Γ Δf``, as in the linear one-step maps of
+:mod:`hybridlab.integrators.base`; ``K₀`` is the initial stiffness.
 The stability statements are for an SDOF whose tangent stiffness is ``δ k₀`` (``δ < 1``
 softening, ``δ > 1`` hardening), undamped, ``Ω₀ = ω₀ h``; :func:`stability_limit`
 computes them for any structure.
@@ -114,10 +116,11 @@ FIELDS = (
     "n", "n_elements", "n_devices", "scheme", "dt", "c1", "c2", "c3", "iterations",
     "mass", "inverse_mass", "damping", "mass_influence", "connectivity", "gain", "gain3",
     "effective", "element_i", "element_j", "law", "law_parameters", "element_stiffness",
+    "device_acceleration",
 )  # fmt: skip
 (P_N, P_NE, P_ND, P_SCHEME, P_DT, P_C1, P_C2, P_C3, P_ITER) = range(9)
 (P_M, P_MINV, P_C, P_MI, P_GAMMA, P_GAIN, P_GAIN3, P_EFF) = range(9, 17)
-(P_EI, P_EJ, P_LAW, P_LP, P_KE) = range(17, 22)
+(P_EI, P_EJ, P_LAW, P_LP, P_KE, P_MG) = range(17, 23)
 
 N_VECTORS = 12
 """Vectors of length n in the state: x, v, a, R, C v, x_k, and six scratch vectors."""
@@ -127,9 +130,10 @@ ENERGIES = ("input", "kinetic", "damping", "strain", "hysteretic", "interface", 
 """The energy histories of :meth:`NonlinearIntegrator.simulate` (J), in column order."""
 
 
-def state_size(n: int, n_elements: int) -> int:
-    """Length of one member's state: the vectors, the elements' states and the energies."""
-    return N_VECTORS * n + 6 * n_elements + 5
+def state_size(n: int, n_elements: int, n_devices: int) -> int:
+    """Length of one member's state: the vectors, the elements' states, the energies and
+    the device forces of the last step."""
+    return N_VECTORS * n + 6 * n_elements + 5 + n_devices
 
 
 class NonlinearIntegrator:
@@ -203,7 +207,7 @@ class NonlinearIntegrator:
         self.n = structure.n_dof
         self.n_elements = len(structure.laws)
         self.n_devices = structure.n_devices
-        self.state_size = state_size(self.n, self.n_elements)
+        self.state_size = state_size(self.n, self.n_elements, self.n_devices)
         self.parameters = self._pack()
         if guard:
             self._guard()
@@ -267,6 +271,7 @@ class NonlinearIntegrator:
             laws[e, : values.size] = values
         pack.add("law_parameters", laws, (ne, LAW_PARAMETERS))
         pack.add("element_stiffness", [initial_stiffness(law) for law in s.laws], (ne,))
+        pack.add("device_acceleration", np.linalg.solve(s.mass, s.devices), (n, nd))
         return pack.array()[0]
 
     # ------------------------------------------------------------------ stability
@@ -491,6 +496,13 @@ def nonlinear_advance(
     x, v, a, r, cv, x0 = X * n, V * n, A * n, R * n, CV * n, X0 * n
     t1, t2, t3, t4, t5, t6 = T1 * n, T2 * n, T3 * n, T4 * n, T5 * n, T6 * n
     en = N_VECTORS * n + 6 * int(p[P_NE])
+    fp, mg = en + 5, int(p[P_MG])
+    for j in range(nd):  # the held force steps at t_k: a(t_k⁺) = a(t_k⁻) − M⁻¹Γ Δf
+        df = f_dev[j] - s[fp + j]
+        if df != 0.0:
+            for i in range(n):
+                s[a + i] -= p[mg + i * nd + j] * df
+        s[fp + j] = f_dev[j]
     for i in range(n):
         s[x0 + i] = s[x + i]
     work = 0.0
