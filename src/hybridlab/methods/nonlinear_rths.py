@@ -260,10 +260,6 @@ def from_toml(ctx: Context, structure: NonlinearStructure) -> NonlinearRTHSTest:
     integrator = NonlinearIntegrator(
         structure, ctx.dt, INTEGRATOR_NAMES[name], **structure.integrator_options
     )
-    ag = excitation_samples(ctx, ctx.build("excitation"))
-    specimen = ctx.build("specimen")
-    lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)
-    plant = lab.plant
     split = ctx.values(
         "partition", {"remove_specimen": Field("bool", False), "coupling_delay": Field("int", 0)}
     )
@@ -271,6 +267,10 @@ def from_toml(ctx: Context, structure: NonlinearStructure) -> NonlinearRTHSTest:
         raise ConfigError(
             "partition.remove_specimen", True, "false with a nonlinear structure (module docs)"
         )
+    ag = excitation_samples(ctx, ctx.build("excitation"))
+    specimen = ctx.build("specimen")
+    lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)
+    plant = lab.plant
     compensator = ctx.build("compensator", default={"type": "none"})
     limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
     ramp_time = limits.pop("ramp_time")
