@@ -21,34 +21,35 @@ from hybridlab.engine.executor import run_virtual
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "docs" / "figures"
 EXAMPLE = ROOT / "examples" / "nonlinear_shear_building_elcentro.toml"
-DELAY = {"run": {"duration": "20 s"}, "specimen": {"stiffness": "300 MN/m"},
-         "excitation": {"peak": "0.5 m/s^2"}}  # fmt: skip
+DELAY = {"run": {"duration": "20 s"}, "specimen": {"stiffness": "200 MN/m"},
+         "excitation": {"peak": "0.5 m/s^2"},
+         "limits": {"actuator_stroke": "1 m", "actuator_force": "1 GN"}}  # fmt: skip
 
 
 def delay_figure() -> None:
-    """Top-floor drift and ``−E_F`` with and without a 15-sample actuator delay."""
+    """Story-1 drift and ``−E_F`` with and without a 25-sample actuator delay."""
     ideal = run_virtual(load_test(EXAMPLE, DELAY).method)
-    late = {**DELAY, "lab": {"type": "delayed_actuator", "delay_samples": 15}}
+    late = {**DELAY, "lab": {"type": "delayed_actuator", "delay_samples": 25}}
     delayed = run_virtual(load_test(EXAMPLE, late).method)
     t = np.arange(ideal["energy_input"][0].size) * ideal.dt
     e0 = np.abs(ideal["energy_input"][0]).max()
-    peak0 = np.abs(ideal["floor_displacement_10"][0]).max()
+    peak0 = np.abs(ideal["floor_displacement_1"][0]).max()
     fig, (top, energy) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, constrained_layout=True)
-    top.plot(t, 1e3 * ideal["floor_displacement_10"][0], "0.5", lw=0.8, label="ideal actuator")
-    top.plot(t, 1e3 * delayed["floor_displacement_10"][0], "C3", lw=0.8, label="30 ms delay")
-    top.axhline(1.1e3 * peak0, color="k", ls=":", lw=0.8)
-    top.axhline(-1.1e3 * peak0, color="k", ls=":", lw=0.8, label="1.1 × ideal peak")
+    top.plot(t, 1e3 * ideal["floor_displacement_1"][0], "0.5", lw=0.8, label="ideal actuator")
+    top.plot(t, 1e3 * delayed["floor_displacement_1"][0], "C3", lw=0.8, label="50 ms delay")
+    top.axhline(1.5e3 * peak0, color="k", ls=":", lw=0.8)
+    top.axhline(-1.5e3 * peak0, color="k", ls=":", lw=0.8, label="1.5 × ideal peak")
     top.set_ylim(-4e3 * peak0, 4e3 * peak0)
-    top.set_ylabel("floor 10 displacement [mm]")
+    top.set_ylabel("story 1 drift [mm]")
     top.legend(loc="upper left", fontsize=8)
     energy.plot(t, -ideal["energy_interface"][0] / e0, "0.5", lw=1, label="ideal actuator")
-    energy.plot(t, -delayed["energy_interface"][0] / e0, "C3", lw=1, label="30 ms delay")
-    energy.axhline(0.2, color="k", ls=":", lw=0.8, label="20 % of the input energy")
-    energy.set_ylim(-0.5, 3.0)
+    energy.plot(t, -delayed["energy_interface"][0] / e0, "C3", lw=1, label="50 ms delay")
+    energy.axhline(0.05, color="k", ls=":", lw=0.8, label="5 % of the input energy")
+    energy.set_ylim(-0.1, 1.0)
     energy.set_ylabel("energy into the structure\nfrom the interface, −E_F / E_I [-]")
     energy.set_xlabel("time [s]")
     energy.legend(loc="upper left", fontsize=8)
-    top.set_title("300 MN/m specimen at story 1, El Centro NS at 0.5 m/s²")
+    top.set_title("200 MN/m specimen at story 1, El Centro NS at 0.5 m/s²")
     fig.savefig(OUT / "nonlinear_interface_energy.png", dpi=120)
     plt.close(fig)
 

@@ -65,6 +65,26 @@ def test_with_linear_elements_each_explicit_scheme_is_the_linear_one_step_map(
     assert np.abs(v - vl[0]).max() < 1e-10 * np.abs(vl).max()
 
 
+def test_a_general_mdof_with_a_brace_across_two_floors_is_its_assembled_linear_map() -> None:
+    """Elements ground–1, 1–2, 2–3 and a brace 1–3 (0-based pairs), assembled here by hand."""
+    k01, k12, k23, k13 = 3e8, 2e8, 1e8, 5e7
+    stiffness = np.array(
+        [[k01 + k12 + k13, -k12, -k13], [-k12, k12 + k23, -k23], [-k13, -k23, k23 + k13]]
+    )
+    mass = np.diag([2e5, 1.5e5, 1e5])
+    damping = 1e-3 * stiffness
+    s = NonlinearStructure(
+        mass, damping, ((0, -1), (1, 0), (2, 1), (2, 0)),
+        (Linear(k01), Linear(k12), Linear(k23), Linear(k13)),
+    )  # fmt: skip
+    np.testing.assert_allclose(s.stiffness, stiffness, rtol=1e-15)
+    dt = 2e-3
+    ag = pulse(dt)
+    x, _, _, _ = NonlinearIntegrator(s, dt, "cr").simulate(ag)
+    xl, _, _ = make_integrator("cr", s.linearised(), dt).simulate(ag)
+    assert np.abs(x - xl[0]).max() < 1e-10 * np.abs(xl).max()
+
+
 def test_implicit_newmark_with_linear_elements_is_newmark_with_a_zero_residual() -> None:
     s = building([Linear(k) for k in (3e8, 2.5e8, 2e8)])
     dt = 5e-3

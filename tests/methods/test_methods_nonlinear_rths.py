@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hybridlab import cli
+from hybridlab.analysis import criteria
 from hybridlab.analysis.energy import energy_criteria
 from hybridlab.config import load_test
 from hybridlab.engine.executor import run_virtual
@@ -48,6 +49,7 @@ def test_the_loop_holds_the_spring_force_of_the_last_command_over_each_step(
         x[k] = s[: integ.n]
     got = np.stack([result[f"floor_displacement_{i + 1}"][0] for i in range(integ.n)], 1)
     assert np.abs(got - x).max() < 1e-12 * np.abs(x).max()
+    assert criteria.applicable(result) == ["energy", "rths-tracking"]
 
 
 @pytest.mark.records
@@ -76,21 +78,25 @@ def onset(series: np.ndarray, threshold: float, dt: float) -> float:
 def test_a_destabilising_delay_shows_in_the_interface_energy_before_the_response(
     records_dir: Path,
 ) -> None:
-    """A stiff specimen (300 MN/m) behind a 15-sample (30 ms) actuator delay: the energy the
-    loop pumps into the structure, ``−E_F``, passes 20 % of the delay-free run's input
-    energy seconds before the top floor exceeds 1.1 × its delay-free peak."""
-    base = {"run": {"duration": "20 s"}, "specimen": {"stiffness": "300 MN/m"},
-            "excitation": {"peak": "0.5 m/s^2"}}  # fmt: skip
+    """A 200 MN/m specimen behind a 25-sample (50 ms) actuator delay, whose response keeps
+    growing after the strong motion: the energy the loop pumps into the structure,
+    ``−E_F``, passes 5 % of the delay-free run's input energy (where the delay-free
+    interface stays below 1 %) seconds before any floor exceeds 1.5 × its delay-free peak."""
+    base = {"run": {"duration": "20 s"}, "specimen": {"stiffness": "200 MN/m"},
+            "excitation": {"peak": "0.5 m/s^2"},
+            "limits": {"actuator_stroke": "1 m", "actuator_force": "1 GN"}}  # fmt: skip
     ideal, _ = run(base)
-    delayed, _ = run({**base, "lab": {"type": "delayed_actuator", "delay_samples": 15}})
+    delayed, _ = run({**base, "lab": {"type": "delayed_actuator", "delay_samples": 25}})
     dt = ideal.dt
     e0 = np.abs(ideal["energy_input"][0]).max()
-    peak0 = np.abs(ideal["floor_displacement_10"][0]).max()
-    t_energy = onset(-delayed["energy_interface"][0], 0.2 * e0, dt)
-    t_response = onset(np.abs(delayed["floor_displacement_10"][0]), 1.1 * peak0, dt)
+    t_energy = onset(-delayed["energy_interface"][0], 0.05 * e0, dt)
+    floors = [f"floor_displacement_{i + 1}" for i in range(10)]
+    t_response = min(
+        onset(np.abs(delayed[f][0]), 1.5 * np.abs(ideal[f][0]).max(), dt) for f in floors
+    )
     assert t_response < 20.0  # the delay destabilises the test
-    assert t_energy < t_response - 1.0
-    assert onset(-ideal["energy_interface"][0], 0.2 * e0, dt) == np.inf
+    assert t_energy < t_response - 2.0
+    assert onset(-ideal["energy_interface"][0], 0.01 * e0, dt) == np.inf
 
 
 @pytest.mark.parametrize(

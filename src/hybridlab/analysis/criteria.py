@@ -6,7 +6,8 @@ line stays light.
 
 Every result belongs to one test-method family (:func:`family`): its ``[run] method``,
 except a component test driven by the pseudo-negative-stiffness law, which is ``"pns"``
-(000 Ch. 6). A set names the families it is the default of; the default of a result is
+(000 Ch. 6), and an RTHS with a nonlinear numerical substructure, which is
+``"nonlinear_rths"``. A set names the families it is the default of; the default of a result is
 the union of those sets (:func:`get`). ``hybridlab indices --criteria list`` prints every
 set with its families (:func:`listing`).
 """
@@ -92,6 +93,8 @@ def _load() -> dict[str, CriteriaSet]:
 def family(result: Result) -> str:
     """The test-method family of a result (module docstring)."""
     method = result.method
+    if method == "rths" and "energy_input" in result.signals:
+        return "nonlinear_rths"  # a nonlinear numerical substructure records its energies
     if method == "component_test":
         try:
             law = tomllib.loads(result.config).get("control_law", {}).get("type")

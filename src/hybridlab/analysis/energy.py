@@ -73,6 +73,7 @@ register(
         compute=energy_criteria,
         units=ENERGY_UNITS,
         descriptions=ENERGY_DESCRIPTIONS,
+        methods=("nonlinear_rths",),
         note=(
             "Relative-motion energies of the numerical substructure, accumulated each step; "
             "percentages of the peak input energy."

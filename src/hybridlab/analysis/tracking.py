@@ -168,7 +168,7 @@ register(
         compute=rths_tracking_criteria,
         units=TRACKING_UNITS,
         descriptions=TRACKING_DESCRIPTIONS,
-        methods=("rths",),
+        methods=("rths", "nonlinear_rths"),
         note=(
             "Of device 1: TI the area enclosed by the measured against the target "
             "displacement (positive: lag); FEI amplitude and delay at the power-weighted "
