@@ -53,7 +53,6 @@ def test_the_loop_holds_the_spring_force_of_the_last_command_over_each_step(
 
 
 @pytest.mark.records
-@pytest.mark.slow
 def test_the_energy_balance_of_the_example_with_the_ideal_side_closes(records_dir: Path) -> None:
     for integrator in ("cr", "kr_alpha", "central_difference"):
         result, _ = run({"run": {"integrator": integrator}})
