@@ -116,11 +116,13 @@ FIELDS = (
     "n", "n_elements", "n_devices", "scheme", "dt", "c1", "c2", "c3", "iterations",
     "mass", "inverse_mass", "damping", "mass_influence", "connectivity", "gain", "gain3",
     "effective", "element_i", "element_j", "law", "law_parameters", "element_stiffness",
-    "device_acceleration",
+    "device_acceleration", "bands",
 )  # fmt: skip
 (P_N, P_NE, P_ND, P_SCHEME, P_DT, P_C1, P_C2, P_C3, P_ITER) = range(9)
 (P_M, P_MINV, P_C, P_MI, P_GAMMA, P_GAIN, P_GAIN3, P_EFF) = range(9, 17)
-(P_EI, P_EJ, P_LAW, P_LP, P_KE, P_MG) = range(17, 23)
+(P_EI, P_EJ, P_LAW, P_LP, P_KE, P_MG, P_BANDS) = range(17, 24)
+MATRICES = (P_M, P_MINV, P_C, P_GAIN, P_GAIN3, P_EFF)
+"""The (n, n) matrix fields; each has its bandwidth in ``bands`` (slot ``field − P_M``)."""
 
 N_VECTORS = 12
 """Vectors of length n in the state: x, v, a, R, C v, x_k, and six scratch vectors."""
@@ -272,6 +274,12 @@ class NonlinearIntegrator:
         pack.add("law_parameters", laws, (ne, LAW_PARAMETERS))
         pack.add("element_stiffness", [initial_stiffness(law) for law in s.laws], (ne,))
         pack.add("device_acceleration", np.linalg.solve(s.mass, s.devices), (n, nd))
+        matrices = {P_M: s.mass, P_MINV: np.linalg.inv(s.mass), P_C: s.damping,
+                    P_GAIN: gain, P_GAIN3: gain3, P_EFF: effective}  # fmt: skip
+        bands = np.zeros(P_EFF - P_M + 1)
+        for key, matrix in matrices.items():
+            bands[key - P_M] = bandwidth(matrix)
+        pack.add("bands", bands, (bands.size,))
         return pack.array()[0]
 
     # ------------------------------------------------------------------ stability
@@ -340,6 +348,12 @@ class NonlinearIntegrator:
         return x, v, energy, residual
 
 
+def bandwidth(matrix: np.ndarray) -> int:
+    """The largest ``|i − j|`` of a non-zero entry of ``matrix`` (0 for a diagonal one)."""
+    rows, cols = np.nonzero(matrix)
+    return int(np.max(np.abs(rows - cols))) if rows.size else 0
+
+
 def one_step_map(integrator: NonlinearIntegrator) -> np.ndarray:
     """(3n, 3n) one-step map of ``(x, v, a)``, probed on the compiled step (elastic laws)."""
     n = integrator.n
@@ -391,12 +405,14 @@ def scheme_names() -> Sequence[str]:
 
 @njit(cache=True)
 def _matvec(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
-    """``s[dst:dst+n] = P s[src:src+n]`` with the (n, n) matrix of ``field``."""
+    """``s[dst:dst+n] = P s[src:src+n]`` with the (n, n) matrix of ``field``, over its band
+    only (a lumped mass is diagonal, a shear building's Rayleigh damping tridiagonal)."""
     base = int(p[field])
+    band = int(p[int(p[P_BANDS]) + field - P_M])
     for i in range(n):
         total = 0.0
         row = base + i * n
-        for j in range(n):
+        for j in range(max(0, i - band), min(n, i + band + 1)):
             total += p[row + j] * s[src + j]
         s[dst + i] = total
 
@@ -605,10 +621,11 @@ def energies(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     n, ne = int(p[P_N]), int(p[P_NE])
     en = N_VECTORS * n + 6 * ne
     m = int(p[P_M])
+    band = int(p[int(p[P_BANDS])])  # the mass matrix's
     kinetic = 0.0
     for i in range(n):
         row = 0.0
-        for j in range(n):
+        for j in range(max(0, i - band), min(n, i + band + 1)):
             row += p[m + i * n + j] * s[V * n + j]
         kinetic += 0.5 * s[V * n + i] * row
     fe = N_VECTORS * n + 4 * ne
