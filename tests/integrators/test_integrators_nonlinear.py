@@ -201,6 +201,18 @@ def test_cr_hardening_limit_is_two_over_root_delta_minus_one(delta: float) -> No
     assert stability_limit(cr) == pytest.approx(2.0 / math.sqrt(delta - 1.0), rel=1e-6)
 
 
+def test_kr_alpha_hardening_without_dissipation_has_crs_limit_and_with_it_a_weak_growth() -> None:
+    s = sdof(Linear(2.0))
+    k0 = np.array([[1.0]])
+    kr = NonlinearIntegrator(s, 0.1, "kr-alpha", gain_stiffness=k0, guard=False)
+    assert stability_limit(kr) == pytest.approx(2.0, rel=1e-6)  # 2/√(δ − 1), δ = 2
+    for big_omega, low, high in ((0.2, 1e-5, 1e-4), (0.5, 1e-3, 4e-3)):
+        weak = NonlinearIntegrator(
+            s, big_omega, "kr-alpha", rho_infinity=0.8, gain_stiffness=k0, guard=False
+        )
+        assert low < weak.spectral_radius() - 1.0 < high
+
+
 @pytest.mark.parametrize("scheme", ["cr", "kr-alpha"])
 def test_model_based_schemes_are_unconditionally_stable_when_softening(scheme: str) -> None:
     s = sdof(Linear(0.3))  # tangent 0.3 k₀

@@ -31,8 +31,9 @@ generalized-α parameters of the user's ``ρ∞ ∈ [0, 1]``
 ``(·)_{k+1−α_f} = (1 − α_f)(·)_{k+1} + α_f (·)_k``; the elements are stepped along
 ``x_{k+1−α_f}``. Its characteristic equation for a linear system is that of the
 generalized-α method (Chung & Hulbert 1993): second order, spectral radius ``ρ∞`` at
-``Ω → ∞``. Unconditionally stable for linear and softening systems; conditionally for
-hardening (the limit falls with ``δ``, and is lower for smaller ``ρ∞``).
+``Ω → ∞``. Unconditionally stable for linear and softening systems; for hardening, with
+``ρ∞ = 1`` stable for ``Ω₀ ≤ 2/√(δ − 1)`` (CR's limit), with ``ρ∞ < 1`` weakly unstable at
+every ``Ω₀`` (spectral radius ``1 + O(Ω₀⁴)``: 1 + 5e−5 at ``Ω₀ = 0.2``, δ = 2, ρ∞ = 0.8).
 
 **Central difference**, identical to **explicit Newmark** (``γ = ½, β = 0``)::
 
