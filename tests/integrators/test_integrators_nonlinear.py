@@ -205,7 +205,7 @@ def test_kr_alpha_hardening_without_dissipation_has_crs_limit_and_with_it_a_weak
     s = sdof(Linear(2.0))
     k0 = np.array([[1.0]])
     kr = NonlinearIntegrator(s, 0.1, "kr-alpha", gain_stiffness=k0, guard=False)
-    assert stability_limit(kr) == pytest.approx(2.0, rel=1e-6)  # 2/√(δ − 1), δ = 2
+    assert stability_limit(kr) == pytest.approx(2.0, rel=1e-5)  # 2/√(δ − 1), δ = 2 (a double root)
     for big_omega, low, high in ((0.2, 1e-5, 1e-4), (0.5, 1e-3, 4e-3)):
         weak = NonlinearIntegrator(
             s, big_omega, "kr-alpha", rho_infinity=0.8, gain_stiffness=k0, guard=False
