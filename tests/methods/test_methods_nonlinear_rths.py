@@ -124,3 +124,47 @@ def test_a_step_beyond_the_limit_exits_2_with_one_line_naming_it(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "run.dt" in err[0] and "stability limit" in err[0]
     assert "Traceback" not in err[0]
+
+
+def as_mdof(text: str) -> str:
+    """The example's building written as a general MDOF model: element s joins DOF s to
+    DOF s − 1, the device beside element 1."""
+    text = text.replace('type = "nonlinear_shear_building"', 'type = "nonlinear_mdof"')
+    text = text.replace(
+        "device_story = 1 ",
+        "from_dofs = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\nto_dofs = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n"
+        "device_element = 1 ",
+    )
+    return text
+
+
+@pytest.mark.records
+def test_the_building_as_a_general_mdof_model_is_the_same_test(
+    records_dir: Path, tmp_path: Path
+) -> None:
+    path = tmp_path / "mdof.toml"
+    path.write_text(as_mdof(EXAMPLE.read_text()))
+    overrides = {"run": {"duration": "3 s"}}
+    general = run_virtual(load_test(path, overrides).method)
+    shear, _ = run(overrides)
+    for i in range(10):
+        name = f"floor_displacement_{i + 1}"
+        np.testing.assert_array_equal(general[name][0], shear[name][0])
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ({"to_dofs": [0, 1, 2, 3, 4, 5, 6, 7, 8, 11]}, "structure.to_dofs"),
+        ({"to_dofs": [0, 1, 2]}, "structure.to_dofs"),
+        ({"device_element": 12}, "structure.device_element"),
+        ({"stiffnesses": ["1 MN/m"]}, "structure.stiffnesses"),
+    ],
+)
+def test_a_bad_general_mdof_model_is_one_clear_message(
+    tmp_path: Path, change: dict, key: str
+) -> None:
+    path = tmp_path / "mdof.toml"
+    path.write_text(as_mdof(EXAMPLE.read_text()))
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        load_test(path, {"structure": change})

@@ -127,63 +127,101 @@ def _rths_benchmark(v: dict[str, Any], ctx: Context) -> LinearStructure:
 
 _LAWS = ("linear", "bilinear", "bouc_wen")
 
+_ELEMENT_LAWS = {
+    "stiffnesses": Field("stiffness", many=True),
+    "law": Field("str", "bilinear", choices=_LAWS),
+    "yield_displacements": Field("length", None, many=True),
+    "post_yield_ratios": Field("ratio", None, many=True),
+    "bouc_wen_a": Field("dimensionless", 1.0),
+    "bouc_wen_beta": Field("dimensionless", 0.5),
+    "bouc_wen_gamma": Field("dimensionless", 0.5),
+    "bouc_wen_n": Field("dimensionless", 2.0),
+    "damping_ratio": Field("ratio"),
+    "damping": Field("str", "rayleigh", choices=("rayleigh", "modal")),
+    "rho_infinity": Field("dimensionless", 1.0),
+    "hht_alpha": Field("dimensionless", 0.0),
+    "newton_iterations": Field("int", 2),
+}
+_OPTIONS = ("rho_infinity", "hht_alpha", "newton_iterations")
+
+
+def _laws(v: dict[str, Any], count: int, what: str) -> list[Any]:
+    """One law per element (story) from the table's lists, ``count`` of them."""
+    from hybridlab.devices.hysteretic import Bilinear, BoucWen
+    from hybridlab.structures.nonlinear import Linear
+
+    keys = ["stiffnesses"] if v["law"] == "linear" else [
+        "stiffnesses", "yield_displacements", "post_yield_ratios"]  # fmt: skip
+    for name in keys:
+        if v[name] is None or len(v[name]) != count:
+            given = None if v[name] is None else list(v[name])
+            raise ConfigError(f"structure.{name}", given, f"{count} values (one a {what})")
+    if v["law"] == "linear":
+        return [Linear(k) for k in v["stiffnesses"]]
+    rows = zip(v["stiffnesses"], v["yield_displacements"], v["post_yield_ratios"], strict=True)
+    if v["law"] == "bilinear":
+        return [Bilinear(k, xy, a) for k, xy, a in rows]
+    shape = (v["bouc_wen_a"], v["bouc_wen_beta"], v["bouc_wen_gamma"], v["bouc_wen_n"])
+    return [BoucWen(k, xy, a, *shape) for k, xy, a in rows]
+
 
 @part(
     "structure",
     "nonlinear_shear_building",
-    {
-        "masses": Field("mass", many=True),
-        "stiffnesses": Field("stiffness", many=True),
-        "law": Field("str", "bilinear", choices=_LAWS),
-        "yield_displacements": Field("length", None, many=True),
-        "post_yield_ratios": Field("ratio", None, many=True),
-        "bouc_wen_a": Field("dimensionless", 1.0),
-        "bouc_wen_beta": Field("dimensionless", 0.5),
-        "bouc_wen_gamma": Field("dimensionless", 0.5),
-        "bouc_wen_n": Field("dimensionless", 2.0),
-        "damping_ratio": Field("ratio"),
-        "damping": Field("str", "rayleigh", choices=("rayleigh", "modal")),
-        "device_story": Field("int"),
-        "rho_infinity": Field("dimensionless", 1.0),
-        "hht_alpha": Field("dimensionless", 0.0),
-        "newton_iterations": Field("int", 2),
-    },
+    {"masses": Field("mass", many=True), **_ELEMENT_LAWS, "device_story": Field("int")},
 )
 def _nonlinear_shear(v: dict[str, Any], ctx: Context) -> Any:
     """A yielding shear building (:mod:`hybridlab.structures.nonlinear`): one story law a
     floor, the experimental device at ``device_story``; the integrator options of
     ``run.integrator`` ride along."""
-    from hybridlab.devices.hysteretic import Bilinear, BoucWen
-    from hybridlab.structures.nonlinear import Linear, nonlinear_shear_building
+    from hybridlab.structures.nonlinear import nonlinear_shear_building
 
     n = len(v["masses"])
-    keys = ["stiffnesses"] if v["law"] == "linear" else [
-        "stiffnesses", "yield_displacements", "post_yield_ratios"]  # fmt: skip
-    for name in keys:
-        if v[name] is None or len(v[name]) != n:
-            given = None if v[name] is None else list(v[name])
-            raise ConfigError(f"structure.{name}", given, f"{n} values (one a story)")
-    if v["law"] == "linear":
-        laws: list[Any] = [Linear(k) for k in v["stiffnesses"]]
-    elif v["law"] == "bilinear":
-        laws = [
-            Bilinear(k, xy, a)
-            for k, xy, a in zip(
-                v["stiffnesses"], v["yield_displacements"], v["post_yield_ratios"], strict=True
-            )
-        ]
-    else:
-        shape = (v["bouc_wen_a"], v["bouc_wen_beta"], v["bouc_wen_gamma"], v["bouc_wen_n"])
-        laws = [
-            BoucWen(k, xy, a, *shape)
-            for k, xy, a in zip(
-                v["stiffnesses"], v["yield_displacements"], v["post_yield_ratios"], strict=True
-            )
-        ]
+    laws = _laws(v, n, "story")
     _floor("structure.device_story", v["device_story"], n)
-    options = {key: v[key] for key in ("rho_infinity", "hht_alpha", "newton_iterations")}
+    options = {key: v[key] for key in _OPTIONS}
     structure = nonlinear_shear_building(
         v["masses"], laws, v["damping_ratio"], v["damping"], [v["device_story"]], options
     )
+    ctx.attributes["damping"] = structure.damping_note
+    return structure
+
+
+@part(
+    "structure",
+    "nonlinear_mdof",
+    {
+        "masses": Field("mass", many=True),
+        "from_dofs": Field("int", many=True),
+        "to_dofs": Field("int", many=True),
+        **_ELEMENT_LAWS,
+        "device_element": Field("int"),
+    },
+)
+def _nonlinear_mdof(v: dict[str, Any], ctx: Context) -> Any:
+    """A lumped-mass MDOF model whose element ``e`` joins DOF ``from_dofs[e]`` to DOF
+    ``to_dofs[e]`` (1-based; 0 is the ground), with its law; the experimental device beside
+    element ``device_element`` (1-based), deformed as it is."""
+    from hybridlab.structures.nonlinear import nonlinear_mdof
+
+    n = len(v["masses"])
+    count = len(v["from_dofs"])
+    if len(v["to_dofs"]) != count:
+        raise ConfigError(
+            "structure.to_dofs", list(v["to_dofs"]), f"{count} DOFs (one an element)"
+        )
+    for key, low in (("from_dofs", 1), ("to_dofs", 0)):
+        for dof in v[key]:
+            if not low <= dof <= n:
+                raise ConfigError(f"structure.{key}", dof, f"a DOF from {low} to {n}")
+    pairs = [(int(i) - 1, int(j) - 1) for i, j in zip(v["from_dofs"], v["to_dofs"], strict=True)]
+    if any(i == j for i, j in pairs):
+        raise ConfigError("structure.to_dofs", list(v["to_dofs"]), "DOFs other than from_dofs")
+    if not 1 <= v["device_element"] <= count:
+        raise ConfigError("structure.device_element", v["device_element"], f"1 to {count}")
+    structure = nonlinear_mdof(
+        v["masses"], pairs, _laws(v, count, "element"), v["damping_ratio"], v["damping"],
+        [v["device_element"] - 1], {key: v[key] for key in _OPTIONS},
+    )  # fmt: skip
     ctx.attributes["damping"] = structure.damping_note
     return structure

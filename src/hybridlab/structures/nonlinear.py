@@ -186,6 +186,49 @@ def classical_damping(
     return c, f"Rayleigh, {ratio:g} at modes 1 and 2 ({f1:.4g} Hz, {f2:.4g} Hz)"
 
 
+def nonlinear_mdof(
+    masses: Sequence[float],
+    elements: Sequence[tuple[int, int]],
+    laws: Sequence[Law],
+    damping_ratio: float,
+    damping: str = "rayleigh",
+    device_elements: Sequence[int] = (),
+    integrator_options: dict | None = None,
+) -> NonlinearStructure:
+    """A lumped-mass MDOF structure with hysteretic elements (module docstring).
+
+    Parameters
+    ----------
+    masses
+        DOF masses (kg).
+    elements
+        ``(i, j)`` DOF pairs of the elements (0-based, ``j = −1`` the ground).
+    laws
+        One law per element.
+    damping_ratio, damping
+        The classical damping on the initial stiffness (:func:`classical_damping`).
+    device_elements
+        Elements (0-based) beside which an experimental device sits: its deformation is
+        the element's ``x_i − x_j``.
+    integrator_options
+        Options of ``run.integrator`` carried with the model.
+    """
+    n = len(masses)
+    m = np.diag(np.asarray(masses, dtype=float))
+    pairs = tuple((int(i), int(j)) for i, j in elements)
+    probe = NonlinearStructure(m, np.zeros((n, n)), pairs, tuple(laws))
+    c, note = classical_damping(m, probe.stiffness, damping_ratio, damping)
+    b = probe.connectivity()
+    for e in device_elements:
+        if not 0 <= e < len(pairs):
+            raise ConfigError("structure.device_element", e + 1, f"1 to {len(pairs)}")
+    gamma = b[:, list(device_elements)] if device_elements else np.zeros((n, 0))
+    return NonlinearStructure(
+        m, c, pairs, tuple(laws), devices=gamma, damping_note=note,
+        integrator_options=dict(integrator_options or {}),
+    )  # fmt: skip
+
+
 def nonlinear_shear_building(
     masses: Sequence[float],
     laws: Sequence[Law],
@@ -215,18 +258,11 @@ def nonlinear_shear_building(
     n = len(masses)
     if len(laws) != n:
         raise ConfigError("structure.laws", len(laws), f"{n} story laws (one a floor)")
-    m = np.diag(np.asarray(masses, dtype=float))
-    elements = tuple((s, s - 1) for s in range(n))
-    probe = NonlinearStructure(m, np.zeros((n, n)), elements, tuple(laws))
-    c, note = classical_damping(m, probe.stiffness, damping_ratio, damping)
-    gamma = np.zeros((n, len(device_stories)))
-    for d, story in enumerate(device_stories):
+    for story in device_stories:
         if not 1 <= story <= n:
             raise ConfigError("structure.device_story", story, f"a story from 1 to {n}")
-        gamma[story - 1, d] = 1.0
-        if story > 1:
-            gamma[story - 2, d] = -1.0
-    return NonlinearStructure(
-        m, c, elements, tuple(laws), devices=gamma, damping_note=note,
-        integrator_options=dict(integrator_options or {}),
+    elements = tuple((s, s - 1) for s in range(n))
+    return nonlinear_mdof(
+        masses, elements, laws, damping_ratio, damping,
+        [story - 1 for story in device_stories], integrator_options,
     )  # fmt: skip
