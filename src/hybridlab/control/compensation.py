@@ -38,7 +38,10 @@ benchmark) except the adaptive one:
   the plant, or the plant in its PI loop), where ``y_f`` and ``x_f`` are ``y_p`` and the
   measured displacement through one second-order low-pass whose states give ``ẋ_f``,
   ``ẍ_f`` without differencing; each estimate is clipped to ``[lo, hi]`` per coefficient
-  (bounded adaptation) and adaptation starts after a warm-up.
+  (bounded adaptation) and adaptation starts after a warm-up;
+- **rls**: the RLS inverse model with Butterworth pre-filter of the multi-axial benchmark,
+  ``u = θᵀ [d_k … d_{k−n+1}]`` with ``θ`` fitted on line, its algebraic loop solved
+  exactly (:mod:`hybridlab.control.rls`; not scaled by ``1/gain``: the fit is the inverse).
 """
 
 from __future__ import annotations
@@ -50,9 +53,10 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
+from hybridlab.control.rls import rls_row, rls_state_size, rls_step
 from hybridlab.errors import ConfigError
 
-IDENTITY, EXTRAPOLATION, PHASE_LEAD, INVERSE, DERIVATIVE, ADAPTIVE = range(6)
+IDENTITY, EXTRAPOLATION, PHASE_LEAD, INVERSE, DERIVATIVE, ADAPTIVE, RLS = range(7)
 KINDS = {
     "none": IDENTITY,
     "extrapolation": EXTRAPOLATION,
@@ -60,6 +64,7 @@ KINDS = {
     "inverse": INVERSE,
     "derivative_feedforward": DERIVATIVE,
     "adaptive": ADAPTIVE,
+    "rls": RLS,
 }
 """Feed-forward form → kernel code."""
 
@@ -163,6 +168,12 @@ class Compensator:
         Adaptive form: corner of the 2nd-order Butterworth low-pass (Hz).
     warmup
         Adaptive form: samples before the first update.
+    theta0, covariance
+        RLS form: ``θ₀`` (n weights) and ``P₀`` (n × n).
+    filter_order
+        RLS form: order of its Butterworth pre-filter (corner ``filter_frequency``).
+    signal_scale
+        RLS form: factor from SI to the units the fit runs in (1000: mm).
     """
 
     form: str
@@ -183,6 +194,10 @@ class Compensator:
     forgetting: float = 0.9995
     filter_frequency: float = 20.0
     warmup: int = 2048
+    theta0: tuple[float, ...] = ()
+    covariance: tuple[tuple[float, ...], ...] = ()
+    filter_order: int = 4
+    signal_scale: float = 1.0
     spacing_samples: int = field(init=False, default=1)
 
     def __post_init__(self) -> None:
@@ -196,6 +211,8 @@ class Compensator:
             spacing = self.node_spacing if self.node_spacing > 0 else self.dt
             self.spacing_samples = max(1, round(spacing / self.dt))
             extrapolation_coefficients(self.order, self.delay, self.spacing_samples * self.dt)
+        if self.form == "rls":
+            self._rls_row()
         if self.form == "adaptive" and not 0.0 < self.forgetting <= 1.0:
             raise ConfigError("forgetting", self.forgetting, "a factor in (0, 1]")
 
@@ -218,6 +235,8 @@ class Compensator:
             return S_FORM + self.order * self.spacing_samples + 1
         if self.form == "adaptive":
             return S_FORM + _ADAPTIVE_STATE
+        if self.form == "rls":
+            return S_FORM + rls_state_size(len(self.theta0), self.filter_order)
         return S_FORM
 
     def row(self) -> np.ndarray:
@@ -246,9 +265,21 @@ class Compensator:
             form = [1.0, self.delay, 0.5 * self.delay**2]
         elif self.form == "adaptive":
             form = self._adaptive_row()
+        elif self.form == "rls":
+            form = list(self._rls_row())
         else:
             form = []
         return np.array(head + form, dtype=float)
+
+    def _rls_row(self) -> np.ndarray:
+        return rls_row(
+            self.theta0,
+            self.covariance,
+            self.dt,
+            self.filter_frequency,
+            self.filter_order,
+            self.signal_scale,
+        )
 
     def _adaptive_row(self) -> list[float]:
         a = self.start
@@ -390,6 +421,8 @@ def compensator_step(
         y = (q[0] * target + q[1] * v + q[2] * a) * p[C_GAIN]
     elif kind == ADAPTIVE:
         y = _adaptive(p, s, target, v, a, xm)
+    elif kind == RLS:
+        y = rls_step(q, s[S_FORM:], target, xm)
     else:
         y = target * p[C_GAIN]
     s[S_PREV] = target

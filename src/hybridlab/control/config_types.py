@@ -7,7 +7,11 @@
 ``[compensator] type = …`` (actuator RTHS, :mod:`hybridlab.control.compensation`):
 ``none``, ``benchmark`` (the RTHS benchmark's PI + phase lead), ``phase_lead``,
 ``extrapolation``, ``inverse``, ``derivative_feedforward`` and ``adaptive``, each with an
-optional PI feedback (``feedback``, ``kp``, ``ki`` in 1/s) and the plant's DC ``gain``.
+optional PI feedback (``feedback``, ``kp``, ``ki`` in 1/s) and the plant's DC ``gain``;
+``rls``, the RLS inverse model of the multi-axial benchmark (:mod:`hybridlab.control.rls`):
+``preset = "marths"`` gives each actuator its own ``θ₀``, ``P₀`` (``actuator = 1`` or ``2``
+picks one set for every device, as a single-axis RTHS needs), ``"custom"`` takes
+``theta0`` (n weights) and ``covariance`` (n × n values, row by row).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from typing import Any
 from hybridlab.control.compensation import Compensator
 from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
 from hybridlab.control.pid import PIDGains
+from hybridlab.control.rls import MARTHS_P0, MARTHS_THETA0
 from hybridlab.control.shaker_compensation import ShakerCompensator
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field, part
@@ -138,3 +143,48 @@ def _adaptive(v: dict[str, Any], ctx: Context) -> Compensator:
         filter_frequency=v["filter_frequency"],
         warmup=round(v["warmup"] / ctx.dt),
     )
+
+
+@part(
+    "compensator",
+    "rls",
+    {
+        "preset": Field("str", "marths", choices=("marths", "custom")),
+        "actuator": Field("int", 0),
+        "theta0": Field("dimensionless", None, many=True),
+        "covariance": Field("dimensionless", None, many=True),
+        "filter_frequency": Field("frequency", 20.0),
+        "filter_order": Field("int", 4),
+        "signal_scale": Field("dimensionless", 1000.0),
+    },
+)
+def _rls(v: dict[str, Any], ctx: Context) -> Compensator | tuple[Compensator, ...]:
+    """One RLS compensator, or one per actuator (``preset = "marths"``, ``actuator = 0``)."""
+    if v["preset"] == "custom":
+        if v["theta0"] is None or v["covariance"] is None:
+            raise ConfigError("compensator.theta0", "(missing)", "theta0 and covariance")
+        n = len(v["theta0"])
+        cov = list(v["covariance"])
+        if len(cov) != n * n:
+            raise ConfigError("compensator.covariance", cov, f"{n * n} values (n × n)")
+        sets = [(tuple(v["theta0"]), tuple(tuple(cov[i * n : (i + 1) * n]) for i in range(n)))]
+    else:
+        sets = list(zip(MARTHS_THETA0, MARTHS_P0, strict=True))
+        if v["actuator"] not in (0, 1, 2):
+            raise ConfigError("compensator.actuator", v["actuator"], "0 (each its own), 1 or 2")
+        if v["actuator"]:
+            sets = [sets[v["actuator"] - 1]]
+    built = tuple(
+        Compensator(
+            "rls",
+            ctx.dt,
+            converters=False,
+            theta0=theta,
+            covariance=cov,
+            filter_frequency=v["filter_frequency"],
+            filter_order=v["filter_order"],
+            signal_scale=v["signal_scale"],
+        )
+        for theta, cov in sets
+    )
+    return built[0] if len(built) == 1 else built

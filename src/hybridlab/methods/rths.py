@@ -373,6 +373,8 @@ def _from_toml(ctx: Context) -> RTHSTest:
         reference = [integrator_for(ctx, structure)]
     integrator = integrator_for(ctx, numerical)
     compensator = ctx.build("compensator", default={"type": "none"})
+    if isinstance(compensator, tuple):
+        raise ConfigError("compensator.actuator", 0, "1 or 2: one set for every device")
     limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
     ramp_time = limits.pop("ramp_time")
     test = RTHSTest(

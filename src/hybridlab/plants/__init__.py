@@ -2,5 +2,6 @@
 the virtual lab assembled from them."""
 
 from hybridlab.plants import config_types  # registers the TOML types
+from hybridlab.plants import multi_axial_config_types  # setups and MIMO labs
 
-__all__ = ["config_types"]
+__all__ = ["config_types", "multi_axial_config_types"]

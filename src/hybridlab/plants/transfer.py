@@ -17,6 +17,7 @@ from hybridlab.plants.eft_table import EFTShakeTable, eft_table_step
 from hybridlab.plants.force_actuator import ForceActuator, force_actuator_step
 from hybridlab.plants.ifdl import IFDLRig, ifdl_rig_step
 from hybridlab.plants.linear_drive import LinearDriveRig, linear_drive_step
+from hybridlab.plants.mimo import MimoPlant, mimo_step
 from hybridlab.plants.scripted import ScriptedSide, scripted_step
 from hybridlab.plants.servo_hydraulic import (
     NonlinearServoHydraulicActuator,
@@ -29,6 +30,7 @@ IFDL_RIG, IDEAL_ACTUATOR, SCRIPTED, SERVO_LINEAR, SERVO_NONLINEAR, DELAYED = ran
 SHAKE_TABLE = 10
 FORCE_ACTUATOR, EFT_TABLE, SHEAR_FRAME = 30, 31, 32
 LINEAR_DRIVE = 40
+MIMO = 50
 TRANSFER_KINDS: dict[type, int] = {
     IFDLRig: IFDL_RIG,
     IdealActuator: IDEAL_ACTUATOR,
@@ -41,6 +43,7 @@ TRANSFER_KINDS: dict[type, int] = {
     EFTShakeTable: EFT_TABLE,
     ShearFrameLab: SHEAR_FRAME,
     LinearDriveRig: LINEAR_DRIVE,
+    MimoPlant: MIMO,
 }
 """Python class → kernel code of every transfer system."""
 
@@ -56,6 +59,7 @@ TransferSystem = (
     | EFTShakeTable
     | ShearFrameLab
     | LinearDriveRig
+    | MimoPlant
 )
 
 
@@ -84,5 +88,7 @@ def transfer_step(
         shear_frame_step(k, p, s, specimen, sp, ss, command, truth)
     elif kind == LINEAR_DRIVE:
         linear_drive_step(p, s, specimen, sp, ss, command, truth)
+    elif kind == MIMO:
+        mimo_step(k, p, s, command, truth)
     else:
         scripted_step(k, p, truth)

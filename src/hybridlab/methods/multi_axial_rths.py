@@ -1,0 +1,550 @@
+"""Multi-axial RTHS: several actuators load the interface DOFs through a rigid coupler.
+
+The structure is split at its interface DOFs (the maRTHS benchmark: translation ``x`` and
+rotation ``θ`` of the first-story bay, ``../shared/benchmarks/marths.md``). The numerical
+substructure is integrated by Newmark's average-acceleration scheme in the package's
+incremental form; the experimental setup (:mod:`hybridlab.plants.coupler`) maps the trial
+DOFs to actuator strokes and the measured strokes back; a multi-input plant
+(:mod:`hybridlab.plants.mimo`) moves the actuators. Each tick ``k`` (marths.md "Order of
+one step"; ``measured`` is what the sensors read at ``t_k``):
+
+1. the measured strokes ``s_m`` → the setup's inverse → the trial estimates ``d̂_k``;
+2. the interface force of the physical part's model, ``F_k = K_f d̂ + C_f ḋ̂ + M_f d̈̂``
+   with backward differences (0 at ``k = 0``) — the package has no load cells and
+   computes the restoring force of the bay from the measured motion;
+3. one Newmark step of the numerical substructure to ``t_k`` with ``F_k`` at the force
+   DOFs (no extra delay), and of the reference structure with no force;
+4. the targets: the trial DOFs of the new state ``d_k = S U_k`` → the setup's forward
+   map → the target strokes ``s_t``;
+5. the command of each actuator from its own compensator, ``u_i = G_i(s_t,i, s_m,i)``
+   (:mod:`hybridlab.control.compensation`; the RLS form for the benchmark);
+6. the lab applies the commands over ``[t_k, t_{k+1})``: the loop's only delay.
+
+**Newmark (marths.md "Numerical integration").** With ``a₀ … a₇`` of ``γ = ½``,
+``β = ¼``, ``K̄ = K + a₀ M + a₁ C`` inverted once,
+
+    R = M (a₀U + a₂V + a₃A) + C (a₁U + a₄V + a₅A) − Γ F − M_g ι ẍ_g,k,   U⁺ = K̄⁻¹ R,
+    A⁺ = a₀ (U⁺ − U) − a₂ V − a₃ A,   V⁺ = V + a₆ A + a₇ A⁺,
+
+the acceleration carried from step to step (the frame's rotations are massless, so there
+is no ``M⁻¹``). ``M_g`` is the whole frame's mass: the bay's measured force is relative
+(its actuators stand on the strong floor), so the ground still loads the mass the
+partition removed (as :func:`hybridlab.methods.rths.split_structure`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.control.compensation import Compensator, compensator_step
+from hybridlab.errors import ConfigError
+from hybridlab.plants.coupler import (
+    RigidLinkSetup,
+    setup_forward,
+    setup_inverse,
+    setup_scratch_size,
+)
+from hybridlab.plants.mimo import MARTHS_VOLTAGE_LIMIT
+from hybridlab.registry import (
+    Context,
+    Field,
+    excitation_samples,
+    method,
+    part,
+    read_limits,
+)
+from hybridlab.structures.marths import (
+    STORY_DOFS,
+    THETA_DOF,
+    THETA_FREE_DOF,
+    X_DOF,
+    Frame,
+    bay_model,
+    reference_frame,
+)
+
+FIELDS = (
+    "n_dof",
+    "n_trial",
+    "n_act",
+    "n_force",
+    "n_response",
+    "dt",
+    "newmark",
+    "trial_map",
+    "trial_dofs",
+    "force_dofs",
+    "response_dofs",
+    "force_model",
+    "measured",
+    "setup",
+    "compensator_size",
+    "compensator_width",
+    "compensators",
+    "numerical_state",
+    "reference_state",
+    "compensator_state",
+    "scratch",
+)
+(Q_N, Q_NT, Q_NA, Q_NF, Q_NR, Q_DT, Q_NEWMARK, Q_TMAP, Q_TDOF, Q_FDOF) = range(10)
+(Q_RDOF, Q_FMODEL, Q_MEAS, Q_SETUP, Q_CSIZE, Q_CWIDTH, Q_COMP) = range(10, 17)
+(Q_NSTATE, Q_RSTATE, Q_CSTATE, Q_SCRATCH) = range(17, 21)
+
+
+@dataclass(frozen=True)
+class NewmarkSubstructure:
+    """A linear structure for the package's Newmark scheme (module docstring).
+
+    Attributes
+    ----------
+    mass, damping, stiffness
+        ``M``, ``C``, ``K`` (n × n; SI); ``M`` may be singular.
+    ground_load
+        ``M_g ι`` (n,): the ground acceleration's load per unit acceleration (kg).
+    force_dofs
+        The DOFs (0-based) the interface forces act on, one per force.
+    """
+
+    mass: np.ndarray
+    damping: np.ndarray
+    stiffness: np.ndarray
+    ground_load: np.ndarray
+    force_dofs: tuple[int, ...]
+
+    def maps(self, dt: float) -> np.ndarray:
+        """``[P_U, P_V, P_A (n × n each), G_F (n × n_f), g (n), a₀, a₂, a₃, a₆, a₇]``:
+        ``U⁺ = P_U U + P_V V + P_A A + G_F F + g ẍ_g``."""
+        beta, gamma = 0.25, 0.5
+        a0, a1, a2 = 1 / (beta * dt * dt), gamma / (beta * dt), 1 / (beta * dt)
+        a3, a4, a5 = 1 / (2 * beta) - 1, gamma / beta - 1, dt / 2 * (gamma / beta - 2)
+        a6, a7 = dt * (1 - gamma), gamma * dt
+        m, c, k = self.mass, self.damping, self.stiffness
+        kbar_inv = np.linalg.inv(k + a0 * m + a1 * c)
+        gamma_f = np.zeros((m.shape[0], len(self.force_dofs)))
+        for j, dof in enumerate(self.force_dofs):
+            gamma_f[dof, j] = 1.0
+        blocks = (
+            kbar_inv @ (a0 * m + a1 * c),
+            kbar_inv @ (a2 * m + a4 * c),
+            kbar_inv @ (a3 * m + a5 * c),
+            -kbar_inv @ gamma_f,
+            -kbar_inv @ self.ground_load,
+        )
+        return np.concatenate([b.ravel() for b in blocks] + [np.array([a0, a2, a3, a6, a7])])
+
+
+@dataclass(frozen=True)
+class InterfaceForce:
+    """The physical part's restoring force as a linear model of the trial DOFs.
+
+    ``F = K_f d + C_f ḋ + M_f d̈`` (n_f × n_t each), the rates by backward differences;
+    for the benchmark's bay :meth:`hybridlab.structures.marths.Bay.interface_matrices`.
+    """
+
+    stiffness: np.ndarray
+    damping: np.ndarray
+    mass: np.ndarray
+
+    def row(self) -> np.ndarray:
+        """``[K_f, C_f, M_f]`` packed row by row."""
+        return np.concatenate([self.stiffness.ravel(), self.damping.ravel(), self.mass.ravel()])
+
+
+class MultiAxialRTHS:
+    """The multi-axial RTHS of the module docstring as a compiled part.
+
+    Parameters
+    ----------
+    numerical, reference
+        The numerical substructure and the whole structure (its reference run).
+    trial_dofs, trial_signs
+        The trial DOFs: ``d_j = sign_j U[dof_j]`` (0-based DOFs).
+    response_dofs
+        Further DOFs recorded for the criteria (numerical and reference).
+    force
+        The physical part's force model at ``numerical.force_dofs``.
+    setup
+        The experimental setup (trial DOFs ↔ actuator strokes).
+    side
+        The physical side: one command per actuator, ``measured_displacement_i`` each.
+    compensators
+        One compensator per actuator (``None``: the target stroke is the command).
+    ground_acceleration
+        ``(N,)`` ground acceleration (m/s²).
+    trial_units
+        Unit of each trial DOF (``"m"`` or ``"rad"``).
+    """
+
+    name = "multi_axial_rths"
+    summary = (
+        ("trial_displacement_1", 1e3, "mm"),
+        ("trial_displacement_2", 1.0, "rad"),
+        ("command_voltage_1", 1.0, "V"),
+        ("command_voltage_2", 1.0, "V"),
+    )
+    """Peaks ``hybridlab run`` prints: the trial DOFs and each actuator's drive voltage
+    (the realisability check, :data:`hybridlab.plants.mimo.MARTHS_VOLTAGE_LIMIT`)."""
+    kernel = ("hybridlab.methods.multi_axial_rths", "marths_step", "marths_reset")
+    voltage_limit = MARTHS_VOLTAGE_LIMIT
+
+    def __init__(
+        self,
+        numerical: NewmarkSubstructure,
+        reference: NewmarkSubstructure,
+        trial_dofs: Sequence[int],
+        trial_signs: Sequence[float],
+        response_dofs: Sequence[int],
+        force: InterfaceForce,
+        setup: RigidLinkSetup,
+        side: PhysicalSide,
+        compensators: Sequence[Compensator] | None,
+        ground_acceleration: np.ndarray,
+        dt: float,
+        limits: Sequence[Limit] = (),
+        ramp_time: float = 0.2,
+        trial_units: Sequence[str] = ("m", "rad"),
+    ) -> None:
+        n_t, n_a = len(trial_dofs), setup.n_actuators
+        if len(setup.dofs) != n_t or len(trial_signs) != n_t:
+            raise ConfigError("setup.dofs", list(setup.dofs), f"{n_t} trial DOFs")
+        if len(side.command_channels) != n_a:
+            raise ConfigError("lab", len(side.command_channels), f"{n_a} actuator commands")
+        f = force.stiffness.shape
+        if f != (len(numerical.force_dofs), n_t):
+            raise ConfigError("partition", f, "one force row per force DOF, a column per DOF")
+        if compensators is not None and len(compensators) != n_a:
+            raise ConfigError("compensator", len(compensators), f"{n_a}, one per actuator")
+        self.numerical, self.reference = numerical, reference
+        self.trial_dofs, self.trial_signs = list(trial_dofs), list(trial_signs)
+        self.response_dofs = list(response_dofs)
+        self.force, self.setup, self.side = force, setup, side
+        self.compensators = list(compensators) if compensators else []
+        self.excitation = np.ascontiguousarray(np.atleast_2d(ground_acceleration))
+        self.n_steps = self.excitation.shape[1]
+        self.dt = dt
+        self.batch = 1
+        self.limits = list(limits)
+        self.ramp_time = ramp_time
+        self.integrators: list = []
+        self.measured_index = [
+            channel_index(side.measurement_channels, f"measured_displacement_{i + 1}")
+            for i in range(n_a)
+        ]
+        units = list(trial_units)
+        n_r = len(self.response_dofs)
+        self.output_channels = (
+            Channel("ground_acceleration", "m/s^2"),
+            *(Channel(f"trial_displacement_{j + 1}", units[j]) for j in range(n_t)),
+            *(Channel(f"estimated_displacement_{j + 1}", units[j]) for j in range(n_t)),
+            *(Channel(f"reference_trial_displacement_{j + 1}", units[j]) for j in range(n_t)),
+            *(Channel(f"response_displacement_{j + 1}", "m") for j in range(n_r)),
+            *(Channel(f"reference_response_displacement_{j + 1}", "m") for j in range(n_r)),
+            *(Channel(f"target_stroke_{i + 1}", "m") for i in range(n_a)),
+            *(Channel(f"stroke_command_{i + 1}", "m") for i in range(n_a)),
+            *(Channel(f"interface_force_{j + 1}", "N") for j in range(len(force.stiffness))),
+        )
+        self.attributes: dict[str, object] = {
+            "trial_dofs": [d + 1 for d in self.trial_dofs],
+            "response_dofs": [d + 1 for d in self.response_dofs],
+        }
+
+    @property
+    def title(self) -> str:
+        """One line saying what this test is."""
+        n = self.numerical.mass.shape[0]
+        lab = getattr(self.side, "title", "remote physical side")
+        return (
+            f"multi-axial RTHS, {n}-DOF numerical substructure, "
+            f"{self.setup.n_actuators} actuators, {lab}"
+        )
+
+    def compiled(self) -> tuple[np.ndarray, int]:
+        """Packed parameters ``(1, P)`` and state size of :func:`marths_step`."""
+        pack = Pack(FIELDS, 1)
+        n = self.numerical.mass.shape[0]
+        n_t, n_a = len(self.trial_dofs), self.setup.n_actuators
+        n_f, n_r = len(self.numerical.force_dofs), len(self.response_dofs)
+        for name, value in (
+            ("n_dof", n),
+            ("n_trial", n_t),
+            ("n_act", n_a),
+            ("n_force", n_f),
+            ("n_response", n_r),
+            ("dt", self.dt),
+        ):
+            pack.add(name, value)
+        nm = self.numerical.maps(self.dt)
+        rm = self.reference.maps(self.dt)
+        pack.add("newmark", np.concatenate((nm, rm)), (nm.size + rm.size,))
+        pack.add("trial_map", np.array(self.trial_signs, float), (n_t,))
+        pack.add("trial_dofs", np.array(self.trial_dofs, float), (n_t,))
+        pack.add("force_dofs", np.array(self.numerical.force_dofs, float), (n_f,))
+        pack.add("response_dofs", np.array(self.response_dofs or [0], float), (max(n_r, 1),))
+        fm = self.force.row()
+        pack.add("force_model", fm, (fm.size,))
+        pack.add("measured", np.array(self.measured_index, float), (n_a,))
+        srow = self.setup.row()
+        pack.add("setup", srow, (srow.size,))
+        rows = [c.row() for c in self.compensators] or [np.zeros(1)]
+        width = max(r.size for r in rows)
+        comp = np.zeros((len(rows), width))
+        for i, r in enumerate(rows):
+            comp[i, : r.size] = r
+        c_size = max((c.state_size for c in self.compensators), default=0)
+        pack.add("compensator_size", c_size if self.compensators else -1)
+        pack.add("compensator_width", width)
+        pack.add("compensators", comp.ravel(), (comp.size,))
+        # state: trial estimates [d, ḋ] (2 n_t), last commands (n_a), strokes (n_a),
+        # F (n_f), pose (3), numerical [U, V, A, U⁺] (4n), reference (4n), compensators
+        head = 2 * n_t + 2 * n_a + n_f + 3
+        pack.add("numerical_state", head)
+        pack.add("reference_state", head + 4 * n)
+        pack.add("compensator_state", head + 8 * n)
+        scratch = head + 8 * n + n_a * max(c_size, 0)
+        pack.add("scratch", scratch)
+        size = scratch + setup_scratch_size(n_a) + 2 * n_t
+        return pack.array(), size
+
+
+@njit(cache=True)
+def marths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
+    """Structures at rest, nothing measured yet."""
+    s[:] = 0.0
+
+
+@njit(cache=True)
+def _newmark(nm: np.ndarray, n: int, n_f: int, s: np.ndarray, f: np.ndarray, ag: float) -> None:
+    """One step of the module docstring's Newmark scheme; ``s = [U, V, A, scratch]``."""
+    nn = n * n
+    pu, pv, pa, gf = 0, nn, 2 * nn, 3 * nn
+    g = gf + n * n_f
+    c = g + n
+    a0, a2, a3, a6, a7 = nm[c], nm[c + 1], nm[c + 2], nm[c + 3], nm[c + 4]
+    u, v, a, un = s[:n], s[n : 2 * n], s[2 * n : 3 * n], s[3 * n : 4 * n]
+    for i in range(n):
+        total = nm[g + i] * ag
+        row = i * n
+        for j in range(n):
+            total += nm[pu + row + j] * u[j] + nm[pv + row + j] * v[j] + nm[pa + row + j] * a[j]
+        for j in range(n_f):
+            total += nm[gf + i * n_f + j] * f[j]
+        un[i] = total
+    for i in range(n):
+        a_new = a0 * (un[i] - u[i]) - a2 * v[i] - a3 * a[i]
+        v[i] = v[i] + a6 * a[i] + a7 * a_new
+        a[i] = a_new
+        u[i] = un[i]
+
+
+@njit(cache=True)
+def marths_step(
+    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` (module docstring, steps 1–5). After a limit trip (``scale < 1``) the
+    structures are held and the last commands ramped to zero (the lab ramps all actuators
+    together)."""
+    n, n_t, n_a = int(p[Q_N]), int(p[Q_NT]), int(p[Q_NA])
+    n_f, n_r, dt = int(p[Q_NF]), int(p[Q_NR]), p[Q_DT]
+    nm = p[int(p[Q_NEWMARK]) :]
+    map_size = 3 * n * n + n * n_f + n + 5
+    rm = nm[map_size:]
+    tmap, tdof = int(p[Q_TMAP]), int(p[Q_TDOF])
+    fm = p[int(p[Q_FMODEL]) :]
+    ps = p[int(p[Q_SETUP]) :]
+    meas = int(p[Q_MEAS])
+    d_est, rate = s[:n_t], s[n_t : 2 * n_t]
+    last = s[2 * n_t : 2 * n_t + n_a]
+    strokes = s[2 * n_t + n_a : 2 * n_t + 2 * n_a]
+    force = s[2 * n_t + 2 * n_a : 2 * n_t + 2 * n_a + n_f]
+    pose = s[2 * n_t + 2 * n_a + n_f : 2 * n_t + 2 * n_a + n_f + 3]
+    ns = s[int(p[Q_NSTATE]) : int(p[Q_NSTATE]) + 4 * n]
+    rs = s[int(p[Q_RSTATE]) : int(p[Q_RSTATE]) + 4 * n]
+    scratch = s[int(p[Q_SCRATCH]) :]
+    n_scr = 4 * n_a + 12
+    prev = scratch[n_scr : n_scr + n_t]
+    acc = scratch[n_scr + n_t : n_scr + 2 * n_t]
+    if scale == 1.0:
+        # step 1: the measured strokes → the trial estimates
+        for i in range(n_a):
+            strokes[i] = measured[int(p[meas + i])]
+        setup_inverse(ps, strokes, pose, scratch)
+        kind = int(ps[0])
+        for j in range(n_t):
+            prev[j] = d_est[j]
+        if kind == 3:  # identity: the strokes are the trial DOFs
+            for j in range(n_t):
+                d_est[j] = strokes[j]
+        else:
+            col = 0
+            for dof in range(3):
+                if ps[2 + dof] > 0.0:
+                    d_est[col] = pose[dof]
+                    col += 1
+        # step 2: the interface force from backward differences (0 at k = 0)
+        for j in range(n_t):
+            new_rate = (d_est[j] - prev[j]) / dt if k > 0 else 0.0
+            acc[j] = (new_rate - rate[j]) / dt if k > 0 else 0.0
+            rate[j] = new_rate
+        for i in range(n_f):
+            total = 0.0
+            for j in range(n_t):
+                row = i * n_t + j
+                total += fm[row] * d_est[j]
+                total += fm[n_f * n_t + row] * rate[j]
+                total += fm[2 * n_f * n_t + row] * acc[j]
+            force[i] = total
+        # step 3: Newmark to t_k with F_k; the reference without it
+        if k > 0:
+            _newmark(nm, n, n_f, ns, force, ag[k])
+            zero = scratch[n_scr + 2 * n_t : n_scr + 2 * n_t]
+            _newmark(rm, n, 0, rs, zero, ag[k])
+    # step 4: the targets
+    target = scratch[:n_a]
+    trial = scratch[4 * n_a : 4 * n_a + 3]
+    trial[0], trial[1], trial[2] = 0.0, 0.0, 0.0
+    kind = int(ps[0])
+    col = 0
+    for dof in range(3):
+        if kind != 3 and ps[2 + dof] > 0.0:
+            trial[dof] = p[tmap + col] * ns[int(p[tdof + col])]
+            col += 1
+    if kind == 3:
+        for j in range(n_t):
+            target[j] = p[tmap + j] * ns[int(p[tdof + j])]
+    else:
+        setup_forward(ps, trial, target)
+    # step 5: the commands
+    c_size = int(p[Q_CSIZE])
+    pc = p[int(p[Q_COMP]) :]
+    c0 = int(p[Q_CSTATE])
+    width = int(p[Q_CWIDTH])
+    out_t = 1
+    out_e = out_t + n_t
+    out_r = out_e + n_t
+    out_rr = out_r + n_t
+    out_ref = out_rr + n_r
+    out_st = out_ref + n_r
+    out_cmd = out_st + n_a
+    out_f = out_cmd + n_a
+    for i in range(n_a):
+        if scale == 1.0:
+            if c_size >= 0:
+                row = pc[i * width :]
+                sc = s[c0 + i * c_size : c0 + (i + 1) * c_size]
+                last[i] = compensator_step(row, sc, target[i], 0.0, 0.0, strokes[i])
+            else:
+                last[i] = target[i]
+        command[i] = last[i] * scale
+        out[out_st + i] = target[i]
+        out[out_cmd + i] = command[i]
+    out[0] = ag[k]
+    for j in range(n_t):
+        dof = int(p[tdof + j])
+        out[out_t + j] = p[tmap + j] * ns[dof]
+        out[out_e + j] = d_est[j]
+        out[out_r + j] = p[tmap + j] * rs[dof]
+    rdof = int(p[Q_RDOF])
+    for j in range(n_r):
+        out[out_rr + j] = ns[int(p[rdof + j])]
+        out[out_ref + j] = rs[int(p[rdof + j])]
+    for i in range(n_f):
+        out[out_f + i] = force[i]
+
+
+PHYSICAL = ("bay", "ideal")
+"""``[partition] physical``: the bay's own model, or the ideal model the partition
+subtracts (fed back through an identity setup: the partition-consistency check)."""
+
+
+@part("structure", "marths", {"folder": Field("str", "")})
+def _marths_structure(v: dict[str, Any], ctx: Context) -> Frame:
+    folder = v["folder"]
+    if folder:
+        path = Path(folder)
+        folder_path = path if path.is_absolute() else (ctx.base_dir / path).resolve()
+        return reference_frame(folder_path)
+    return reference_frame()
+
+
+def marths_parts(
+    frame: Frame, physical: str
+) -> tuple[NewmarkSubstructure, NewmarkSubstructure, list, list, InterfaceForce, list[str]]:
+    """The benchmark's substructures, trial DOFs and force model for ``physical``.
+
+    Returns
+    -------
+    tuple
+        ``(numerical, reference, trial_dofs, trial_signs, force, trial_units)``.
+    """
+    ground = frame.mass @ frame.influence
+    if physical == "bay":
+        force_dofs = (X_DOF, THETA_DOF, THETA_FREE_DOF)  # Fx, M21, M29
+        trial, signs, units = [X_DOF, THETA_DOF], [1.0, -1.0], ["m", "rad"]
+        force = InterfaceForce(*bay_model().interface_matrices())
+    elif physical == "ideal":
+        force_dofs = Frame.IDEAL_DOFS
+        trial, signs, units = list(Frame.IDEAL_DOFS), [1.0, 1.0, 1.0], ["m", "rad", "rad"]
+        force = InterfaceForce(frame.ideal_stiffness, frame.ideal_damping, frame.ideal_mass)
+    else:
+        raise ConfigError("partition.physical", physical, "one of " + ", ".join(PHYSICAL))
+    numerical = NewmarkSubstructure(
+        frame.numerical_mass,
+        frame.numerical_damping,
+        frame.numerical_stiffness,
+        ground,
+        tuple(force_dofs),
+    )
+    reference = NewmarkSubstructure(frame.mass, frame.damping, frame.stiffness, ground, ())
+    return numerical, reference, trial, signs, force, units
+
+
+@method(
+    "multi_axial_rths",
+    ("structure", "excitation", "partition", "setup", "lab", "compensator", "limits"),
+)
+def _from_toml(ctx: Context) -> MultiAxialRTHS:
+    """``[run] method = "multi_axial_rths"``: one batch member (module docstring)."""
+    frame = ctx.build("structure", default={"type": "marths"})
+    if not isinstance(frame, Frame):
+        raise ConfigError("structure.type", "(not marths)", "'marths' (the benchmark frame)")
+    ag = excitation_samples(ctx, ctx.build("excitation"))
+    split = ctx.values("partition", {"physical": Field("str", "bay", choices=PHYSICAL)})
+    numerical, reference, trial, signs, force, units = marths_parts(frame, split["physical"])
+    setup = ctx.build("setup", default={"type": "two_actuator_coupler"})
+    lab = ctx.build("lab", default={"type": "marths"})
+    compensator = ctx.build("compensator", default={"type": "none"})
+    n_a = setup.n_actuators
+    if compensator is None:
+        compensators = None
+    elif isinstance(compensator, tuple):
+        compensators = list(compensator)
+    else:
+        compensators = [compensator] * n_a
+    limits = read_limits(ctx, lab.plant.limit_kinds, lab.plant.limit_presets)
+    ramp_time = limits.pop("ramp_time")
+    test = MultiAxialRTHS(
+        numerical,
+        reference,
+        trial,
+        signs,
+        list(STORY_DOFS),
+        force,
+        setup,
+        lab,
+        compensators,
+        ag,
+        ctx.dt,
+        limits=lab.limits(limits),
+        ramp_time=ramp_time,
+        trial_units=units,
+    )
+    test.attributes.update(ctx.attributes)
+    return test
