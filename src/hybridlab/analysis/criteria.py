@@ -26,6 +26,7 @@ from hybridlab.errors import DataFileError, HybridlabError
 PROVIDERS: tuple[str, ...] = (
     "hybridlab.analysis.indices",
     "hybridlab.analysis.rths",
+    "hybridlab.analysis.marths",
     "hybridlab.analysis.tracking",
     "hybridlab.analysis.base_isolation",
     "hybridlab.analysis.pns",

@@ -460,8 +460,9 @@ def marths_step(
 
 
 PHYSICAL = ("bay", "ideal")
-"""``[partition] physical``: the bay's own model, or the ideal model the partition
-subtracts (fed back through an identity setup: the partition-consistency check)."""
+"""``[partition] physical``: the bay's own model, or exactly what the partition subtracts
+(``KP``, ``CP`` and the 902.527 kg at x27; fed back through an identity setup of three
+actuators, the partition-consistency check)."""
 
 
 @part("structure", "marths", {"folder": Field("str", "")})
@@ -492,7 +493,9 @@ def marths_parts(
     elif physical == "ideal":
         force_dofs = Frame.IDEAL_DOFS
         trial, signs, units = list(Frame.IDEAL_DOFS), [1.0, 1.0, 1.0], ["m", "rad", "rad"]
-        force = InterfaceForce(frame.ideal_stiffness, frame.ideal_damping, frame.ideal_mass)
+        removed = np.zeros((3, 3))  # M_N loses the bay's mass at x27 only
+        removed[0, 0] = frame.ideal_mass[0, 0]
+        force = InterfaceForce(frame.ideal_stiffness, frame.ideal_damping, removed)
     else:
         raise ConfigError("partition.physical", physical, "one of " + ", ".join(PHYSICAL))
     numerical = NewmarkSubstructure(

@@ -124,9 +124,8 @@ class MimoPlant:
         self.a = np.array(a, dtype=float)
         nz = self.a.shape[0] if self.a.size else 0
         self.a = self.a.reshape((nz, nz))
-        self.b = np.array(b, dtype=float).reshape((nz, -1))
-        n = self.b.shape[1] if nz else np.shape(d)[0]
-        self.b = self.b.reshape((nz, n))
+        n = np.shape(b)[1] if nz else np.shape(d)[0]
+        self.b = np.array(b, dtype=float).reshape((nz, n))
         self.c = np.array(c, dtype=float).reshape((n, nz))
         self.d = np.zeros((n, n)) if d is None else np.array(d, dtype=float)
         if self.a.shape != (nz, nz) or self.b.shape[0] != nz or self.c.shape[1] != nz:
