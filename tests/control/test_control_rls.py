@@ -67,8 +67,10 @@ def test_the_first_16_ticks_equal_the_update_equations(actuator: int) -> None:
     np.testing.assert_allclose(got * 1e3, expected, rtol=1e-12, atol=1e-15)
     # the weights moved (the fit is on) and the loop differs from the weights held
     assert np.max(np.abs(thetas[-1] - MARTHS_THETA0[actuator])) > 1e-6
-    held = [np.dot(MARTHS_THETA0[actuator], [targets[i - j] if i >= j else 0 for j in range(4)])
-            for i in k]
+    held = [
+        np.dot(MARTHS_THETA0[actuator], [targets[i - j] if i >= j else 0 for j in range(4)])
+        for i in k
+    ]
     assert np.max(np.abs(got - held)) > 1e-3 * np.max(np.abs(got))
 
 

@@ -31,7 +31,9 @@ def nrms(x: np.ndarray, r: np.ndarray) -> float:
 
 def _errors(result) -> list[float]:
     names = [(f"trial_displacement_{j}", f"reference_trial_displacement_{j}") for j in (1, 3)]
-    names += [(f"response_displacement_{j}", f"reference_response_displacement_{j}") for j in (1, 3)]
+    names += [
+        (f"response_displacement_{j}", f"reference_response_displacement_{j}") for j in (1, 3)
+    ]
     return [nrms(result[a][0], result[b][0]) for a, b in names]
 
 

@@ -44,9 +44,7 @@ def test_forward_is_the_definitions_stroke(x: float, theta: float) -> None:
 
 
 @settings(max_examples=200, deadline=None)
-@given(
-    x=st.floats(-0.05, 0.05, allow_nan=False), theta=st.floats(-0.05, 0.05, allow_nan=False)
-)
+@given(x=st.floats(-0.05, 0.05, allow_nan=False), theta=st.floats(-0.05, 0.05, allow_nan=False))
 def test_the_exact_inverse_returns_x_and_theta_to_1e_12(x: float, theta: float) -> None:
     back = TwoActuatorCoupler(inverse="exact").inverse(strokes(x, theta))
     assert abs(back[0] - x) < 1e-12
@@ -54,9 +52,7 @@ def test_the_exact_inverse_returns_x_and_theta_to_1e_12(x: float, theta: float) 
 
 
 @settings(max_examples=200, deadline=None)
-@given(
-    x=st.floats(-0.05, 0.05, allow_nan=False), theta=st.floats(-0.05, 0.05, allow_nan=False)
-)
+@given(x=st.floats(-0.05, 0.05, allow_nan=False), theta=st.floats(-0.05, 0.05, allow_nan=False))
 def test_the_package_inverse_is_within_1e_6_rad_and_off_in_x_by_d_inside_the_cosine(
     x: float, theta: float
 ) -> None:

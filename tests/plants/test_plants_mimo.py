@@ -120,7 +120,8 @@ def test_a_perturbed_trial_scales_each_root_and_keeps_the_dc_gain() -> None:
     np.testing.assert_allclose(abs(perturbed), abs(nominal), rtol=1e-12)
     high = 1j * TWO_PI * np.array([30.0])
     shift = abs(
-        marths_plant(DT, scales).frequency_response(high) - marths_plant(DT).frequency_response(high)
+        marths_plant(DT, scales).frequency_response(high)
+        - marths_plant(DT).frequency_response(high)
     )
     assert shift.max() > 1e-3  # a different plant away from DC
     np.testing.assert_array_equal(trial_scales(0, 2023), np.ones(9))

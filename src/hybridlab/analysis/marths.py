@@ -140,7 +140,9 @@ def member_criteria(data: dict[str, np.ndarray], dt: float) -> dict[str, float]:
     v2 = float(np.max(np.abs(data["command_voltage_2"])))
     out["V1"], out["V2"] = v1, v2
     out["realisable"] = float(v1 <= MARTHS_VOLTAGE_LIMIT and v2 <= MARTHS_VOLTAGE_LIMIT)
-    out["realisable_package"] = float(not (v1 > MARTHS_VOLTAGE_LIMIT and v2 > MARTHS_VOLTAGE_LIMIT))
+    out["realisable_package"] = float(
+        not (v1 > MARTHS_VOLTAGE_LIMIT and v2 > MARTHS_VOLTAGE_LIMIT)
+    )
     return out
 
 

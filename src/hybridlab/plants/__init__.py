@@ -1,7 +1,9 @@
 """Transfer systems: the IFDL rig and its shaker, the ideal actuator, a scripted side; sensors;
 the virtual lab assembled from them."""
 
-from hybridlab.plants import config_types  # registers the TOML types
-from hybridlab.plants import multi_axial_config_types  # setups and MIMO labs
+from hybridlab.plants import (
+    config_types,  # registers the TOML types
+    multi_axial_config_types,  # setups and MIMO labs
+)
 
 __all__ = ["config_types", "multi_axial_config_types"]

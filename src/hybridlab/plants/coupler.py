@@ -151,9 +151,7 @@ class TwoActuatorCoupler(RigidLinkSetup):
             raise ConfigError("setup.inverse", inverse, "'exact' or 'package'")
         a1, a2 = angles
         if not (lever > 0 and abs(a1 + a2) <= 1e-15 and 0 < abs(a2) < math.pi / 2):
-            raise ConfigError(
-                "setup", (lever, angles), "d_v > 0 and α₁ = −α₂ with 0 < |α₂| < 90°"
-            )
+            raise ConfigError("setup", (lever, angles), "d_v > 0 and α₁ = −α₂ with 0 < |α₂| < 90°")
         r = [[lever * math.cos(a), lever * math.sin(a)] for a in (a1, a2)]
         super().__init__(r, [[1.0, 0.0], [1.0, 0.0]], [math.inf, math.inf], ("x", "theta"))
         self.kind = COUPLER_EXACT if inverse == "exact" else COUPLER_PACKAGE

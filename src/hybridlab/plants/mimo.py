@@ -144,9 +144,7 @@ class MimoPlant:
         if np.any(self.noise < 0):
             raise ConfigError("lab.noise", list(self.noise), "noise levels of 0 or more")
         self.title = title
-        self.command_channels = tuple(
-            Channel(f"actuator_command_{i + 1}", "m") for i in range(n)
-        )
+        self.command_channels = tuple(Channel(f"actuator_command_{i + 1}", "m") for i in range(n))
         self.truth_channels = (
             *(Channel(f"actuator_displacement_{i + 1}", "m") for i in range(n)),
             *(Channel(f"measured_displacement_{i + 1}", "m") for i in range(n)),
@@ -165,9 +163,7 @@ class MimoPlant:
     def frequency_response(self, s: np.ndarray) -> np.ndarray:
         """``C (sI − A)⁻¹ B`` at ``s`` (rad/s): ``(len(s), n, n)``."""
         eye = np.eye(self.a.shape[0])
-        return np.array(
-            [self.c @ np.linalg.solve(si * eye - self.a, self.b) + self.d for si in s]
-        )
+        return np.array([self.c @ np.linalg.solve(si * eye - self.a, self.b) + self.d for si in s])
 
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """Per actuator: ``actuator_stroke`` (m) on each displacement and
@@ -249,7 +245,9 @@ def mimo_step(k: int, p: np.ndarray, s: np.ndarray, command: np.ndarray, truth: 
             y += p[dd + i * n + j] * command[j]
         truth[i] = y
         noise = p[sig + i]
-        truth[n + i] = y + (noise * standard_normal(int(p[seeds + i]), k + 1) if noise > 0 else 0.0)
+        truth[n + i] = y + (
+            noise * standard_normal(int(p[seeds + i]), k + 1) if noise > 0 else 0.0
+        )
         truth[2 * n + i] = command[i] * p[vpm + i] + p[voff + i]
 
 
@@ -259,8 +257,8 @@ def marths_roots(scales: Sequence[float] = (1.0,) * 9) -> dict[str, tuple]:
 
     ``scales`` in the definition's order, one per root: the H11/H21 zeros at 120 and
     90 Hz, the poles at 2.65 and 40 Hz, the pair ``p`` (radially, shared by all four), the
-    H12 zero (3 Hz), the poles at 3.5 and 18.5 Hz, the H22 zero (5 Hz). Each gain is rescaled to keep the nominal low-frequency (DC)
-    magnitude: ``k = k₀ |H₀(0)|/|H(0)/k|``.
+    H12 zero (3 Hz), the poles at 3.5 and 18.5 Hz, the H22 zero (5 Hz). Each gain is
+    rescaled to keep the nominal low-frequency (DC) magnitude: ``k = k₀ |H₀(0)|/|H(0)/k|``.
 
     Returns
     -------
