@@ -18,9 +18,9 @@ from hybridlab.errors import ConfigError
 DT = 1.0 / 1024
 
 
-def transcription(theta0, p0, targets_mm, measured_mm):
+def transcription(theta0, p0, targets_mm, measured_mm, dt=DT):
     """The commands (mm) and the θ of each tick, from the update equations."""
-    b, a = scipy.signal.butter(4, 20 / 512)  # MATLAB butter(4, 20/(fs/2))
+    b, a = scipy.signal.butter(4, 20 / (0.5 / dt))  # MATLAB butter(4, 20/(fs/2))
     xf = scipy.signal.lfilter(b, a, measured_mm)
     theta = np.array(theta0, float)
     p = np.array(p0, float)
@@ -81,3 +81,28 @@ def test_a_symmetric_positive_definite_covariance_is_required() -> None:
         Compensator("rls", DT, theta0=MARTHS_THETA0[0], covariance=tuple(map(tuple, bad)))
     with pytest.raises(ConfigError, match="2 × 2"):
         Compensator("rls", DT, theta0=(1.0, 0.0), covariance=MARTHS_P0[0])
+
+
+@pytest.mark.slow
+def test_the_single_axis_rths_takes_the_rls_compensator(records_dir) -> None:
+    from pathlib import Path
+
+    from hybridlab.config import load_test
+    from hybridlab.engine.executor import run_virtual
+
+    case1 = Path(__file__).resolve().parents[2] / "examples" / "rths_benchmark_case1.toml"
+    overrides = {
+        "compensator": {"type": "rls", "preset": "marths", "actuator": 2},
+        "lab": {"displacement_noise": "0 m", "force_noise": "0 N"},
+        "run": {"duration": "6 s"},  # the record starts with 5 s at rest
+    }
+    result = run_virtual(load_test(case1, overrides).method)
+    target = result["target_displacement_1"][0]
+    measured = result["measured_actuator_displacement"][0]
+    reading = np.concatenate(([0.0], measured[:-1]))  # tick k uses the reading of k − 1
+    expected, _ = transcription(
+        MARTHS_THETA0[1], MARTHS_P0[1], target * 1e3, reading * 1e3, result.dt
+    )
+    got = result["displacement_command_1"][0] * 1e3
+    assert np.max(np.abs(got)) > 1e-4  # mm: the frame moved
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.max(np.abs(got)))

@@ -111,16 +111,16 @@ def rls_row(
 
 
 def rls_state_size(n: int, filter_order: int) -> int:
-    """State length: two filter states, ``X``, ``T``, ``θ``, ``P``, a started flag and a
-    scratch ``P X``."""
-    return 2 * filter_order + 4 * n + n * n + 1
+    """State length: two filter states, ``X``, ``T``, ``θ``, ``P``, a started flag and the
+    scratches ``P X`` and ``Xᵀ P``."""
+    return 2 * filter_order + 5 * n + n * n + 1
 
 
 @njit(cache=True)
 def rls_step(q: np.ndarray, st: np.ndarray, target: float, measured: float) -> float:
     """Command ``u`` (m) for the target ``d`` (m) and the measurement ``x_m`` (m), the
     module docstring's update. State: ``[z_x (n_f), z_u (n_f), X (n), T (n), θ (n),
-    P (n²), started, P X (n)]``."""
+    P (n²), started, P X (n), Xᵀ P (n)]``."""
     n, nf, sc = int(q[R_N]), int(q[R_NF]), q[R_SCALE]
     b = q[R_COEF : R_COEF + nf + 1]
     a = q[R_COEF + nf + 1 : R_COEF + 2 * nf + 2]
@@ -147,11 +147,15 @@ def rls_step(q: np.ndarray, st: np.ndarray, target: float, measured: float) -> f
     den = 1.0
     flag = 2 * nf + 3 * n + n * n
     px = st[flag + 1 : flag + 1 + n]
+    xp = st[flag + 1 + n : flag + 1 + 2 * n]
     for i in range(n):
         total = 0.0
+        row = 0.0
         for j in range(n):
             total += pm[i * n + j] * xs[j]
+            row += xs[j] * pm[j * n + i]
         px[i] = total
+        xp[i] = row
         den += xs[i] * total
     g = 0.0
     th_t = 0.0
@@ -168,7 +172,7 @@ def rls_step(q: np.ndarray, st: np.ndarray, target: float, measured: float) -> f
     err = uf - th_x
     for i in range(n):
         th[i] += px[i] / den * err
-    for i in range(n):  # P ← P − φ (P X)ᵀ  (P symmetric: Xᵀ P = (P X)ᵀ)
+    for i in range(n):  # P ← P − φ (Xᵀ P), as written (no symmetry assumed)
         for j in range(n):
-            pm[i * n + j] -= px[i] / den * px[j]
+            pm[i * n + j] -= px[i] / den * xp[j]
     return u / sc
