@@ -12,6 +12,7 @@ from hybridlab.cli import main
 from hybridlab.config import load_test
 from hybridlab.engine.executor import run_virtual
 from hybridlab.methods.multi_axial_rths import InterfaceForce
+from hybridlab.report.figures import result_figures
 from hybridlab.structures.marths import benchmark_folder
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -89,6 +90,8 @@ def test_the_seeded_noise_repeats_and_noise_off_is_clean() -> None:
     np.testing.assert_array_equal(
         off["measured_displacement_1"][0], off["actuator_displacement_1"][0]
     )
+    drawn = result_figures(on)
+    assert "marths_tracking.png" in [name for name, _ in drawn]
 
 
 def test_a_trip_of_one_actuator_ramps_both_to_rest_together() -> None:

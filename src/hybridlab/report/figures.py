@@ -39,6 +39,7 @@ from hybridlab.errors import DataFileError, HybridlabError
 from hybridlab.identify import FRF, FittedTF
 from hybridlab.report.damper import isolation_histories_figure, isolation_twin_figure, loops_figure
 from hybridlab.report.eft import eft_comparison_figure, eft_forces_figure, frame_response_figure
+from hybridlab.report.marths import marths_figure
 from hybridlab.report.rths import (
     floor_response_figure,
     synchronisation_figure,
@@ -502,6 +503,8 @@ _FIGURES = (
     FigureKind("floor_response.png", "reference against hybrid floor response",
                floor_response_figure, ("reference_displacement_1", "floor_displacement_1"),
                ("rths",)),
+    FigureKind("marths_tracking.png", "actuator tracking and the x–θ response", marths_figure,
+               ("target_stroke_1", "estimated_displacement_1"), ("multi_axial_rths",)),
     FigureKind("viv_response.png", "force-feedback response", viv_response_figure,
                ("cylinder_displacement", "load_cell_force", "feedback_force")),
     FigureKind("viv_sweep.png", "A/D and frequency ratio against reduced velocity",
