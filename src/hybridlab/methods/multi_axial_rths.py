@@ -51,7 +51,6 @@ from hybridlab.plants.coupler import (
     setup_inverse,
     setup_scratch_size,
 )
-from hybridlab.plants.mimo import MARTHS_VOLTAGE_LIMIT
 from hybridlab.registry import (
     Context,
     Field,
@@ -192,7 +191,6 @@ class MultiAxialRTHS:
     """Peaks ``hybridlab run`` prints: the trial DOFs and each actuator's drive voltage
     (the realisability check, :data:`hybridlab.plants.mimo.MARTHS_VOLTAGE_LIMIT`)."""
     kernel = ("hybridlab.methods.multi_axial_rths", "marths_step", "marths_reset")
-    voltage_limit = MARTHS_VOLTAGE_LIMIT
 
     def __init__(
         self,
