@@ -74,6 +74,42 @@ def register(sub: Any) -> None:
         help="poll the socket instead of sleeping: a shorter round trip for one busy core "
         "(give the server its own core, e.g. with taskset)",
     )
+    s.add_argument(
+        "--protocol",
+        choices=("hybridlab", "openfresco"),
+        default="hybridlab",
+        help="hybridlab's frames (UDP, default), or an OpenFresco predictor-corrector target "
+        "(ECSpeedgoat/ECxPCtarget: 256-double vectors and their flags; loopback only, the "
+        "protocol has no authentication; docs/openfresco_target.md)",
+    )
+    s.add_argument(
+        "--transport",
+        choices=("tcp", "udp"),
+        default="tcp",
+        help="with --protocol openfresco: TCP (default) or UDP",
+    )
+    s.add_argument(
+        "--daq",
+        default="",
+        metavar="NAMES",
+        help="with --protocol openfresco: the lab's channels sent as daq signals, in order, "
+        "comma-separated (default all of them, in the lab's order)",
+    )
+    s.add_argument(
+        "--substeps",
+        type=int,
+        default=10,
+        metavar="N",
+        help="with --protocol openfresco: samples of the lab per finite-element step (default 10)",
+    )
+    s.add_argument(
+        "--order",
+        type=int,
+        default=2,
+        choices=(1, 2, 3),
+        help="with --protocol openfresco: order of the predictor-corrector polynomials "
+        "(default 2)",
+    )
     s.set_defaults(func=cmd_lab_serve)
 
 
@@ -88,8 +124,10 @@ def cmd_lab_serve(args: argparse.Namespace) -> int:
     from hybridlab.units import parse_quantity
 
     check_port("--port", args.port, any_free=True)
-    secret = served_secret(args)
     path = Path(args.file)
+    if args.protocol == "openfresco":
+        return serve_openfresco(args, path)
+    secret = served_secret(args)
     config = read_toml(path, "lab")
     lab, dt = build_lab(config, path.parent)
     ranges = command_ranges(config, path.parent, lab)
@@ -113,6 +151,44 @@ def cmd_lab_serve(args: argparse.Namespace) -> int:
     server.stop()
     print(json.dumps(dict(server.counters)), flush=True)
     gc.freeze()  # exit at once: the interpreter's last collection takes seconds here
+    sys.stdout.flush()
+    return 0
+
+
+def serve_openfresco(args: argparse.Namespace, path: Path) -> int:
+    """``--protocol openfresco``: an OpenFresco predictor-corrector target around the lab
+    (:mod:`hybridlab.net.openfresco`); its counters as one JSON line at the end."""
+    from hybridlab.errors import ConfigError
+    from hybridlab.net.lab_server import build_lab, read_toml
+    from hybridlab.net.openfresco import TargetEmulator
+    from hybridlab.units import parse_quantity
+
+    if args.secret_file or args.secret_env or args.secret or args.spin:
+        flag = "--spin" if args.spin else "--secret…"
+        raise ConfigError(flag, "given", "none with --protocol openfresco (no authentication)")
+    lab, dt = build_lab(read_toml(path, "lab"), path.parent)
+    watchdog = parse_quantity(args.watchdog, "time", "--watchdog")
+    ramp_time = parse_quantity(args.ramp_time, "time", "--ramp-time")
+    target = TargetEmulator(
+        lab, dt, tuple(n for n in args.daq.split(",") if n), args.substeps, args.order, args.transport, args.bind, args.port,
+        watchdog, ramp_time,
+    )  # fmt: skip
+
+    def stop(signum: int, frame: object) -> None:
+        target.stopped.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, stop)
+    print(
+        f"serving {lab.title} as an OpenFresco target at {args.bind}:{target.port} over "
+        f"{args.transport.upper()}, dt = {dt * 1e3:g} ms, {args.substeps} samples per step, "
+        f"predictor-corrector of order {args.order}",
+        flush=True,
+    )
+    target.serve()
+    target.stop()
+    print(json.dumps(dict(target.counters)), flush=True)
+    gc.freeze()
     sys.stdout.flush()
     return 0
 

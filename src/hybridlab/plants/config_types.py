@@ -13,7 +13,9 @@
 - ``servo_hydraulic_nonlinear``: the nonlinear form (spool, orifice flow, oil column);
 - ``delayed_actuator``: an ideal actuator ``delay_samples`` whole samples late;
 - ``remote``: one of these served by ``hybridlab lab serve`` in another process or on
-  another machine (:mod:`hybridlab.net.remote`).
+  another machine (:mod:`hybridlab.net.remote`);
+- ``openfresco_target``: one of these behind an OpenFresco predictor–corrector target
+  (``ECSpeedgoat``/``ECxPCtarget``-style; :mod:`hybridlab.net.openfresco`).
 """
 
 from __future__ import annotations
@@ -224,3 +226,36 @@ def _remote(v: dict[str, Any], ctx: Context) -> Any:
     else:
         secret = secret_from_env(v["secret_env"])
     return RemoteLab(rig, v["host"], v["port"], ctx.dt, deadline, v["max_lost"], secret)
+
+
+@part(
+    "lab",
+    "openfresco_target",
+    {
+        "rig": Field("table"),
+        "output": Field("str", many=True),
+        "host": Field("str", "127.0.0.1"),
+        "port": Field("int"),
+        "transport": Field("str", "tcp", choices=("tcp", "udp")),
+        "deadline": Field("time", None),
+        "max_lost": Field("int", 3),
+        "relative_control": Field("str", (), many=True),
+        "relative_daq": Field("str", (), many=True),
+    },
+    pure=False,
+)
+def _openfresco_target(v: dict[str, Any], ctx: Context) -> Any:
+    """The FE side of an OpenFresco predictor–corrector target
+    (:mod:`hybridlab.net.openfresco`); ``rig`` is the target's physical side (its
+    commands are the trial control points), ``output`` names its channels in daq order;
+    ``deadline`` (to reach each target) defaults to ten FE steps."""
+    from hybridlab.net.openfresco import OpenFrescoTarget
+
+    if v["rig"].get("type") in ("remote", "openfresco_target"):
+        raise ConfigError("lab.rig.type", v["rig"].get("type"), "the type of the target's lab")
+    rig = dataclasses.replace(ctx, config={**ctx.config, "lab": v["rig"]}).build("lab")
+    deadline = 10 * ctx.dt if v["deadline"] is None else v["deadline"]
+    return OpenFrescoTarget(
+        rig, list(v["output"]), v["host"], v["port"], v["transport"], deadline, v["max_lost"],
+        ctx.dt, tuple(v["relative_control"]), tuple(v["relative_daq"]),
+    )  # fmt: skip
