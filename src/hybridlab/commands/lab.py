@@ -169,8 +169,9 @@ def serve_openfresco(args: argparse.Namespace, path: Path) -> int:
     lab, dt = build_lab(read_toml(path, "lab"), path.parent)
     watchdog = parse_quantity(args.watchdog, "time", "--watchdog")
     ramp_time = parse_quantity(args.ramp_time, "time", "--ramp-time")
+    daq = tuple(name for name in args.daq.split(",") if name)
     target = TargetEmulator(
-        lab, dt, tuple(n for n in args.daq.split(",") if n), args.substeps, args.order, args.transport, args.bind, args.port,
+        lab, dt, daq, args.substeps, args.order, args.transport, args.bind, args.port,
         watchdog, ramp_time,
     )  # fmt: skip
 

@@ -48,11 +48,11 @@ received, newest first:
 target: the daq of that frame is the lab's reading one sample after the command (DESIGN
 "Time and the clock"), and every later frame repeats ``atTarget = 1`` and that reading (a
 sample-and-hold of the daq at the target) until the next target, so that whichever of them
-``acquire()`` reads, it reads the specimen at the target. A new target thus reaches ``atTarget`` ``N`` samples after the previous one when it
-comes in time. Before the first target (and during set-up) the lab holds its rest and
-``atTarget = 1``. ``newTarget = −1``, a closed connection, or ``--watchdog`` of silence
-ends the session: the lab ramps its commands to rest (:mod:`hybridlab.contracts`,
-"The safe stop").
+``acquire()`` reads, it reads the specimen at the target. A new target thus reaches
+``atTarget`` ``N`` samples after the previous one when it comes in time. Before the first
+target (and during set-up) the lab holds its rest and ``atTarget = 1``.
+``newTarget = −1``, a closed connection, or ``--watchdog`` of silence ends the session:
+the lab ramps its commands to rest (:mod:`hybridlab.contracts`, "The safe stop").
 """
 
 from __future__ import annotations
