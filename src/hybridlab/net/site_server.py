@@ -41,6 +41,7 @@ one line of text and disconnected, and the server stops within a second of SIGTE
 
 from __future__ import annotations
 
+import math
 import socket
 import struct
 import sys
@@ -128,6 +129,8 @@ class Site:
         self.i_vel = channel_index(names, velocity)
         self.i_force = channel_index(names, force)
         self.p, size = lab.compiled(1)
+        self.p0 = self.p[0]
+        self.scratch = np.zeros(size)
         n_ch = len(lab.truth_channels)
         self.command = np.zeros(len(lab.command_channels))
         self.measured, self.truth = np.zeros(n_ch), np.zeros(n_ch)
@@ -138,7 +141,7 @@ class Site:
     def reset(self) -> None:
         """The lab at rest, nothing committed."""
         self.committed[:] = 0.0
-        lab_reset(self.p[0], self.committed, self.measured, self.truth)
+        lab_reset(self.p0, self.committed, self.measured, self.truth)
         self.at_rest = self.committed.copy()
         self.trial[:] = self.committed
         self.step = 0
@@ -146,23 +149,21 @@ class Site:
         self.time = 0.0
         self.sample = self.measured.copy()
 
-    def _apply(self, state: np.ndarray, d: float) -> np.ndarray:
-        """One sample of the lab from ``state`` (changed) with the actuator at ``d``; the
-        measurement."""
+    def _apply(self, state: np.ndarray, d: float, measured: np.ndarray) -> None:
+        """One sample of the lab from ``state`` (changed) with the actuator at ``d``; its
+        measurement into ``measured``."""
         self.command[0] = d
-        measured, truth = np.zeros_like(self.measured), np.zeros_like(self.truth)
-        lab_exchange(self.step, self.p[0], state, self.command, measured, truth)
-        return measured
+        lab_exchange(self.step, self.p0, state, self.command, measured, self.truth)
 
     def set_trial(self, d: float, time: float) -> None:
         """Apply trial displacement ``d`` (m) from the last committed state."""
-        self.trial[:] = self.committed
-        self.sample = self._apply(self.trial, d)
+        np.copyto(self.trial, self.committed)
+        self._apply(self.trial, d, self.sample)
         self.d, self.time = d, time
 
     def commit(self) -> None:
         """Keep the trial state as the new committed one."""
-        self.committed[:] = self.trial
+        np.copyto(self.committed, self.trial)
         self.step += 1
 
     def tangent(self, initial: bool) -> float:
@@ -170,9 +171,12 @@ class Site:
         base = self.at_rest if initial else self.committed
         d = 0.0 if initial else self.d
         h = 1e-6 * max(abs(d), 1e-3)
-        up = self._apply(base.copy(), d + h)[self.i_force]
-        down = self._apply(base.copy(), d - h)[self.i_force]
-        return (up - down) / (2.0 * h)
+        forces = []
+        for side in (d + h, d - h):
+            np.copyto(self.scratch, base)
+            self._apply(self.scratch, side, self.measured)
+            forces.append(float(self.measured[self.i_force]))
+        return (forces[0] - forces[1]) / (2.0 * h)
 
 
 class RemoteSite:
@@ -369,8 +373,8 @@ class SiteServer:
     def session(self, conn: socket.socket) -> None:
         """One element: the size header, then messages until 98/99 or the end of the
         stream (:class:`SiteError` for a message that ends it early)."""
-        header = self._read(conn, SIZES.size, HEADER_TIMEOUT)
-        if header is None:
+        header = bytearray(SIZES.size)
+        if not self._read_into(conn, memoryview(header), HEADER_TIMEOUT):
             return
         sizes = SIZES.unpack(header)
         ctrl, daq, data_size = sizes[:5], sizes[5:10], sizes[10]
@@ -385,69 +389,81 @@ class SiteServer:
             or not max(1 + sum(ctrl), sum(daq), n * n) <= data_size <= MAX_DATA_SIZE
         ):
             raise SiteError("refused")
-        a = np.array([1.0]) if n == 1 else np.array([-1.0, 1.0])
         site = self.site
         site.reset()
+        buffer = bytearray(8 * data_size)
+        view = memoryview(buffer)
+        i_time = 1 + sum(ctrl[:3])
+        head = struct.Struct(f"<{min(i_time + 1, data_size)}d")  # the action, u, …, the time
+        zeros = bytes(8 * data_size)  # getDamp and getMass: the site adds neither
+        answers: dict[float, bytes] = {}  # of the trial in place (module docstring)
         while True:
-            data = self._read(conn, 8 * data_size, self.timeout)
-            if data is None:  # the element went away between two messages
-                return
-            message = np.frombuffer(data, dtype="<f8")
+            if not self._read_into(conn, view, self.timeout):
+                return  # the element went away between two messages
             self.counters["messages"] += 1
-            action = message[0]
+            values = head.unpack_from(buffer)
+            action = values[0]
             if action == SET_TRIAL:
-                u = message[1 : 1 + n]
-                time = message[1 + sum(ctrl[:3])] if ctrl[4] else site.time
-                with np.errstate(over="ignore", invalid="ignore"):
-                    d = float(a @ u)  # finite u can still give an infinite d (overflow)
-                if not (np.all(np.isfinite(u)) and np.isfinite(d) and np.isfinite(time)):
+                u = values[1 : 1 + n]
+                time = values[i_time] if ctrl[4] else site.time
+                d = u[0] if n == 1 else u[1] - u[0]  # d = aᵀu, a = [1] or [−1, 1]
+                if not all(map(math.isfinite, (*u, d, time))):
                     raise SiteError("non_finite")
                 if abs(d) > site.stroke:
                     raise SiteError("out_of_range")
-                site.set_trial(d, float(time))
+                site.set_trial(d, time)
+                answers.clear()
                 continue
             if action == COMMIT:
                 site.commit()
+                answers.clear()
                 self.counters["commits"] += 1
                 continue
             if action in (OPEN, SETUP, EXECUTE):
                 continue
             if action in (SHUTDOWN, DIE):
                 return
-            reply = self._answer(action, a, ctrl, daq)
-            if reply is None:
-                raise SiteError("unknown_action")
-            out = np.zeros(data_size, dtype="<f8")
-            out[: reply.size] = reply
-            if not np.all(np.isfinite(out)):
-                raise SiteError("non_finite_reply")
-            self._write(conn, out.tobytes())
+            if action in (GET_DAMP, GET_MASS):
+                reply = zeros
+            elif (cached := answers.get(action)) is not None:
+                reply = cached
+            else:
+                numbers = self._answer(action, n, daq)
+                if numbers is None:
+                    raise SiteError("unknown_action")
+                if not all(map(math.isfinite, numbers)):
+                    raise SiteError("non_finite_reply")
+                reply = struct.pack(f"<{len(numbers)}d", *numbers) + zeros[8 * len(numbers) :]
+                if action != GET_INITIAL_STIFF:  # the initial one is asked for once
+                    answers[action] = reply
+            self._write(conn, reply)
 
-    def _read(self, conn: socket.socket, size: int, timeout: float) -> bytes | None:
-        """Exactly ``size`` bytes; ``None`` when the stream ends before the first of them;
+    def _read_into(self, conn: socket.socket, view: memoryview, timeout: float) -> bool:
+        """Fill ``view`` from the stream; ``False`` when it ends before the first byte;
         :class:`SiteError` ``truncated`` when it ends inside them, ``timeout`` when none
         come for ``timeout`` seconds, ``stopped`` when the server stops meanwhile."""
-        data = bytearray()
+        size = len(view)
+        got = 0
         waited = 0.0
-        while len(data) < size:
+        while got < size:
             if self.stopped.is_set():
                 raise SiteError("stopped")
             if QUICK_ACK is not None:  # acknowledge at once, every time (Linux resets it)
                 conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
             try:
-                chunk = conn.recv(size - len(data))
+                n = conn.recv_into(view[got:], size - got)
             except TimeoutError:
                 waited += TICK
                 if waited >= timeout:
                     raise SiteError("timeout") from None
                 continue
-            if not chunk:
-                if data:
+            if not n:
+                if got:
                     raise SiteError("truncated")
-                return None
-            data += chunk
+                return False
+            got += n
             waited = 0.0
-        return bytes(data)
+        return True
 
     def _write(self, conn: socket.socket, data: bytes) -> None:
         """Send ``data``; :class:`SiteError` ``timeout`` when the element has not read it
@@ -463,24 +479,27 @@ class SiteServer:
                 if time.monotonic() >= until:
                     raise SiteError("timeout") from None
 
-    def _answer(self, action: float, a: np.ndarray, ctrl: Any, daq: Any) -> np.ndarray | None:
-        """The values that answer ``action`` (``None``: not an action of the protocol)."""
+    def _answer(self, action: float, n: int, daq: Any) -> list[float] | None:
+        """The values that answer ``action`` (``None``: not an action of the protocol), in
+        Python floats: ``u = a x / aᵀa`` for a displacement or velocity ``x``, ``q = a f``
+        for the force, ``k_t a aᵀ`` column by column for a stiffness."""
         site = self.site
-        basic = a / float(a @ a)  # u = a x / aᵀa is one solution of aᵀ u = x
-        disp = basic * site.sample[site.i_disp]
-        vel = basic * site.sample[site.i_vel]
-        force = a * site.sample[site.i_force]
-        accel = np.zeros(a.size)
-        time = np.array([site.time])
+        a = (1.0,) if n == 1 else (-1.0, 1.0)
+        basic = (1.0,) if n == 1 else (-0.5, 0.5)
+        x, v, f = (float(site.sample[i]) for i in (site.i_disp, site.i_vel, site.i_force))
+        parts = {
+            GET_DISP: [b * x for b in basic],
+            GET_VEL: [b * v for b in basic],
+            GET_ACCEL: [0.0] * n,
+            GET_FORCE: [c * f for c in a],
+            GET_TIME: [site.time],
+        }
         if action == GET_DAQ:
-            parts = (disp, vel, accel, force, time)
-            return np.concatenate([p[:s] for p, s in zip(parts, daq, strict=True)])
-        if action in (GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE, GET_TIME):
-            return {GET_DISP: disp, GET_VEL: vel, GET_ACCEL: accel, GET_FORCE: force,
-                    GET_TIME: time}[int(action)]  # fmt: skip
+            kinds = (GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE, GET_TIME)
+            return [y for kind, size in zip(kinds, daq, strict=True) for y in parts[kind][:size]]
+        if action in parts:
+            return parts[action]
         if action in (GET_INITIAL_STIFF, GET_TANGENT_STIFF):
             k = site.tangent(initial=action == GET_INITIAL_STIFF)
-            return (k * np.outer(a, a)).ravel(order="F")
-        if action in (GET_DAMP, GET_MASS):
-            return np.zeros(a.size * a.size)
+            return [k * ai * aj for aj in a for ai in a]
         return None
