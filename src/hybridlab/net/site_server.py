@@ -348,7 +348,12 @@ class SiteServer:
         """One element's connection, in its own thread; the site is free again before the
         connection closes (a next element may connect once this one sees it closed)."""
         try:
-            conn.settimeout(TICK)
+            # blocking calls that give up after TICK (the kernel's timeouts): a socket with
+            # Python's own timeout polls before every recv and send, twice the system calls
+            conn.settimeout(None)
+            tick = struct.pack("ll", 0, round(TICK * 1e6))
+            conn.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, tick)
+            conn.setsockopt(socket.SOL_SOCKET, socket.SO_SNDTIMEO, tick)
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self.counters["connections"] += 1
             try:
@@ -452,7 +457,7 @@ class SiteServer:
                 conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
             try:
                 n = conn.recv_into(view[got:], size - got)
-            except TimeoutError:
+            except (BlockingIOError, TimeoutError):  # TICK without a byte
                 waited += TICK
                 if waited >= timeout:
                     raise SiteError("timeout") from None
@@ -468,16 +473,25 @@ class SiteServer:
     def _write(self, conn: socket.socket, data: bytes) -> None:
         """Send ``data``; :class:`SiteError` ``timeout`` when the element has not read it
         within :data:`SEND_TIMEOUT`, ``stopped`` when the server stops meanwhile."""
-        view = memoryview(data)
+        if self.stopped.is_set():
+            raise SiteError("stopped")
+        try:
+            sent = conn.send(data)
+        except (BlockingIOError, TimeoutError):
+            sent = 0
+        if sent == len(data):  # the usual case: one system call
+            return
+        view = memoryview(data)[sent:]
         until = time.monotonic() + SEND_TIMEOUT
         while view:
             if self.stopped.is_set():
                 raise SiteError("stopped")
+            if time.monotonic() >= until:
+                raise SiteError("timeout")
             try:
                 view = view[conn.send(view) :]
-            except TimeoutError:
-                if time.monotonic() >= until:
-                    raise SiteError("timeout") from None
+            except (BlockingIOError, TimeoutError):  # TICK without room
+                continue
 
     def _answer(self, action: float, n: int, daq: Any) -> list[float] | None:
         """The values that answer ``action`` (``None``: not an action of the protocol), in
