@@ -207,7 +207,7 @@ def test_the_predictor_and_corrector_are_the_lagrange_polynomials() -> None:
     pc2.take(np.array([1.0]))
     for _ in range(3):
         pc2.step()  # ξ = 0 here: the corrector from the rest to 1 over n samples
-    # through d_new at 1, d_ξ at ξ = 0 and d_2 at −1: (x + 1) x / 2 of the way (quadratic)
+    # through d_new at 1, d_ξ at ξ = 0 and d_3 at −1: (x + 1) x / 2 of the way (quadratic)
     assert pc2.command[0] == pytest.approx((3 / n) * (3 / n + 1) / 2, rel=1e-13)
     assert at_xi.shape == (1,)
 

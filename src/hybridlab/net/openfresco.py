@@ -29,8 +29,8 @@ the C++ control does:
 The target (:class:`TargetEmulator`, ``hybridlab lab serve FILE --protocol openfresco``)
 wraps a virtual lab and steps it at the lab's ``dt`` on the wall clock, ``N`` samples per
 FE step (``--substeps``). Its command comes from a polynomial predictor–corrector
-(Mosqueda, Stojadinovic & Mahin 2007; Schellenberg 2008 §4.3), with ``x = i/N`` the
-fraction of the FE step elapsed at its ``i``-th sample and ``d_1, d_2, …`` the targets
+(Mosqueda, Stojadinovic & Mahin 2007; Schellenberg, Mahin & Fenves 2009), with ``x = i/N``
+the fraction of the FE step elapsed at its ``i``-th sample and ``d_1, d_2, …`` the targets
 received, newest first:
 
 - *predict* (waiting for the next target): the Lagrange polynomial of order ``p`` through
@@ -38,9 +38,10 @@ received, newest first:
   ``p = 2``: ``d(x) = d_1 (1+x)(2+x)/2 − d_2 x(2+x) + d_3 x(1+x)/2``. It goes on up to
   ``x = (N−1)/N`` and holds there (a late target is waited for, not run past);
 - *correct* (a new target ``d_new`` received at ``x = ξ``, the command then ``d_ξ``): the
-  polynomial through ``d_new`` at ``x = 1``, ``d_ξ`` at ``ξ`` and the targets
-  ``d_2 … d_p`` at ``x = −1 … −(p−1)``, so the path is continuous at ``ξ`` and ends on
-  the target; at ``x = 1`` the command is ``d_new`` exactly.
+  polynomial through ``d_new`` at ``x = 1``, ``d_ξ`` at ``ξ`` and the older targets
+  ``d_3 … d_{p+1}`` at ``x = −1 … −(p−1)`` (``d_ξ`` replaces ``d_2`` at 0), so the path
+  is continuous at ``ξ`` and ends on the target; at ``x = 1`` the command is ``d_new``
+  exactly.
 
 ``switchPC`` echoes the handshake: it becomes 1 in the sample that takes a new target
 (``newTarget`` going to 1) and 0 in the one that sees ``newTarget`` back at 0.
