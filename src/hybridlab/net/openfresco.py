@@ -589,7 +589,7 @@ class TargetEmulator:
         k = 0
         start = time.perf_counter_ns()
         while not self.stopped.is_set():
-            messages, closed = self._receive(link, buffer)
+            messages, closed = self._receive(link, buffer, peer)
             now = time.perf_counter_ns()
             if messages:
                 heard = now
@@ -639,16 +639,19 @@ class TargetEmulator:
             if wait > 0:
                 time.sleep(wait * 1e-9)
 
-    def _receive(self, link: socket.socket, buffer: bytearray) -> tuple[list[np.ndarray], bool]:
-        """The whole vectors waiting (without blocking) and whether the client has gone."""
+    def _receive(
+        self, link: socket.socket, buffer: bytearray, peer: Any
+    ) -> tuple[list[np.ndarray], bool]:
+        """The whole vectors waiting (without blocking) and whether the client has gone; a
+        datagram of another size, or from another address than the client's, is dropped."""
         messages = []
         while select.select([link], [], [], 0.0)[0]:
             try:
-                data = link.recv(1 << 16)
+                data, source = link.recvfrom(1 << 16)
             except OSError:
                 return messages, True
             if self.transport == "udp":
-                if len(data) == MESSAGE:
+                if len(data) == MESSAGE and source == peer:
                     messages.append(np.frombuffer(data, dtype="<f8"))
                 else:
                     self.counters["dropped"] += 1

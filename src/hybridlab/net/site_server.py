@@ -64,11 +64,13 @@ from hybridlab.registry import Context, Field
  GET_TIME, GET_INITIAL_STIFF, GET_TANGENT_STIFF, GET_DAMP, GET_MASS) = range(1, 16)  # fmt: skip
 SHUTDOWN, DIE = 98, 99
 SIZES = struct.Struct("<11i")
+UNANSWERED = (OPEN, SETUP, SET_TRIAL, EXECUTE, COMMIT)
 QUICK_ACK = getattr(socket, "TCP_QUICKACK", None)
-"""Linux: acknowledge every segment at once. The element writes an unanswered message
-(setTrialResponse) and then a request; if its socket delays small writes (Nagle) until
-the first one is acknowledged, a delayed acknowledgement here would hold every step for
-tens of milliseconds."""
+"""Linux: acknowledge at once. The element writes an unanswered message (setTrialResponse,
+commitState) and then a request; if its socket delays small writes (Nagle) until the first
+one is acknowledged, a delayed acknowledgement here would hold every step for tens of
+milliseconds. Setting the option sends an acknowledgement that is due at once, so the site
+sets it after each unanswered message (an answer carries its own acknowledgement)."""
 MAX_DATA_SIZE = 1 << 16
 """The largest ``dataSize`` accepted (float64 per message)."""
 
@@ -381,6 +383,8 @@ class SiteServer:
         header = bytearray(SIZES.size)
         if not self._read_into(conn, memoryview(header), HEADER_TIMEOUT):
             return
+        if QUICK_ACK is not None:  # the header is not answered either
+            conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
         sizes = SIZES.unpack(header)
         ctrl, daq, data_size = sizes[:5], sizes[5:10], sizes[10]
         n = ctrl[0]
@@ -408,6 +412,8 @@ class SiteServer:
             self.counters["messages"] += 1
             values = head.unpack_from(buffer)
             action = values[0]
+            if QUICK_ACK is not None and action in UNANSWERED:
+                conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
             if action == SET_TRIAL:
                 u = values[1 : 1 + n]
                 time = values[i_time] if ctrl[4] else site.time
@@ -453,8 +459,6 @@ class SiteServer:
         while got < size:
             if self.stopped.is_set():
                 raise SiteError("stopped")
-            if QUICK_ACK is not None:  # acknowledge at once, every time (Linux resets it)
-                conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
             try:
                 n = conn.recv_into(view[got:], size - got)
             except (BlockingIOError, TimeoutError):  # TICK without a byte
