@@ -65,6 +65,8 @@ from hybridlab.registry import Context, Field
 SHUTDOWN, DIE = 98, 99
 SIZES = struct.Struct("<11i")
 UNANSWERED = (OPEN, SETUP, SET_TRIAL, EXECUTE, COMMIT)
+READ_AHEAD = 8
+"""Messages one read may take at once (the element writes unanswered ones ahead)."""
 QUICK_ACK = getattr(socket, "TCP_QUICKACK", None)
 """Linux: acknowledge at once. The element writes an unanswered message (setTrialResponse,
 commitState) and then a request; if its socket delays small writes (Nagle) until the first
@@ -400,17 +402,26 @@ class SiteServer:
             raise SiteError("refused")
         site = self.site
         site.reset()
-        buffer = bytearray(8 * data_size)
+        size = 8 * data_size
+        buffer = bytearray(READ_AHEAD * size)  # the messages read, from ``start`` to ``end``
         view = memoryview(buffer)
+        start = end = 0
         i_time = 1 + sum(ctrl[:3])
         head = struct.Struct(f"<{min(i_time + 1, data_size)}d")  # the action, u, …, the time
         zeros = bytes(8 * data_size)  # getDamp and getMass: the site adds neither
         answers: dict[float, bytes] = {}  # of the trial in place (module docstring)
         while True:
-            if not self._read_into(conn, view, self.timeout):
-                return  # the element went away between two messages
+            if end - start < size:  # read on: at least the rest of a message, all there is
+                left = end - start
+                view[:left] = view[start:end]
+                start, end = 0, left
+                got = self._read_into(conn, view[left:], self.timeout, size - left, left > 0)
+                if not got:
+                    return  # the element went away between two messages
+                end += got
+            values = head.unpack_from(buffer, start)
+            start += size
             self.counters["messages"] += 1
-            values = head.unpack_from(buffer)
             action = values[0]
             if QUICK_ACK is not None and action in UNANSWERED:
                 conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
@@ -449,30 +460,39 @@ class SiteServer:
                     answers[action] = reply
             self._write(conn, reply)
 
-    def _read_into(self, conn: socket.socket, view: memoryview, timeout: float) -> bool:
-        """Fill ``view`` from the stream; ``False`` when it ends before the first byte;
-        :class:`SiteError` ``truncated`` when it ends inside them, ``timeout`` when none
-        come for ``timeout`` seconds, ``stopped`` when the server stops meanwhile."""
-        size = len(view)
+    def _read_into(
+        self,
+        conn: socket.socket,
+        view: memoryview,
+        timeout: float,
+        at_least: int | None = None,
+        inside: bool = False,
+    ) -> int:
+        """Read at least ``at_least`` bytes (default all of ``view``) into ``view``, and as
+        many more as have come; the count, 0 when the stream ends before the first byte.
+        :class:`SiteError` ``truncated`` when it ends inside them (or ``inside`` a message
+        begun before), ``timeout`` when none come for ``timeout`` seconds, ``stopped`` when
+        the server stops meanwhile."""
+        need = len(view) if at_least is None else at_least
         got = 0
         waited = 0.0
-        while got < size:
+        while got < need:
             if self.stopped.is_set():
                 raise SiteError("stopped")
             try:
-                n = conn.recv_into(view[got:], size - got)
+                n = conn.recv_into(view[got:])
             except (BlockingIOError, TimeoutError):  # TICK without a byte
                 waited += TICK
                 if waited >= timeout:
                     raise SiteError("timeout") from None
                 continue
             if not n:
-                if got:
+                if got or inside:
                     raise SiteError("truncated")
-                return False
+                return 0
             got += n
             waited = 0.0
-        return True
+        return got
 
     def _write(self, conn: socket.socket, data: bytes) -> None:
         """Send ``data``; :class:`SiteError` ``timeout`` when the element has not read it
