@@ -141,6 +141,7 @@ class Site:
         self.committed = np.zeros(size)
         self.trial = np.zeros(size)
         self.reset()
+        self.tangent(initial=True)  # compile (or load) the lab's kernel before an element
 
     def reset(self) -> None:
         """The lab at rest, nothing committed."""
