@@ -23,7 +23,12 @@ from hybridlab.engine.result import Result
 
 pytestmark = [pytest.mark.slow, pytest.mark.examples]
 
-NOT_RUN = {"site_linear_spring.toml": "an experimental site for `hybridlab site serve`"}
+NOT_RUN = {
+    "site_linear_spring.toml": "an experimental site for `hybridlab site serve`",
+    "openfresco_spring_lab.toml": "a lab for `hybridlab lab serve --protocol openfresco`",
+    "rths_sdof_openfresco.toml": "a real-time test against a running OpenFresco target "
+    "(tests/net/test_net_openfresco.py runs it)",
+}
 """Examples that are no test to run, and what they are."""
 
 TESTS = sorted(p for p in EXAMPLES.glob("*.toml") if p.name not in NOT_RUN)
