@@ -163,9 +163,14 @@ def serve_openfresco(args: argparse.Namespace, path: Path) -> int:
     from hybridlab.net.openfresco import TargetEmulator
     from hybridlab.units import parse_quantity
 
-    if args.secret_file or args.secret_env or args.secret or args.spin:
-        flag = "--spin" if args.spin else "--secret…"
-        raise ConfigError(flag, "given", "none with --protocol openfresco (no authentication)")
+    given = {"--secret-file": args.secret_file, "--secret-env": args.secret_env,
+             "--secret": args.secret, "--spin": args.spin}  # fmt: skip
+    for flag, value in given.items():
+        if value:
+            raise ConfigError(
+                flag, value, "no such option with --protocol openfresco (it has no "
+                "authentication and paces its samples on the clock)",
+            )  # fmt: skip
     lab, dt = build_lab(read_toml(path, "lab"), path.parent)
     watchdog = parse_quantity(args.watchdog, "time", "--watchdog")
     ramp_time = parse_quantity(args.ramp_time, "time", "--ramp-time")
