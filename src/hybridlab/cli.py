@@ -289,13 +289,22 @@ def _check_capacity(args: argparse.Namespace, test: Any) -> dict[str, object]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if not args.emulate:
+        return _cmd_run(args, {})
+    from hybridlab.net.controller_emulator import Emulated
+
+    with Emulated(args.file) as lab:
+        return _cmd_run(args, {"lab": lab})
+
+
+def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> int:
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
     check_result_output(out, inputs=run_inputs(args.file), force=args.force)
     args.timing_criterion = TimingCriterion.parse(
         args.max_overrun_fraction, args.max_overrun_length
     )
     run = {k: v for k, v in (("dt", args.dt), ("duration", args.duration)) if v is not None}
-    test = load_test(args.file, {"run": run} if run else None)
+    test = load_test(args.file, overrides | ({"run": run} if run else {}))
     for warning in test.warnings:
         print(f"hybridlab: warning: {warning}", file=sys.stderr)
     capacity = _check_capacity(args, test)
@@ -307,7 +316,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"{'s' if m.batch > 1 else ''} × {samples:,} samples × 8 B = {_megabytes(size)}",
         flush=True,
     )
-    if args.realtime:
+    if args.realtime or args.emulate:
         args.stream_to = out
         result = _run_realtime(args, test)
     else:
@@ -407,7 +416,8 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
         )
 
     def ready() -> None:  # compiled, connected, recording: the clock starts now
-        print(f"  real time at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
+        clock = "real time" if args.realtime else "the virtual clock (an emulated controller)"
+        print(f"  {clock} at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
 
     result = run_realtime(
         m,
@@ -421,6 +431,7 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
         monitor=monitor if live else None,
         ready=ready,
         stream_to=args.stream_to,
+        paced=args.realtime,
     )
     if live:
         print(file=sys.stderr)
@@ -453,6 +464,8 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
     timing_check = getattr(m, "timing_check", None)  # a method whose design assumes dt
     if timing_check is not None and "lateness" in result.tick_timing:
         print("  " + timing_check(result.tick_timing["lateness"], result.tick_timing["compute"]))
+    if not args.realtime:  # the virtual clock of --emulate: no deadlines to judge
+        return result
     lateness, compute = result.tick_timing["lateness"], result.tick_timing["compute"]
     result.timing |= judge_timing(lateness, compute, m.dt, args.timing_criterion).timing()
     return result
@@ -988,6 +1001,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--realtime",
         action="store_true",
         help="pace the loop by the wall clock at the test's own rate 1/dt",
+    )
+    p.add_argument(
+        "--emulate",
+        action="store_true",
+        help="a udp_frames test against an emulator of its controller around its virtual rig "
+        "(hybridlab lab emulate), on the virtual clock unless --realtime",
     )
     p.add_argument(
         "--dt", metavar="TIME", help="sample time with its unit, e.g. '0.25 ms' (replaces run.dt)"

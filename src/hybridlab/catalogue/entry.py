@@ -25,6 +25,7 @@ STOP_KINDS = (
     "overrun_abort",
     "numerical_instability",
     "communication_loss",
+    "link_fault",
     "limit_trip",
 )
 """Event kinds that end a run early, in the order :func:`stop_reason` prefers them."""

@@ -1,4 +1,6 @@
-"""``hybridlab lab serve LAB.toml``: serve a physical side over UDP (:mod:`hybridlab.net`)."""
+"""``hybridlab lab serve LAB.toml``: serve a physical side over UDP (:mod:`hybridlab.net`);
+``hybridlab lab emulate TEST.toml``: a controller of a ``udp_frames`` test's layout around
+its virtual rig (:mod:`hybridlab.net.controller_emulator`)."""
 
 from __future__ import annotations
 
@@ -75,6 +77,19 @@ def register(sub: Any) -> None:
         "(give the server its own core, e.g. with taskset)",
     )
     s.set_defaults(func=cmd_lab_serve)
+    e = lab.add_parser(
+        "emulate",
+        help="emulate the controller of a udp_frames test around its virtual rig",
+        description="Answer the command frames of FILE's [lab] layout (type 'udp_frames') "
+        "with the measurement frames of the virtual lab of its lab.rig (with its [specimen] "
+        "and [sensors]), so that the test runs without hardware. Stops on Ctrl-C or SIGTERM "
+        "and prints its counters as one JSON line.",
+        formatter_class=p.formatter_class,
+    )
+    e.add_argument("file", help="test file (TOML) whose [lab] type is 'udp_frames'")
+    e.add_argument("--bind", default="127.0.0.1", help="address to listen at")
+    e.add_argument("--port", type=int, help="UDP port (0: any free port; default lab.port)")
+    e.set_defaults(func=cmd_lab_emulate)
 
 
 def cmd_lab_serve(args: argparse.Namespace) -> int:
@@ -114,6 +129,33 @@ def cmd_lab_serve(args: argparse.Namespace) -> int:
     print(json.dumps(dict(server.counters)), flush=True)
     gc.freeze()  # exit at once: the interpreter's last collection takes seconds here
     sys.stdout.flush()
+    return 0
+
+
+def cmd_lab_emulate(args: argparse.Namespace) -> int:
+    from hybridlab.net.controller_emulator import ControllerEmulator, emulated_lab
+    from hybridlab.net.lab_server import check_port, read_toml
+
+    path = Path(args.file)
+    lab, layout, dt, port = emulated_lab(read_toml(path, "test"), path.parent)
+    port = port if args.port is None else args.port
+    check_port("--port", port, any_free=True)
+    emulator = ControllerEmulator(lab, layout, args.bind, port)
+
+    def stop(signum: int, frame: object) -> None:
+        emulator.stopped = True
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, stop)
+    print(
+        f"emulating controller {layout.name!r} ({emulator.rx.size}-byte command, "
+        f"{emulator.tx.size}-byte measurement frames) around {lab.title} at "
+        f"{args.bind}:{emulator.port}, dt = {dt * 1e3:g} ms",
+        flush=True,
+    )
+    emulator.serve()
+    emulator.close()
+    print(json.dumps(dict(emulator.counters)), flush=True)
     return 0
 
 

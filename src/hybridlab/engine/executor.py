@@ -54,7 +54,9 @@ from hybridlab.engine.result import Result, vector_groups
 from hybridlab.errors import ConfigError
 
 RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
-STOP_INTERRUPT, STOP_OVERRUNS, STOP_COMMUNICATION, STOP_FAULT, STOP_RECORDING = range(-1, -6, -1)
+STOP_INTERRUPT, STOP_OVERRUNS, STOP_COMMUNICATION, STOP_FAULT, STOP_RECORDING, STOP_LINK = range(
+    -1, -7, -1
+)
 _RAMPED = "; the physical side ramped its commands to rest"
 STOPS = {
     STOP_INTERRUPT: ("interrupted", "stopped by the user" + _RAMPED),
@@ -66,6 +68,10 @@ STOPS = {
     ),
     STOP_FAULT: ("loop_exception", "an exception in the real-time loop" + _RAMPED),
     STOP_RECORDING: ("recording_failed", "the recording failed" + _RAMPED),
+    STOP_LINK: (
+        "link_fault",
+        "the controller's frames were lost, refused or reported a fault" + _RAMPED,
+    ),
 }
 """Stops the real-time executor asks for (in the limit slot of the status, < 0)."""
 STOP_CAUSES = {
@@ -74,6 +80,7 @@ STOP_CAUSES = {
     "interrupted": "an interrupt",
     "overrun_abort": "too many consecutive overruns",
     "communication_loss": "the loss of the link to the physical side",
+    "link_fault": "a fault of the link to the controller",
     "loop_exception": "an exception in the real-time loop",
     "recording_failed": "a failure of the recording",
 }
@@ -466,7 +473,7 @@ def exit_status(result: Result) -> int:
     """0; :data:`EXIT_FAULT` after an exception in the loop or a failed recording;
     :data:`EXIT_INTERRUPTED` after Ctrl-C or an overrun abort; :data:`EXIT_INSTABILITY`
     after a non-finite state; :data:`EXIT_TRIP` after a limit trip or the communication
-    watchdog's trip (in that order of precedence)."""
+    watchdog's trip or a fault of a controller's link (in that order of precedence)."""
     kinds = {e.kind for e in result.events}
     if "loop_exception" in kinds or "recording_failed" in kinds:
         return EXIT_FAULT
@@ -474,7 +481,7 @@ def exit_status(result: Result) -> int:
         return EXIT_INTERRUPTED
     if "numerical_instability" in kinds:
         return EXIT_INSTABILITY
-    if "limit_trip" in kinds or "communication_loss" in kinds:
+    if kinds & {"limit_trip", "communication_loss", "link_fault"}:
         return EXIT_TRIP
     return 0
 

@@ -14,7 +14,11 @@ limits — and records
 A remote physical side (:mod:`hybridlab.net.remote`) adds the round-trip time of each
 frame and which frames were lost (late beyond the side's deadline: the last measurement
 is held); ``max_lost`` consecutive losses trip the test like a limit (the communication
-watchdog, event ``communication_loss``).
+watchdog, event ``communication_loss``). A controller's raw frames
+(:mod:`hybridlab.net.udp_frames`, ``ramps_on_loss``) stop with the safe stop instead: a
+controller has no ramp of its own (event ``link_fault``). With ``paced=False`` the ticks
+are not paced (the virtual clock, a dry run against an emulator): each exchange still
+happens once per tick.
 
 A tick that ends after the next deadline is an *overrun*. Policy ``"log"`` counts them;
 ``"abort"`` stops the test after ``max_overruns`` consecutive ones. Every stop that is
@@ -57,6 +61,7 @@ from hybridlab.engine.executor import (
     STOP_COMMUNICATION,
     STOP_FAULT,
     STOP_INTERRUPT,
+    STOP_LINK,
     STOP_OVERRUNS,
     STOP_RECORDING,
     STOPS,
@@ -135,6 +140,7 @@ def run_realtime(
     monitor: Monitor | None = None,
     stream_to: Path | None = None,
     ready: Callable[[], None] | None = None,
+    paced: bool = True,
 ) -> Result:
     """Run ``method`` at its own rate ``1/dt`` against the wall clock.
 
@@ -167,6 +173,9 @@ def run_realtime(
     ready
         Called once everything is compiled, connected and recording, right before the
         clock starts (e.g. to tell the user the run has begun).
+    paced
+        ``False``: run the ticks one after the other without the wall clock (the virtual
+        clock), for a physical side that supports it (``paced``: a controller's emulator).
     """
     n = method.n_steps if n_steps is None else n_steps
     check_realtime_arguments(method, n, overrun, max_overruns, affinity, realtime_priority)
@@ -192,6 +201,12 @@ def run_realtime(
             config, method.name, dict(method.attributes),
         )  # fmt: skip
     remote = method.side if getattr(method.side, "remote", False) else None
+    if not paced:
+        if remote is None or not hasattr(remote, "paced"):
+            raise ConfigError("lab.type", getattr(method.side, "title", "?"),
+                              "a controller's raw frames for a run on the virtual clock")  # fmt: skip
+        remote.paced = False
+    ramps_on_loss = getattr(remote, "ramps_on_loss", False)
     try:
         _warm_up(run)  # compile or load the three pieces before the clock starts
         if remote is not None:
@@ -217,7 +232,7 @@ def run_realtime(
             run.loop.side_tick(k, scale, 0, lp, ls, command, measured, truth)
             return True
 
-    dt_ns = round(method.dt * 1e9)
+    dt_ns = round(method.dt * 1e9) if paced else 0
     spin_ns = round(spin * 1e9)
     lateness = np.zeros(n)
     compute = np.zeros(n)
@@ -250,7 +265,10 @@ def run_realtime(
             else:  # a lost (or refused) frame: the last measurement is held
                 lost_in_a_row += 1
                 if lost_in_a_row >= remote.max_lost or remote.refused is not None:
-                    _stop_now(status, k, STOP_COMMUNICATION)  # no ramp over a dead link
+                    if ramps_on_loss:  # a controller: the safe stop, sent on the wire
+                        _ask_stop(status, k, STOP_LINK)
+                    else:  # a served lab ramps on its own watchdog
+                        _stop_now(status, k, STOP_COMMUNICATION)
             got = time.perf_counter_ns()
             end(k, scale, 0, record_every, command, measured, truth, out, rec, sensed,
                 limit_channel, limit_rate, limit_value, limit_last, status)  # fmt: skip
@@ -258,7 +276,7 @@ def run_realtime(
             lateness[k] = (now - deadline) * 1e-9
             compute[k] = (done - now) * 1e-9
             exchanged[k] = (got - sent) * 1e-9
-            late = done > deadline + dt_ns
+            late = paced and done > deadline + dt_ns
             consecutive = consecutive + 1 if late else 0
             if overrun == "abort" and consecutive >= max_overruns:
                 _ask_stop(status, k, STOP_OVERRUNS)
@@ -282,24 +300,27 @@ def run_realtime(
             signal.signal(signum, handler)
         if remote is not None:
             remote.close()
+            if not paced:
+                remote.paced = True
         if writer is not None:
             writer.close()
             if why := writer.failure():
                 notes.setdefault("recording_failed", why)
     ticks = k
     extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
+    series = {"lateness": lateness[:ticks], "compute": compute[:ticks]}
+    if not paced:  # no deadlines: no lateness, no overruns
+        extra, series = {}, {}
     extra |= percentiles("exchange", exchanged[:ticks])
-    extra["realtime"] = 1.0
-    series = {
-        "lateness": lateness[:ticks],
-        "compute": compute[:ticks],
-        "exchange": exchanged[:ticks],
-    }
+    extra["realtime"] = 1.0 if paced else 0.0
+    series["exchange"] = exchanged[:ticks]
     if remote is not None:
         counts, link = remote.link()
         extra |= counts | percentiles("round_trip", link["round_trip"][:ticks])
         series |= {name: values[:ticks] for name, values in link.items()}
     result = _result(method, run, wall, config, None, timing=extra, tick_timing=series)
+    if hasattr(remote, "record"):
+        result.attributes |= remote.record()
     _add_notes(result, notes, ticks * method.dt)
     if shared is not None:  # the signals are views of shared memory: keep copies
         result.signals = {name: np.array(v) for name, v in result.signals.items()}

@@ -13,7 +13,9 @@
 - ``servo_hydraulic_nonlinear``: the nonlinear form (spool, orifice flow, oil column);
 - ``delayed_actuator``: an ideal actuator ``delay_samples`` whole samples late;
 - ``remote``: one of these served by ``hybridlab lab serve`` in another process or on
-  another machine (:mod:`hybridlab.net.remote`).
+  another machine (:mod:`hybridlab.net.remote`);
+- ``udp_frames``: a lab's own real-time controller exchanging raw UDP frames of a declared
+  byte layout (:mod:`hybridlab.net.udp_frames`).
 """
 
 from __future__ import annotations
@@ -224,3 +226,43 @@ def _remote(v: dict[str, Any], ctx: Context) -> Any:
     else:
         secret = secret_from_env(v["secret_env"])
     return RemoteLab(rig, v["host"], v["port"], ctx.dt, deadline, v["max_lost"], secret)
+
+
+@part(
+    "lab",
+    "udp_frames",
+    {
+        "rig": Field("table"),
+        "layout": Field("str", ""),
+        "frames": Field("table", {}),
+        "host": Field("str", "127.0.0.1"),
+        "port": Field("int"),
+        "local_port": Field("int", 0),
+        "deadline": Field("time", None),
+        "on_lost": Field("str", "hold", choices=("hold", "trip")),
+        "max_lost": Field("int", 5),
+        "watchdog": Field("time", 0.05),
+    },
+    pure=False,
+)
+def _udp_frames(v: dict[str, Any], ctx: Context) -> Any:
+    """A controller exchanging raw UDP frames (:mod:`hybridlab.net.udp_frames`); ``rig`` is
+    the controlled rig's ``[lab]`` table; the frames are the file ``layout`` (relative to
+    the test file, e.g. ``controllers/ifdl_shaker.toml``) or the inline table ``frames``
+    (:mod:`hybridlab.net.layout`); ``deadline`` defaults to ``run.dt``."""
+    from hybridlab.net.layout import read_layout
+    from hybridlab.net.udp_frames import UdpFramesLab
+
+    if v["rig"].get("type") in ("remote", "udp_frames"):
+        raise ConfigError("lab.rig.type", v["rig"]["type"], "the type of the controlled rig")
+    if bool(v["layout"]) == bool(v["frames"]):
+        raise ConfigError("lab.layout", v["layout"] or "(missing)",
+                          "either a layout file (layout = 'controllers/….toml') or an inline "
+                          "[lab.frames] table")  # fmt: skip
+    rig = dataclasses.replace(ctx, config={**ctx.config, "lab": v["rig"]}).build("lab")
+    source = v["frames"] or v["layout"]
+    layout = read_layout(source, rig.command_channels, rig.truth_channels, ctx.base_dir,
+                         "lab.frames" if v["frames"] else "lab.layout")  # fmt: skip
+    deadline = ctx.dt if v["deadline"] is None else v["deadline"]
+    return UdpFramesLab(rig, layout, v["host"], v["port"], v["local_port"], ctx.dt, deadline,
+                        v["on_lost"], v["max_lost"], v["watchdog"])  # fmt: skip

@@ -1,0 +1,383 @@
+"""A controller speaking raw UDP frames: ``[lab] type = "udp_frames"``.
+
+The physical side is the lab's own real-time controller; its frames are the plain byte
+layout of :mod:`hybridlab.net.layout`, one command frame and one measurement frame per
+tick. As with ``[lab] type = "remote"`` (:mod:`hybridlab.net.remote`) the method sees the
+channels and limits of ``rig``, the description of the transfer system, and the loop of
+:func:`~hybridlab.engine.realtime.run_realtime` exchanges the frames between its compiled
+pieces: tick ``k`` sends the command with sequence ``k + 1`` and takes the measurement
+frame that echoes it, arriving within ``deadline`` of the send (DESIGN "Time and the
+clock": it is the sample of ``t_{k+1}``). The measured values fill both the measurement and
+the truth (a real lab's truth is what it measures) unless the frame carries a channel's
+true value (``truth = true``, an emulator of a virtual lab).
+
+A tick without its measurement is *lost*: the last one is held and counted. The answer may
+come later (*late*, told by its older sequence number), never, with the wrong size
+(*wrong_size*: refused, counted) or with a frozen heartbeat (*stale*). ``on_lost = "hold"``
+goes on until the ``watchdog`` (a time) has passed without a measurement;
+``on_lost = "trip"`` stops after ``max_lost`` consecutive losses already. A command outside
+its range in the layout is held at the bound and counted (*clipped*; the test's
+``[limits]`` trip before that, where set). Either stop, a status word other than 0 from the
+controller, and a first frame whose size differs from the layout's, stop the test with the
+safe stop: the commands are ramped to rest on the wire (the status word says
+:data:`~hybridlab.net.layout.STOPPING`), then the run ends with ``link_fault`` (exit 3).
+
+Before the clock starts, :meth:`UdpFramesLab.open` sends the frame of sequence 0 (the rest
+commands, status :data:`~hybridlab.net.layout.AT_REST`) and takes the answer as the reading
+at rest. On the virtual clock (:func:`~hybridlab.engine.realtime.run_realtime` with
+``paced=False``, ``hybridlab run --emulate``) each answer is awaited up to the watchdog
+(:data:`OPEN_TIMEOUT` at least) instead of the deadline: a dry run against an emulator
+then loses no frame.
+
+The exchange allocates nothing per frame beyond Python's own numbers: the frames are
+packed into and received into preallocated buffers (``pack_into``, ``recv_into``).
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import time
+from typing import Any
+
+import numpy as np
+
+from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.errors import ConfigError, HybridlabError
+from hybridlab.net.layout import (
+    AT_REST,
+    RUNNING,
+    STOPPING,
+    ControllerLayout,
+    FrameCodec,
+    sequence_modulus,
+)
+from hybridlab.net.remote import resolve
+
+OPEN_TIMEOUT = 2.0
+"""Seconds the first frame's answer is awaited (per attempt, three attempts)."""
+POLICIES = ("hold", "trip")
+
+
+class UdpFramesLab:
+    """A physical side behind a controller's raw UDP frames (module docstring).
+
+    Parameters
+    ----------
+    rig
+        The description of the controlled rig (its channels, parameters, limits).
+    layout
+        The frames (:func:`hybridlab.net.layout.read_layout`).
+    host, port
+        The controller's address.
+    local_port
+        The port this side receives on (0: any; the controller answers to the sender).
+    dt
+        The test's sample time (s).
+    deadline
+        How long after sending a command its measurement may arrive (s).
+    on_lost
+        ``"hold"`` or ``"trip"`` (module docstring).
+    max_lost
+        With ``"trip"``: consecutive lost frames that stop the test.
+    watchdog
+        Time without a measurement that stops the test, either policy (s).
+    """
+
+    remote = True
+    ramps_on_loss = True
+    """A stop of the link is the safe stop: a controller has no ramp of its own."""
+    kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
+
+    def __init__(
+        self,
+        rig: Any,
+        layout: ControllerLayout,
+        host: str,
+        port: int,
+        local_port: int,
+        dt: float,
+        deadline: float,
+        on_lost: str,
+        max_lost: int,
+        watchdog: float,
+    ) -> None:
+        for key, value in (("lab.port", port), ("lab.local_port", local_port)):
+            low = 1 if key == "lab.port" else 0
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value < 65536:
+                raise ConfigError(key, value, f"a UDP port from {low} to 65535")
+        if not deadline > 0:
+            raise ConfigError("lab.deadline", deadline, "a positive time such as '0.8 ms'")
+        if on_lost not in POLICIES:
+            raise ConfigError("lab.on_lost", on_lost, "'hold' or 'trip'")
+        if max_lost < 1:
+            raise ConfigError("lab.max_lost", max_lost, "a count of 1 or more")
+        if not watchdog >= dt:
+            raise ConfigError("lab.watchdog", watchdog, f"a time of one tick ({dt:g} s) or more")
+        self.rig = rig
+        self.plant = rig.plant
+        self.layout = layout
+        self.address = (host, port)
+        self.peer = (resolve(host, "lab.host"), port)
+        self.local_port = local_port
+        self.dt = dt
+        self.deadline = deadline
+        self.on_lost = on_lost
+        self.watchdog = watchdog
+        watchdog_ticks = max(1, math.floor(watchdog / dt + 1e-9))
+        self.max_lost = min(max_lost, watchdog_ticks) if on_lost == "trip" else watchdog_ticks
+        self.command_channels: tuple[Channel, ...] = rig.command_channels
+        self.truth_channels: tuple[Channel, ...] = rig.truth_channels
+        self.measurement_channels: tuple[Channel, ...] = rig.measurement_channels
+        self.sensed: tuple[Channel, ...] = rig.sensed
+        self.tx = FrameCodec(layout.command)
+        self.rx = FrameCodec(layout.measurement)
+        self.receive_buffer = bytearray(self.rx.size + 1)  # one more: a longer frame shows
+        self.receive_view = memoryview(self.receive_buffer)
+        cmd_names = [c.name for c in self.command_channels]
+        ch_names = [c.name for c in self.truth_channels]
+        self.raw_out: list[float | int] = [0] * len(layout.command)
+        self._cmd_fields = [
+            (i, f, cmd_names.index(f.channel)) for i, f in enumerate(layout.command) if not f.role
+        ]
+        self._meas_fields = [
+            (i, f, ch_names.index(f.channel), f.truth)
+            for i, f in enumerate(layout.measurement)
+            if not f.role
+        ]
+        self._has_truth = {f.channel for f in layout.measurement if f.truth}
+        self._seq_out = layout.role("command", "sequence")
+        self._status_out = layout.role("command", "status")
+        self._beat_out = layout.role("command", "heartbeat")
+        self._seq_in = layout.role("measurement", "sequence")
+        self._status_in = layout.role("measurement", "status")
+        self._beat_in = layout.role("measurement", "heartbeat")
+        self.modulus = sequence_modulus(layout.command[self._seq_out])
+        self.sock: socket.socket | None = None
+        self.paced = True
+        self._reset_counters(0)
+
+    def _reset_counters(self, n_ticks: int) -> None:
+        self.round_trip = np.full(n_ticks, np.nan)
+        self.lost = np.zeros(n_ticks)
+        self.counters = dict.fromkeys(
+            ("frames_sent", "frames_received", "frames_late", "frames_wrong_size",
+             "frames_stale", "frames_foreign", "commands_clipped"), 0)  # fmt: skip
+        self.refused: str | None = None
+        self.refused_at = 0
+        self.held: np.ndarray | None = None
+        self.last_beat: int | None = None
+
+    @property
+    def title(self) -> str:
+        """What the lab is, in a few words."""
+        return f"{self.rig.title} behind controller {self.layout.name!r} at " + (
+            f"{self.address[0]}:{self.address[1]}"
+        )
+
+    def with_specimen(self, specimen: object) -> UdpFramesLab:
+        """The same lab: its specimen is the one in the lab."""
+        return self
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """The trip limits the rig declares."""
+        return self.rig.limits(given)
+
+    def compiled(self, batch: int) -> tuple[np.ndarray, int]:
+        """No parameters and no state in this process."""
+        return np.zeros((batch, 1)), 0
+
+    def record(self) -> dict[str, object]:
+        """What the result keeps of the link: the layout as declared and the address."""
+        return {
+            "controller_layout": self.layout.source,
+            "controller_address": f"{self.address[0]}:{self.address[1]}",
+            "controller_frame_bytes": [self.tx.size, self.rx.size],
+        }
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """``frame_refused`` naming what stopped the link, ``frames_lost`` when frames were
+        lost, ``commands_clipped`` when a command was held at its range."""
+        out = []
+        if self.refused is not None:
+            out.append(Event(self.refused_at * self.dt, "frame_refused", self.refused))
+        lost = int(self.lost[:n_ticks].sum())
+        if lost:
+            first = int(np.flatnonzero(self.lost)[0])
+            c = self.counters
+            out.append(
+                Event(
+                    first * self.dt,
+                    "frames_lost",
+                    f"{lost} of {n_ticks} measurement frames from {self.title} were lost "
+                    f"({c['frames_late']} came late, {c['frames_wrong_size']} had the wrong "
+                    f"size, {c['frames_stale']} a frozen heartbeat); the last measurement "
+                    "was held",
+                )
+            )
+        if self.counters["commands_clipped"]:
+            out.append(
+                Event(0.0, "commands_clipped",
+                      f"{self.counters['commands_clipped']} commands were held at the range "
+                      "of the layout")  # fmt: skip
+            )
+        return out
+
+    def open(self, n_ticks: int, measured: np.ndarray, truth: np.ndarray) -> None:
+        """Bind, send the frame of sequence 0 (the rest commands) and take its answer as
+        the reading at rest; a first answer of the wrong size is refused (the test then
+        stops at its first tick, module docstring)."""
+        self._reset_counters(n_ticks)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        try:
+            self.sock.bind(("0.0.0.0" if self.peer[0] != "127.0.0.1" else "127.0.0.1",
+                            self.local_port))  # fmt: skip
+        except OSError as err:
+            self.close()
+            raise HybridlabError(f"lab.local_port {self.local_port}: cannot bind ({err})") from None
+        self.sock.setblocking(False)
+        self.rest = np.array([c.rest for c in self.command_channels])
+        self.last_sent = self.rest.copy()
+        for _ in range(3):
+            sent = self._send(self.rest, 0, AT_REST, 0)
+            answer = self._receive(0, sent + round(OPEN_TIMEOUT * 1e9), measured, truth, True)
+            if answer or self.refused is not None:
+                return
+        where = f"{self.address[0]}:{self.address[1]}"
+        self.close()
+        raise HybridlabError(
+            f"the controller at {where} did not answer the first frame within "
+            f"{OPEN_TIMEOUT:g} s (three tries): is its model running, sending to this "
+            f"machine's port {self.local_port or '(the sender’s)'}?"
+        )
+
+    def exchange(
+        self,
+        k: int,
+        command: np.ndarray,
+        measured: np.ndarray,
+        truth: np.ndarray,
+        ramp: float = 1.0,
+    ) -> bool:
+        """Send the command of tick ``k``; its measurement into ``measured`` and ``truth``
+        when it comes within the deadline (``True``), else hold them.
+
+        With ``ramp < 1`` (the safe stop) the command sent is ``rest + ramp (held − rest)``
+        of the last command sent before the stop.
+        """
+        if ramp < 1.0:
+            if self.held is None:
+                self.held = self.last_sent.copy()
+            command = self.rest + ramp * (self.held - self.rest)
+        if self.refused is not None:  # refused at the first frame: only the ramp is sent
+            self._send(command, (k + 1) % self.modulus, STOPPING, k & 1)
+            self.lost[k] = 1.0
+            return False
+        seq = (k + 1) % self.modulus
+        sent = self._send(command, seq, RUNNING if ramp >= 1.0 else STOPPING, k & 1)
+        wait = self.deadline if self.paced else max(self.watchdog, OPEN_TIMEOUT)
+        if self._receive(seq, sent + round(wait * 1e9), measured, truth, False):
+            self.round_trip[k] = (time.perf_counter_ns() - sent) * 1e-9
+            return True
+        self.lost[k] = 1.0
+        if self.refused is not None:
+            self.refused_at = k
+        return False
+
+    def _send(self, command: np.ndarray, seq: int, status: int, beat: int) -> int:
+        """Pack and send one command frame; the time it was sent (ns)."""
+        assert self.sock is not None
+        raw = self.raw_out
+        for i, f, c in self._cmd_fields:
+            value = float(command[c])
+            if not f.low <= value <= f.high:
+                value = min(max(value, f.low), f.high) if value == value else self.rest[c]
+                self.counters["commands_clipped"] += 1
+            self.last_sent[c] = value
+            raw[i] = f.to_raw(value)
+        raw[self._seq_out] = seq
+        if self._status_out >= 0:
+            raw[self._status_out] = status
+        if self._beat_out >= 0:
+            raw[self._beat_out] = beat
+        now = time.perf_counter_ns()
+        try:
+            self.sock.sendto(self.tx.pack(raw), self.peer)
+        except OSError:  # e.g. nobody at the port (ICMP), a full buffer: the frame is lost
+            pass
+        self.counters["frames_sent"] += 1
+        return now
+
+    def _receive(
+        self, seq: int, until: int, measured: np.ndarray, truth: np.ndarray, first: bool
+    ) -> bool:
+        """Poll for the measurement echoing ``seq`` until ``until`` (ns); decode it into
+        ``measured`` and ``truth``. Frames of other sizes, other senders, older sequences
+        or a frozen heartbeat are skipped and counted."""
+        assert self.sock is not None
+        sock, view, size = self.sock, self.receive_view, self.rx.size
+        while True:  # poll: waking a sleeping thread costs more than the round trip
+            if time.perf_counter_ns() >= until:
+                return False
+            try:
+                n, sender = sock.recvfrom_into(view)
+            except (BlockingIOError, ConnectionRefusedError):
+                continue
+            if sender[0] != self.peer[0]:
+                self.counters["frames_foreign"] += 1
+                continue
+            self.counters["frames_received"] += 1
+            if n != size:
+                self.counters["frames_wrong_size"] += 1
+                if first:
+                    self.refused = (
+                        f"the controller at {self.address[0]}:{self.address[1]} sent a "
+                        f"{n if n <= size else f'{size + 1}+'}-byte measurement frame where "
+                        f"layout {self.layout.name!r} has {size} bytes: its Byte Pack and the "
+                        "layout disagree"
+                    )
+                    return False
+                continue
+            raw = self.rx.unpack(view)
+            if raw[self._seq_in] != seq:
+                self.counters["frames_late"] += 1
+                continue
+            if self._beat_in >= 0:
+                beat = raw[self._beat_in]
+                if beat == self.last_beat:
+                    self.counters["frames_stale"] += 1
+                    continue
+                self.last_beat = beat
+            if self._status_in >= 0 and raw[self._status_in] != 0:
+                self.refused = (
+                    f"the controller at {self.address[0]}:{self.address[1]} reported status "
+                    f"{raw[self._status_in]} (its fault or interlock) for frame {seq}"
+                )
+                return False
+            for i, f, c, is_truth in self._meas_fields:
+                value = (raw[i] * f.scale + f.offset) * f.factor
+                if is_truth:
+                    truth[c] = value
+                else:
+                    measured[c] = value
+                    if f.channel not in self._has_truth:
+                        truth[c] = value
+            return True
+
+    def close(self) -> None:
+        """Close the socket (the controller's own watchdog sees the frames stop)."""
+        if self.sock is not None:
+            self.sock.close()
+            self.sock = None
+
+    def link(self) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+        """The raw counters of the last run and its per-tick series (``round_trip``, s,
+        NaN when lost; ``lost``, 0 or 1)."""
+        counts = {k: float(v) for k, v in self.counters.items()}
+        counts["frames_lost"] = float(self.lost.sum())
+        counts["frames_dropped"] = float(
+            self.counters["frames_wrong_size"] + self.counters["frames_stale"]
+            + self.counters["frames_foreign"]
+        )  # fmt: skip
+        return counts, {"round_trip": self.round_trip, "lost": self.lost}
