@@ -488,9 +488,13 @@ def exit_status(result: Result) -> int:
 
 def stop_cause(result: Result) -> str:
     """What stopped ``result`` before its end, in words (:data:`STOP_CAUSES`), the first
-    such event; ``""`` for a run that reached its end."""
+    such event — for a link fault with what the controller's frame was refused for (its
+    ``frame_refused`` event); ``""`` for a run that reached its end."""
     for event in result.events:
         if event.kind in STOP_CAUSES:
+            refused = [e.message for e in result.events if e.kind == "frame_refused"]
+            if event.kind == "link_fault" and refused:
+                return f"{STOP_CAUSES[event.kind]} ({refused[0]})"
             return STOP_CAUSES[event.kind]
     return ""
 

@@ -175,7 +175,7 @@ def run_realtime(
         clock starts (e.g. to tell the user the run has begun).
     paced
         ``False``: run the ticks one after the other without the wall clock (the virtual
-        clock), for a physical side that supports it (``paced``: a controller's emulator).
+        clock), for a physical side that supports it (``pace``: a controller's emulator).
     """
     n = method.n_steps if n_steps is None else n_steps
     check_realtime_arguments(method, n, overrun, max_overruns, affinity, realtime_priority)
@@ -202,10 +202,10 @@ def run_realtime(
         )  # fmt: skip
     remote = method.side if getattr(method.side, "remote", False) else None
     if not paced:
-        if remote is None or not hasattr(remote, "paced"):
+        if remote is None or not hasattr(remote, "pace"):
             raise ConfigError("lab.type", getattr(method.side, "title", "?"),
                               "a controller's raw frames for a run on the virtual clock")  # fmt: skip
-        remote.paced = False
+        remote.pace(False)
     ramps_on_loss = getattr(remote, "ramps_on_loss", False)
     try:
         _warm_up(run)  # compile or load the three pieces before the clock starts
@@ -301,7 +301,7 @@ def run_realtime(
         if remote is not None:
             remote.close()
             if not paced:
-                remote.paced = True
+                remote.pace(True)
         if writer is not None:
             writer.close()
             if why := writer.failure():

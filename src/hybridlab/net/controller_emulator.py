@@ -90,7 +90,7 @@ class ControllerEmulator:
         self._status_out = layout.role("measurement", "status")
         self._beat_out = layout.role("measurement", "heartbeat")
         self.raw_out: list[float | int] = [0] * len(layout.measurement)
-        self.buffer = bytearray(self.rx.size + 1)
+        self.buffer = bytearray(65536)  # any datagram whole
         self.counters: Counter[str] = Counter()
         self.step = -1
         self.beat = 0

@@ -92,13 +92,20 @@ class FrameField:
         return struct.calcsize(TYPES[self.type])
 
     def to_si(self, raw: float) -> float:
-        """The SI value of raw value ``raw``: ``(raw · scale + offset) · factor``."""
-        return (raw * self.scale + self.offset) * self.factor
+        """The SI value of raw value ``raw``: ``(raw · scale + offset) · factor`` (an offset
+        of 0 is not added: −0.0 stays −0.0, so an f64 field in SI is carried bit for bit)."""
+        engineering = raw * self.scale
+        if self.offset:
+            engineering += self.offset
+        return engineering * self.factor
 
     def to_raw(self, value: float) -> float | int:
         """The raw value carrying SI value ``value``: ``(value / factor − offset) / scale``,
         rounded (ties to even) and held within the type's range for an integer type."""
-        raw = (value / self.factor - self.offset) / self.scale
+        engineering = value / self.factor
+        if self.offset:
+            engineering -= self.offset
+        raw = engineering / self.scale
         if self.type in INTEGER_RANGE:
             low, high = INTEGER_RANGE[self.type]
             return min(max(round(raw), low), high)

@@ -57,6 +57,8 @@ from hybridlab.net.remote import resolve
 OPEN_TIMEOUT = 2.0
 """Seconds the first frame's answer is awaited (per attempt, three attempts)."""
 POLICIES = ("hold", "trip")
+RECEIVE_SIZE = 65536
+"""Bytes of the receive buffer: any datagram is seen whole, and its size told."""
 
 
 class UdpFramesLab:
@@ -132,7 +134,7 @@ class UdpFramesLab:
         self.sensed: tuple[Channel, ...] = rig.sensed
         self.tx = FrameCodec(layout.command)
         self.rx = FrameCodec(layout.measurement)
-        self.receive_buffer = bytearray(self.rx.size + 1)  # one more: a longer frame shows
+        self.receive_buffer = bytearray(RECEIVE_SIZE)
         self.receive_view = memoryview(self.receive_buffer)
         cmd_names = [c.name for c in self.command_channels]
         ch_names = [c.name for c in self.truth_channels]
@@ -156,6 +158,11 @@ class UdpFramesLab:
         self.sock: socket.socket | None = None
         self.paced = True
         self._reset_counters(0)
+
+    def pace(self, paced: bool) -> None:
+        """Wait for each answer up to the deadline (``True``: paced by the wall clock) or
+        up to the watchdog (``False``: the virtual clock, module docstring)."""
+        self.paced = paced
 
     def _reset_counters(self, n_ticks: int) -> None:
         self.round_trip = np.full(n_ticks, np.nan)
@@ -333,7 +340,7 @@ class UdpFramesLab:
                 if first:
                     self.refused = (
                         f"the controller at {self.address[0]}:{self.address[1]} sent a "
-                        f"{n if n <= size else f'{size + 1}+'}-byte measurement frame where "
+                        f"{n}-byte measurement frame where "
                         f"layout {self.layout.name!r} has {size} bytes: its Byte Pack and the "
                         "layout disagree"
                     )
@@ -356,7 +363,7 @@ class UdpFramesLab:
                 )
                 return False
             for i, f, c, is_truth in self._meas_fields:
-                value = (raw[i] * f.scale + f.offset) * f.factor
+                value = f.to_si(raw[i])
                 if is_truth:
                     truth[c] = value
                 else:
