@@ -215,9 +215,10 @@ def test_a_measurement_frame_of_another_size_is_refused_after_the_safe_stop(
     assert status == EXIT_TRIP
     assert len(err.strip().splitlines()) == 1
     assert "link to the controller" in err
-    assert "sent a 137-byte measurement frame where layout 'ifdl_test' has 128 bytes" in err
+    assert "sent a 136-byte measurement frame where layout 'ifdl_test' has 128 bytes" in err
     theirs = counts(proc)
     # the safe stop reached the controller: the status word says so, the last command is rest
     assert theirs["last"]["status"][-1] == 2
     assert theirs["last"]["values"][-1] == [0.0, 0.0]
-    assert theirs["steps"] == 0  # it answered nothing the test used; only the ramp was sent
+    # every tick sent the ramp, none more: the 0.2 s ramp of [limits] at 1 ms
+    assert theirs["steps"] == 201 and "after 201 samples" in err
