@@ -52,21 +52,28 @@ IFDL_FRAMES = {
         *(
             _field(name, unit=unit)
             for name, unit in (
-                ("slab_displacement", "m"), ("slab_velocity", "m/s"),
-                ("slab_acceleration", "m/s^2"), ("damper_force", "N"),
-                ("damper_current", "A"), ("shaker_force", "N"),
-                ("shaker_relative_velocity", "m/s"), ("shaker_relative_displacement", "m"),
+                ("slab_displacement", "m"),
+                ("slab_velocity", "m/s"),
+                ("slab_acceleration", "m/s^2"),
+                ("damper_force", "N"),
+                ("damper_current", "A"),
+                ("shaker_force", "N"),
+                ("shaker_relative_velocity", "m/s"),
+                ("shaker_relative_displacement", "m"),
                 ("shaker_command_voltage", "V"),
             )
-        ),  # fmt: skip
+        ),
         *(
             _field(f"true_{name}", channel=name, unit=unit, truth=True)
             for name, unit in (
-                ("slab_displacement", "m"), ("slab_velocity", "m/s"),
-                ("slab_acceleration", "m/s^2"), ("damper_force", "N"),
-                ("shaker_relative_velocity", "m/s"), ("shaker_relative_displacement", "m"),
+                ("slab_displacement", "m"),
+                ("slab_velocity", "m/s"),
+                ("slab_acceleration", "m/s^2"),
+                ("damper_force", "N"),
+                ("shaker_relative_velocity", "m/s"),
+                ("shaker_relative_displacement", "m"),
             )
-        ),  # fmt: skip
+        ),
     ],
 }
 SERVO_FRAMES = {
@@ -134,7 +141,7 @@ def controller() -> Iterator[Callable[..., tuple[subprocess.Popen, int]]]:
 def counts(proc: subprocess.Popen) -> dict:
     """The controller's own counts (it prints them when stopped)."""
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=10)
+    out, _ = proc.communicate(timeout=10)
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -149,7 +156,7 @@ def assert_same_run(udp: object, virtual: object) -> None:
 
 @pytest.mark.slow
 def test_ifdl_sine_lab_through_raw_frames_equals_the_virtual_run(tmp_path, controller):
-    path, config = udp_test_file("ifdl_sdof_sine_lab.toml", IFDL_FRAMES, tmp_path, "2 s")
+    path, _ = udp_test_file("ifdl_sdof_sine_lab.toml", IFDL_FRAMES, tmp_path, "2 s")
     proc, port = controller(path, "ifdl")
     test = load_test(path, {"lab": {"port": port}})
     udp = run_realtime(test.method, test.n_steps, paced=False)
@@ -189,7 +196,7 @@ def test_paced_at_1024_hz_the_lost_and_late_counts_are_the_controllers(tmp_path,
     # a deadline beyond any stall of a busy machine: what the controller does is tested, not
     # the load (a frame it holds back comes only after the next command, whatever the wait)
     path, _ = udp_test_file("ifdl_sdof_sine_lab.toml", IFDL_FRAMES, tmp_path, "1.5 s",
-                            deadline="20 ms", watchdog="200 ms")  # fmt: skip
+                            deadline="100 ms", watchdog="1 s")  # fmt: skip
     proc, port = controller(path, "ifdl", "--drop", "97", "--delay", "131")
     test = load_test(path, {"lab": {"port": port}, "run": {"dt": "0.9765625 ms"}})
     result = run_realtime(test.method, test.n_steps)
@@ -211,7 +218,7 @@ def test_a_measurement_frame_of_another_size_is_refused_after_the_safe_stop(
     (tmp_path / "pointed.toml").write_text(path.read_text().replace("port = 1", f"port = {port}"))
     status = main(["run", str(tmp_path / "pointed.toml"), "--realtime", "-q",
                    "-o", str(tmp_path / "out.h5"), "--allow-overruns"])  # fmt: skip
-    out, err = capsys.readouterr()
+    err = capsys.readouterr().err
     assert status == EXIT_TRIP
     assert len(err.strip().splitlines()) == 1
     assert "link to the controller" in err

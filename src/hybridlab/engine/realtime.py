@@ -203,8 +203,11 @@ def run_realtime(
     remote = method.side if getattr(method.side, "remote", False) else None
     if not paced:
         if remote is None or not hasattr(remote, "pace"):
-            raise ConfigError("lab.type", getattr(method.side, "title", "?"),
-                              "a controller's raw frames for a run on the virtual clock")  # fmt: skip
+            raise ConfigError(
+                "lab.type",
+                getattr(method.side, "title", "?"),
+                "a controller's raw frames for a run on the virtual clock",
+            )
         remote.pace(False)
     ramps_on_loss = getattr(remote, "ramps_on_loss", False)
     try:

@@ -38,7 +38,9 @@ POLL = 0.05
 """Seconds between looks at the stop flag while no frame comes."""
 
 
-def emulated_lab(config: dict[str, Any], base_dir: Path) -> tuple[VirtualLab, ControllerLayout, float, int]:
+def emulated_lab(
+    config: dict[str, Any], base_dir: Path
+) -> tuple[VirtualLab, ControllerLayout, float, int]:
     """The virtual lab of a ``udp_frames`` test file's ``lab.rig``, its layout, ``run.dt``
     and the controller's port."""
     from hybridlab.net.lab_server import build_lab
@@ -99,7 +101,9 @@ class ControllerEmulator:
             self.sock.bind((bind, port))
         except OSError as err:
             self.sock.close()
-            raise HybridlabError(f"--port {port}: cannot listen at {bind}:{port} ({err})") from None
+            raise HybridlabError(
+                f"--port {port}: cannot listen at {bind}:{port} ({err})"
+            ) from None
         self.port: int = self.sock.getsockname()[1]
         self.stopped = False
         lab_reset(self.p[0], self.s[0], self.measured, self.truth)  # compile (load) now
@@ -166,7 +170,16 @@ class Emulated:
 
     def __enter__(self) -> dict[str, Any]:
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "hybridlab.cli", "lab", "emulate", str(self.path), "--port", "0"],
+            [
+                sys.executable,
+                "-m",
+                "hybridlab.cli",
+                "lab",
+                "emulate",
+                str(self.path),
+                "--port",
+                "0",
+            ],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             stdin=subprocess.DEVNULL,
@@ -179,7 +192,9 @@ class Emulated:
         if not found:
             _, err = self.proc.communicate(timeout=30)
             lines = [x for x in err.strip().splitlines() if x.strip()]
-            raise HybridlabError(lines[-1] if lines else f"{self.path}: the emulator did not start")
+            raise HybridlabError(
+                lines[-1] if lines else f"{self.path}: the emulator did not start"
+            )
         return {"host": "127.0.0.1", "port": int(found[-1]), "local_port": 0}
 
     def __exit__(self, *exc: object) -> None:

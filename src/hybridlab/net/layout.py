@@ -16,7 +16,7 @@ concatenations of fixed-size fields, no header, no padding, in the order declare
     byte_order = "big"                # little (the default of the file's byte_order) or big
     scale = 0.0003051850947599719     # engineering value = raw · scale + offset
     offset = 0.0
-    unit = "V"                        # of the engineering value: any unit of the channel's dimension
+    unit = "V"                        # of the engineering value (the channel's dimension)
     range = ["-10 V", "10 V"]         # commands only: what the controller accepts
 
 A field's value in SI is ``(raw · scale + offset) · f`` with ``f`` the SI value of one
@@ -289,7 +289,9 @@ def _field(
             raise ConfigError(f"{key}.type", kind, f"an integer type for the {role} field")
         extra = sorted(set(row) & {"scale", "offset", "unit", "channel", "truth", "range"})
         if extra:
-            raise ConfigError(f"{key}.{extra[0]}", row[extra[0]], f"no {extra[0]} on a {role} field")
+            raise ConfigError(
+                f"{key}.{extra[0]}", row[extra[0]], f"no {extra[0]} on a {role} field"
+            )
         return FrameField(name, kind, field_order, role=role)
     channel_name = row.get("channel", name)
     if channel_name not in channels:
@@ -310,7 +312,9 @@ def _field(
     truth = row.get("truth", False)
     if not isinstance(truth, bool) or (truth and frame == "command"):
         raise ConfigError(f"{key}.truth", truth, "true or false, on a measurement field")
-    field = FrameField(name, kind, field_order, scale, offset, unit, "", channel_name, truth, factor)
+    field = FrameField(
+        name, kind, field_order, scale, offset, unit, "", channel_name, truth, factor
+    )
     if frame == "measurement":
         if "range" in row:
             raise ConfigError(f"{key}.range", row["range"], "a range on command fields only")
@@ -349,7 +353,9 @@ def _range(value: Any, channel: Channel, key: str) -> tuple[float, float]:
     return low, high
 
 
-def _cover(fields: Sequence[FrameField], channels: Sequence[Channel], frame: str, key: str) -> None:
+def _cover(
+    fields: Sequence[FrameField], channels: Sequence[Channel], frame: str, key: str
+) -> None:
     """Every channel has exactly one (measured) field in the frame."""
     for c in channels:
         n = sum(f.channel == c.name and not f.truth for f in fields)

@@ -224,9 +224,12 @@ class UdpFramesLab:
             )
         if self.counters["commands_clipped"]:
             out.append(
-                Event(0.0, "commands_clipped",
-                      f"{self.counters['commands_clipped']} commands were held at the range "
-                      "of the layout")  # fmt: skip
+                Event(
+                    0.0,
+                    "commands_clipped",
+                    f"{self.counters['commands_clipped']} commands were held at the range "
+                    "of the layout",
+                )
             )
         return out
 
@@ -242,7 +245,9 @@ class UdpFramesLab:
                             self.local_port))  # fmt: skip
         except OSError as err:
             self.close()
-            raise HybridlabError(f"lab.local_port {self.local_port}: cannot bind ({err})") from None
+            raise HybridlabError(
+                f"lab.local_port {self.local_port}: cannot bind ({err})"
+            ) from None
         self.sock.setblocking(False)
         self.rest = np.array([c.rest for c in self.command_channels])
         self.last_sent = self.rest.copy()
