@@ -139,15 +139,20 @@ class UdpFramesLab:
         cmd_names = [c.name for c in self.command_channels]
         ch_names = [c.name for c in self.truth_channels]
         self.raw_out: list[float | int] = [0] * len(layout.command)
-        self._cmd_fields = [
-            (i, f, cmd_names.index(f.channel)) for i, f in enumerate(layout.command) if not f.role
-        ]
-        self._meas_fields = [
-            (i, f, ch_names.index(f.channel), f.truth)
-            for i, f in enumerate(layout.measurement)
+        self._encode = [
+            (i, cmd_names.index(f.channel), f.low, f.high, f.to_raw)
+            for i, f in enumerate(layout.command)
             if not f.role
         ]
-        self._has_truth = {f.channel for f in layout.measurement if f.truth}
+        # SI = (raw · scale + offset) · factor into the measurement (0), the truth (1) or
+        # both (2: a channel without a truth field); an offset of 0 is not added (−0.0 stays)
+        with_truth = {f.channel for f in layout.measurement if f.truth}
+        self._decode = [
+            (i, ch_names.index(f.channel), f.scale, f.offset, f.factor,
+             1 if f.truth else 2 if f.channel not in with_truth else 0)
+            for i, f in enumerate(layout.measurement)
+            if not f.role
+        ]  # fmt: skip
         self._seq_out = layout.role("command", "sequence")
         self._status_out = layout.role("command", "status")
         self._beat_out = layout.role("command", "heartbeat")
@@ -301,13 +306,13 @@ class UdpFramesLab:
         """Pack and send one command frame; the time it was sent (ns)."""
         assert self.sock is not None
         raw = self.raw_out
-        for i, f, c in self._cmd_fields:
+        for i, c, low, high, to_raw in self._encode:
             value = float(command[c])
-            if not f.low <= value <= f.high:
-                value = min(max(value, f.low), f.high) if value == value else self.rest[c]
+            if not low <= value <= high:
+                value = min(max(value, low), high) if value == value else float(self.rest[c])
                 self.counters["commands_clipped"] += 1
             self.last_sent[c] = value
-            raw[i] = f.to_raw(value)
+            raw[i] = to_raw(value)
         raw[self._seq_out] = seq
         if self._status_out >= 0:
             raw[self._status_out] = status
@@ -367,14 +372,15 @@ class UdpFramesLab:
                     f"{raw[self._status_in]} (its fault or interlock) for frame {seq}"
                 )
                 return False
-            for i, f, c, is_truth in self._meas_fields:
-                value = f.to_si(raw[i])
-                if is_truth:
-                    truth[c] = value
-                else:
+            for i, c, scale, offset, factor, into in self._decode:
+                value = raw[i] * scale
+                if offset:
+                    value += offset
+                value *= factor
+                if into != 1:
                     measured[c] = value
-                    if f.channel not in self._has_truth:
-                        truth[c] = value
+                if into != 0:
+                    truth[c] = value
             return True
 
     def close(self) -> None:

@@ -1,0 +1,220 @@
+"""Loopback round trip of a controller's link against a bare UDP ping-pong, side by side.
+
+For each rate (1024, 2048, 4096 Hz by default), in one run, three links each exchange one
+frame per tick for ``--seconds``, paced the way the real-time executor paces
+(:func:`hybridlab.engine.realtime.wait_until`), the far end in its own process:
+
+- **floor**: a bare Python UDP ping-pong — the far end answers each datagram with one of
+  the measurement frame's size (``socket.recvfrom`` / ``sendto``), the near end sends one
+  of the command frame's size and spins on a non-blocking ``recv_into``;
+- **udp_frames**: :class:`hybridlab.net.udp_frames.UdpFramesLab` of
+  ``examples/ifdl_sdof_sine_udp.toml`` against the same bare far end (it echoes the
+  sequence field, as a controller model does): the controller is not Python in a lab, so
+  what is compared is hybridlab's side of the exchange (pack, send, poll, check, unpack);
+- **lab serve**: :class:`hybridlab.net.remote.RemoteLab` of the same rig against
+  ``hybridlab lab serve``.
+
+The far end blocks in its receive (as the bare ping-pong does: the same wake-up in each),
+and with ``--cpu-near``/``--cpu-far`` each end is pinned the same way for every link. It
+prints the p50/p99 round trip of each link and the goal ``p99 ≤ 1.2 × floor p99 + 20 µs``.
+Usage::
+
+    .venv/bin/python benchmarks/controller_roundtrip.py [--seconds 10] [--cpu-near 0 --cpu-far 1]
+
+Measured on the development machine (2 cores shared with other jobs, loopback, no
+pinning, 5 s per link and rate; µs):
+
+====  ===========  ==============  ==============  ===========
+Hz    floor p50/99  udp_frames      lab serve       goal p99
+====  ===========  ==============  ==============  ===========
+(see docs/connect_a_controller.md and the report of the change for the figures)
+====  ===========  ==============  ==============  ===========
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from hybridlab.config import load_test
+from hybridlab.engine.realtime import wait_until
+
+ROOT = Path(__file__).resolve().parents[1]
+TEST = ROOT / "examples" / "ifdl_sdof_sine_udp.toml"
+LAB = ROOT / "examples" / "ifdl_sdof_sine_lab.toml"
+SPIN = 200e-6
+ECHO = """
+import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.bind(("127.0.0.1", 0))
+print("at 127.0.0.1:%d" % s.getsockname()[1], flush=True)
+reply, buf = bytearray(int(sys.argv[1])), bytearray(65536)
+try:
+    while True:
+        n, peer = s.recvfrom_into(buf)
+        reply[:4] = buf[:4]  # the sequence, echoed
+        s.sendto(reply, peer)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def far_end(args: list[str], cpu: int | None) -> tuple[subprocess.Popen, int]:
+    """Start a far end printing its ``127.0.0.1:PORT``; pinned to ``cpu`` when given."""
+    pre = ["taskset", "-c", str(cpu)] if cpu is not None else []
+    proc = subprocess.Popen([*pre, *args], stdout=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})  # fmt: skip
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    return proc, int(re.findall(r"127\.0\.0\.1:(\d+)", line)[-1])
+
+
+def stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)  # lab serve prints its counters, the echo ends
+    try:
+        proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+
+
+def paced(rate: float, n: int, exchange: Callable[[int], int | None]) -> np.ndarray:
+    """Round trips (s) of ``exchange(k)`` (returning the send time, ns, or ``None`` when
+    lost) paced at ``rate``."""
+    dt_ns, spin_ns = round(1e9 / rate), round(SPIN * 1e9)
+    rtt = np.full(n, np.nan)
+    gc.disable()
+    start = time.perf_counter_ns()
+    try:
+        for k in range(n):
+            wait_until(start + k * dt_ns, spin_ns)
+            sent = exchange(k)
+            if sent is not None:
+                rtt[k] = (time.perf_counter_ns() - sent) * 1e-9
+    finally:
+        gc.enable()
+    return rtt
+
+
+def floor(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> np.ndarray:
+    proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.connect(("127.0.0.1", port))
+    sock.setblocking(False)
+    out, buf = bytes(sizes[0]), bytearray(65536)
+    deadline_ns = round(1e9 / rate)
+
+    def exchange(k: int) -> int | None:
+        sent = time.perf_counter_ns()
+        sock.send(out)
+        while time.perf_counter_ns() - sent < deadline_ns:
+            try:
+                sock.recv_into(buf)
+                return sent
+            except BlockingIOError:
+                continue
+        return None
+
+    try:
+        return paced(rate, n, exchange)
+    finally:
+        sock.close()
+        stop(proc)
+
+
+def udp_frames(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> np.ndarray:
+    proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
+    dt = f"{1e3 / rate!r} ms"
+    test = load_test(TEST, {"lab": {"port": port, "deadline": dt}, "run": {"dt": dt}})
+    side = test.method.side.sides[0] if hasattr(test.method.side, "sides") else test.method.side
+    m, t = np.zeros(len(side.truth_channels)), np.zeros(len(side.truth_channels))
+    command = np.zeros(len(side.command_channels))
+    side.open(n, m, t)
+    try:
+
+        def exchange(k: int) -> int | None:
+            sent = time.perf_counter_ns()
+            return sent if side.exchange(k, command, m, t) else None
+
+        return paced(rate, n, exchange)
+    finally:
+        side.close()
+        stop(proc)
+
+
+def lab_serve(rate: float, n: int, cpu: int | None, tmp: Path) -> np.ndarray:
+    from hybridlab.net.remote import RemoteLab
+
+    dt = f"{1e3 / rate!r} ms"
+    text = LAB.read_text().replace('dt = "1 ms"', f'dt = "{dt}"')
+    (tmp / "lab.toml").write_text(text)
+    cli = [sys.executable, "-m", "hybridlab.cli"]
+    proc, port = far_end([*cli, "lab", "serve", str(tmp / "lab.toml"), "--port", "0"], cpu)
+    rig = load_test(tmp / "lab.toml").method.side
+    rig = rig.sides[0] if hasattr(rig, "sides") else rig
+    side = RemoteLab(rig, "127.0.0.1", port, 1.0 / rate, 1.0 / rate, 10**9)
+    m, t = np.zeros(len(rig.truth_channels)), np.zeros(len(rig.truth_channels))
+    command = np.zeros(len(rig.command_channels))
+    side.open(n, m, t)
+    try:
+
+        def exchange(k: int) -> int | None:
+            sent = time.perf_counter_ns()
+            return sent if side.exchange(k, command, m, t) else None
+
+        return paced(rate, n, exchange)
+    finally:
+        side.close()
+        stop(proc)
+
+
+def _figures(rtt: np.ndarray) -> tuple[float, float, int]:
+    finite = rtt[np.isfinite(rtt)]
+    p50, p99 = np.percentile(finite, [50, 99]) * 1e6 if finite.size else (np.nan, np.nan)
+    return float(p50), float(p99), int(np.count_nonzero(~np.isfinite(rtt)))
+
+
+def main() -> None:
+    import tempfile
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0, help="per link and rate (s)")
+    parser.add_argument("--rates", default="1024,2048,4096", help="Hz, comma-separated")
+    parser.add_argument("--cpu-near", type=int, help="pin this process to this CPU")
+    parser.add_argument("--cpu-far", type=int, help="pin each far end to this CPU")
+    args = parser.parse_args()
+    if args.cpu_near is not None:
+        os.sched_setaffinity(0, {args.cpu_near})
+    lab = load_test(TEST).method.side
+    lab = lab.sides[0] if hasattr(lab, "sides") else lab
+    sizes = (lab.tx.size, lab.rx.size)
+    print(f"loopback round trip, {args.seconds:g} s per link; load {os.getloadavg()[0]:.2f}; "
+          f"frames {sizes[0]} / {sizes[1]} bytes (lab serve: its own)")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        for rate in (float(r) for r in args.rates.split(",")):
+            n = round(args.seconds * rate)
+            bare = _figures(floor(rate, n, sizes, args.cpu_far))
+            ours = _figures(udp_frames(rate, n, sizes, args.cpu_far))
+            served = _figures(lab_serve(rate, n, args.cpu_far, Path(tmp)))
+            goal = 1.2 * bare[1] + 20.0
+            print(f"{rate:g} Hz (period {1e6 / rate:.1f} µs); goal p99 ≤ {goal:.1f} µs")
+            for name, (p50, p99, lost) in (("floor", bare), ("udp_frames", ours),
+                                           ("lab serve", served)):  # fmt: skip
+                verdict = "" if name == "floor" else ("  [met]" if p99 <= goal else "  [MISSED]")
+                print(f"   {name:<10} p50 {p50:7.1f} µs  p99 {p99:7.1f} µs  "
+                      f"lost {lost}{verdict}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
