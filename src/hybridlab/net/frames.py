@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import math
 import struct
 from dataclasses import dataclass
 
@@ -50,6 +51,8 @@ HEADER = struct.Struct("!4sBBHQQqQq")
 TAG_SIZE = 32
 MAX_VALUES = 64
 MAX_FRAME = HEADER.size + 8 * MAX_VALUES + TAG_SIZE
+_VALUES = tuple(struct.Struct(f"!{n}d") for n in range(MAX_VALUES + 1))
+"""The values of a frame of ``n`` values, one :class:`struct.Struct` per ``n``."""
 """The largest frame either side accepts (bytes); anything longer is *oversized*."""
 
 MALFORMED, OVERSIZED, UNAUTHENTICATED, REPLAYED = (
@@ -128,7 +131,7 @@ def parse(data: bytes, secret: bytes | None = None) -> Frame:
         expected = hmac.digest(secret, data[:size], hashlib.sha256)
         if not hmac.compare_digest(expected, data[size:]):
             raise FrameError(UNAUTHENTICATED, "the HMAC tag does not verify")
-    values = np.frombuffer(data, dtype=">f8", count=n, offset=HEADER.size).astype(np.float64)
-    if not np.all(np.isfinite(values)):
+    raw = _VALUES[n].unpack_from(data, HEADER.size)
+    if not all(map(math.isfinite, raw)):
         raise FrameError(MALFORMED, "a value is not finite")
-    return Frame(kind, session, seq, step, nonce, timestamp, values)
+    return Frame(kind, session, seq, step, nonce, timestamp, np.array(raw, dtype=np.float64))

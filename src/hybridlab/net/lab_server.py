@@ -280,8 +280,10 @@ class LabServer:
         self.ranges = np.asarray(ranges, dtype=float)
         if self.ranges.shape != (self.n_commands,) or not np.all(self.ranges > 0):
             raise ConfigError("limits.channels", ranges, "a positive range per command channel")
-        self.measured = np.zeros((1, n_ch))
-        self.truth = np.zeros((1, n_ch))
+        self._reading = np.zeros((1, 2 * n_ch))  # what a MEASUREMENT carries, in place
+        self.measured = self._reading[:, :n_ch]
+        self.truth = self._reading[:, n_ch:]
+        self._ranges = self.ranges.tolist()
         self.command = np.zeros((1, self.n_commands))
         self.counters: Counter[str] = Counter()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -447,9 +449,13 @@ class LabServer:
             self.counters[err.reason] += 1
             return None
         self._seq_in, self._heard = frame.seq, time.monotonic()
-        outside = np.flatnonzero(np.abs(frame.values) > self.ranges)
-        if outside.size:
-            i = int(outside[0])
+        outside = [
+            i
+            for i, (c, r) in enumerate(zip(frame.values.tolist(), self._ranges, strict=True))
+            if abs(c) > r
+        ]
+        if outside:
+            i = outside[0]
             self.counters["out_of_range"] += 1
             refusal = (OUT_OF_RANGE, i, frame.values[i], self.ranges[i])
             return self._reply(REFUSED, frame.step, np.array(refusal))
@@ -458,7 +464,7 @@ class LabServer:
         lab_exchange(frame.step, self.p[0], self.s[0], self.command[0], self.measured[0],
                      self.truth[0], 1.0)  # fmt: skip
         self.counters["steps"] += 1
-        if not (np.all(np.isfinite(self.measured)) and np.all(np.isfinite(self.truth))):
+        if not np.isfinite(self._reading).all():
             self.counters["non_finite_reply"] += 1
             self._end("ended: a reading that is not finite is not sent")
             return None
@@ -527,7 +533,7 @@ class LabServer:
     ) -> bytes:
         self._seq_out += 1
         if values is None:
-            values = np.concatenate((self.measured[0], self.truth[0]))
+            values = self._reading[0]
         sid = self._session if session is None else session
         assert sid is not None
         return pack(kind, sid, self._seq_out, step, self._nonce if nonce is None else nonce,
