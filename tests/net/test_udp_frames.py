@@ -229,3 +229,19 @@ def test_a_measurement_frame_of_another_size_is_refused_after_the_safe_stop(
     assert theirs["last"]["values"][-1] == [0.0, 0.0]
     # every tick sent the ramp, none more: the 0.2 s ramp of [limits] at 1 ms
     assert theirs["steps"] == 201 and "after 201 samples" in err
+
+
+@pytest.mark.slow
+def test_run_emulate_dry_runs_the_example_against_its_emulated_controller(tmp_path, capsys):
+    from hybridlab.engine.result import Result
+
+    out = tmp_path / "dry.h5"
+    status = main(["run", str(EXAMPLES / "ifdl_sdof_sine_udp.toml"), "--emulate", "-q",
+                   "--duration", "0.5 s", "-o", str(out)])  # fmt: skip
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    assert "the virtual clock (an emulated controller)" in printed
+    result = Result.load(out)
+    assert result.timing["frames_lost"] == 0 and result.timing["frames_sent"] == 502
+    assert result.attributes["controller_frame_bytes"] == [24, 80]
+    assert 'name = "ifdl_shaker"' in result.attributes["controller_layout"]
