@@ -1,7 +1,8 @@
 """Loopback round trip of a controller's link against a bare UDP ping-pong, side by side.
 
 For each rate (1024, 2048, 4096 Hz by default), in one run, three links each exchange one
-frame per tick for ``--seconds``, paced the way the real-time executor paces
+frame per tick for ``--seconds`` in all, taking turns in blocks of 0.5 s (so that each
+sees the same minutes of load), paced the way the real-time executor paces
 (:func:`hybridlab.engine.realtime.wait_until`), the far end in its own process:
 
 - **floor**: a bare Python UDP ping-pong — the far end answers each datagram with one of
@@ -42,7 +43,8 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +56,10 @@ ROOT = Path(__file__).resolve().parents[1]
 TEST = ROOT / "examples" / "ifdl_sdof_sine_udp.toml"
 LAB = ROOT / "examples" / "ifdl_sdof_sine_lab.toml"
 SPIN = 200e-6
+BLOCK = 0.5
+"""Seconds of each link's turn: the links alternate in blocks so that each sees the same
+minutes of the machine's load."""
+Exchange = Callable[[int], int | None]
 ECHO = """
 import socket, sys
 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -89,9 +95,9 @@ def stop(proc: subprocess.Popen) -> None:
         proc.communicate()
 
 
-def paced(rate: float, n: int, exchange: Callable[[int], int | None]) -> np.ndarray:
-    """Round trips (s) of ``exchange(k)`` (returning the send time, ns, or ``None`` when
-    lost) paced at ``rate``."""
+def paced(rate: float, n: int, exchange: Callable[[int], int | None], k0: int) -> np.ndarray:
+    """Round trips (s) of ``exchange(k)`` for ``k = k0 …`` (returning the send time, ns, or
+    ``None`` when lost) paced at ``rate`` for ``n`` ticks."""
     dt_ns, spin_ns = round(1e9 / rate), round(SPIN * 1e9)
     rtt = np.full(n, np.nan)
     gc.disable()
@@ -99,7 +105,7 @@ def paced(rate: float, n: int, exchange: Callable[[int], int | None]) -> np.ndar
     try:
         for k in range(n):
             wait_until(start + k * dt_ns, spin_ns)
-            sent = exchange(k)
+            sent = exchange(k0 + k)
             if sent is not None:
                 rtt[k] = (time.perf_counter_ns() - sent) * 1e-9
     finally:
@@ -107,7 +113,9 @@ def paced(rate: float, n: int, exchange: Callable[[int], int | None]) -> np.ndar
     return rtt
 
 
-def floor(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> np.ndarray:
+@contextmanager
+def floor(rate: float, sizes: tuple[int, int], cpu: int | None) -> Iterator[Exchange]:
+    """The bare ping-pong's exchange."""
     proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.connect(("127.0.0.1", port))
@@ -127,13 +135,15 @@ def floor(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> np.nd
         return None
 
     try:
-        return paced(rate, n, exchange)
+        yield exchange
     finally:
         sock.close()
         stop(proc)
 
 
-def udp_frames(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> np.ndarray:
+@contextmanager
+def udp_frames(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> Iterator[Exchange]:
+    """``udp_frames``' exchange against the bare far end."""
     proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
     dt = f"{1e3 / rate!r} ms"
     test = load_test(TEST, {"lab": {"port": port, "deadline": dt}, "run": {"dt": dt}})
@@ -141,19 +151,21 @@ def udp_frames(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> 
     m, t = np.zeros(len(side.truth_channels)), np.zeros(len(side.truth_channels))
     command = np.zeros(len(side.command_channels))
     side.open(n, m, t)
+
+    def exchange(k: int) -> int | None:
+        sent = time.perf_counter_ns()
+        return sent if side.exchange(k, command, m, t) else None
+
     try:
-
-        def exchange(k: int) -> int | None:
-            sent = time.perf_counter_ns()
-            return sent if side.exchange(k, command, m, t) else None
-
-        return paced(rate, n, exchange)
+        yield exchange
     finally:
         side.close()
         stop(proc)
 
 
-def lab_serve(rate: float, n: int, cpu: int | None, tmp: Path) -> np.ndarray:
+@contextmanager
+def lab_serve(rate: float, n: int, cpu: int | None, tmp: Path) -> Iterator[Exchange]:
+    """The remote lab's exchange against ``hybridlab lab serve``."""
     from hybridlab.net.remote import RemoteLab
 
     dt = f"{1e3 / rate!r} ms"
@@ -167,13 +179,13 @@ def lab_serve(rate: float, n: int, cpu: int | None, tmp: Path) -> np.ndarray:
     m, t = np.zeros(len(rig.truth_channels)), np.zeros(len(rig.truth_channels))
     command = np.zeros(len(rig.command_channels))
     side.open(n, m, t)
+
+    def exchange(k: int) -> int | None:
+        sent = time.perf_counter_ns()
+        return sent if side.exchange(k, command, m, t) else None
+
     try:
-
-        def exchange(k: int) -> int | None:
-            sent = time.perf_counter_ns()
-            return sent if side.exchange(k, command, m, t) else None
-
-        return paced(rate, n, exchange)
+        yield exchange
     finally:
         side.close()
         stop(proc)
@@ -203,17 +215,28 @@ def main() -> None:
           f"frames {sizes[0]} / {sizes[1]} bytes (lab serve: its own)")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         for rate in (float(r) for r in args.rates.split(",")):
-            n = round(args.seconds * rate)
-            bare = _figures(floor(rate, n, sizes, args.cpu_far))
-            ours = _figures(udp_frames(rate, n, sizes, args.cpu_far))
-            served = _figures(lab_serve(rate, n, args.cpu_far, Path(tmp)))
-            goal = 1.2 * bare[1] + 20.0
+            block = round(BLOCK * rate)
+            rounds = max(1, round(args.seconds / BLOCK))
+            with ExitStack() as links:
+                exchanges = {
+                    "floor": links.enter_context(floor(rate, sizes, args.cpu_far)),
+                    "udp_frames": links.enter_context(
+                        udp_frames(rate, rounds * block, sizes, args.cpu_far)
+                    ),
+                    "lab serve": links.enter_context(
+                        lab_serve(rate, rounds * block, args.cpu_far, Path(tmp))
+                    ),
+                }
+                rtt: dict[str, list[np.ndarray]] = {name: [] for name in exchanges}
+                for r in range(rounds):  # the links in turn, a block each: the same load
+                    for name, exchange in exchanges.items():
+                        rtt[name].append(paced(rate, block, exchange, r * block))
+            figures = {name: _figures(np.concatenate(v)) for name, v in rtt.items()}
+            goal = 1.2 * figures["floor"][1] + 20.0
             print(f"{rate:g} Hz (period {1e6 / rate:.1f} µs); goal p99 ≤ {goal:.1f} µs")
-            for name, (p50, p99, lost) in (("floor", bare), ("udp_frames", ours),
-                                           ("lab serve", served)):  # fmt: skip
+            for name, (p50, p99, lost) in figures.items():
                 verdict = "" if name == "floor" else ("  [met]" if p99 <= goal else "  [MISSED]")
-                print(f"   {name:<10} p50 {p50:7.1f} µs  p99 {p99:7.1f} µs  "
-                      f"lost {lost}{verdict}")  # fmt: skip
+                print(f"   {name:<10} p50 {p50:7.1f} µs  p99 {p99:7.1f} µs  lost {lost}{verdict}")
 
 
 if __name__ == "__main__":
