@@ -22,14 +22,25 @@ Usage::
 
     .venv/bin/python benchmarks/controller_roundtrip.py [--seconds 10] [--cpu-near 0 --cpu-far 1]
 
-Measured on the development machine (2 cores shared with other jobs, loopback, no
-pinning, 5 s per link and rate; µs):
+Measured on the development machine (2 cores shared with other jobs, load average 5 to
+7, loopback, no pinning, 3 s per link and rate in 0.5 s turns; p50 / p99, µs):
 
-====  ===========  ==============  ==============  ===========
-Hz    floor p50/99  udp_frames      lab serve       goal p99
-====  ===========  ==============  ==============  ===========
-(see docs/connect_a_controller.md and the report of the change for the figures)
-====  ===========  ==============  ==============  ===========
+=======  ============  =============  ==============  ============
+rate     floor         udp_frames     lab serve       goal p99
+=======  ============  =============  ==============  ============
+1024 Hz  20.3 / 79.8   75.6 / 817.7   161.6 / 546.2   ≤ 115.7
+2048 Hz  14.9 / 79.1   41.8 / 191.8   141.1 / 392.3   ≤ 114.9
+4096 Hz  11.4 / 66.5   35.8 / 162.4   130.6 / 258.4   ≤ 99.8
+=======  ============  =============  ==============  ============
+
+The goal is missed by both links on this machine. ``udp_frames`` adds 20–55 µs at p50
+(its Python pack, poll and unpack; a profile of its exchange puts nearly all of the rest in
+the kernel's loopback ``sendto``), ``lab serve`` 120–140 µs: its ``handle`` (parse, range
+check, the lab's kernel, two finiteness checks, the reply) and the client's ``parse`` —
+both made free of per-frame numpy temporaries in this change, which halved ``handle`` and
+``parse`` measured side by side with the previous code in one session (handle 139–152 →
+67–114 µs, parse of a measurement 30–32 → 14–26 µs under that load) — and the wake-up of
+a server sleeping in ``select`` (``--spin`` removes it).
 """
 
 from __future__ import annotations

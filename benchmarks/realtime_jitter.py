@@ -23,7 +23,24 @@ of the same round (the goal is at most 1.2). Usage::
 
 ``--cpu`` pins the loops to one core (give the loop a quiet core: see docs/engine.md).
 
-Measured figures: see the end of this docstring, updated with each change of the loop.
+Measured on the development machine (2 cores shared with other jobs, load average 5 to
+7, no pinning, 3 rounds of 2 s blocks; median of the rounds' p99 ratios):
+
+=======  ==========================  ===============================================
+rate     in-process                  udp_frames (emulator in its own process)
+=======  ==========================  ===============================================
+1024 Hz  1.00 (0.91, 1.00, 1.04)     4.62 (4.62, 5.02, 4.06), deadline = dt;
+         1.01 (0.66, 1.09, 1.01)     0.88 (0.74, 18.27, 0.88), deadline = 0.7 dt
+2048 Hz  1.05 (1.09, 1.05, 0.98)     1.58 (1.58, 1.28, 2.49), deadline = dt
+4096 Hz  0.98 (1.02, 0.96, 0.98)     129 with deadline = dt, 254 with 0.7 dt
+=======  ==========================  ===============================================
+
+The in-process executor keeps its floor at every rate. Behind ``udp_frames`` the loop
+keeps it at 1024 Hz once the exchange's deadline leaves part of the tick to the method
+(the default now); at 4096 Hz the emulator (Python, around the compiled lab) answers in
+110–150 µs at p50 on this loaded machine, a third of its frames miss the 171 µs deadline,
+and every lost frame costs the wait: the loop falls behind for good. A controller that
+answers within the deadline (a real-time target's, not a Python process's) does not.
 """
 
 from __future__ import annotations
@@ -73,7 +90,10 @@ def executor(rate: float, seconds: float, port: int | None = None) -> dict[str, 
     config.pop("limits", None)  # a long sine run must not trip
     if port is not None:
         config["limits"] = {"channels": {"damper_current": "2 A"}}
-        config["lab"] |= {"port": port, "deadline": f"{1e3 / rate!r} ms", "watchdog": "10 s"}
+        # the exchange's deadline leaves 30 % of the tick to the method and the recording:
+        # a lost frame then costs no overrun
+        deadline = f"{0.7e3 / rate!r} ms"
+        config["lab"] |= {"port": port, "deadline": deadline, "watchdog": "10 s"}
     test = prepare(config, EXAMPLES)
     return run_realtime(test.method).timing
 
