@@ -192,9 +192,8 @@ class Emulated:
         if not found:
             _, err = self.proc.communicate(timeout=30)
             lines = [x for x in err.strip().splitlines() if x.strip()]
-            raise HybridlabError(
-                lines[-1] if lines else f"{self.path}: the emulator did not start"
-            )
+            why = lines[-1].removeprefix("hybridlab: error: ") if lines else "no answer"
+            raise HybridlabError(f"the emulator of {self.path} did not start: {why}")
         return {"host": "127.0.0.1", "port": int(found[-1]), "local_port": 0}
 
     def __exit__(self, *exc: object) -> None:
