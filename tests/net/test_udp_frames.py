@@ -97,16 +97,21 @@ SERVO_FRAMES = {
 
 
 def udp_test_file(
-    example: str, frames: dict, tmp_path: Path, duration: str, **lab: object
+    example: str,
+    frames: dict,
+    tmp_path: Path,
+    duration: str,
+    records: Path | None = None,
+    **lab: object,
 ) -> tuple[Path, dict]:
-    """The example with its ``[lab]`` behind a controller of ``frames`` (port set later)."""
+    """The example with its ``[lab]`` behind a controller of ``frames`` (port set later);
+    a record it reads is taken from ``records``."""
     config = tomllib.loads((EXAMPLES / example).read_text())
     config["run"]["duration"] = duration
     rig = config["lab"]
     config["lab"] = {"type": "udp_frames", "rig": rig, "frames": frames, "port": 1, **lab}
-    if config["excitation"].get("type") == "record":
-        config["excitation"]["path"] = str(Path(__file__).parents[2].parent / "shared" /
-                                           "records" / config["excitation"]["path"])  # fmt: skip
+    if records is not None:
+        config["excitation"]["path"] = str(records / config["excitation"]["path"])
     path = tmp_path / example
     path.write_text(tomli_w.dumps(config))
     return path, config
@@ -175,7 +180,9 @@ def test_ifdl_sine_lab_through_raw_frames_equals_the_virtual_run(tmp_path, contr
 def test_rths_benchmark_case1_through_raw_frames_equals_the_virtual_run(
     tmp_path, controller, records_dir
 ):
-    path, config = udp_test_file("rths_benchmark_case1.toml", SERVO_FRAMES, tmp_path, "1 s")
+    path, config = udp_test_file(
+        "rths_benchmark_case1.toml", SERVO_FRAMES, tmp_path, "1 s", records_dir
+    )
     proc, port = controller(path, "servo")
     test = load_test(path, {"lab": {"port": port}})
     udp = run_realtime(test.method, test.n_steps, paced=False)
