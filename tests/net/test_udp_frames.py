@@ -217,6 +217,7 @@ def test_paced_at_1024_hz_the_lost_and_late_counts_are_the_controllers(tmp_path,
     assert exit_status(result) == 0
 
 
+@pytest.mark.slow
 def test_a_measurement_frame_of_another_size_is_refused_after_the_safe_stop(
     tmp_path, controller, capsys
 ):
