@@ -289,6 +289,15 @@ def _check_capacity(args: argparse.Namespace, test: Any) -> dict[str, object]:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if not args.emulate:
+        return _cmd_run(args, {})
+    from hybridlab.net.controller_emulator import Emulated
+
+    with Emulated(args.file) as lab:
+        return _cmd_run(args, {"lab": lab})
+
+
+def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> int:
     out = Path(args.output) if args.output else Path("out") / (Path(args.file).stem + ".h5")
     check_result_output(out, inputs=run_inputs(args.file), force=args.force)
     args.timing_criterion = TimingCriterion.parse(
@@ -297,7 +306,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.monitor is not None and not args.realtime:
         raise HybridlabError("--monitor: the live monitor watches a --realtime run")
     run = {k: v for k, v in (("dt", args.dt), ("duration", args.duration)) if v is not None}
-    test = load_test(args.file, {"run": run} if run else None)
+    test = load_test(args.file, overrides | ({"run": run} if run else {}))
     for warning in test.warnings:
         print(f"hybridlab: warning: {warning}", file=sys.stderr)
     capacity = _check_capacity(args, test)
@@ -309,7 +318,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"{'s' if m.batch > 1 else ''} × {samples:,} samples × 8 B = {_megabytes(size)}",
         flush=True,
     )
-    if args.realtime:
+    if args.realtime or args.emulate:
         args.stream_to = out
         result = _run_realtime(args, test)
     else:
@@ -408,16 +417,17 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
             flush=True,
         )
 
-    live = None
+    browser = None
     if args.monitor is not None:
         from hybridlab.monitor.process import LiveMonitor, parse_address
 
-        live = LiveMonitor(*parse_address(args.monitor), title=Path(args.file).name)
+        browser = LiveMonitor(*parse_address(args.monitor), title=Path(args.file).name)
 
     def ready() -> None:  # compiled, connected, recording: the clock starts now
-        if live is not None:
-            print(f"  monitor: {live.url}  stop token: {live.token}", flush=True)
-        print(f"  real time at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
+        if browser is not None:
+            print(f"  monitor: {browser.url}  stop token: {browser.token}", flush=True)
+        clock = "real time" if args.realtime else "the virtual clock (an emulated controller)"
+        print(f"  {clock} at {1 / m.dt:g} Hz (dt = {m.dt * 1e3:g} ms)", flush=True)
 
     result = run_realtime(
         m,
@@ -431,7 +441,8 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
         monitor=monitor if live else None,
         ready=ready,
         stream_to=args.stream_to,
-        live=live,
+        live=browser,
+        paced=args.realtime,
     )
     if live:
         print(file=sys.stderr)
@@ -464,6 +475,8 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
     timing_check = getattr(m, "timing_check", None)  # a method whose design assumes dt
     if timing_check is not None and "lateness" in result.tick_timing:
         print("  " + timing_check(result.tick_timing["lateness"], result.tick_timing["compute"]))
+    if not args.realtime:  # the virtual clock of --emulate: no deadlines to judge
+        return result
     lateness, compute = result.tick_timing["lateness"], result.tick_timing["compute"]
     result.timing |= judge_timing(lateness, compute, m.dt, args.timing_criterion).timing()
     return result
@@ -999,6 +1012,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--realtime",
         action="store_true",
         help="pace the loop by the wall clock at the test's own rate 1/dt",
+    )
+    p.add_argument(
+        "--emulate",
+        action="store_true",
+        help="a udp_frames test against an emulator of its controller around its virtual rig "
+        "(hybridlab lab emulate), on the virtual clock unless --realtime",
     )
     p.add_argument(
         "--dt", metavar="TIME", help="sample time with its unit, e.g. '0.25 ms' (replaces run.dt)"

@@ -1,0 +1,254 @@
+"""Loopback round trip of a controller's link against a bare UDP ping-pong, side by side.
+
+For each rate (1024, 2048, 4096 Hz by default), in one run, three links each exchange one
+frame per tick for ``--seconds`` in all, taking turns in blocks of 0.5 s (so that each
+sees the same minutes of load), paced the way the real-time executor paces
+(:func:`hybridlab.engine.realtime.wait_until`), the far end in its own process:
+
+- **floor**: a bare Python UDP ping-pong — the far end answers each datagram with one of
+  the measurement frame's size (``socket.recvfrom`` / ``sendto``), the near end sends one
+  of the command frame's size and spins on a non-blocking ``recv_into``;
+- **udp_frames**: :class:`hybridlab.net.udp_frames.UdpFramesLab` of
+  ``examples/ifdl_sdof_sine_udp.toml`` against the same bare far end (it echoes the
+  sequence field, as a controller model does): the controller is not Python in a lab, so
+  what is compared is hybridlab's side of the exchange (pack, send, poll, check, unpack);
+- **lab serve**: :class:`hybridlab.net.remote.RemoteLab` of the same rig against
+  ``hybridlab lab serve``.
+
+The far end blocks in its receive (as the bare ping-pong does: the same wake-up in each),
+and with ``--cpu-near``/``--cpu-far`` each end is pinned the same way for every link. It
+prints the p50/p99 round trip of each link and the goal ``p99 ≤ 1.2 × floor p99 + 20 µs``.
+Usage::
+
+    .venv/bin/python benchmarks/controller_roundtrip.py [--seconds 10] [--cpu-near 0 --cpu-far 1]
+
+Measured on the development machine (2 cores shared with other jobs, load average 5 to
+7, loopback, no pinning, 3 s per link and rate in 0.5 s turns; p50 / p99, µs):
+
+=======  ============  =============  ==============  ============
+rate     floor         udp_frames     lab serve       goal p99
+=======  ============  =============  ==============  ============
+1024 Hz  20.3 / 79.8   75.6 / 817.7   161.6 / 546.2   ≤ 115.7
+2048 Hz  14.9 / 79.1   41.8 / 191.8   141.1 / 392.3   ≤ 114.9
+4096 Hz  11.4 / 66.5   35.8 / 162.4   130.6 / 258.4   ≤ 99.8
+=======  ============  =============  ==============  ============
+
+The goal is missed by both links on this machine. ``udp_frames`` adds 20–55 µs at p50
+(its Python pack, poll and unpack; a profile of its exchange puts nearly all of the rest in
+the kernel's loopback ``sendto``), ``lab serve`` 120–140 µs: its ``handle`` (parse, range
+check, the lab's kernel, two finiteness checks, the reply) and the client's ``parse`` —
+both made free of per-frame numpy temporaries in this change, which halved ``handle`` and
+``parse`` measured side by side with the previous code in one session (handle 139–152 →
+67–114 µs, parse of a measurement 30–32 → 14–26 µs under that load) — and the wake-up of
+a server sleeping in ``select`` (``--spin`` removes it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from hybridlab.config import load_test
+from hybridlab.engine.realtime import wait_until
+
+ROOT = Path(__file__).resolve().parents[1]
+TEST = ROOT / "examples" / "ifdl_sdof_sine_udp.toml"
+LAB = ROOT / "examples" / "ifdl_sdof_sine_lab.toml"
+SPIN = 200e-6
+BLOCK = 0.5
+"""Seconds of each link's turn: the links alternate in blocks so that each sees the same
+minutes of the machine's load."""
+Exchange = Callable[[int], int | None]
+ECHO = """
+import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.bind(("127.0.0.1", 0))
+print("at 127.0.0.1:%d" % s.getsockname()[1], flush=True)
+reply, buf = bytearray(int(sys.argv[1])), bytearray(65536)
+try:
+    while True:
+        n, peer = s.recvfrom_into(buf)
+        reply[:4] = buf[:4]  # the sequence, echoed
+        s.sendto(reply, peer)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def far_end(args: list[str], cpu: int | None) -> tuple[subprocess.Popen, int]:
+    """Start a far end printing its ``127.0.0.1:PORT``; pinned to ``cpu`` when given."""
+    pre = ["taskset", "-c", str(cpu)] if cpu is not None else []
+    proc = subprocess.Popen([*pre, *args], stdout=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})  # fmt: skip
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    return proc, int(re.findall(r"127\.0\.0\.1:(\d+)", line)[-1])
+
+
+def stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)  # lab serve prints its counters, the echo ends
+    try:
+        proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+
+
+def paced(rate: float, n: int, exchange: Callable[[int], int | None], k0: int) -> np.ndarray:
+    """Round trips (s) of ``exchange(k)`` for ``k = k0 …`` (returning the send time, ns, or
+    ``None`` when lost) paced at ``rate`` for ``n`` ticks."""
+    dt_ns, spin_ns = round(1e9 / rate), round(SPIN * 1e9)
+    rtt = np.full(n, np.nan)
+    gc.disable()
+    start = time.perf_counter_ns()
+    try:
+        for k in range(n):
+            wait_until(start + k * dt_ns, spin_ns)
+            sent = exchange(k0 + k)
+            if sent is not None:
+                rtt[k] = (time.perf_counter_ns() - sent) * 1e-9
+    finally:
+        gc.enable()
+    return rtt
+
+
+@contextmanager
+def floor(rate: float, sizes: tuple[int, int], cpu: int | None) -> Iterator[Exchange]:
+    """The bare ping-pong's exchange."""
+    proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.connect(("127.0.0.1", port))
+    sock.setblocking(False)
+    out, buf = bytes(sizes[0]), bytearray(65536)
+    deadline_ns = round(1e9 / rate)
+
+    def exchange(k: int) -> int | None:
+        sent = time.perf_counter_ns()
+        sock.send(out)
+        while time.perf_counter_ns() - sent < deadline_ns:
+            try:
+                sock.recv_into(buf)
+                return sent
+            except BlockingIOError:
+                continue
+        return None
+
+    try:
+        yield exchange
+    finally:
+        sock.close()
+        stop(proc)
+
+
+@contextmanager
+def udp_frames(rate: float, n: int, sizes: tuple[int, int], cpu: int | None) -> Iterator[Exchange]:
+    """``udp_frames``' exchange against the bare far end."""
+    proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
+    dt = f"{1e3 / rate!r} ms"
+    test = load_test(TEST, {"lab": {"port": port, "deadline": dt}, "run": {"dt": dt}})
+    side = test.method.side.sides[0] if hasattr(test.method.side, "sides") else test.method.side
+    m, t = np.zeros(len(side.truth_channels)), np.zeros(len(side.truth_channels))
+    command = np.zeros(len(side.command_channels))
+    side.open(n, m, t)
+
+    def exchange(k: int) -> int | None:
+        sent = time.perf_counter_ns()
+        return sent if side.exchange(k, command, m, t) else None
+
+    try:
+        yield exchange
+    finally:
+        side.close()
+        stop(proc)
+
+
+@contextmanager
+def lab_serve(rate: float, n: int, cpu: int | None, tmp: Path) -> Iterator[Exchange]:
+    """The remote lab's exchange against ``hybridlab lab serve``."""
+    from hybridlab.net.remote import RemoteLab
+
+    dt = f"{1e3 / rate!r} ms"
+    text = LAB.read_text().replace('dt = "1 ms"', f'dt = "{dt}"')
+    (tmp / "lab.toml").write_text(text)
+    cli = [sys.executable, "-m", "hybridlab.cli"]
+    proc, port = far_end([*cli, "lab", "serve", str(tmp / "lab.toml"), "--port", "0"], cpu)
+    rig = load_test(tmp / "lab.toml").method.side
+    rig = rig.sides[0] if hasattr(rig, "sides") else rig
+    side = RemoteLab(rig, "127.0.0.1", port, 1.0 / rate, 1.0 / rate, 10**9)
+    m, t = np.zeros(len(rig.truth_channels)), np.zeros(len(rig.truth_channels))
+    command = np.zeros(len(rig.command_channels))
+    side.open(n, m, t)
+
+    def exchange(k: int) -> int | None:
+        sent = time.perf_counter_ns()
+        return sent if side.exchange(k, command, m, t) else None
+
+    try:
+        yield exchange
+    finally:
+        side.close()
+        stop(proc)
+
+
+def _figures(rtt: np.ndarray) -> tuple[float, float, int]:
+    finite = rtt[np.isfinite(rtt)]
+    p50, p99 = np.percentile(finite, [50, 99]) * 1e6 if finite.size else (np.nan, np.nan)
+    return float(p50), float(p99), int(np.count_nonzero(~np.isfinite(rtt)))
+
+
+def main() -> None:
+    import tempfile
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0, help="per link and rate (s)")
+    parser.add_argument("--rates", default="1024,2048,4096", help="Hz, comma-separated")
+    parser.add_argument("--cpu-near", type=int, help="pin this process to this CPU")
+    parser.add_argument("--cpu-far", type=int, help="pin each far end to this CPU")
+    args = parser.parse_args()
+    if args.cpu_near is not None:
+        os.sched_setaffinity(0, {args.cpu_near})
+    lab = load_test(TEST).method.side
+    lab = lab.sides[0] if hasattr(lab, "sides") else lab
+    sizes = (lab.tx.size, lab.rx.size)
+    print(f"loopback round trip, {args.seconds:g} s per link; load {os.getloadavg()[0]:.2f}; "
+          f"frames {sizes[0]} / {sizes[1]} bytes (lab serve: its own)")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        for rate in (float(r) for r in args.rates.split(",")):
+            block = round(BLOCK * rate)
+            rounds = max(1, round(args.seconds / BLOCK))
+            with ExitStack() as links:
+                exchanges = {
+                    "floor": links.enter_context(floor(rate, sizes, args.cpu_far)),
+                    "udp_frames": links.enter_context(
+                        udp_frames(rate, rounds * block, sizes, args.cpu_far)
+                    ),
+                    "lab serve": links.enter_context(
+                        lab_serve(rate, rounds * block, args.cpu_far, Path(tmp))
+                    ),
+                }
+                rtt: dict[str, list[np.ndarray]] = {name: [] for name in exchanges}
+                for r in range(rounds):  # the links in turn, a block each: the same load
+                    for name, exchange in exchanges.items():
+                        rtt[name].append(paced(rate, block, exchange, r * block))
+            figures = {name: _figures(np.concatenate(v)) for name, v in rtt.items()}
+            goal = 1.2 * figures["floor"][1] + 20.0
+            print(f"{rate:g} Hz (period {1e6 / rate:.1f} µs); goal p99 ≤ {goal:.1f} µs")
+            for name, (p50, p99, lost) in figures.items():
+                verdict = "" if name == "floor" else ("  [met]" if p99 <= goal else "  [MISSED]")
+                print(f"   {name:<10} p50 {p50:7.1f} µs  p99 {p99:7.1f} µs  lost {lost}{verdict}")
+
+
+if __name__ == "__main__":
+    main()
