@@ -13,16 +13,13 @@ signals are its own.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
 from hybridlab.errors import HybridlabError
-
-INSTALL = 'pip install "hybridlab[opensees]" (in a clone: pip install ".[opensees]")'
-"""How to add openseespy to an environment that has hybridlab."""
+from hybridlab.structures.opensees_model import bundled_library_folder
 
 
 def register(sub: Any) -> None:
@@ -50,14 +47,9 @@ def opensees_environment(environ: dict[str, str]) -> dict[str, str]:
     HybridlabError
         If openseespy is not installed in this environment.
     """
-    if importlib.util.find_spec("openseespy") is None:
-        raise HybridlabError(
-            f"openseespy is not installed in {sys.prefix}; expected it there: {INSTALL}"
-        )
-    linux = importlib.util.find_spec("openseespylinux")
-    if linux is None or not linux.submodule_search_locations:
+    lib = bundled_library_folder()
+    if lib is None:
         return dict(environ)
-    lib = Path(next(iter(linux.submodule_search_locations))) / "lib"
     path = environ.get("LD_LIBRARY_PATH", "")
     return {**environ, "LD_LIBRARY_PATH": f"{lib}{os.pathsep}{path}" if path else str(lib)}
 

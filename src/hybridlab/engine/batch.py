@@ -91,6 +91,13 @@ class Batch:
                 raise ConfigError(
                     "batch", m.name, "members of one method, dt, duration and limits"
                 )
+        if len(members) > 1 and getattr(first, "stepped_in_python", False):
+            raise ConfigError(
+                "batch",
+                len(members),
+                "one member for a method stepped in Python (an OpenSees model: one domain "
+                "per process)",
+            )
         self.members = list(members)
         self.name, self.title, self.dt = first.name, first.title, first.dt
         self.n_steps, self.kernel = first.n_steps, first.kernel

@@ -15,7 +15,9 @@ The tick is three compiled pieces — ``begin_tick`` (scale and method step),
 ``side_tick`` (the exchange) and ``end_tick`` (record, stops, limits) — which the
 compiled loop of a virtual run calls in turn, and which the real-time executor calls one
 by one so that it can time the exchange, or exchange frames with a remote physical side
-in between.
+in between. A part that is Python — a remote side, or a method that takes its step in
+Python (an OpenSees substructure) — is stepped by that same tick-by-tick loop, unpaced in
+a virtual run (:func:`hybridlab.engine.realtime.run_realtime` with ``paced=False``).
 
 The stop, recording, timing and events are written once, here. The ramp of the physical
 commands is not: the side owns it (:mod:`hybridlab.contracts`, "The safe stop") — from
@@ -51,7 +53,6 @@ from hybridlab._kernel_cache import kernel_dir
 from hybridlab.contracts import Channel, Event, Limit, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.result import Result, vector_groups
-from hybridlab.errors import ConfigError
 
 RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
 STOP_INTERRUPT, STOP_OVERRUNS, STOP_COMMUNICATION, STOP_FAULT, STOP_RECORDING = range(-1, -6, -1)
@@ -305,6 +306,8 @@ def prepare_run(
     ag = method.excitation
     for member in range(b):
         loop.reset_member(member, mp, ms, ag, lp, ls, measured, truth, status)
+    if stepped_in_python(method):
+        method.open()
     arrays = (
         mp, ms, ag, lp, ls, command, measured, truth, out,
         rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks, status,
@@ -316,6 +319,13 @@ Progress = Callable[[int, int], None]
 
 CHUNK = 1 << 14
 """Ticks per compiled call: Ctrl-C is noticed between calls (a few ms apart)."""
+
+
+def stepped_in_python(method: CompiledMethod) -> bool:
+    """Whether ``method`` takes its step in Python (e.g. an OpenSees substructure,
+    :mod:`hybridlab.methods.rths_opensees`): its ``step(k, scale, measured, command,
+    out)`` follows the compiled ``begin_tick`` of every tick, after its ``open()``."""
+    return bool(getattr(method, "stepped_in_python", False))
 
 
 def member_limits(method: CompiledMethod) -> list[list[Limit]]:
@@ -354,9 +364,11 @@ def run_virtual(
         Ctrl-C between chunks stops the run with an ``interrupted`` event, keeping every
         sample so far.
     """
-    if getattr(method.side, "remote", False):
-        raise ConfigError("lab.type", "remote", "a real-time run (hybridlab run --realtime)")
     n = method.n_steps if n_steps is None else n_steps
+    if stepped_in_python(method) or getattr(method.side, "remote", False):
+        from hybridlab.engine.realtime import run_realtime
+
+        return run_realtime(method, n, config=config, record_every=record_every, paced=False)
     run = prepare_run(method, record_every)
     loop = run.loop.run_batch  # the parallel build is also the faster one at B = 1
     step = chunk or (max(1, n // 50) if progress is not None else CHUNK)

@@ -64,6 +64,7 @@ from hybridlab.engine.executor import (
     Prepared,
     _result,
     prepare_run,
+    stepped_in_python,
 )
 from hybridlab.engine.recording import SharedBuffers, StreamWriter, check_space
 from hybridlab.engine.result import Result
@@ -135,6 +136,7 @@ def run_realtime(
     monitor: Monitor | None = None,
     stream_to: Path | None = None,
     ready: Callable[[], None] | None = None,
+    paced: bool = True,
 ) -> Result:
     """Run ``method`` at its own rate ``1/dt`` against the wall clock.
 
@@ -167,6 +169,10 @@ def run_realtime(
     ready
         Called once everything is compiled, connected and recording, right before the
         clock starts (e.g. to tell the user the run has begun).
+    paced
+        ``False``: each tick starts as soon as the last has ended (a virtual clock, the
+        virtual run of a test with a part stepped in Python or a remote side); no timing
+        is recorded.
     """
     n = method.n_steps if n_steps is None else n_steps
     check_realtime_arguments(method, n, overrun, max_overruns, affinity, realtime_priority)
@@ -217,7 +223,8 @@ def run_realtime(
             run.loop.side_tick(k, scale, 0, lp, ls, command, measured, truth)
             return True
 
-    dt_ns = round(method.dt * 1e9)
+    python = method.step if stepped_in_python(method) else None
+    dt_ns = round(method.dt * 1e9) if paced else 0  # unpaced: every deadline has passed
     spin_ns = round(spin * 1e9)
     lateness = np.zeros(n)
     compute = np.zeros(n)
@@ -244,6 +251,8 @@ def run_realtime(
             deadline = start + k * dt_ns
             now = wait_until(deadline, spin_ns)
             scale = begin(k, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
+            if python is not None:
+                python(k, scale, measured[0], command[0], out[0])
             sent = time.perf_counter_ns()
             if exchange(k, scale):
                 lost_in_a_row = 0
@@ -287,14 +296,17 @@ def run_realtime(
             if why := writer.failure():
                 notes.setdefault("recording_failed", why)
     ticks = k
-    extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
-    extra |= percentiles("exchange", exchanged[:ticks])
-    extra["realtime"] = 1.0
-    series = {
-        "lateness": lateness[:ticks],
-        "compute": compute[:ticks],
-        "exchange": exchanged[:ticks],
-    }
+    extra: dict[str, float] = {}
+    series: dict[str, np.ndarray] = {}
+    if paced:
+        extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
+        extra |= percentiles("exchange", exchanged[:ticks])
+        extra["realtime"] = 1.0
+        series = {
+            "lateness": lateness[:ticks],
+            "compute": compute[:ticks],
+            "exchange": exchanged[:ticks],
+        }
     if remote is not None:
         counts, link = remote.link()
         extra |= counts | percentiles("round_trip", link["round_trip"][:ticks])

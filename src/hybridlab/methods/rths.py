@@ -42,12 +42,15 @@ devices the experimental DOFs), ``[specimen]``, ``[lab]``, ``[compensator]``,
 numerical substructure is the structure minus the specimen's linear part (its stiffness
 and damping) and the lab's moving mass at the experimental DOFs, and the structure itself
 is the reference (the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise ``C_n, K_n``).
-``[partition] coupling_delay`` is ``n`` (samples, default 0).
+``[partition] coupling_delay`` is ``n`` (samples, default 0). With ``[structure] type =
+"opensees"`` the numerical substructure is an OpenSees model stepped by OpenSees itself
+(:mod:`hybridlab.methods.rths_opensees`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -356,7 +359,7 @@ def split_structure(
     "rths",
     ("structure", "excitation", "specimen", "lab", "compensator", "partition", "limits"),
 )
-def _from_toml(ctx: Context) -> RTHSTest:
+def _from_toml(ctx: Context) -> Any:
     """``[run] method = "rths"``: one batch member of an actuator RTHS (module docstring)."""
     structure = ctx.build("structure")
     ag = excitation_samples(ctx, ctx.build("excitation"))
@@ -366,15 +369,37 @@ def _from_toml(ctx: Context) -> RTHSTest:
     split = ctx.values(
         "partition", {"remove_specimen": Field("bool", False), "coupling_delay": Field("int", 0)}
     )
+    compensator = ctx.build("compensator", default={"type": "none"})
+    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    ramp_time = limits.pop("ramp_time")
+    if not isinstance(structure, LinearStructure):  # an OpenSees script
+        from hybridlab.methods.rths_opensees import OpenSeesRTHS
+
+        if split["remove_specimen"]:
+            raise ConfigError(
+                "partition.remove_specimen",
+                True,
+                "false with an OpenSees structure (its script models the numerical "
+                "substructure itself)",
+            )
+        test: RTHSTest | OpenSeesRTHS = OpenSeesRTHS(
+            structure,
+            ctx.dt,
+            ag,
+            lab,
+            limits=lab.limits(limits),
+            ramp_time=ramp_time,
+            compensator=compensator,
+            coupling_delay=split["coupling_delay"],
+        )
+        test.attributes.update(ctx.attributes)
+        return test
     numerical, reference = structure, []
     if split["remove_specimen"]:
         k, c = linear_part(specimen)
         numerical = split_structure(structure, float(getattr(plant, "moving_mass", 0.0)), c, k)
         reference = [integrator_for(ctx, structure)]
     integrator = integrator_for(ctx, numerical)
-    compensator = ctx.build("compensator", default={"type": "none"})
-    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
-    ramp_time = limits.pop("ramp_time")
     test = RTHSTest(
         [integrator],
         ag,

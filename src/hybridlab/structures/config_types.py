@@ -5,7 +5,8 @@ ratios), ``from_frequencies`` (a shear building with given natural frequencies, 
 Tables 5.10/5.11), ``jds`` (two such frames joined by a damper, 000 §5.6) and ``fe`` (a
 grillage truss of the small FE tool, optionally Guyan-reduced, 002 §2). The damper
 (the experimental device) sits at ``damper_story``. ``rths_benchmark`` is the 3-DOF frame
-of the RTHS benchmark (``case`` 1–4, the experimental DOF at floor 1).
+of the RTHS benchmark (``case`` 1–4, the experimental DOF at floor 1). ``opensees`` is an
+openseespy script (``script``, :mod:`hybridlab.structures.opensees_model`).
 """
 
 from __future__ import annotations
@@ -123,3 +124,10 @@ def _rths_benchmark(v: dict[str, Any], ctx: Context) -> LinearStructure:
     from hybridlab.structures.rths_benchmark import reference_frame
 
     return reference_frame(v["case"])
+
+
+@part("structure", "opensees", {"script": Field("path")})
+def _opensees(v: dict[str, Any], ctx: Context) -> Any:
+    from hybridlab.structures.opensees_model import OpenSeesScript
+
+    return OpenSeesScript(v["script"])

@@ -1,0 +1,204 @@
+"""Actuator RTHS with an OpenSees model as the numerical substructure.
+
+``[run] method = "rths"`` with ``[structure] type = "opensees"``
+(:mod:`hybridlab.structures.opensees_model`). The tick is the one of
+:mod:`hybridlab.methods.rths` (its steps 1–4: the forces of ``t_{k−n}``, one step of the
+substructure with them held, the deformation at each device, its command), with the step
+taken by OpenSees' ``analyze(1, dt)`` instead of the compiled one-step map. OpenSees is
+Python to this process, so the executor calls :meth:`OpenSeesRTHS.step` once per tick
+between its compiled pieces (``begin_tick``, then this step, then the exchange and
+``end_tick``), in a virtual run as in a real-time one
+(:func:`hybridlab.engine.realtime.run_realtime`).
+
+The script sets the integrator; with Newmark's average acceleration (``integrator(
+'Newmark', 0.5, 0.25)``) and ``[run] integrator = "newmark"`` on a native test of the same
+structure, the two runs are the same to round-off (``tests/methods/test_rths_opensees.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit
+
+from hybridlab.contracts import Channel, Limit, PhysicalSide, channel_index
+from hybridlab.control.compensation import Compensator, compensator_step
+from hybridlab.errors import ConfigError
+from hybridlab.structures.opensees_model import OpenSeesScript, OpenSeesSubstructure
+
+
+class OpenSeesRTHS:
+    """Displacement-controlled actuator RTHS on an OpenSees model (module docstring).
+
+    Parameters
+    ----------
+    model
+        The openseespy script; run when the test is built (to check it and count its
+        experimental DOFs) and again when the run starts.
+    dt
+        Time step (s).
+    ground_acceleration
+        ``(N,)`` ground acceleration (m/s²) at the samples.
+    side
+        The physical side: one displacement command per experimental DOF, in their order.
+    force_channels
+        The measurement channel of each device's restoring force.
+    limits, ramp_time
+        Trip limits the executor checks every tick; the ramp-down (s).
+    compensator
+        The command's compensator (each device its own state), or ``None``.
+    displacement_channels
+        The measured displacement of each device (for a compensator with feedback).
+    coupling_delay
+        ``n`` (samples): the step to ``t_k`` holds the forces measured at ``t_{k−n}``.
+    """
+
+    name = "rths"
+    summary = (
+        ("floor_displacement_1", 1e3, "mm"),
+        ("specimen_force", 1e-3, "kN"),
+    )
+    """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
+    kernel = ("hybridlab.methods.rths_opensees", "python_step", "python_reset")
+    """The compiled method step of the generated loop: none, the step is :meth:`step`."""
+    stepped_in_python = True
+    batch = 1
+    integrators: tuple = ()
+    """No native integrator for the executor's guards: the script's own integrates."""
+
+    def __init__(
+        self,
+        model: OpenSeesScript,
+        dt: float,
+        ground_acceleration: np.ndarray,
+        side: PhysicalSide,
+        force_channels: Sequence[str] = ("specimen_force",),
+        limits: Sequence[Limit] = (),
+        ramp_time: float = 0.2,
+        *,
+        compensator: Compensator | None = None,
+        displacement_channels: Sequence[str] | None = None,
+        coupling_delay: int = 0,
+    ) -> None:
+        if isinstance(coupling_delay, bool) or not isinstance(coupling_delay, int):
+            raise ConfigError("coupling_delay", coupling_delay, "a whole number of samples")
+        if coupling_delay < 0:
+            raise ConfigError("coupling_delay", coupling_delay, "0 or more samples")
+        self.model = model
+        self.dt = float(dt)
+        self.excitation = np.atleast_2d(np.asarray(ground_acceleration, dtype=float))
+        if self.excitation.shape[0] != 1:
+            raise ConfigError("excitation", self.excitation.shape, "one ground motion")
+        self.n_steps = self.excitation.shape[1]
+        self.substructure = model.start(self.dt, self.excitation[0])
+        n_dev = self.substructure.n_devices
+        if len(force_channels) != n_dev:
+            raise ConfigError(
+                "structure", n_dev, f"one experimental DOF per force channel ({force_channels})"
+            )
+        if len(side.command_channels) != n_dev:
+            raise ConfigError(
+                "lab", len(side.command_channels), f"{n_dev} actuator commands, one per device"
+            )
+        self.side = side
+        self.force_index = [channel_index(side.measurement_channels, c) for c in force_channels]
+        names = [c.name for c in side.measurement_channels]
+        if displacement_channels is None:
+            displacement_channels = ("actuator_displacement",) if n_dev == 1 else ()
+        self.displacement_index = [
+            channel_index(side.measurement_channels, c)
+            for c in displacement_channels
+            if c in names
+        ]
+        if compensator is not None and len(self.displacement_index) != n_dev:
+            raise ConfigError(
+                "compensator", compensator.form, "a measured displacement of every device"
+            )
+        self.compensator = compensator
+        self.coupling_delay = coupling_delay
+        self.limits = list(limits)
+        self.ramp_time = ramp_time
+        n = len(self.substructure.response)
+        self.output_channels = (
+            Channel("ground_acceleration", "m/s^2"),
+            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
+            *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
+            *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
+            *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_dev)),
+        )
+        self.attributes: dict[str, object] = {
+            "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
+            "opensees_script": str(model.script),
+        }
+
+    @property
+    def title(self) -> str:
+        """One line saying what this test is."""
+        lab = getattr(self.side, "title", "remote physical side")
+        return f"actuator RTHS, OpenSees model {self.model.script.name}, {lab}"
+
+    def compiled(self) -> tuple[np.ndarray, int]:
+        """No compiled method parameters or state (the step is :meth:`step`)."""
+        return np.zeros((1, 1)), 1
+
+    def open(self) -> None:
+        """The model built afresh at rest, no force measured yet (before the first tick)."""
+        self.substructure = self.model.start(self.dt, self.excitation[0])
+        n_dev = self.substructure.n_devices
+        self.history = np.zeros((self.coupling_delay, n_dev))
+        self.f_dev = np.zeros(n_dev)
+        self.last = np.zeros(n_dev)
+        comp = self.compensator
+        self.compensator_row = comp.row() if comp else np.zeros(1)
+        self.compensator_state = np.zeros((n_dev, comp.state_size if comp else 1))
+
+    def step(
+        self, k: int, scale: float, measured: np.ndarray, command: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Tick ``k`` (:func:`hybridlab.methods.rths.rths_step`'s steps 1–4); ``measured``
+        is the exchange of ``k − 1``. After a stop (``scale < 1``) the structure is held and
+        the last commands are scaled."""
+        sub: OpenSeesSubstructure = self.substructure
+        n_dev = sub.n_devices
+        if scale == 1.0:  # step 1: the forces of t_{k−n}, each in its own slot
+            now = measured[self.force_index]
+            if self.coupling_delay == 0:
+                self.f_dev[:] = now
+            else:
+                self.f_dev[:] = self.history[-1]
+                self.history[1:] = self.history[:-1]
+                self.history[0] = now
+        if scale == 1.0 and k > 0:  # step 2
+            sub.advance(self.f_dev)
+        n = len(sub.response)
+        for j in range(n_dev):
+            d, v, a = sub.device(j)
+            if scale == 1.0:  # steps 3–4
+                if self.compensator is not None:
+                    xm = float(measured[self.displacement_index[j]])
+                    state = self.compensator_state[j]
+                    self.last[j] = compensator_step(self.compensator_row, state, d, v, a, xm)
+                else:
+                    self.last[j] = d
+            command[j] = self.last[j] * scale
+            out[1 + 2 * n + j] = command[j]
+            out[1 + 2 * n + n_dev + j] = d
+        out[0] = self.excitation[0, k]
+        x, v = sub.response_state()
+        out[1 : 1 + n] = x
+        out[1 + n : 1 + 2 * n] = v
+
+
+@njit(cache=True)
+def python_step(
+    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """The compiled method step of a method stepped in Python: nothing (its
+    :meth:`OpenSeesRTHS.step` follows ``begin_tick``)."""
+
+
+@njit(cache=True)
+def python_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
+    """Nothing to reset here (:meth:`OpenSeesRTHS.open` does)."""
