@@ -363,8 +363,11 @@ def _from_toml(ctx: Context) -> Any:
     """``[run] method = "rths"``: one batch member of an actuator RTHS (module docstring)."""
     structure = ctx.build("structure")
     ag = excitation_samples(ctx, ctx.build("excitation"))
-    specimen = ctx.build("specimen")
-    lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)
+    lab = ctx.build("lab", default={"type": "actuator"})
+    specimen = None
+    if not hasattr(lab, "force_channels"):  # one side, loading [specimen]; several: their own
+        specimen = ctx.build("specimen")
+        lab = lab.with_specimen(specimen)
     plant = lab.plant
     split = ctx.values(
         "partition", {"remove_specimen": Field("bool", False), "coupling_delay": Field("int", 0)}
@@ -404,6 +407,8 @@ def _from_toml(ctx: Context) -> Any:
         [integrator],
         ag,
         lab,
+        force_channels=getattr(lab, "force_channels", ("specimen_force",)),
+        displacement_channels=getattr(lab, "displacement_channels", None),
         limits=lab.limits(limits),
         ramp_time=ramp_time,
         compensator=compensator,

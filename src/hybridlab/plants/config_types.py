@@ -13,7 +13,10 @@
 - ``servo_hydraulic_nonlinear``: the nonlinear form (spool, orifice flow, oil column);
 - ``delayed_actuator``: an ideal actuator ``delay_samples`` whole samples late;
 - ``remote``: one of these served by ``hybridlab lab serve`` in another process or on
-  another machine (:mod:`hybridlab.net.remote`).
+  another machine (:mod:`hybridlab.net.remote`);
+- ``multi_site``: several of these in one test, one table each under ``[lab.sides.NAME]``
+  (an in-process side's own ``specimen`` table in it), in the order of the structure's
+  devices (:mod:`hybridlab.net.multi_site`).
 """
 
 from __future__ import annotations
@@ -224,3 +227,28 @@ def _remote(v: dict[str, Any], ctx: Context) -> Any:
     else:
         secret = secret_from_env(v["secret_env"])
     return RemoteLab(rig, v["host"], v["port"], ctx.dt, deadline, v["max_lost"], secret)
+
+
+@part("lab", "multi_site", {"sides": Field("table")}, pure=False)
+def _multi_site(v: dict[str, Any], ctx: Context) -> Any:
+    """Several physical sides in one test (:mod:`hybridlab.net.multi_site`): each table of
+    ``sides`` is a ``[lab]`` table of its own, with the ``specimen`` table of an
+    in-process side."""
+    from hybridlab.net.multi_site import MultiSite
+
+    sides = {}
+    for name, table in v["sides"].items():
+        key = f"lab.sides.{name}"
+        if not isinstance(table, dict):
+            raise ConfigError(key, table, "a [lab] table of the side")
+        if table.get("type") == "multi_site":
+            raise ConfigError(f"{key}.type", "multi_site", "the type of one physical side")
+        lab = {k: value for k, value in table.items() if k != "specimen"}
+        side = dataclasses.replace(ctx, config={**ctx.config, "lab": lab}).build("lab")
+        if "specimen" in table:
+            own = dataclasses.replace(ctx, config={**ctx.config, "specimen": table["specimen"]})
+            side = side.with_specimen(own.build("specimen"))
+        elif not getattr(side, "remote", False):
+            raise ConfigError(f"{key}.specimen", "(missing)", "the specimen of an in-process side")
+        sides[name] = side
+    return MultiSite(sides, ctx.dt)

@@ -4,7 +4,8 @@
 ratios), ``from_frequencies`` (a shear building with given natural frequencies, 000
 Tables 5.10/5.11), ``jds`` (two such frames joined by a damper, 000 §5.6) and ``fe`` (a
 grillage truss of the small FE tool, optionally Guyan-reduced, 002 §2). The damper
-(the experimental device) sits at ``damper_story``. ``rths_benchmark`` is the 3-DOF frame
+(the experimental device) sits at ``damper_story``, or one device at each of a shear
+building's ``device_stories``. ``rths_benchmark`` is the 3-DOF frame
 of the RTHS benchmark (``case`` 1–4, the experimental DOF at floor 1). ``opensees`` is an
 openseespy script (``script``, :mod:`hybridlab.structures.opensees_model`).
 """
@@ -66,7 +67,8 @@ def _sdof(v: dict[str, Any], ctx: Context) -> LinearStructure:
         "masses": Field("mass", many=True),
         "stiffnesses": Field("stiffness", many=True),
         "damping_ratios": Field("ratio", many=True),
-        "damper_story": Field("int"),
+        "damper_story": Field("int", None),
+        "device_stories": Field("int", None, many=True),
     },
 )
 def _shear(v: dict[str, Any], ctx: Context) -> LinearStructure:
@@ -74,10 +76,17 @@ def _shear(v: dict[str, Any], ctx: Context) -> LinearStructure:
     for name in ("stiffnesses", "damping_ratios"):
         if len(v[name]) != n:
             raise ConfigError(name, list(v[name]), f"{n} values (one a floor)")
-    story = _floor("damper_story", v["damper_story"], n) + 1
+    if (v["damper_story"] is None) == (v["device_stories"] is None):
+        raise ConfigError(
+            "damper_story", v["damper_story"], "one of damper_story or device_stories (a list)"
+        )
+    if v["device_stories"] is None:
+        stories = [_floor("damper_story", v["damper_story"], n) + 1]
+    else:  # several experimental devices, e.g. one per physical side, in device order
+        stories = [_floor("device_stories", i, n) + 1 for i in v["device_stories"]]
     base = shear_building(v["masses"], v["stiffnesses"])
     c = modal_damping(base.mass, base.stiffness, v["damping_ratios"])
-    return shear_building(v["masses"], v["stiffnesses"], damping=c, device_floors=[story])
+    return shear_building(v["masses"], v["stiffnesses"], damping=c, device_floors=stories)
 
 
 @part("structure", "from_frequencies", {**_FRAME, "damper_story": Field("int")})
