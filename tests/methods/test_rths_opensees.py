@@ -106,8 +106,8 @@ def test_a_script_without_experimental_dofs_is_refused(tmp_path: Path) -> None:
 
 def test_removing_the_specimen_from_a_script_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "t.toml"
-    path.write_text(
-        EXAMPLE.read_text().replace("[lab]", "[partition]\nremove_specimen = true\n\n[lab]")
-    )
+    script = str(ROOT / "examples" / "opensees" / "rths_benchmark_frame.py")
+    text = EXAMPLE.read_text().replace("opensees/rths_benchmark_frame.py", script)
+    path.write_text(text.replace("[lab]", "[partition]\nremove_specimen = true\n\n[lab]"))
     with pytest.raises(ConfigError, match="remove_specimen"):
         load_test(path, SHORT)

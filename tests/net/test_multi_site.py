@@ -91,3 +91,28 @@ def test_an_in_process_side_needs_its_specimen(tmp_path: Path) -> None:
     )
     with pytest.raises(ConfigError, match=r"lab\.sides\.east\.specimen"):
         load_test(path)
+
+
+def test_a_side_that_refuses_a_command_stops_the_test_and_the_other_side_rests(
+    tmp_path: Path, serve: Callable[..., Server]
+) -> None:
+    """The served lab refuses a command beyond its 1 mm stroke: the run stops at once
+    (its lab rests on its own), and the in-process side is ramped from what it applied
+    last to rest over 0.2 s when the session ends."""
+    lab = tmp_path / "east.toml"
+    lab.write_text(
+        EAST.read_text().replace('actuator_stroke = "100 mm"', 'actuator_stroke = "1 mm"')
+    )
+    _, port = serve("lab", "serve", str(lab))
+    test = load_test(two_sites(tmp_path, port)).method
+    result = run_virtual(test)
+    assert exit_status(result) == 3
+    kinds = [e.kind for e in result.events]
+    assert "communication_loss" in kinds and "frame_refused" in kinds
+    sites = test.side.sides[0]
+    (rest,) = sites.rests
+    assert rest["side"] == "west"
+    held = result.signals["west_actuator_displacement"][0, -1]
+    assert abs(held) > 1e-5
+    ramp = rest["truth"][:, 0]  # the west actuator's displacement, 200 ticks at 1 ms
+    np.testing.assert_allclose(ramp, held * (1.0 - np.arange(1, 201) / 200), atol=1e-15)

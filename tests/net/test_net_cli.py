@@ -68,7 +68,8 @@ def test_a_wrong_secret_gets_no_answer(
         (["lab", "serve", "missing.toml"], "missing.toml: no such lab file"),
         (["site", "serve", "missing.toml"], "missing.toml: no such site file"),
         (["site", "serve", "LAB"], "lab.type: got 'ifdl', expected a one-actuator lab"),
-        (["run", "REMOTE"], "lab.type: got 'remote', expected a real-time run"),
+        # a virtual run steps a remote side on a virtual clock: here nobody answers
+        (["run", "REMOTE"], "lab at 127.0.0.1:47999: no answer"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(

@@ -31,6 +31,7 @@ every side, so a remote side's ``deadline`` should then exceed its slowest round
 from __future__ import annotations
 
 import importlib
+import itertools
 from collections.abc import Mapping
 from typing import Any
 
@@ -109,7 +110,7 @@ class MultiSite:
     @staticmethod
     def _slices(sizes: list[int]) -> list[slice]:
         edges = np.concatenate(([0], np.cumsum(sizes))).astype(int)
-        return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        return [slice(int(a), int(b)) for a, b in itertools.pairwise(edges)]
 
     @property
     def title(self) -> str:
