@@ -15,6 +15,7 @@ real time, side by side with the native substructure in one process.
 Usage::
 
     .venv/bin/python benchmarks/opensees_in_loop.py [--seconds 10] [--rate 1024] [--cpu 1]
+        [--rt-priority 50] [--sizes 3,10,30,100,200,300,500]
 """
 
 from __future__ import annotations
@@ -109,9 +110,9 @@ def tick_rate(method) -> float:
     return result.n_steps / result.timing["wall_time"]
 
 
-def paced(method, cpu: int | None) -> tuple[bool, str, dict[str, float]]:
+def paced(method, cpu: int | None, priority: int | None) -> tuple[bool, str, dict[str, float]]:
     """A real-time run: whether it kept real time, the verdict line, its timing."""
-    result = run_realtime(method, affinity=cpu)
+    result = run_realtime(method, affinity=cpu, realtime_priority=priority)
     t = result.tick_timing
     verdict = judge_timing(t["lateness"], t["compute"], method.dt, TimingCriterion())
     return verdict.kept, verdict.line(), result.timing
@@ -122,6 +123,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--rate", type=float, default=1024.0)
     parser.add_argument("--cpu", type=int, default=None)
+    parser.add_argument("--rt-priority", type=int, default=None, help="SCHED_FIFO priority")
     parser.add_argument("--sizes", default="3,10,30,100,200,300,500")
     args = parser.parse_args()
     dt = 1.0 / args.rate
@@ -135,7 +137,7 @@ def main() -> None:
         frame = prepare(config, EXAMPLES).method
         native = build('type = "rths_benchmark"\ncase = 1', dt, args.seconds, folder)
         for name, method in (("OpenSees", frame), ("native", native)):
-            kept, line, t = paced(method, args.cpu)
+            kept, line, t = paced(method, args.cpu, args.rt_priority)
             print(
                 f"   {name:8s} tick p50 {t['compute_p50'] * 1e6:6.1f} µs, p99 "
                 f"{t['compute_p99'] * 1e6:6.1f} µs; lateness p99 "
@@ -149,7 +151,7 @@ def main() -> None:
             os_rate = tick_rate(build(chain_structure(n, folder, True), dt, short, folder))
             nat_rate = tick_rate(build(chain_structure(n, folder, False), dt, short, folder))
             test = build(chain_structure(n, folder, True), dt, args.seconds, folder)
-            kept, _, t = paced(test, args.cpu)
+            kept, _, t = paced(test, args.cpu, args.rt_priority)
             largest = n if kept else largest
             print(
                 f"   {n:<5d} {os_rate:16,.0f}   {nat_rate:14,.0f}   {os_rate / nat_rate:5.3f}"

@@ -23,7 +23,11 @@ from hybridlab.engine.result import Result
 
 pytestmark = [pytest.mark.slow, pytest.mark.examples]
 
-NOT_RUN = {"site_linear_spring.toml": "an experimental site for `hybridlab site serve`"}
+NOT_RUN = {
+    "site_linear_spring.toml": "an experimental site for `hybridlab site serve`",
+    "multi_site_lab_east.toml": "a lab for `hybridlab lab serve`",
+    "multi_site_two_columns.toml": "runs against its served lab (tests/net/test_multi_site.py)",
+}
 """Examples that are no test to run, and what they are."""
 
 TESTS = sorted(p for p in EXAMPLES.glob("*.toml") if p.name not in NOT_RUN)
