@@ -115,7 +115,7 @@ def paced(method, cpu: int | None, priority: int | None) -> tuple[bool, str, dic
     result = run_realtime(method, affinity=cpu, realtime_priority=priority)
     t = result.tick_timing
     verdict = judge_timing(t["lateness"], t["compute"], method.dt, TimingCriterion())
-    return verdict.kept, verdict.line(), result.timing
+    return verdict.kept, verdict.line(), result.timing | verdict.timing()
 
 
 def main() -> None:
@@ -144,7 +144,10 @@ def main() -> None:
                 f"{t['lateness_p99'] * 1e6:7.1f} µs; {line}"
             )
         print(f"2. model size: virtual ticks/s and real time at {args.rate:g} Hz")
-        print("   n     OpenSees ticks/s   native ticks/s   ratio   OpenSees tick p99   kept")
+        print(
+            "   n     OpenSees ticks/s   native ticks/s   ratio   OpenSees tick p99"
+            "   overruns   longest   kept"
+        )
         largest = 0
         for n in (int(s) for s in args.sizes.split(",")):
             short = min(args.seconds, 2.0)
@@ -155,7 +158,8 @@ def main() -> None:
             largest = n if kept else largest
             print(
                 f"   {n:<5d} {os_rate:16,.0f}   {nat_rate:14,.0f}   {os_rate / nat_rate:5.3f}"
-                f"   {t['compute_p99'] * 1e6:14.1f} µs   {'yes' if kept else 'no'}"
+                f"   {t['compute_p99'] * 1e6:14.1f} µs   {t['overruns']:8.0f}"
+                f"   {t['longest_overrun'] * 1e3:5.2f} ms   {'yes' if kept else 'no'}"
             )
         print(f"   the largest chain that kept real time at {args.rate:g} Hz: n = {largest}")
         load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
