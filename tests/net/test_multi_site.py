@@ -39,6 +39,7 @@ def one_process(tmp_path: Path, extra: str = "") -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_a_served_side_equals_the_same_side_in_process(
     tmp_path: Path, serve: Callable[..., Server]
 ) -> None:
@@ -59,6 +60,7 @@ def test_a_served_side_equals_the_same_side_in_process(
     np.testing.assert_allclose(force[0], 8.0e5 * drift[0], rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tripped", ["west", "east"])
 def test_a_trip_on_either_side_brings_both_to_rest(
     tmp_path: Path, serve: Callable[..., Server], tripped: str
@@ -93,6 +95,7 @@ def test_an_in_process_side_needs_its_specimen(tmp_path: Path) -> None:
         load_test(path)
 
 
+@pytest.mark.slow
 def test_a_side_that_refuses_a_command_stops_the_test_and_the_other_side_rests(
     tmp_path: Path, serve: Callable[..., Server]
 ) -> None:
