@@ -69,10 +69,7 @@ def test_a_trip_on_either_side_brings_both_to_rest(
     commands from what they applied last to rest over ramp_time (0.1 s = 100 ticks)."""
     _, port = serve("lab", "serve", str(EAST))
     bound = f'\n[limits.channels]\n{tripped}_actuator_displacement = "2 mm"\n'
-    path = two_sites(tmp_path, port).read_text().replace('ramp_time = "0.1 s"\n', "")
-    path_file = tmp_path / "trip.toml"
-    path_file.write_text(path + 'ramp_time = "0.1 s"\n' + bound)
-    result = run_virtual(load_test(path_file).method)
+    result = run_virtual(load_test(two_sites(tmp_path, port, bound)).method)
     assert exit_status(result) == 3
     trip = next(e for e in result.events if e.kind == "limit_trip")
     assert f"{tripped} actuator displacement" in trip.message
