@@ -111,3 +111,17 @@ def test_removing_the_specimen_from_a_script_is_refused(tmp_path: Path) -> None:
     path.write_text(text.replace("[lab]", "[partition]\nremove_specimen = true\n\n[lab]"))
     with pytest.raises(ConfigError, match="remove_specimen"):
         load_test(path, SHORT)
+
+
+def test_an_experimental_dof_without_a_nodal_mass_is_refused(tmp_path: Path) -> None:
+    """The held force's jump needs the DOF's nodal mass (docs/opensees_in_the_loop.md)."""
+    script = tmp_path / "model.py"
+    script.write_text(
+        (ROOT / "examples" / "opensees" / "rths_benchmark_frame.py")
+        .read_text()
+        .replace("ops.mass(i + 1, M[i, i])", "ops.mass(i + 1, M[i, i] if i else 0.0)")
+    )
+    path = tmp_path / "t.toml"
+    path.write_text(EXAMPLE.read_text().replace("opensees/rths_benchmark_frame.py", str(script)))
+    with pytest.raises(ConfigError, match="nodal mass"):
+        load_test(path, SHORT)
