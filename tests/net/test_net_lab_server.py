@@ -119,7 +119,15 @@ def test_a_lab_of_another_dt_refuses_the_session(
     assert counters(proc)["refused"] == 1
 
 
-def test_a_remote_lab_runs_in_real_time_only() -> None:
-    test = prepare(served(lab_test("1 s"), 47999), EXAMPLES)
-    with pytest.raises(HybridlabError, match="real-time run"):
-        run_virtual(test.method)
+@pytest.mark.slow
+def test_a_virtual_run_of_a_remote_lab_equals_the_in_process_lab(lab_server: Server) -> None:
+    """A virtual run steps the remote lab on a virtual clock: each tick waits for its frame,
+    and the samples are the in-process lab's."""
+    _, port = lab_server
+    config = lab_test("0.5 s")
+    local = run_virtual(prepare(config, EXAMPLES).method)
+    remote = run_virtual(prepare(served(config, port, deadline="1 s"), EXAMPLES).method)
+    assert remote.timing["frames_lost"] == 0 and "lateness_p50" not in remote.timing
+    assert remote.n_steps == local.n_steps == 513
+    for name in local.signals:
+        np.testing.assert_array_equal(remote[name], local[name], err_msg=name)
