@@ -28,6 +28,8 @@ NOT_RUN = {
     "openfresco_spring_lab.toml": "a lab for `hybridlab lab serve --protocol openfresco`",
     "rths_sdof_openfresco.toml": "a real-time test against a running OpenFresco target "
     "(tests/net/test_net_openfresco.py runs it)",
+    "multi_site_lab_east.toml": "a lab for `hybridlab lab serve`",
+    "multi_site_two_columns.toml": "runs against its served lab (tests/net/test_multi_site.py)",
 }
 """Examples that are no test to run, and what they are."""
 

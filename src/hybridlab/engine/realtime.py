@@ -70,6 +70,7 @@ from hybridlab.engine.executor import (
     Prepared,
     _result,
     prepare_run,
+    stepped_in_python,
 )
 from hybridlab.engine.recording import SharedBuffers, StreamWriter, check_space
 from hybridlab.engine.result import Result
@@ -183,8 +184,9 @@ def run_realtime(
         on the shared recording, status and tick timing before the clock starts and ends
         with the run. It only reads them; its stop button sends this process SIGINT.
     paced
-        ``False``: run the ticks one after the other without the wall clock (the virtual
-        clock), for a physical side that supports it (``pace``: a controller's emulator).
+        ``False``: each tick starts as soon as the last has ended (a virtual clock: the
+        virtual run of a test with a part stepped in Python, a remote side, or a
+        controller's emulator); no timing is recorded.
     """
     if live is not None and stream_to is None:
         raise ValueError("run_realtime: the live monitor reads a streamed run (stream_to)")
@@ -213,13 +215,7 @@ def run_realtime(
         )  # fmt: skip
     remote = method.side if getattr(method.side, "remote", False) else None
     timing_arrays = shared if live is not None and shared is not None else np.zeros
-    if not paced:
-        if remote is None or not hasattr(remote, "pace"):
-            raise ConfigError(
-                "lab.type",
-                getattr(method.side, "title", "?"),
-                "a controller's raw frames for a run on the virtual clock",
-            )
+    if not paced and hasattr(remote, "pace"):  # a controller's link: wait up to its watchdog
         remote.pace(False)
     ramps_on_loss = getattr(remote, "ramps_on_loss", False)
     try:
@@ -253,7 +249,8 @@ def run_realtime(
             run.loop.side_tick(k, scale, 0, lp, ls, command, measured, truth)
             return True
 
-    dt_ns = round(method.dt * 1e9) if paced else 0
+    python = method.step if stepped_in_python(method) else None
+    dt_ns = round(method.dt * 1e9) if paced else 0  # unpaced: every deadline has passed
     spin_ns = round(spin * 1e9)
     exchanged = np.zeros(n)
     every_monitor = max(1, round(0.1 / method.dt))
@@ -280,6 +277,8 @@ def run_realtime(
             deadline = start + k * dt_ns
             now = wait_until(deadline, spin_ns)
             scale = begin(k, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
+            if python is not None:
+                python(k, scale, measured[0], command[0], out[0])
             sent = time.perf_counter_ns()
             if exchange(k, scale):
                 lost_in_a_row = 0
@@ -321,7 +320,7 @@ def run_realtime(
             signal.signal(signum, handler)
         if remote is not None:
             remote.close()
-            if not paced:
+            if not paced and hasattr(remote, "pace"):
                 remote.pace(True)
         if live is not None:
             live.close()
@@ -330,18 +329,17 @@ def run_realtime(
             if why := writer.failure():
                 notes.setdefault("recording_failed", why)
     ticks = k
-    extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
-    series = {"lateness": lateness[:ticks], "compute": compute[:ticks]}
-    if not paced:  # no deadlines: no lateness, no overruns
-        extra, series = {}, {}
-    extra |= percentiles("exchange", exchanged[:ticks])
-    extra["realtime"] = 1.0 if paced else 0.0
-    series = (
-        {  # copies: the timing may be views of shared memory
-            name: np.array(values) for name, values in series.items()
+    extra: dict[str, float] = {}
+    series: dict[str, np.ndarray] = {}
+    if paced:
+        extra = {**timing_summary(lateness[:ticks], compute[:ticks], method.dt), **granted}
+        extra |= percentiles("exchange", exchanged[:ticks])
+        extra["realtime"] = 1.0
+        series = {  # copies: the timing may be views of shared memory
+            "lateness": np.array(lateness[:ticks]),
+            "compute": np.array(compute[:ticks]),
+            "exchange": exchanged[:ticks],
         }
-        | {"exchange": exchanged[:ticks]}
-    )
     if remote is not None:
         counts, link = remote.link()
         extra |= counts | percentiles("round_trip", link["round_trip"][:ticks])

@@ -42,12 +42,15 @@ devices the experimental DOFs), ``[specimen]``, ``[lab]``, ``[compensator]``,
 numerical substructure is the structure minus the specimen's linear part (its stiffness
 and damping) and the lab's moving mass at the experimental DOFs, and the structure itself
 is the reference (the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise ``C_n, K_n``).
-``[partition] coupling_delay`` is ``n`` (samples, default 0).
+``[partition] coupling_delay`` is ``n`` (samples, default 0). With ``[structure] type =
+"opensees"`` the numerical substructure is an OpenSees model stepped by OpenSees itself
+(:mod:`hybridlab.methods.rths_opensees`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -358,34 +361,62 @@ def split_structure(
     "rths",
     ("structure", "excitation", "specimen", "lab", "compensator", "partition", "limits"),
 )
-def _from_toml(ctx: Context) -> RTHSTest:
+def _from_toml(ctx: Context) -> Any:
     """``[run] method = "rths"``: one batch member of an actuator RTHS (module docstring);
-    a nonlinear ``[structure]`` is :mod:`hybridlab.methods.nonlinear_rths`'s."""
+    a nonlinear ``[structure]`` is :mod:`hybridlab.methods.nonlinear_rths`'s, an OpenSees
+    script :mod:`hybridlab.methods.rths_opensees`'s."""
     structure = ctx.build("structure")
     if isinstance(structure, NonlinearStructure):
         return nonlinear_rths.from_toml(ctx, structure)
     ag = excitation_samples(ctx, ctx.build("excitation"))
-    specimen = ctx.build("specimen")
-    lab = ctx.build("lab", default={"type": "actuator"}).with_specimen(specimen)
+    lab = ctx.build("lab", default={"type": "actuator"})
+    specimen = None
+    if not hasattr(lab, "force_channels"):  # one side, loading [specimen]; several: their own
+        specimen = ctx.build("specimen")
+        lab = lab.with_specimen(specimen)
     plant = lab.plant
     split = ctx.values(
         "partition", {"remove_specimen": Field("bool", False), "coupling_delay": Field("int", 0)}
     )
+    compensator = ctx.build("compensator", default={"type": "none"})
+    if isinstance(compensator, tuple):
+        raise ConfigError("compensator.actuator", 0, "1 or 2: one set for every device")
+    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    ramp_time = limits.pop("ramp_time")
+    if not isinstance(structure, LinearStructure):  # an OpenSees script
+        from hybridlab.methods.rths_opensees import OpenSeesRTHS
+
+        if split["remove_specimen"]:
+            raise ConfigError(
+                "partition.remove_specimen",
+                True,
+                "false with an OpenSees structure (its script models the numerical "
+                "substructure itself)",
+            )
+        test: RTHSTest | OpenSeesRTHS = OpenSeesRTHS(
+            structure,
+            ctx.dt,
+            ag,
+            lab,
+            limits=lab.limits(limits),
+            ramp_time=ramp_time,
+            compensator=compensator,
+            coupling_delay=split["coupling_delay"],
+        )
+        test.attributes.update(ctx.attributes)
+        return test
     numerical, reference = structure, []
     if split["remove_specimen"]:
         k, c = linear_part(specimen)
         numerical = split_structure(structure, float(getattr(plant, "moving_mass", 0.0)), c, k)
         reference = [integrator_for(ctx, structure)]
     integrator = integrator_for(ctx, numerical)
-    compensator = ctx.build("compensator", default={"type": "none"})
-    if isinstance(compensator, tuple):
-        raise ConfigError("compensator.actuator", 0, "1 or 2: one set for every device")
-    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
-    ramp_time = limits.pop("ramp_time")
     test = RTHSTest(
         [integrator],
         ag,
         lab,
+        force_channels=getattr(lab, "force_channels", ("specimen_force",)),
+        displacement_channels=getattr(lab, "displacement_channels", None),
         limits=lab.limits(limits),
         ramp_time=ramp_time,
         compensator=compensator,

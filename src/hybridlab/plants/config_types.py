@@ -18,6 +18,9 @@
   (``ECSpeedgoat``/``ECxPCtarget``-style; :mod:`hybridlab.net.openfresco`).
 - ``udp_frames``: a lab's own real-time controller exchanging raw UDP frames of a declared
   byte layout (:mod:`hybridlab.net.udp_frames`).
+- ``multi_site``: several of these in one test, one table each under ``[lab.sides.NAME]``
+  (an in-process side's own ``specimen`` table in it), in the order of the structure's
+  devices (:mod:`hybridlab.net.multi_site`).
 """
 
 from __future__ import annotations
@@ -301,3 +304,28 @@ def _udp_frames(v: dict[str, Any], ctx: Context) -> Any:
     deadline = ctx.dt if v["deadline"] is None else v["deadline"]
     return UdpFramesLab(rig, layout, v["host"], v["port"], v["local_port"], ctx.dt, deadline,
                         v["on_lost"], v["max_lost"], v["watchdog"])  # fmt: skip
+
+
+@part("lab", "multi_site", {"sides": Field("table")}, pure=False)
+def _multi_site(v: dict[str, Any], ctx: Context) -> Any:
+    """Several physical sides in one test (:mod:`hybridlab.net.multi_site`): each table of
+    ``sides`` is a ``[lab]`` table of its own, with the ``specimen`` table of an
+    in-process side."""
+    from hybridlab.net.multi_site import MultiSite
+
+    sides = {}
+    for name, table in v["sides"].items():
+        key = f"lab.sides.{name}"
+        if not isinstance(table, dict):
+            raise ConfigError(key, table, "a [lab] table of the side")
+        if table.get("type") == "multi_site":
+            raise ConfigError(f"{key}.type", "multi_site", "the type of one physical side")
+        lab = {k: value for k, value in table.items() if k != "specimen"}
+        side = dataclasses.replace(ctx, config={**ctx.config, "lab": lab}).build("lab")
+        if "specimen" in table:
+            own = dataclasses.replace(ctx, config={**ctx.config, "specimen": table["specimen"]})
+            side = side.with_specimen(own.build("specimen"))
+        elif not getattr(side, "remote", False):
+            raise ConfigError(f"{key}.specimen", "(missing)", "the specimen of an in-process side")
+        sides[name] = side
+    return MultiSite(sides, ctx.dt)
