@@ -15,7 +15,9 @@ directly or through others:
 
 The cache lives in ``$HYBRIDLAB_CACHE`` (default ``~/.cache/hybridlab``)
 ``/kernels/numba-<numba version>-py<major><minor>/``; the run loops that the executor
-generates sit beside it in ``loops/``. The module digests are memoised in
+generates sit beside it in ``loops/<checkout>/`` (:func:`loops_dir`: one folder per
+installed copy of the package, so that two checkouts on one machine do not overwrite each
+other's compiled loops). The module digests are memoised in
 ``digests.json`` there, keyed by each file's size and modification time, so a process
 parses only the files that changed. This must be set before the first compiled part is
 imported, hence here, at package import.
@@ -48,6 +50,13 @@ def kernel_dir() -> Path:
     """The folder of the compiled kernels and generated run loops of this numba and Python."""
     version = f"numba-{numba.__version__}-py{sys.version_info[0]}{sys.version_info[1]}"
     return cache_root() / "kernels" / version
+
+
+def loops_dir() -> Path:
+    """The folder of the generated run loops of this copy of the package: their source is
+    the same in every checkout, but their compiled code follows the checkout's modules."""
+    checkout = hashlib.sha256(str(PACKAGE).encode()).hexdigest()[:12]
+    return kernel_dir() / "loops" / checkout
 
 
 def _strip_docstrings(tree: ast.Module) -> ast.Module:

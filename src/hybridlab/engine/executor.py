@@ -29,7 +29,7 @@ their live input. The method and the side are compiled parts
 (:mod:`hybridlab.contracts`); a virtual run is one compiled loop over ticks and members,
 the members spread over the cores. The loop over a method and a side is generated as a
 small module (one per pair of kernels, kept with numba's cache in
-:func:`hybridlab._kernel_cache.kernel_dir`), so that it is compiled once and cached like
+:func:`hybridlab._kernel_cache.loops_dir`), so that it is compiled once and cached like
 every other kernel.
 
 Members are independent: each one stops on its own trip or instability and keeps its
@@ -49,7 +49,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hybridlab._kernel_cache import kernel_dir
+from hybridlab._kernel_cache import loops_dir
 from hybridlab.contracts import Channel, Event, Limit, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.result import Result, vector_groups
@@ -232,7 +232,7 @@ def run_loop_module(method_kernel: tuple[str, str, str], side_kernel: tuple[str,
     name = f"hybridlab_run_{method_kernel[1]}_{digest}"
     if name in sys.modules:
         return sys.modules[name]
-    folder = kernel_dir() / "loops"
+    folder = loops_dir()
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.py"
     if not path.exists() or path.read_text() != source:
