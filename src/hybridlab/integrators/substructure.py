@@ -2,17 +2,39 @@
 
 Every integrator of this package advances ``z = [x, ẋ]`` by a fixed linear map (see
 :mod:`hybridlab.integrators.base`). Here that map is packed per batch member, so that the
-structure itself may differ from member to member, and stepped by a numba kernel::
+structure itself may differ from member to member, and stepped by a numba kernel on the
+work vector ``w = [z, ẍ_g(t_k), ẍ_g(t_{k+1}), f_dev]`` (length ``W = 2n + 2 + n_dev``).
+The map is stored in the cheapest form that is exact for the structure:
 
-    w    = [x, ẋ, ẍ_g(t_k), ẍ_g(t_{k+1}), f_dev]                 (work vector, length W)
-    z⁺   = Sᵀ w,      S = [Φᵀ; g0; g1; Ψᵀ]                          (one step)
-    ẍ⁺   = Aᵀ w,      A = [−(M⁻¹K)ᵀ; −(M⁻¹C)ᵀ; 0; −ι; −(M⁻¹Γ)ᵀ]      (relative acceleration)
+``"modal"`` — classically damped structures (``ΦᵀCΦ`` diagonal in the mass-normalised
+undamped modes ``Φ``, e.g. Rayleigh or modal damping). With ``x = Φ q`` the equations
+decouple, and so does every scheme's map (a rational function of ``M⁻¹K`` and ``M⁻¹C``):
+``T⁻¹ S T`` with ``T = diag(Φ, Φ)``, ``T⁻¹ = diag(ΦᵀM, ΦᵀM)``, is one 2×2 block per mode,
 
-(``Sᵀ`` and ``Aᵀ`` are packed row by row, so each output is one contiguous dot product).
+.. math::
 
-and the response at the experimental DOFs is ``d = Γᵀ x`` (and likewise for velocity and
-acceleration): one value per device, each measured force going back into its own column of
-``Γ`` (the device-force vector ``f_dev`` has one slot per device).
+    \\begin{bmatrix} q_i \\\\ \\dot q_i \\end{bmatrix}^+ = F_i
+    \\begin{bmatrix} q_i \\\\ \\dot q_i \\end{bmatrix} + \\hat g_{0,i}\\, ẍ_g(t_k)
+    + \\hat g_{1,i}\\, ẍ_g(t_{k+1}) + \\hat Ψ_i f_{dev},
+
+with ``ĝ = T⁻¹g``, ``Ψ̂ = T⁻¹Ψ``: ``O(n · n_dev)`` per step instead of ``O(n²)``. The form
+is chosen only when the transformed map is block-diagonal to ``MODAL_TOLERANCE`` of each
+block's diagonal (checked on the map itself, so it is exact to round-off).
+
+``"dense"`` — every other structure: ``z⁺ = Sᵀ w``, ``S = [Φᵀ; g0; g1; Ψᵀ]``, packed row by
+row (each output one contiguous dot product).
+
+(A chain's banded ``M, C, K`` do not give a banded map: the exact, Newmark, Chen–Ricles and
+RK4 maps all contain an inverse or an exponential of the banded matrices, which is full.)
+
+Only what the methods read is computed: the response at each device,
+``d_j = Γ_jᵀ x``, ``ḋ_j = Γ_jᵀ ẋ`` and ``d̈_j = Γ_jᵀ ẍ`` with
+``ẍ = −M⁻¹K x − M⁻¹C ẋ − ι ẍ_g(t_{k+1}) − M⁻¹Γ f_dev`` (one row over ``w`` per device), and
+a DOF's displacement or velocity when asked for (in the modal form, the row ``Φ_i`` times
+``q`` or ``q̇``). Each measured force goes back into its own column of ``Γ`` (one slot per
+device). The dot products are compiled with reassociation allowed (``fastmath``
+``reassoc``/``contract``: sums may be reordered into SIMD lanes, a round-off change only;
+NaN and infinity keep their IEEE meaning for the executor's guards).
 """
 
 from __future__ import annotations
@@ -24,12 +46,80 @@ from numba import njit
 
 from hybridlab.contracts import Pack
 from hybridlab.errors import ConfigError
-from hybridlab.integrators.base import StructureIntegrator
+from hybridlab.integrators.base import FloatArray, StructureIntegrator
+from hybridlab.structures.modal import eigen
 
-P_N, P_NDEV, P_STEP, P_ACC, P_GAMMA = range(5)
-PARAMETER_FIELDS = ("n", "n_devices", "step", "acceleration", "connectivity")
+FORMS = ("auto", "modal", "dense")
+MODAL_TOLERANCE = 1e-11
+"""Largest off-diagonal entry of a transformed map block, relative to its diagonal, that
+still counts as decoupled (round-off of the transformation is ~1e-14)."""
 
-S_W, S_NEXT, S_ACC = 0, 1, 2  # state blocks: work vector, next state scratch, acceleration
+P_N, P_NDEV, P_MODAL, P_STEP, P_DEVICE, P_DEVICE_ACC, P_MODES = range(7)
+PARAMETER_FIELDS = (
+    "n",
+    "n_devices",
+    "modal",
+    "step",
+    "device_rows",
+    "device_acceleration",
+    "modes",
+)
+
+FAST = {"reassoc", "contract"}
+"""numba ``fastmath`` flags of the dot products: reordering of sums and fused multiply–add."""
+
+
+def modal_map(integrator: StructureIntegrator) -> dict[str, FloatArray] | None:
+    """The integrator's map in modal coordinates, or ``None`` when it does not decouple.
+
+    Parameters
+    ----------
+    integrator
+        Any integrator of this package (its :attr:`~StructureIntegrator.maps`).
+
+    Returns
+    -------
+    dict or None
+        ``modes`` (n, n) mass-normalised mode shapes ``Φ`` (``x = Φ q``); ``blocks``
+        (4, n) the per-mode 2×2 maps ``F_i`` as rows ``F11, F12, F21, F22``; ``g0``, ``g1``
+        (2, n) the ground gains of ``q`` and ``q̇``; ``psi`` (n_dev, 2, n) the device-force
+        gains; ``device_rows`` (n_dev, n) ``ΓᵀΦ``; ``device_acceleration`` (n_dev, W) the
+        device-acceleration rows over the modal work vector ``[q, q̇, ag0, ag1, f_dev]``.
+        ``None`` when an off-diagonal entry of a transformed block exceeds
+        ``MODAL_TOLERANCE`` of that block's largest diagonal entry (non-classical damping).
+    """
+    structure = integrator.structure
+    n = structure.n_dof
+    _, modes = eigen(structure)
+    left = modes.T @ structure.mass  # Φᵀ M = Φ⁻¹
+    phi, g0, g1, psi = integrator.maps
+    blocks = np.empty((4, n))
+    for r, (a, b) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+        block = left @ phi[a * n : (a + 1) * n, b * n : (b + 1) * n] @ modes
+        diagonal = np.diag(block).copy()
+        scale = float(np.max(np.abs(diagonal)))
+        np.fill_diagonal(block, 0.0)
+        if float(np.max(np.abs(block))) > MODAL_TOLERANCE * max(scale, np.finfo(float).tiny):
+            return None
+        blocks[r] = diagonal
+
+    def modal(vector: FloatArray) -> FloatArray:  # T⁻¹ v for v = [v_x, v_v]
+        return np.stack([left @ vector[:n], left @ vector[n:]])
+
+    gamma = structure.devices
+    acc_rows = (integrator._acc_t @ gamma).T  # Γᵀ ẍ as rows over w
+    acc_modal = acc_rows.copy()
+    acc_modal[:, :n] = acc_rows[:, :n] @ modes
+    acc_modal[:, n : 2 * n] = acc_rows[:, n : 2 * n] @ modes
+    return {
+        "modes": modes,
+        "blocks": blocks,
+        "g0": modal(g0),
+        "g1": modal(g1),
+        "psi": np.stack([modal(psi[:, j]) for j in range(psi.shape[1])]).reshape(-1, 2, n),
+        "device_rows": gamma.T @ modes,
+        "device_acceleration": acc_modal,
+    }
 
 
 class NumericalSubstructure:
@@ -41,11 +131,23 @@ class NumericalSubstructure:
         One integrator per batch member, or one for all (same ``n``, devices and ``dt``).
     batch
         Batch size ``B``.
+    form
+        ``"auto"`` (modal when every member's map decouples, else dense), ``"modal"`` or
+        ``"dense"`` (module docstring).
+
+    Attributes
+    ----------
+    form : str
+        The form chosen, ``"modal"`` or ``"dense"``.
     """
 
-    def __init__(self, integrators: Sequence[StructureIntegrator], batch: int) -> None:
+    def __init__(
+        self, integrators: Sequence[StructureIntegrator], batch: int, form: str = "auto"
+    ) -> None:
         if len(integrators) not in (1, batch):
             raise ConfigError("structure", len(integrators), f"1 or {batch} structures")
+        if form not in FORMS:
+            raise ConfigError("form", form, "'auto', 'modal' or 'dense'")
         first = integrators[0]
         n, n_dev = first.structure.n_dof, first.structure.n_devices
         for integ in integrators:
@@ -59,22 +161,57 @@ class NumericalSubstructure:
         self.n = n
         self.n_devices = n_dev
         self.width = 2 * n + 2 + n_dev
+        maps = [] if form == "dense" else [modal_map(i) for i in integrators]
+        if form == "modal" and any(m is None for m in maps):
+            raise ConfigError(
+                "structure.damping",
+                "non-classical damping",
+                "classical damping (ΦᵀCΦ diagonal) for the modal form, or form = 'dense'",
+            )
+        self.form = "modal" if maps and all(m is not None for m in maps) else "dense"
         pack = Pack(PARAMETER_FIELDS, batch)
         pack.add("n", n)
         pack.add("n_devices", n_dev)
-        # stored transposed, one contiguous row per output, for the kernels' inner loops
-        step = np.stack([i._step_t.T for i in integrators])
-        acc = np.stack([i._acc_t.T for i in integrators])
-        pack.add("step", step, (2 * n, self.width))
-        pack.add("acceleration", acc, (n, self.width))
-        gamma = np.stack([i.structure.devices for i in integrators])
-        pack.add("connectivity", gamma, (n, n_dev))
+        pack.add("modal", float(self.form == "modal"))
+        if self.form == "modal":
+            self._pack_modal(pack, maps)
+        else:
+            self._pack_dense(pack)
         self.parameters = pack.array()
+
+    def _pack_dense(self, pack: Pack) -> None:
+        n, n_dev, width = self.n, self.n_devices, self.width
+        integrators = self.integrators
+        pack.add("step", np.stack([i._step_t.T for i in integrators]), (2 * n, width))
+        gamma = np.stack([i.structure.devices.T for i in integrators])
+        pack.add("device_rows", gamma, (n_dev, n))
+        acc = np.stack([(i._acc_t @ i.structure.devices).T for i in integrators])
+        pack.add("device_acceleration", acc, (n_dev, width))
+
+    def _pack_modal(self, pack: Pack, maps: list[dict[str, FloatArray] | None]) -> None:
+        n, n_dev, width = self.n, self.n_devices, self.width
+        # rows F11, F12, F21, F22, g0_q, g1_q, g0_v, g1_v, then Ψ_q, Ψ_v of each device
+        step = np.stack(
+            [
+                np.concatenate(
+                    [m["blocks"], m["g0"][:1], m["g1"][:1], m["g0"][1:], m["g1"][1:]]
+                    + [m["psi"][j] for j in range(n_dev)]
+                )
+                for m in maps
+                if m is not None
+            ]
+        )
+        pack.add("step", step, (8 + 2 * n_dev, n))
+        rows = np.stack([m["device_rows"] for m in maps if m is not None])
+        pack.add("device_rows", rows, (n_dev, n))
+        acc = np.stack([m["device_acceleration"] for m in maps if m is not None])
+        pack.add("device_acceleration", acc, (n_dev, width))
+        pack.add("modes", np.stack([m["modes"] for m in maps if m is not None]), (n, n))
 
     @property
     def state_size(self) -> int:
-        """Length of one member's state: work vector, next-state scratch, acceleration."""
-        return self.width + 3 * self.n
+        """Length of one member's state: work vector and next-state scratch."""
+        return self.width + 2 * self.n
 
 
 def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
@@ -89,23 +226,43 @@ def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
 def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     """Structure at rest, ground acceleration ``ag`` (m/s²) at ``t_0``, no device force."""
     s[:] = 0.0
-    n = int(p[P_N])
-    s[2 * n + 1] = ag
-    _acceleration(p, s)
+    s[2 * int(p[P_N]) + 1] = ag
 
 
-@njit(cache=True)
-def _acceleration(p: np.ndarray, s: np.ndarray) -> None:
-    n = int(p[P_N])
-    width = 2 * n + 2 + int(p[P_NDEV])
-    acc = p[int(p[P_ACC]) : int(p[P_ACC]) + width * n]
-    base = width + 2 * n
-    for j in range(n):
+@njit(cache=True, fastmath=FAST)
+def _dense_step(p: np.ndarray, s: np.ndarray, n: int, width: int) -> None:
+    """``z⁺ = Sᵀ w`` into the scratch after ``w``, then copied over ``z``."""
+    step = int(p[P_STEP])
+    for j in range(2 * n):
         total = 0.0
-        row = j * width
+        row = step + j * width
         for i in range(width):
-            total += s[i] * acc[row + i]
-        s[base + j] = total
+            total += s[i] * p[row + i]
+        s[width + j] = total
+    for j in range(2 * n):
+        s[j] = s[width + j]
+
+
+@njit(cache=True, fastmath=FAST)
+def _modal_step(p: np.ndarray, s: np.ndarray, n: int, n_dev: int) -> None:
+    """Each mode's 2×2 map and its ground and device-force gains, in place."""
+    m = int(p[P_STEP])
+    ag0, ag1 = s[2 * n], s[2 * n + 1]
+    for i in range(n):
+        q, qd = s[i], s[n + i]
+        s[i] = p[m + i] * q + p[m + n + i] * qd + p[m + 4 * n + i] * ag0 + p[m + 5 * n + i] * ag1
+        s[n + i] = (
+            p[m + 2 * n + i] * q
+            + p[m + 3 * n + i] * qd
+            + p[m + 6 * n + i] * ag0
+            + p[m + 7 * n + i] * ag1
+        )
+    for j in range(n_dev):
+        f = s[2 * n + 2 + j]
+        rq = m + (8 + 2 * j) * n
+        for i in range(n):
+            s[i] += p[rq + i] * f
+            s[n + i] += p[rq + n + i] * f
 
 
 @njit(cache=True)
@@ -114,55 +271,56 @@ def substructure_advance(
 ) -> None:
     """One step ``t_k → t_{k+1}`` with the device forces ``f_dev`` (N) held over it.
 
-    ``z⁺ = Sᵀ [z; ag0; ag1; f_dev]`` and ``ẍ⁺ = Aᵀ [z⁺; ag0; ag1; f_dev]`` (module
-    docstring); ``ag0``, ``ag1`` are the ground accelerations (m/s²) at both ends.
+    ``z⁺ = Sᵀ [z; ag0; ag1; f_dev]`` in the structure's form (module docstring); ``ag0``,
+    ``ag1`` are the ground accelerations (m/s²) at both ends.
     """
     n = int(p[P_N])
     n_dev = int(p[P_NDEV])
-    width = 2 * n + 2 + n_dev
-    step = p[int(p[P_STEP]) : int(p[P_STEP]) + width * 2 * n]
     s[2 * n] = ag0
     s[2 * n + 1] = ag1
     for j in range(n_dev):
         s[2 * n + 2 + j] = f_dev[j]
-    nxt = width
-    for j in range(2 * n):
-        total = 0.0
-        row = j * width
-        for i in range(width):
-            total += s[i] * step[row + i]
-        s[nxt + j] = total
-    for j in range(2 * n):
-        s[j] = s[nxt + j]
-    _acceleration(p, s)
+    if p[P_MODAL] > 0.0:
+        _modal_step(p, s, n, n_dev)
+    else:
+        _dense_step(p, s, n, 2 * n + 2 + n_dev)
+
+
+@njit(cache=True, fastmath=FAST)
+def _row_dot(p: np.ndarray, row: int, s: np.ndarray, start: int, length: int) -> float:
+    total = 0.0
+    for i in range(length):
+        total += p[row + i] * s[start + i]
+    return total
 
 
 @njit(cache=True)
 def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, float, float]:
     """Deformation, its rate and its acceleration of device ``device``: ``Γᵀ x``, ``Γᵀ ẋ``,
-    ``Γᵀ ẍ`` (m, m/s, m/s², relative to the ground)."""
+    ``Γᵀ ẍ`` (m, m/s, m/s², relative to the ground; ``ẍ`` at ``t_{k+1}`` with the ground
+    acceleration and device force of the last step, or of :func:`substructure_reset`)."""
     n = int(p[P_N])
-    n_dev = int(p[P_NDEV])
-    gamma = int(p[P_GAMMA])
-    width = 2 * n + 2 + n_dev
-    x = 0.0
-    v = 0.0
-    a = 0.0
-    for i in range(n):
-        g = p[gamma + i * n_dev + device]
-        x += g * s[i]
-        v += g * s[n + i]
-        a += g * s[width + 2 * n + i]
+    width = 2 * n + 2 + int(p[P_NDEV])
+    row = int(p[P_DEVICE]) + device * n
+    x = _row_dot(p, row, s, 0, n)
+    v = _row_dot(p, row, s, n, n)
+    a = _row_dot(p, int(p[P_DEVICE_ACC]) + device * width, s, 0, width)
     return x, v, a
 
 
 @njit(cache=True)
 def dof_velocity(p: np.ndarray, s: np.ndarray, dof: int) -> float:
     """Velocity of DOF ``dof`` relative to the ground (m/s)."""
-    return s[int(p[P_N]) + dof]
+    n = int(p[P_N])
+    if p[P_MODAL] > 0.0:
+        return _row_dot(p, int(p[P_MODES]) + dof * n, s, n, n)
+    return s[n + dof]
 
 
 @njit(cache=True)
-def dof_displacement(s: np.ndarray, dof: int) -> float:
+def dof_displacement(p: np.ndarray, s: np.ndarray, dof: int) -> float:
     """Displacement of DOF ``dof`` relative to the ground (m)."""
+    if p[P_MODAL] > 0.0:
+        n = int(p[P_N])
+        return _row_dot(p, int(p[P_MODES]) + dof * n, s, 0, n)
     return s[dof]

@@ -301,14 +301,14 @@ def rths_step(
         out[1 + 2 * n + n_dev + j] = d
     out[0] = ag[k]
     for i in range(n):
-        out[1 + i] = dof_displacement(ss, i)
+        out[1 + i] = dof_displacement(ps, ss, i)
         out[1 + n + i] = dof_velocity(ps, ss, i)
     for j in range(n_dev):
         out[1 + 2 * n + j] = command[j]
     if n_ref > 0:
-        sr = s[int(p[P_RSTATE]) :]
+        pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
         for i in range(n_ref):
-            out[1 + 2 * n + 2 * n_dev + i] = dof_displacement(sr, i)
+            out[1 + 2 * n + 2 * n_dev + i] = dof_displacement(pr, sr, i)
 
 
 def linear_part(specimen: object) -> tuple[float, float]:

@@ -206,7 +206,7 @@ def st_rths_step(
     nn = int(ps[P_N])
     width = 2 * nn + 2 + int(ps[P_NDEV])
     for i in range(n):
-        out[7 + i] = dof_displacement(ss, i)
+        out[7 + i] = dof_displacement(ps, ss, i)
         out[7 + n + i] = ss[width + 2 * nn + i] + ag[k]
 
 
