@@ -344,7 +344,7 @@ def main() -> None:
 
     print(f"\n5. Batch, B = {BATCH}, modal form, the compiled step of 3")
     members = NumericalSubstructure([exact], BATCH)
-    short = ag[: 1001]
+    short = ag[:1001]
     substructure_rate(members, short[:3])
     rate, med = _best(lambda: substructure_rate(members, short), 3)
     print(f"   {_fmt(rate)}member-steps/s ({_fmt(med)}), {rate / rates[members.form]:.2f}× B = 1")

@@ -19,8 +19,9 @@ from hybridlab.integrators import RK4, ChenRicles, ExactDiscretization, Newmark
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
     device_response,
-    dof_displacement,
-    dof_velocity,
+    dof_accelerations,
+    dof_displacements,
+    dof_velocities,
     modal_map,
     substructure_advance,
     substructure_reset,
@@ -63,8 +64,8 @@ def stepped(
     for k in range(STEPS + 1):
         if k > 0:
             substructure_advance(p, s, ag[k - 1], ag[k], forces[k - 1])
-        x[k] = [dof_displacement(p, s, i) for i in range(n)]
-        v[k] = [dof_velocity(p, s, i) for i in range(n)]
+        dof_displacements(p, s, x[k])
+        dof_velocities(p, s, v[k])
         dev[k] = [device_response(p, s, j) for j in range(n_dev)]
     return x, v, dev
 
@@ -98,7 +99,9 @@ def test_each_modes_block_is_the_exponential_of_its_sdof_state_matrix() -> None:
         got = maps["blocks"][:, i].reshape(2, 2)
         assert np.max(np.abs(got - want)) < 1e-12 * np.max(np.abs(want))
     wrong = np.array([[0.0, 1.0], [-1.01 * omega2[0], -(ALPHA + BETA * omega2[0])]])
-    assert np.max(np.abs(maps["blocks"][:, 0].reshape(2, 2) - scipy.linalg.expm(wrong * DT))) > 1e-7
+    assert (
+        np.max(np.abs(maps["blocks"][:, 0].reshape(2, 2) - scipy.linalg.expm(wrong * DT))) > 1e-7
+    )
 
 
 @pytest.mark.parametrize("form", ["dense", "modal"])
@@ -114,7 +117,9 @@ def test_both_forms_step_the_held_input_system_as_cont2discrete_does(form: str) 
 
     n = FLOORS
     m_inv = np.linalg.inv(structure.mass)
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ structure.stiffness, -m_inv @ structure.damping]])
+    a = np.block(
+        [[np.zeros((n, n)), np.eye(n)], [-m_inv @ structure.stiffness, -m_inv @ structure.damping]]
+    )
     b = np.zeros((2 * n, 3))
     b[n:, 0] = -structure.influence
     b[n:, 1:] = -m_inv @ structure.devices
@@ -125,7 +130,10 @@ def test_both_forms_step_the_held_input_system_as_cont2discrete_does(form: str) 
     assert relative(x, z[:, :n]) < 1e-11
     assert relative(v, z[:, n:]) < 1e-11
     gamma = structure.devices
-    acc = (m_inv @ (-structure.stiffness @ z[1:, :n].T - structure.damping @ z[1:, n:].T - gamma @ forces.T)).T
+    acc = (
+        m_inv
+        @ (-structure.stiffness @ z[1:, :n].T - structure.damping @ z[1:, n:].T - gamma @ forces.T)
+    ).T
     acc -= np.outer(ag[1:], structure.influence)
     assert relative(dev[1:, :, 0], z[1:, :n] @ gamma) < 1e-11
     assert relative(dev[1:, :, 1], z[1:, n:] @ gamma) < 1e-11
@@ -135,7 +143,8 @@ def test_both_forms_step_the_held_input_system_as_cont2discrete_does(form: str) 
 @pytest.mark.parametrize("form", ["dense", "modal"])
 def test_both_forms_step_the_ramped_ground_motion_as_cont2discrete_foh_does(form: str) -> None:
     """First-order hold of the ground motion, no device force: scipy's ``foh`` (its output
-    with ``C = I``, ``D = 0`` is the state at the samples)."""
+    with ``C = I``, ``D = 0`` is the state at the samples; its own state is shifted by
+    the input, so it starts where that output is zero)."""
     structure = building()
     ag, _ = excitation()
     zero = np.zeros((STEPS, 2))
@@ -145,7 +154,8 @@ def test_both_forms_step_the_ramped_ground_motion_as_cont2discrete_foh_does(form
     state = structure.state_matrices()
     system = (state[0], state[1][:, None], np.eye(2 * n), np.zeros((2 * n, 1)))
     ad, bd, cd, dd, _ = scipy.signal.cont2discrete(system, DT, "foh")
-    _, y, _ = scipy.signal.dlsim((ad, bd, cd, dd, DT), ag[:, None])
+    start = -np.linalg.solve(cd, dd[:, 0] * ag[0])  # scipy's state at rest: y(0) = 0
+    _, y, _ = scipy.signal.dlsim((ad, bd, cd, dd, DT), ag[:, None], x0=start)
     assert relative(x, y[:, :n]) < 1e-11
     assert relative(v, y[:, n:]) < 1e-11
     held = NumericalSubstructure([ExactDiscretization(structure, DT, "zoh")], 1, form)
@@ -155,7 +165,7 @@ def test_both_forms_step_the_ramped_ground_motion_as_cont2discrete_foh_does(form
 @pytest.mark.parametrize(
     "make", [lambda s: Newmark(s, DT), lambda s: ChenRicles(s, DT), lambda s: RK4(s, DT)]
 )
-def test_the_modal_form_of_every_scheme_agrees_with_its_dense_map(make) -> None:  # noqa: ANN001
+def test_the_modal_form_of_every_scheme_agrees_with_its_dense_map(make) -> None:
     """Newmark, Chen–Ricles and RK4 decouple in the modes too; the numpy path of the
     integrator (``simulate``) is the reference."""
     structure = building()
@@ -163,12 +173,19 @@ def test_the_modal_form_of_every_scheme_agrees_with_its_dense_map(make) -> None:
     integrator = make(structure)
     x_ref, v_ref, a_ref = integrator.simulate(ag, forces)
     for form in ("modal", "dense"):
-        sub = NumericalSubstructure([integrator], 1, form)
+        sub = NumericalSubstructure([integrator], 1, form, accelerations=True)
         assert sub.form == form
         x, v, dev = stepped(sub, ag, forces)
         assert relative(x, x_ref[0]) < 1e-11
         assert relative(v, v_ref[0]) < 1e-11
         assert relative(dev[1:, :, 2], a_ref[0, 1:] @ structure.devices) < 1e-10
+        p, s = sub.parameters[0], np.zeros(sub.state_size)  # every floor's acceleration
+        substructure_reset(p, s, ag[0])
+        for k in range(STEPS):
+            substructure_advance(p, s, ag[k], ag[k + 1], forces[k])
+        acc = np.empty(FLOORS - 2)  # the first floors only
+        dof_accelerations(p, s, acc)
+        assert relative(acc, a_ref[0, -1, : FLOORS - 2]) < 1e-10
 
 
 def test_a_batch_of_different_members_keeps_each_members_structure() -> None:
@@ -188,6 +205,7 @@ def test_a_batch_of_different_members_keeps_each_members_structure() -> None:
         for k in range(STEPS):
             substructure_advance(p[b], s[b], ag[k], ag[k + 1], forces[k])
         want = members[b].simulate(ag, forces)[0][0, -1]
-        got = np.array([dof_displacement(p[b], s[b], i) for i in range(FLOORS)])
+        got = np.empty(FLOORS)
+        dof_displacements(p[b], s[b], got)
         assert relative(got, want) < 1e-11
     assert math.isclose(sub.dt, DT)

@@ -54,7 +54,7 @@ MODAL_TOLERANCE = 1e-11
 """Largest off-diagonal entry of a transformed map block, relative to its diagonal, that
 still counts as decoupled (round-off of the transformation is ~1e-14)."""
 
-P_N, P_NDEV, P_MODAL, P_STEP, P_DEVICE, P_DEVICE_ACC, P_MODES = range(7)
+P_N, P_NDEV, P_MODAL, P_STEP, P_DEVICE, P_DEVICE_ACC, P_MODES, P_ACC = range(8)
 PARAMETER_FIELDS = (
     "n",
     "n_devices",
@@ -63,6 +63,7 @@ PARAMETER_FIELDS = (
     "device_rows",
     "device_acceleration",
     "modes",
+    "acceleration",
 )
 
 FAST = {"reassoc", "contract"}
@@ -83,8 +84,8 @@ def modal_map(integrator: StructureIntegrator) -> dict[str, FloatArray] | None:
         ``modes`` (n, n) mass-normalised mode shapes ``Φ`` (``x = Φ q``); ``blocks``
         (4, n) the per-mode 2×2 maps ``F_i`` as rows ``F11, F12, F21, F22``; ``g0``, ``g1``
         (2, n) the ground gains of ``q`` and ``q̇``; ``psi`` (n_dev, 2, n) the device-force
-        gains; ``device_rows`` (n_dev, n) ``ΓᵀΦ``; ``device_acceleration`` (n_dev, W) the
-        device-acceleration rows over the modal work vector ``[q, q̇, ag0, ag1, f_dev]``.
+        gains; ``device_rows`` (n_dev, n) ``ΓᵀΦ``; ``acceleration`` (W, n) the relative
+        acceleration ``ẍ = wᵀ A`` over the modal work vector ``w = [q, q̇, ag0, ag1, f_dev]``.
         ``None`` when an off-diagonal entry of a transformed block exceeds
         ``MODAL_TOLERANCE`` of that block's largest diagonal entry (non-classical damping).
     """
@@ -107,10 +108,9 @@ def modal_map(integrator: StructureIntegrator) -> dict[str, FloatArray] | None:
         return np.stack([left @ vector[:n], left @ vector[n:]])
 
     gamma = structure.devices
-    acc_rows = (integrator._acc_t @ gamma).T  # Γᵀ ẍ as rows over w
-    acc_modal = acc_rows.copy()
-    acc_modal[:, :n] = acc_rows[:, :n] @ modes
-    acc_modal[:, n : 2 * n] = acc_rows[:, n : 2 * n] @ modes
+    acceleration = integrator._acc_t.copy()  # ẍ = wᵀ A over the modal w: x = Φ q, ẋ = Φ q̇
+    acceleration[:n] = modes.T @ acceleration[:n]
+    acceleration[n : 2 * n] = modes.T @ acceleration[n : 2 * n]
     return {
         "modes": modes,
         "blocks": blocks,
@@ -118,7 +118,7 @@ def modal_map(integrator: StructureIntegrator) -> dict[str, FloatArray] | None:
         "g1": modal(g1),
         "psi": np.stack([modal(psi[:, j]) for j in range(psi.shape[1])]).reshape(-1, 2, n),
         "device_rows": gamma.T @ modes,
-        "device_acceleration": acc_modal,
+        "acceleration": acceleration,
     }
 
 
@@ -134,6 +134,9 @@ class NumericalSubstructure:
     form
         ``"auto"`` (modal when every member's map decouples, else dense), ``"modal"`` or
         ``"dense"`` (module docstring).
+    accelerations
+        Also pack the map of every DOF's acceleration (``n × W`` more values a member), for
+        :func:`dof_accelerations`; the device accelerations are always packed.
 
     Attributes
     ----------
@@ -142,7 +145,11 @@ class NumericalSubstructure:
     """
 
     def __init__(
-        self, integrators: Sequence[StructureIntegrator], batch: int, form: str = "auto"
+        self,
+        integrators: Sequence[StructureIntegrator],
+        batch: int,
+        form: str = "auto",
+        accelerations: bool = False,
     ) -> None:
         if len(integrators) not in (1, batch):
             raise ConfigError("structure", len(integrators), f"1 or {batch} structures")
@@ -174,22 +181,30 @@ class NumericalSubstructure:
         pack.add("n_devices", n_dev)
         pack.add("modal", float(self.form == "modal"))
         if self.form == "modal":
-            self._pack_modal(pack, maps)
+            acc = self._pack_modal(pack, maps)
         else:
-            self._pack_dense(pack)
+            acc = self._pack_dense(pack)
+        devices = np.stack([i.structure.devices for i in integrators])
+        pack.add(
+            "device_acceleration", np.einsum("bwn,bnd->bdw", acc, devices), (n_dev, self.width)
+        )
+        if accelerations:
+            pack.add("acceleration", acc, (self.width, n))
         self.parameters = pack.array()
 
-    def _pack_dense(self, pack: Pack) -> None:
+    def _pack_dense(self, pack: Pack) -> FloatArray:
+        """Pack ``S`` (W, 2n) and ``Γᵀ``; return the acceleration maps (B, W, n)."""
         n, n_dev, width = self.n, self.n_devices, self.width
         integrators = self.integrators
-        pack.add("step", np.stack([i._step_t.T for i in integrators]), (2 * n, width))
+        pack.add("step", np.stack([i._step_t for i in integrators]), (width, 2 * n))
         gamma = np.stack([i.structure.devices.T for i in integrators])
         pack.add("device_rows", gamma, (n_dev, n))
-        acc = np.stack([(i._acc_t @ i.structure.devices).T for i in integrators])
-        pack.add("device_acceleration", acc, (n_dev, width))
+        return np.stack([i._acc_t for i in integrators])
 
-    def _pack_modal(self, pack: Pack, maps: list[dict[str, FloatArray] | None]) -> None:
-        n, n_dev, width = self.n, self.n_devices, self.width
+    def _pack_modal(self, pack: Pack, maps: list[dict[str, FloatArray] | None]) -> FloatArray:
+        """Pack the per-mode maps, ``ΓᵀΦ`` and ``Φᵀ``; return the acceleration maps."""
+        n, n_dev = self.n, self.n_devices
+        modal = [m for m in maps if m is not None]
         # rows F11, F12, F21, F22, g0_q, g1_q, g0_v, g1_v, then Ψ_q, Ψ_v of each device
         step = np.stack(
             [
@@ -197,16 +212,13 @@ class NumericalSubstructure:
                     [m["blocks"], m["g0"][:1], m["g1"][:1], m["g0"][1:], m["g1"][1:]]
                     + [m["psi"][j] for j in range(n_dev)]
                 )
-                for m in maps
-                if m is not None
+                for m in modal
             ]
         )
         pack.add("step", step, (8 + 2 * n_dev, n))
-        rows = np.stack([m["device_rows"] for m in maps if m is not None])
-        pack.add("device_rows", rows, (n_dev, n))
-        acc = np.stack([m["device_acceleration"] for m in maps if m is not None])
-        pack.add("device_acceleration", acc, (n_dev, width))
-        pack.add("modes", np.stack([m["modes"] for m in maps if m is not None]), (n, n))
+        pack.add("device_rows", np.stack([m["device_rows"] for m in modal]), (n_dev, n))
+        pack.add("modes", np.stack([m["modes"].T for m in modal]), (n, n))
+        return np.stack([m["acceleration"] for m in modal])
 
     @property
     def state_size(self) -> int:
@@ -231,16 +243,17 @@ def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
 
 @njit(cache=True, fastmath=FAST)
 def _dense_step(p: np.ndarray, s: np.ndarray, n: int, width: int) -> None:
-    """``z⁺ = Sᵀ w`` into the scratch after ``w``, then copied over ``z``."""
+    """``z⁺ = Sᵀ w`` column by column (``z⁺ += w_i S_i``) into the scratch after ``w``,
+    then copied over ``z``."""
     step = int(p[P_STEP])
-    for j in range(2 * n):
-        total = 0.0
-        row = step + j * width
-        for i in range(width):
-            total += s[i] * p[row + i]
-        s[width + j] = total
-    for j in range(2 * n):
-        s[j] = s[width + j]
+    nxt = s[width : width + 2 * n]
+    nxt[:] = 0.0
+    for i in range(width):
+        wi = s[i]
+        row = step + i * 2 * n
+        for j in range(2 * n):
+            nxt[j] += wi * p[row + j]
+    s[: 2 * n] = nxt
 
 
 @njit(cache=True, fastmath=FAST)
@@ -294,6 +307,19 @@ def _row_dot(p: np.ndarray, row: int, s: np.ndarray, start: int, length: int) ->
     return total
 
 
+@njit(cache=True, fastmath=FAST)
+def _modes_times(p: np.ndarray, s: np.ndarray, start: int, out: np.ndarray) -> None:
+    """``out = Σ_m s[start + m] Φ_m`` (first ``len(out)`` entries of each mode shape)."""
+    n = int(p[P_N])
+    modes = int(p[P_MODES])
+    out[:] = 0.0
+    for m in range(n):
+        sm = s[start + m]
+        row = modes + m * n
+        for j in range(out.size):
+            out[j] += sm * p[row + j]
+
+
 @njit(cache=True)
 def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, float, float]:
     """Deformation, its rate and its acceleration of device ``device``: ``Γᵀ x``, ``Γᵀ ẋ``,
@@ -309,18 +335,36 @@ def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, f
 
 
 @njit(cache=True)
-def dof_velocity(p: np.ndarray, s: np.ndarray, dof: int) -> float:
-    """Velocity of DOF ``dof`` relative to the ground (m/s)."""
-    n = int(p[P_N])
+def dof_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Displacements of the first ``len(out)`` DOFs relative to the ground (m), into ``out``
+    (in the modal form ``x = Φ q``, mode by mode)."""
     if p[P_MODAL] > 0.0:
-        return _row_dot(p, int(p[P_MODES]) + dof * n, s, n, n)
-    return s[n + dof]
+        _modes_times(p, s, 0, out)
+    else:
+        out[:] = s[: out.size]
 
 
 @njit(cache=True)
-def dof_displacement(p: np.ndarray, s: np.ndarray, dof: int) -> float:
-    """Displacement of DOF ``dof`` relative to the ground (m)."""
+def dof_velocities(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Velocities of the first ``len(out)`` DOFs relative to the ground (m/s), into ``out``."""
+    n = int(p[P_N])
     if p[P_MODAL] > 0.0:
-        n = int(p[P_N])
-        return _row_dot(p, int(p[P_MODES]) + dof * n, s, 0, n)
-    return s[dof]
+        _modes_times(p, s, n, out)
+    else:
+        out[:] = s[n : n + out.size]
+
+
+@njit(cache=True, fastmath=FAST)
+def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Accelerations of the first ``len(out)`` DOFs relative to the ground (m/s²) at
+    ``t_{k+1}`` (as :func:`device_response`), into ``out``; only for a substructure packed
+    with ``accelerations=True``."""
+    n = int(p[P_N])
+    width = 2 * n + 2 + int(p[P_NDEV])
+    acc = int(p[P_ACC])
+    out[:] = 0.0
+    for i in range(width):
+        wi = s[i]
+        row = acc + i * n
+        for j in range(out.size):
+            out[j] += wi * p[row + j]

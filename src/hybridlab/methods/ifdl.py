@@ -41,7 +41,7 @@ from hybridlab.integrators.substructure import (
     NumericalSubstructure,
     as_excitation,
     device_response,
-    dof_velocity,
+    dof_velocities,
     substructure_advance,
     substructure_reset,
 )
@@ -280,8 +280,7 @@ def ifdl_step(
     command[0] = drive
     command[1] = p[P_CURRENT]
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
-    for i in range(int(p[P_FLOORS])):
-        out[5 + i] = dof_velocity(ps, ss, i)
+    dof_velocities(ps, ss, out[5 : 5 + int(p[P_FLOORS])])
 
 
 @method("ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits"))

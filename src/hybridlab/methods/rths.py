@@ -62,8 +62,8 @@ from hybridlab.integrators.substructure import (
     NumericalSubstructure,
     as_excitation,
     device_response,
-    dof_displacement,
-    dof_velocity,
+    dof_displacements,
+    dof_velocities,
     substructure_advance,
     substructure_reset,
 )
@@ -300,15 +300,14 @@ def rths_step(
         command[j] = s[n_dev + j] * scale
         out[1 + 2 * n + n_dev + j] = d
     out[0] = ag[k]
-    for i in range(n):
-        out[1 + i] = dof_displacement(ps, ss, i)
-        out[1 + n + i] = dof_velocity(ps, ss, i)
+    dof_displacements(ps, ss, out[1 : 1 + n])
+    dof_velocities(ps, ss, out[1 + n : 1 + 2 * n])
     for j in range(n_dev):
         out[1 + 2 * n + j] = command[j]
     if n_ref > 0:
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-        for i in range(n_ref):
-            out[1 + 2 * n + 2 * n_dev + i] = dof_displacement(pr, sr, i)
+        first = 1 + 2 * n + 2 * n_dev
+        dof_displacements(pr, sr, out[first : first + n_ref])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:

@@ -34,12 +34,12 @@ from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
-    P_N,
     P_NDEV,
     NumericalSubstructure,
     as_excitation,
     device_response,
-    dof_displacement,
+    dof_accelerations,
+    dof_displacements,
     substructure_advance,
     substructure_reset,
 )
@@ -106,7 +106,7 @@ class ShakeTableRTHS:
         limits: Sequence[Limit] = (),
         ramp_time: float = 0.2,
     ) -> None:
-        self.numerical = NumericalSubstructure(integrators, batch)
+        self.numerical = NumericalSubstructure(integrators, batch, accelerations=True)
         need = 2 if friction > 0 else 1
         if self.numerical.n_devices != need:
             raise ConfigError(
@@ -203,11 +203,10 @@ def st_rths_step(
     out[0] = ag[k]
     out[1], out[2], out[3] = x, v, a + ag[k]
     out[4], out[5], out[6] = desired, current, forces[1]
-    nn = int(ps[P_N])
-    width = 2 * nn + 2 + int(ps[P_NDEV])
+    dof_displacements(ps, ss, out[7 : 7 + n])
+    dof_accelerations(ps, ss, out[7 + n : 7 + 2 * n])
     for i in range(n):
-        out[7 + i] = dof_displacement(ps, ss, i)
-        out[7 + n + i] = ss[width + 2 * nn + i] + ag[k]
+        out[7 + n + i] += ag[k]
 
 
 _FRICTION = {"force": Field("force", 0.0), "alpha": Field("dimensionless", 200.0)}
