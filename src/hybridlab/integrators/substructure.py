@@ -188,21 +188,21 @@ class NumericalSubstructure:
         pack.add(
             "device_acceleration", np.einsum("bwn,bnd->bdw", acc, devices), (n_dev, self.width)
         )
-        if accelerations:
-            pack.add("acceleration", acc, (self.width, n))
+        if accelerations:  # one row over w per DOF
+            pack.add("acceleration", acc.transpose(0, 2, 1), (n, self.width))
         self.parameters = pack.array()
 
     def _pack_dense(self, pack: Pack) -> FloatArray:
-        """Pack ``S`` (W, 2n) and ``Γᵀ``; return the acceleration maps (B, W, n)."""
+        """Pack ``Sᵀ`` (2n, W) and ``Γᵀ``; return the acceleration maps (B, W, n)."""
         n, n_dev, width = self.n, self.n_devices, self.width
         integrators = self.integrators
-        pack.add("step", np.stack([i._step_t for i in integrators]), (width, 2 * n))
+        pack.add("step", np.stack([i._step_t.T for i in integrators]), (2 * n, width))
         gamma = np.stack([i.structure.devices.T for i in integrators])
         pack.add("device_rows", gamma, (n_dev, n))
         return np.stack([i._acc_t for i in integrators])
 
     def _pack_modal(self, pack: Pack, maps: list[dict[str, FloatArray] | None]) -> FloatArray:
-        """Pack the per-mode maps, ``ΓᵀΦ`` and ``Φᵀ``; return the acceleration maps."""
+        """Pack the per-mode maps, ``ΓᵀΦ`` and ``Φ``; return the acceleration maps."""
         n, n_dev = self.n, self.n_devices
         modal = [m for m in maps if m is not None]
         # rows F11, F12, F21, F22, g0_q, g1_q, g0_v, g1_v, then Ψ_q, Ψ_v of each device
@@ -217,7 +217,7 @@ class NumericalSubstructure:
         )
         pack.add("step", step, (8 + 2 * n_dev, n))
         pack.add("device_rows", np.stack([m["device_rows"] for m in modal]), (n_dev, n))
-        pack.add("modes", np.stack([m["modes"].T for m in modal]), (n, n))
+        pack.add("modes", np.stack([m["modes"] for m in modal]), (n, n))
         return np.stack([m["acceleration"] for m in modal])
 
     @property
@@ -241,19 +241,14 @@ def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     s[2 * int(p[P_N]) + 1] = ag
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def _dense_step(p: np.ndarray, s: np.ndarray, n: int, width: int) -> None:
-    """``z⁺ = Sᵀ w`` column by column (``z⁺ += w_i S_i``) into the scratch after ``w``,
-    then copied over ``z``."""
+    """``z⁺ = Sᵀ w`` (one BLAS matrix–vector product) into the scratch, then over ``z``."""
     step = int(p[P_STEP])
-    nxt = s[width : width + 2 * n]
-    nxt[:] = 0.0
-    for i in range(width):
-        wi = s[i]
-        row = step + i * 2 * n
-        for j in range(2 * n):
-            nxt[j] += wi * p[row + j]
-    s[: 2 * n] = nxt
+    np.dot(
+        p[step : step + 2 * n * width].reshape((2 * n, width)), s[:width], s[width : width + 2 * n]
+    )
+    s[: 2 * n] = s[width : width + 2 * n]
 
 
 @njit(cache=True, fastmath=FAST)
@@ -307,17 +302,12 @@ def _row_dot(p: np.ndarray, row: int, s: np.ndarray, start: int, length: int) ->
     return total
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def _modes_times(p: np.ndarray, s: np.ndarray, start: int, out: np.ndarray) -> None:
-    """``out = Σ_m s[start + m] Φ_m`` (first ``len(out)`` entries of each mode shape)."""
+    """``out = Φ[:len(out)] s[start : start + n]`` (the first DOFs' rows of ``x = Φ q``)."""
     n = int(p[P_N])
     modes = int(p[P_MODES])
-    out[:] = 0.0
-    for m in range(n):
-        sm = s[start + m]
-        row = modes + m * n
-        for j in range(out.size):
-            out[j] += sm * p[row + j]
+    np.dot(p[modes : modes + out.size * n].reshape((out.size, n)), s[start : start + n], out)
 
 
 @njit(cache=True)
@@ -354,17 +344,11 @@ def dof_velocities(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
         out[:] = s[n : n + out.size]
 
 
-@njit(cache=True, fastmath=FAST)
+@njit(cache=True)
 def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """Accelerations of the first ``len(out)`` DOFs relative to the ground (m/s²) at
     ``t_{k+1}`` (as :func:`device_response`), into ``out``; only for a substructure packed
     with ``accelerations=True``."""
-    n = int(p[P_N])
-    width = 2 * n + 2 + int(p[P_NDEV])
+    width = 2 * int(p[P_N]) + 2 + int(p[P_NDEV])
     acc = int(p[P_ACC])
-    out[:] = 0.0
-    for i in range(width):
-        wi = s[i]
-        row = acc + i * n
-        for j in range(out.size):
-            out[j] += wi * p[row + j]
+    np.dot(p[acc : acc + out.size * width].reshape((out.size, width)), s[:width], out)
