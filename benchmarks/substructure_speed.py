@@ -197,7 +197,7 @@ def opensees_one_call(alpha: float, beta: float, ag: np.ndarray) -> float:
 # ------------------------------------------------------------- 3. hybridlab substructure
 
 
-@njit(cache=True)
+@njit  # not cached: numba would not see a change of the kernels it calls
 def _step_loop(p: np.ndarray, s: np.ndarray, ag: np.ndarray, f: np.ndarray) -> float:
     """Every step of the record: advance, then the device's response; returns a checksum."""
     substructure_reset(p, s, ag[0])
@@ -208,7 +208,7 @@ def _step_loop(p: np.ndarray, s: np.ndarray, ag: np.ndarray, f: np.ndarray) -> f
     return total
 
 
-@njit(cache=True)
+@njit
 def _batch_loop(p: np.ndarray, s: np.ndarray, ag: np.ndarray, f: np.ndarray) -> float:
     """The members' steps of the record, member after member within each step."""
     total = 0.0

@@ -17,7 +17,12 @@ import scipy.signal
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import RK4, ChenRicles, ExactDiscretization, Newmark
 from hybridlab.integrators.substructure import (
+    AHEAD,
     NumericalSubstructure,
+    ahead_advance,
+    ahead_displacements,
+    ahead_reset,
+    ahead_state_size,
     device_response,
     dof_accelerations,
     dof_displacements,
@@ -209,3 +214,31 @@ def test_a_batch_of_different_members_keeps_each_members_structure() -> None:
         dof_displacements(p[b], s[b], got)
         assert relative(got, want) < 1e-11
     assert math.isclose(sub.dt, DT)
+
+
+@pytest.mark.parametrize("form", ["dense", "modal"])
+def test_a_structure_stepped_ahead_reads_as_stepped_tick_by_tick(form: str) -> None:
+    """Blocks of AHEAD ticks, the record's end inside the last one (STEPS is no multiple
+    of AHEAD), and the values held when the ticks stop moving on (a trip)."""
+    assert STEPS % AHEAD != 0
+    structure = building()
+    ag, _ = excitation()
+    integrator = ExactDiscretization(structure, DT)
+    x_ref = integrator.simulate(ag)[0][0]
+    sub = NumericalSubstructure([integrator], 1, form)
+    p, s = sub.parameters[0], np.zeros(ahead_state_size(sub))
+    zero = np.zeros(2)
+    got = np.empty((STEPS + 1, FLOORS))
+    ahead_reset(p, s, ag[0])
+    ahead_displacements(p, s, got[0])
+    for k in range(1, STEPS + 1):
+        ahead_advance(p, s, ag, k, zero)
+        ahead_displacements(p, s, got[k])
+    assert relative(got, x_ref) < 1e-11
+    held = 100
+    ahead_reset(p, s, ag[0])
+    for k in range(1, held + 1):
+        ahead_advance(p, s, ag, k, zero)
+    for _ in range(3):  # ticks after the trip do not move on
+        ahead_displacements(p, s, got[0])
+        assert relative(got[0], x_ref[held]) < 1e-11

@@ -352,3 +352,67 @@ def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     width = 2 * int(p[P_N]) + 2 + int(p[P_NDEV])
     acc = int(p[P_ACC])
     np.dot(p[acc : acc + out.size * width].reshape((out.size, width)), s[:width], out)
+
+
+# --- a structure free of device forces, stepped ahead (the reference of RTHS) ---------------
+
+AHEAD = 64
+"""Ticks a structure without feedback is stepped ahead of the test (one block)."""
+
+
+def ahead_state_size(sub: NumericalSubstructure) -> int:
+    """State of :func:`ahead_advance`: the substructure's, the block's read and fill
+    counts, the block's modal (or physical) displacements and its DOF displacements."""
+    return sub.state_size + 2 + 2 * sub.n * AHEAD
+
+
+@njit(cache=True)
+def ahead_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
+    """At rest at ``t_0`` (its displacements zero); nothing stepped ahead yet."""
+    substructure_reset(p, s, ag)
+
+
+@njit(cache=True)
+def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.ndarray) -> None:
+    """Move on to tick ``k`` (the step ``t_{k−1} → t_k``) of a structure whose device
+    forces are ``f`` throughout (zero for a reference).
+
+    When the block is used up, the structure is stepped over ticks ``k … k + AHEAD − 1``
+    (or to the end of ``ag``) at once, and the DOF displacements of all of them are
+    recovered by one matrix–matrix product ``X = Φ Q`` (modal form; the dense form stores
+    ``x`` itself): the same values as tick-by-tick stepping, for a fraction of the cost of
+    ``AHEAD`` matrix–vector products.
+    """
+    n = int(p[P_N])
+    base = 4 * n + 2 + int(p[P_NDEV])  # after the substructure's own state
+    s[base] += 1.0
+    if s[base] < s[base + 1]:
+        return
+    q = s[base + 2 : base + 2 + n * AHEAD].reshape((n, AHEAD))
+    x = s[base + 2 + n * AHEAD : base + 2 + 2 * n * AHEAD].reshape((n, AHEAD))
+    filled = 0
+    for c in range(AHEAD):
+        kk = k + c
+        if kk >= ag.size:
+            break
+        substructure_advance(p, s, ag[kk - 1], ag[kk], f)
+        q[:, c] = s[:n]
+        filled += 1
+    if p[P_MODAL] > 0.0:
+        modes = int(p[P_MODES])
+        np.dot(p[modes : modes + n * n].reshape((n, n)), q, x)
+    else:
+        x[:, :filled] = q[:, :filled]
+    s[base], s[base + 1] = 0.0, float(filled)
+
+
+@njit(cache=True)
+def ahead_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Displacements (m) of the first ``len(out)`` DOFs at the tick last moved on to."""
+    n = int(p[P_N])
+    base = 4 * n + 2 + int(p[P_NDEV])
+    if s[base + 1] == 0.0:  # nothing stepped yet: at rest
+        out[:] = 0.0
+        return
+    x = s[base + 2 + n * AHEAD : base + 2 + 2 * n * AHEAD].reshape((n, AHEAD))
+    out[:] = x[: out.size, int(s[base])]

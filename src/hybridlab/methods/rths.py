@@ -60,6 +60,10 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
+    ahead_advance,
+    ahead_displacements,
+    ahead_reset,
+    ahead_state_size,
     as_excitation,
     device_response,
     dof_displacements,
@@ -240,7 +244,7 @@ class RTHSTest:
         pack.add("compensator_state", size)
         size += n_dev * c_size
         pack.add("reference_state", size)
-        size += ref.state_size if ref else 0
+        size += ahead_state_size(ref) if ref else 0
         return pack.array(), size
 
 
@@ -250,7 +254,7 @@ def rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
     s[:] = 0.0
     substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
     if p[P_NREF] > 0:
-        substructure_reset(p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :], ag[0])
+        ahead_reset(p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :], ag[0])
 
 
 @njit(cache=True)
@@ -285,7 +289,7 @@ def rths_step(
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
         if n_ref > 0:
             pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-            substructure_advance(pr, sr, ag[k - 1], ag[k], s[2 * n_dev : int(p[P_HIST])])
+            ahead_advance(pr, sr, ag, k, s[2 * n_dev : int(p[P_HIST])])
     pc = p[int(p[P_COMP]) :]
     c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
     for j in range(n_dev):
@@ -307,7 +311,7 @@ def rths_step(
     if n_ref > 0:
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
         first = 1 + 2 * n + 2 * n_dev
-        dof_displacements(pr, sr, out[first : first + n_ref])
+        ahead_displacements(pr, sr, out[first : first + n_ref])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:
