@@ -22,7 +22,7 @@ is chosen only when the transformed map is block-diagonal to ``MODAL_TOLERANCE``
 block's diagonal (checked on the map itself, so it is exact to round-off).
 
 ``"dense"`` — every other structure: ``z⁺ = Sᵀ w``, ``S = [Φᵀ; g0; g1; Ψᵀ]``, packed row by
-row (each output one contiguous dot product).
+row: one BLAS matrix–vector product a step.
 
 (A chain's banded ``M, C, K`` do not give a banded map: the exact, Newmark, Chen–Ricles and
 RK4 maps all contain an inverse or an exponential of the banded matrices, which is full.)
@@ -30,11 +30,18 @@ RK4 maps all contain an inverse or an exponential of the banded matrices, which 
 Only what the methods read is computed: the response at each device,
 ``d_j = Γ_jᵀ x``, ``ḋ_j = Γ_jᵀ ẋ`` and ``d̈_j = Γ_jᵀ ẍ`` with
 ``ẍ = −M⁻¹K x − M⁻¹C ẋ − ι ẍ_g(t_{k+1}) − M⁻¹Γ f_dev`` (one row over ``w`` per device), and
-a DOF's displacement or velocity when asked for (in the modal form, the row ``Φ_i`` times
-``q`` or ``q̇``). Each measured force goes back into its own column of ``Γ`` (one slot per
-device). The dot products are compiled with reassociation allowed (``fastmath``
+the displacements and velocities of the DOFs a method records (in the modal form
+``x = Φ q``), and every DOF's acceleration only for a substructure packed with
+``accelerations=True``. Each measured force goes back into its own column of ``Γ`` (one
+slot per device). The dense step and the read-outs of the DOFs are BLAS matrix–vector
+products (``np.dot`` into slices of the state or output, nothing allocated); the per-mode
+loops and the device rows are compiled with reassociation allowed (``fastmath``
 ``reassoc``/``contract``: sums may be reordered into SIMD lanes, a round-off change only;
 NaN and infinity keep their IEEE meaning for the executor's guards).
+
+A structure without feedback (the reference of RTHS) is stepped ahead in blocks of
+``AHEAD`` ticks, its DOF displacements for the block recovered by one matrix–matrix product
+(:func:`ahead_advance`).
 """
 
 from __future__ import annotations
