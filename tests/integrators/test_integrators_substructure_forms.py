@@ -18,8 +18,10 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import RK4, ChenRicles, ExactDiscretization, Newmark
 from hybridlab.integrators.substructure import (
     AHEAD,
+    AHEAD_PRODUCT,
     NumericalSubstructure,
     ahead_advance,
+    ahead_block,
     ahead_displacements,
     ahead_reset,
     ahead_state_size,
@@ -220,7 +222,8 @@ def test_a_batch_of_different_members_keeps_each_members_structure() -> None:
 def test_a_structure_stepped_ahead_reads_as_stepped_tick_by_tick(form: str) -> None:
     """Blocks of AHEAD ticks, the record's end inside the last one (STEPS is no multiple
     of AHEAD), and the values held when the ticks stop moving on (a trip)."""
-    assert STEPS % AHEAD != 0
+    assert ahead_block(FLOORS) == AHEAD and STEPS % AHEAD != 0
+    assert ahead_block(100) == AHEAD_PRODUCT // 100**2 < AHEAD  # a smaller block for 100 DOFs
     structure = building()
     ag, _ = excitation()
     integrator = ExactDiscretization(structure, DT)

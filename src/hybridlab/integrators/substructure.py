@@ -364,13 +364,24 @@ def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
 # --- a structure free of device forces, stepped ahead (the reference of RTHS) ---------------
 
 AHEAD = 64
-"""Ticks a structure without feedback is stepped ahead of the test (one block)."""
+"""Most ticks a structure without feedback is stepped ahead of the test (one block)."""
+AHEAD_PRODUCT = 2**18
+"""Largest block product ``n · n · block`` (multiply–adds): OpenBLAS keeps a product of
+this size on one thread (``SMP_THRESHOLD_MIN × GEMM_MULTITHREAD_THRESHOLD``); threads
+started for it each block cost more than they save, and far more on a loaded machine."""
+
+
+@njit(cache=True)
+def ahead_block(n: int) -> int:
+    """Ticks of one block for ``n`` DOFs: ``AHEAD``, fewer where the product would exceed
+    ``AHEAD_PRODUCT``, at least 1."""
+    return max(1, min(AHEAD, AHEAD_PRODUCT // (n * n)))
 
 
 def ahead_state_size(sub: NumericalSubstructure) -> int:
     """State of :func:`ahead_advance`: the substructure's, the block's read and fill
     counts, the block's modal (or physical) displacements and its DOF displacements."""
-    return sub.state_size + 2 + 2 * sub.n * AHEAD
+    return sub.state_size + 2 + 2 * sub.n * ahead_block(sub.n)
 
 
 @njit(cache=True)
@@ -384,21 +395,23 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
     """Move on to tick ``k`` (the step ``t_{k−1} → t_k``) of a structure whose device
     forces are ``f`` throughout (zero for a reference).
 
-    When the block is used up, the structure is stepped over ticks ``k … k + AHEAD − 1``
+    When the block is used up, the structure is stepped over ticks
+    ``k … k + ahead_block(n) − 1``
     (or to the end of ``ag``) at once, and the DOF displacements of all of them are
     recovered by one matrix–matrix product ``X = Φ Q`` (modal form; the dense form stores
     ``x`` itself): the same values as tick-by-tick stepping, for a fraction of the cost of
-    ``AHEAD`` matrix–vector products.
+    as many matrix–vector products.
     """
     n = int(p[P_N])
     base = 4 * n + 2 + int(p[P_NDEV])  # after the substructure's own state
     s[base] += 1.0
     if s[base] < s[base + 1]:
         return
-    q = s[base + 2 : base + 2 + n * AHEAD].reshape((n, AHEAD))
-    x = s[base + 2 + n * AHEAD : base + 2 + 2 * n * AHEAD].reshape((n, AHEAD))
+    block = ahead_block(n)
+    q = s[base + 2 : base + 2 + n * block].reshape((n, block))
+    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((n, block))
     filled = 0
-    for c in range(AHEAD):
+    for c in range(block):
         kk = k + c
         if kk >= ag.size:
             break
@@ -421,5 +434,6 @@ def ahead_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     if s[base + 1] == 0.0:  # nothing stepped yet: at rest
         out[:] = 0.0
         return
-    x = s[base + 2 + n * AHEAD : base + 2 + 2 * n * AHEAD].reshape((n, AHEAD))
+    block = ahead_block(n)
+    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((n, block))
     out[:] = x[: out.size, int(s[base])]
