@@ -34,7 +34,8 @@ What is measured
    and the test-file path (``[partition] remove_specimen = true``: the numerical
    substructure is the building minus the specimen, and the whole building is stepped
    beside it as the reference). The building of this test is the TOML type
-   ``shear_building`` (modal damping, 2 % in every mode). Ticks/s and their ratio.
+   ``shear_building`` (modal damping, 2 % in every mode). Ticks/s and their ratio (the
+   two paths' runs interleaved, so that a change of the machine's load hits both).
 5. **Batch** — B = 1000 members of the building (modal form), the compiled step of (3)
    over the members, member-steps/s.
 6. **Nonlinear** — the 100-DOF Bouc–Wen shear building (not in this tree: the line says so).
@@ -329,8 +330,9 @@ def main() -> None:
     )
     run_virtual(api, 10)
     run_virtual(test_file, 10)
-    api_rate, med_a = _best(lambda: rths_rate(api), 5)
-    file_rate, med_f = _best(lambda: rths_rate(test_file), 5)
+    runs = [(rths_rate(api), rths_rate(test_file)) for _ in range(7)]  # interleaved
+    api_rate, med_a = max(r[0] for r in runs), statistics.median(r[0] for r in runs)
+    file_rate, med_f = max(r[1] for r in runs), statistics.median(r[1] for r in runs)
     print(
         f"   API path ({api.numerical.form} form, no reference):          "
         f"{_fmt(api_rate)}ticks/s ({_fmt(med_a)}) = {api_rate / fastest_per_step:.1f}× "
