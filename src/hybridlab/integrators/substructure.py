@@ -34,7 +34,8 @@ the displacements and velocities of the DOFs a method records (in the modal form
 ``x = Φ q``), and every DOF's acceleration only for a substructure packed with
 ``accelerations=True``. Each measured force goes back into its own column of ``Γ`` (one
 slot per device). The dense step and the read-outs of the DOFs are BLAS matrix–vector
-products (``np.dot`` into slices of the state or output, nothing allocated); the per-mode
+products (``np.dot`` into slices of the state or output, nothing allocated; compiled loops
+for products of at most ``SMALL_PRODUCT`` entries, where a BLAS call costs more); the per-mode
 loops and the device rows are compiled with reassociation allowed (``fastmath``
 ``reassoc``/``contract``: sums may be reordered into SIMD lanes, a round-off change only;
 NaN and infinity keep their IEEE meaning for the executor's guards).
@@ -248,13 +249,31 @@ def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     s[2 * int(p[P_N]) + 1] = ag
 
 
+SMALL_PRODUCT = 256
+"""Matrix–vector products up to this many entries are compiled loops: below it a BLAS
+call costs more than the product."""
+
+
+@njit(cache=True, fastmath=FAST)
+def _matvec(
+    p: np.ndarray, start: int, rows: int, cols: int, x: np.ndarray, out: np.ndarray
+) -> None:
+    """``out = A x`` for the row-major ``A = p[start : start + rows·cols]`` (rows × cols)."""
+    if rows * cols > SMALL_PRODUCT:
+        np.dot(p[start : start + rows * cols].reshape((rows, cols)), x, out)
+        return
+    for j in range(rows):
+        total = 0.0
+        row = start + j * cols
+        for i in range(cols):
+            total += p[row + i] * x[i]
+        out[j] = total
+
+
 @njit(cache=True)
 def _dense_step(p: np.ndarray, s: np.ndarray, n: int, width: int) -> None:
-    """``z⁺ = Sᵀ w`` (one BLAS matrix–vector product) into the scratch, then over ``z``."""
-    step = int(p[P_STEP])
-    np.dot(
-        p[step : step + 2 * n * width].reshape((2 * n, width)), s[:width], s[width : width + 2 * n]
-    )
+    """``z⁺ = Sᵀ w`` (one matrix–vector product) into the scratch, then over ``z``."""
+    _matvec(p, int(p[P_STEP]), 2 * n, width, s[:width], s[width : width + 2 * n])
     s[: 2 * n] = s[width : width + 2 * n]
 
 
@@ -313,8 +332,7 @@ def _row_dot(p: np.ndarray, row: int, s: np.ndarray, start: int, length: int) ->
 def _modes_times(p: np.ndarray, s: np.ndarray, start: int, out: np.ndarray) -> None:
     """``out = Φ[:len(out)] s[start : start + n]`` (the first DOFs' rows of ``x = Φ q``)."""
     n = int(p[P_N])
-    modes = int(p[P_MODES])
-    np.dot(p[modes : modes + out.size * n].reshape((out.size, n)), s[start : start + n], out)
+    _matvec(p, int(p[P_MODES]), out.size, n, s[start : start + n], out)
 
 
 @njit(cache=True)
@@ -357,8 +375,7 @@ def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     ``t_{k+1}`` (as :func:`device_response`), into ``out``; only for a substructure packed
     with ``accelerations=True``."""
     width = 2 * int(p[P_N]) + 2 + int(p[P_NDEV])
-    acc = int(p[P_ACC])
-    np.dot(p[acc : acc + out.size * width].reshape((out.size, width)), s[:width], out)
+    _matvec(p, int(p[P_ACC]), out.size, width, s[:width], out)
 
 
 # --- a structure free of device forces, stepped ahead (the reference of RTHS) ---------------
