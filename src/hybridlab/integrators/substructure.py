@@ -2,17 +2,47 @@
 
 Every integrator of this package advances ``z = [x, ẋ]`` by a fixed linear map (see
 :mod:`hybridlab.integrators.base`). Here that map is packed per batch member, so that the
-structure itself may differ from member to member, and stepped by a numba kernel::
+structure itself may differ from member to member, and stepped by a numba kernel on the
+work vector ``w = [z, ẍ_g(t_k), ẍ_g(t_{k+1}), f_dev]`` (length ``W = 2n + 2 + n_dev``).
+The map is stored in the cheapest form that is exact for the structure:
 
-    w    = [x, ẋ, ẍ_g(t_k), ẍ_g(t_{k+1}), f_dev]                 (work vector, length W)
-    z⁺   = Sᵀ w,      S = [Φᵀ; g0; g1; Ψᵀ]                          (one step)
-    ẍ⁺   = Aᵀ w,      A = [−(M⁻¹K)ᵀ; −(M⁻¹C)ᵀ; 0; −ι; −(M⁻¹Γ)ᵀ]      (relative acceleration)
+``"modal"`` — classically damped structures (``ΦᵀCΦ`` diagonal in the mass-normalised
+undamped modes ``Φ``, e.g. Rayleigh or modal damping). With ``x = Φ q`` the equations
+decouple, and so does every scheme's map (a rational function of ``M⁻¹K`` and ``M⁻¹C``):
+``T⁻¹ S T`` with ``T = diag(Φ, Φ)``, ``T⁻¹ = diag(ΦᵀM, ΦᵀM)``, is one 2×2 block per mode,
 
-(``Sᵀ`` and ``Aᵀ`` are packed row by row, so each output is one contiguous dot product).
+.. math::
 
-and the response at the experimental DOFs is ``d = Γᵀ x`` (and likewise for velocity and
-acceleration): one value per device, each measured force going back into its own column of
-``Γ`` (the device-force vector ``f_dev`` has one slot per device).
+    \\begin{bmatrix} q_i \\\\ \\dot q_i \\end{bmatrix}^+ = F_i
+    \\begin{bmatrix} q_i \\\\ \\dot q_i \\end{bmatrix} + \\hat g_{0,i}\\, ẍ_g(t_k)
+    + \\hat g_{1,i}\\, ẍ_g(t_{k+1}) + \\hat Ψ_i f_{dev},
+
+with ``ĝ = T⁻¹g``, ``Ψ̂ = T⁻¹Ψ``: ``O(n · n_dev)`` per step instead of ``O(n²)``. The form
+is chosen only when the transformed map is block-diagonal to ``MODAL_TOLERANCE`` of each
+block's diagonal (checked on the map itself, so it is exact to round-off).
+
+``"dense"`` — every other structure: ``z⁺ = Sᵀ w``, ``S = [Φᵀ; g0; g1; Ψᵀ]``, packed row by
+row: one BLAS matrix–vector product a step.
+
+(A chain's banded ``M, C, K`` do not give a banded map: the exact, Newmark, Chen–Ricles and
+RK4 maps all contain an inverse or an exponential of the banded matrices, which is full.)
+
+Only what the methods read is computed: the response at each device,
+``d_j = Γ_jᵀ x``, ``ḋ_j = Γ_jᵀ ẋ`` and ``d̈_j = Γ_jᵀ ẍ`` with
+``ẍ = −M⁻¹K x − M⁻¹C ẋ − ι ẍ_g(t_{k+1}) − M⁻¹Γ f_dev`` (one row over ``w`` per device), and
+the displacements and velocities of the DOFs a method records (in the modal form
+``x = Φ q``), and every DOF's acceleration only for a substructure packed with
+``accelerations=True``. Each measured force goes back into its own column of ``Γ`` (one
+slot per device). The dense step and the read-outs of the DOFs are BLAS matrix–vector
+products (``np.dot`` into slices of the state or output, nothing allocated; compiled loops
+for products of at most ``SMALL_PRODUCT`` entries, where a BLAS call costs more); the per-mode
+loops and the device rows are compiled with reassociation allowed (``fastmath``
+``reassoc``/``contract``: sums may be reordered into SIMD lanes, a round-off change only;
+NaN and infinity keep their IEEE meaning for the executor's guards).
+
+A structure without feedback (the reference of RTHS) is stepped ahead in blocks of
+``AHEAD`` ticks, its DOF displacements for the block recovered by one matrix–matrix product
+(:func:`ahead_advance`).
 """
 
 from __future__ import annotations
@@ -24,12 +54,80 @@ from numba import njit
 
 from hybridlab.contracts import Pack
 from hybridlab.errors import ConfigError
-from hybridlab.integrators.base import StructureIntegrator
+from hybridlab.integrators.base import FloatArray, StructureIntegrator
+from hybridlab.structures.modal import eigen
 
-P_N, P_NDEV, P_STEP, P_ACC, P_GAMMA = range(5)
-PARAMETER_FIELDS = ("n", "n_devices", "step", "acceleration", "connectivity")
+FORMS = ("auto", "modal", "dense")
+MODAL_TOLERANCE = 1e-11
+"""Largest off-diagonal entry of a transformed map block, relative to its diagonal, that
+still counts as decoupled (round-off of the transformation is ~1e-14)."""
 
-S_W, S_NEXT, S_ACC = 0, 1, 2  # state blocks: work vector, next state scratch, acceleration
+P_N, P_NDEV, P_MODAL, P_STEP, P_DEVICE, P_DEVICE_ACC, P_MODES, P_ACC = range(8)
+PARAMETER_FIELDS = (
+    "n",
+    "n_devices",
+    "modal",
+    "step",
+    "device_rows",
+    "device_acceleration",
+    "modes",
+    "acceleration",
+)
+
+FAST = {"reassoc", "contract"}
+"""numba ``fastmath`` flags of the dot products: reordering of sums and fused multiply–add."""
+
+
+def modal_map(integrator: StructureIntegrator) -> dict[str, FloatArray] | None:
+    """The integrator's map in modal coordinates, or ``None`` when it does not decouple.
+
+    Parameters
+    ----------
+    integrator
+        Any integrator of this package (its :attr:`~StructureIntegrator.maps`).
+
+    Returns
+    -------
+    dict or None
+        ``modes`` (n, n) mass-normalised mode shapes ``Φ`` (``x = Φ q``); ``blocks``
+        (4, n) the per-mode 2×2 maps ``F_i`` as rows ``F11, F12, F21, F22``; ``g0``, ``g1``
+        (2, n) the ground gains of ``q`` and ``q̇``; ``psi`` (n_dev, 2, n) the device-force
+        gains; ``device_rows`` (n_dev, n) ``ΓᵀΦ``; ``acceleration`` (W, n) the relative
+        acceleration ``ẍ = wᵀ A`` over the modal work vector ``w = [q, q̇, ag0, ag1, f_dev]``.
+        ``None`` when an off-diagonal entry of a transformed block exceeds
+        ``MODAL_TOLERANCE`` of that block's largest diagonal entry (non-classical damping).
+    """
+    structure = integrator.structure
+    n = structure.n_dof
+    _, modes = eigen(structure)
+    left = modes.T @ structure.mass  # Φᵀ M = Φ⁻¹
+    phi, g0, g1, psi = integrator.maps
+    blocks = np.empty((4, n))
+    for r, (a, b) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+        block = left @ phi[a * n : (a + 1) * n, b * n : (b + 1) * n] @ modes
+        diagonal = np.diag(block).copy()
+        scale = float(np.max(np.abs(diagonal)))
+        np.fill_diagonal(block, 0.0)
+        if float(np.max(np.abs(block))) > MODAL_TOLERANCE * max(scale, np.finfo(float).tiny):
+            return None
+        blocks[r] = diagonal
+
+    def modal(vector: FloatArray) -> FloatArray:  # T⁻¹ v for v = [v_x, v_v]
+        return np.stack([left @ vector[:n], left @ vector[n:]])
+
+    gamma = structure.devices
+    acceleration = integrator._acc_t.copy()  # ẍ = wᵀ A over the modal w: x = Φ q, ẋ = Φ q̇
+    acceleration[:n] = modes.T @ acceleration[:n]
+    acceleration[n : 2 * n] = modes.T @ acceleration[n : 2 * n]
+    return {
+        "modes": modes,
+        "blocks": blocks,
+        "g0": modal(g0),
+        "g1": modal(g1),
+        "psi": np.stack([modal(psi[:, j]) for j in range(psi.shape[1])]).reshape(-1, 2, n),
+        "device_rows": gamma.T @ modes,
+        "acceleration": acceleration,
+    }
 
 
 class NumericalSubstructure:
@@ -41,11 +139,30 @@ class NumericalSubstructure:
         One integrator per batch member, or one for all (same ``n``, devices and ``dt``).
     batch
         Batch size ``B``.
+    form
+        ``"auto"`` (modal when every member's map decouples, else dense), ``"modal"`` or
+        ``"dense"`` (module docstring).
+    accelerations
+        Also pack the map of every DOF's acceleration (``n × W`` more values a member), for
+        :func:`dof_accelerations`; the device accelerations are always packed.
+
+    Attributes
+    ----------
+    form : str
+        The form chosen, ``"modal"`` or ``"dense"``.
     """
 
-    def __init__(self, integrators: Sequence[StructureIntegrator], batch: int) -> None:
+    def __init__(
+        self,
+        integrators: Sequence[StructureIntegrator],
+        batch: int,
+        form: str = "auto",
+        accelerations: bool = False,
+    ) -> None:
         if len(integrators) not in (1, batch):
             raise ConfigError("structure", len(integrators), f"1 or {batch} structures")
+        if form not in FORMS:
+            raise ConfigError("form", form, "'auto', 'modal' or 'dense'")
         first = integrators[0]
         n, n_dev = first.structure.n_dof, first.structure.n_devices
         for integ in integrators:
@@ -59,22 +176,62 @@ class NumericalSubstructure:
         self.n = n
         self.n_devices = n_dev
         self.width = 2 * n + 2 + n_dev
+        maps = [] if form == "dense" else [modal_map(i) for i in integrators]
+        if form == "modal" and any(m is None for m in maps):
+            raise ConfigError(
+                "structure.damping",
+                "non-classical damping",
+                "classical damping (ΦᵀCΦ diagonal) for the modal form, or form = 'dense'",
+            )
+        self.form = "modal" if maps and all(m is not None for m in maps) else "dense"
         pack = Pack(PARAMETER_FIELDS, batch)
         pack.add("n", n)
         pack.add("n_devices", n_dev)
-        # stored transposed, one contiguous row per output, for the kernels' inner loops
-        step = np.stack([i._step_t.T for i in integrators])
-        acc = np.stack([i._acc_t.T for i in integrators])
-        pack.add("step", step, (2 * n, self.width))
-        pack.add("acceleration", acc, (n, self.width))
-        gamma = np.stack([i.structure.devices for i in integrators])
-        pack.add("connectivity", gamma, (n, n_dev))
+        pack.add("modal", float(self.form == "modal"))
+        if self.form == "modal":
+            acc = self._pack_modal(pack, maps)
+        else:
+            acc = self._pack_dense(pack)
+        devices = np.stack([i.structure.devices for i in integrators])
+        pack.add(
+            "device_acceleration", np.einsum("bwn,bnd->bdw", acc, devices), (n_dev, self.width)
+        )
+        if accelerations:  # one row over w per DOF
+            pack.add("acceleration", acc.transpose(0, 2, 1), (n, self.width))
         self.parameters = pack.array()
+
+    def _pack_dense(self, pack: Pack) -> FloatArray:
+        """Pack ``Sᵀ`` (2n, W) and ``Γᵀ``; return the acceleration maps (B, W, n)."""
+        n, n_dev, width = self.n, self.n_devices, self.width
+        integrators = self.integrators
+        pack.add("step", np.stack([i._step_t.T for i in integrators]), (2 * n, width))
+        gamma = np.stack([i.structure.devices.T for i in integrators])
+        pack.add("device_rows", gamma, (n_dev, n))
+        return np.stack([i._acc_t for i in integrators])
+
+    def _pack_modal(self, pack: Pack, maps: list[dict[str, FloatArray] | None]) -> FloatArray:
+        """Pack the per-mode maps, ``ΓᵀΦ`` and ``Φ``; return the acceleration maps."""
+        n, n_dev = self.n, self.n_devices
+        modal = [m for m in maps if m is not None]
+        # rows F11, F12, F21, F22, g0_q, g1_q, g0_v, g1_v, then Ψ_q, Ψ_v of each device
+        step = np.stack(
+            [
+                np.concatenate(
+                    [m["blocks"], m["g0"][:1], m["g1"][:1], m["g0"][1:], m["g1"][1:]]
+                    + [m["psi"][j] for j in range(n_dev)]
+                )
+                for m in modal
+            ]
+        )
+        pack.add("step", step, (8 + 2 * n_dev, n))
+        pack.add("device_rows", np.stack([m["device_rows"] for m in modal]), (n_dev, n))
+        pack.add("modes", np.stack([m["modes"] for m in modal]), (n, n))
+        return np.stack([m["acceleration"] for m in modal])
 
     @property
     def state_size(self) -> int:
-        """Length of one member's state: work vector, next-state scratch, acceleration."""
-        return self.width + 3 * self.n
+        """Length of one member's state: work vector and next-state scratch."""
+        return self.width + 2 * self.n
 
 
 def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
@@ -89,23 +246,57 @@ def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
 def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     """Structure at rest, ground acceleration ``ag`` (m/s²) at ``t_0``, no device force."""
     s[:] = 0.0
-    n = int(p[P_N])
-    s[2 * n + 1] = ag
-    _acceleration(p, s)
+    s[2 * int(p[P_N]) + 1] = ag
+
+
+SMALL_PRODUCT = 256
+"""Matrix–vector products up to this many entries are compiled loops: below it a BLAS
+call costs more than the product."""
+
+
+@njit(cache=True, fastmath=FAST)
+def _matvec(
+    p: np.ndarray, start: int, rows: int, cols: int, x: np.ndarray, out: np.ndarray
+) -> None:
+    """``out = A x`` for the row-major ``A = p[start : start + rows·cols]`` (rows × cols)."""
+    if rows * cols > SMALL_PRODUCT:
+        np.dot(p[start : start + rows * cols].reshape((rows, cols)), x, out)
+        return
+    for j in range(rows):
+        total = 0.0
+        row = start + j * cols
+        for i in range(cols):
+            total += p[row + i] * x[i]
+        out[j] = total
 
 
 @njit(cache=True)
-def _acceleration(p: np.ndarray, s: np.ndarray) -> None:
-    n = int(p[P_N])
-    width = 2 * n + 2 + int(p[P_NDEV])
-    acc = p[int(p[P_ACC]) : int(p[P_ACC]) + width * n]
-    base = width + 2 * n
-    for j in range(n):
-        total = 0.0
-        row = j * width
-        for i in range(width):
-            total += s[i] * acc[row + i]
-        s[base + j] = total
+def _dense_step(p: np.ndarray, s: np.ndarray, n: int, width: int) -> None:
+    """``z⁺ = Sᵀ w`` (one matrix–vector product) into the scratch, then over ``z``."""
+    _matvec(p, int(p[P_STEP]), 2 * n, width, s[:width], s[width : width + 2 * n])
+    s[: 2 * n] = s[width : width + 2 * n]
+
+
+@njit(cache=True, fastmath=FAST)
+def _modal_step(p: np.ndarray, s: np.ndarray, n: int, n_dev: int) -> None:
+    """Each mode's 2×2 map and its ground and device-force gains, in place."""
+    m = int(p[P_STEP])
+    ag0, ag1 = s[2 * n], s[2 * n + 1]
+    for i in range(n):
+        q, qd = s[i], s[n + i]
+        s[i] = p[m + i] * q + p[m + n + i] * qd + p[m + 4 * n + i] * ag0 + p[m + 5 * n + i] * ag1
+        s[n + i] = (
+            p[m + 2 * n + i] * q
+            + p[m + 3 * n + i] * qd
+            + p[m + 6 * n + i] * ag0
+            + p[m + 7 * n + i] * ag1
+        )
+    for j in range(n_dev):
+        f = s[2 * n + 2 + j]
+        rq = m + (8 + 2 * j) * n
+        for i in range(n):
+            s[i] += p[rq + i] * f
+            s[n + i] += p[rq + n + i] * f
 
 
 @njit(cache=True)
@@ -114,55 +305,152 @@ def substructure_advance(
 ) -> None:
     """One step ``t_k → t_{k+1}`` with the device forces ``f_dev`` (N) held over it.
 
-    ``z⁺ = Sᵀ [z; ag0; ag1; f_dev]`` and ``ẍ⁺ = Aᵀ [z⁺; ag0; ag1; f_dev]`` (module
-    docstring); ``ag0``, ``ag1`` are the ground accelerations (m/s²) at both ends.
+    ``z⁺ = Sᵀ [z; ag0; ag1; f_dev]`` in the structure's form (module docstring); ``ag0``,
+    ``ag1`` are the ground accelerations (m/s²) at both ends.
     """
     n = int(p[P_N])
     n_dev = int(p[P_NDEV])
-    width = 2 * n + 2 + n_dev
-    step = p[int(p[P_STEP]) : int(p[P_STEP]) + width * 2 * n]
     s[2 * n] = ag0
     s[2 * n + 1] = ag1
     for j in range(n_dev):
         s[2 * n + 2 + j] = f_dev[j]
-    nxt = width
-    for j in range(2 * n):
-        total = 0.0
-        row = j * width
-        for i in range(width):
-            total += s[i] * step[row + i]
-        s[nxt + j] = total
-    for j in range(2 * n):
-        s[j] = s[nxt + j]
-    _acceleration(p, s)
+    if p[P_MODAL] > 0.0:
+        _modal_step(p, s, n, n_dev)
+    else:
+        _dense_step(p, s, n, 2 * n + 2 + n_dev)
+
+
+@njit(cache=True, fastmath=FAST)
+def _row_dot(p: np.ndarray, row: int, s: np.ndarray, start: int, length: int) -> float:
+    total = 0.0
+    for i in range(length):
+        total += p[row + i] * s[start + i]
+    return total
+
+
+@njit(cache=True)
+def _modes_times(p: np.ndarray, s: np.ndarray, start: int, out: np.ndarray) -> None:
+    """``out = Φ[:len(out)] s[start : start + n]`` (the first DOFs' rows of ``x = Φ q``)."""
+    n = int(p[P_N])
+    _matvec(p, int(p[P_MODES]), out.size, n, s[start : start + n], out)
 
 
 @njit(cache=True)
 def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, float, float]:
     """Deformation, its rate and its acceleration of device ``device``: ``Γᵀ x``, ``Γᵀ ẋ``,
-    ``Γᵀ ẍ`` (m, m/s, m/s², relative to the ground)."""
+    ``Γᵀ ẍ`` (m, m/s, m/s², relative to the ground; ``ẍ`` at ``t_{k+1}`` with the ground
+    acceleration and device force of the last step, or of :func:`substructure_reset`)."""
     n = int(p[P_N])
-    n_dev = int(p[P_NDEV])
-    gamma = int(p[P_GAMMA])
-    width = 2 * n + 2 + n_dev
-    x = 0.0
-    v = 0.0
-    a = 0.0
-    for i in range(n):
-        g = p[gamma + i * n_dev + device]
-        x += g * s[i]
-        v += g * s[n + i]
-        a += g * s[width + 2 * n + i]
+    width = 2 * n + 2 + int(p[P_NDEV])
+    row = int(p[P_DEVICE]) + device * n
+    x = _row_dot(p, row, s, 0, n)
+    v = _row_dot(p, row, s, n, n)
+    a = _row_dot(p, int(p[P_DEVICE_ACC]) + device * width, s, 0, width)
     return x, v, a
 
 
 @njit(cache=True)
-def dof_velocity(p: np.ndarray, s: np.ndarray, dof: int) -> float:
-    """Velocity of DOF ``dof`` relative to the ground (m/s)."""
-    return s[int(p[P_N]) + dof]
+def dof_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Displacements of the first ``len(out)`` DOFs relative to the ground (m), into ``out``
+    (in the modal form ``x = Φ q``, mode by mode)."""
+    if p[P_MODAL] > 0.0:
+        _modes_times(p, s, 0, out)
+    else:
+        out[:] = s[: out.size]
 
 
 @njit(cache=True)
-def dof_displacement(s: np.ndarray, dof: int) -> float:
-    """Displacement of DOF ``dof`` relative to the ground (m)."""
-    return s[dof]
+def dof_velocities(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Velocities of the first ``len(out)`` DOFs relative to the ground (m/s), into ``out``."""
+    n = int(p[P_N])
+    if p[P_MODAL] > 0.0:
+        _modes_times(p, s, n, out)
+    else:
+        out[:] = s[n : n + out.size]
+
+
+@njit(cache=True)
+def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Accelerations of the first ``len(out)`` DOFs relative to the ground (m/s²) at
+    ``t_{k+1}`` (as :func:`device_response`), into ``out``; only for a substructure packed
+    with ``accelerations=True``."""
+    width = 2 * int(p[P_N]) + 2 + int(p[P_NDEV])
+    _matvec(p, int(p[P_ACC]), out.size, width, s[:width], out)
+
+
+# --- a structure free of device forces, stepped ahead (the reference of RTHS) ---------------
+
+AHEAD = 64
+"""Most ticks a structure without feedback is stepped ahead of the test (one block)."""
+AHEAD_PRODUCT = 2**18
+"""Largest block product ``n · n · block`` (multiply–adds): OpenBLAS keeps a product of
+this size on one thread (``SMP_THRESHOLD_MIN × GEMM_MULTITHREAD_THRESHOLD``); threads
+started for it each block cost more than they save, and far more on a loaded machine."""
+
+
+@njit(cache=True)
+def ahead_block(n: int) -> int:
+    """Ticks of one block for ``n`` DOFs: ``AHEAD``, fewer where the product would exceed
+    ``AHEAD_PRODUCT``, at least 1."""
+    return max(1, min(AHEAD, AHEAD_PRODUCT // (n * n)))
+
+
+def ahead_state_size(sub: NumericalSubstructure) -> int:
+    """State of :func:`ahead_advance`: the substructure's, the block's read and fill
+    counts, the block's modal (or physical) displacements and its DOF displacements."""
+    return sub.state_size + 2 + 2 * sub.n * ahead_block(sub.n)
+
+
+@njit(cache=True)
+def ahead_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
+    """At rest at ``t_0`` (its displacements zero); nothing stepped ahead yet."""
+    substructure_reset(p, s, ag)
+
+
+@njit(cache=True)
+def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.ndarray) -> None:
+    """Move on to tick ``k`` (the step ``t_{k−1} → t_k``) of a structure whose device
+    forces are ``f`` throughout (zero for a reference).
+
+    When the block is used up, the structure is stepped over ticks
+    ``k … k + ahead_block(n) − 1``
+    (or to the end of ``ag``) at once, and the DOF displacements of all of them are
+    recovered by one matrix–matrix product ``X = Φ Q`` (modal form; the dense form stores
+    ``x`` itself): the same values as tick-by-tick stepping, for a fraction of the cost of
+    as many matrix–vector products.
+    """
+    n = int(p[P_N])
+    base = 4 * n + 2 + int(p[P_NDEV])  # after the substructure's own state
+    s[base] += 1.0
+    if s[base] < s[base + 1]:
+        return
+    block = ahead_block(n)
+    q = s[base + 2 : base + 2 + n * block].reshape((n, block))
+    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((n, block))
+    filled = 0
+    for c in range(block):
+        kk = k + c
+        if kk >= ag.size:
+            break
+        substructure_advance(p, s, ag[kk - 1], ag[kk], f)
+        q[:, c] = s[:n]
+        filled += 1
+    if p[P_MODAL] > 0.0:
+        modes = int(p[P_MODES])
+        np.dot(p[modes : modes + n * n].reshape((n, n)), q, x)
+    else:
+        x[:, :filled] = q[:, :filled]
+    s[base], s[base + 1] = 0.0, float(filled)
+
+
+@njit(cache=True)
+def ahead_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """Displacements (m) of the first ``len(out)`` DOFs at the tick last moved on to."""
+    n = int(p[P_N])
+    base = 4 * n + 2 + int(p[P_NDEV])
+    if s[base + 1] == 0.0:  # nothing stepped yet: at rest
+        out[:] = 0.0
+        return
+    block = ahead_block(n)
+    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((n, block))
+    out[:] = x[: out.size, int(s[base])]

@@ -63,10 +63,14 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
+    ahead_advance,
+    ahead_displacements,
+    ahead_reset,
+    ahead_state_size,
     as_excitation,
     device_response,
-    dof_displacement,
-    dof_velocity,
+    dof_displacements,
+    dof_velocities,
     substructure_advance,
     substructure_reset,
 )
@@ -245,7 +249,7 @@ class RTHSTest:
         pack.add("compensator_state", size)
         size += n_dev * c_size
         pack.add("reference_state", size)
-        size += ref.state_size if ref else 0
+        size += ahead_state_size(ref) if ref else 0
         return pack.array(), size
 
 
@@ -255,7 +259,7 @@ def rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
     s[:] = 0.0
     substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
     if p[P_NREF] > 0:
-        substructure_reset(p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :], ag[0])
+        ahead_reset(p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :], ag[0])
 
 
 @njit(cache=True)
@@ -290,7 +294,7 @@ def rths_step(
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
         if n_ref > 0:
             pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-            substructure_advance(pr, sr, ag[k - 1], ag[k], s[2 * n_dev : int(p[P_HIST])])
+            ahead_advance(pr, sr, ag, k, s[2 * n_dev : int(p[P_HIST])])
     pc = p[int(p[P_COMP]) :]
     c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
     for j in range(n_dev):
@@ -305,15 +309,14 @@ def rths_step(
         command[j] = s[n_dev + j] * scale
         out[1 + 2 * n + n_dev + j] = d
     out[0] = ag[k]
-    for i in range(n):
-        out[1 + i] = dof_displacement(ss, i)
-        out[1 + n + i] = dof_velocity(ps, ss, i)
+    dof_displacements(ps, ss, out[1 : 1 + n])
+    dof_velocities(ps, ss, out[1 + n : 1 + 2 * n])
     for j in range(n_dev):
         out[1 + 2 * n + j] = command[j]
     if n_ref > 0:
-        sr = s[int(p[P_RSTATE]) :]
-        for i in range(n_ref):
-            out[1 + 2 * n + 2 * n_dev + i] = dof_displacement(sr, i)
+        pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
+        first = 1 + 2 * n + 2 * n_dev
+        ahead_displacements(pr, sr, out[first : first + n_ref])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:
