@@ -471,7 +471,8 @@ class TargetEmulator:
     counters
         ``sessions``; ``frames_in`` and ``frames_out``; ``targets`` taken; ``ends``
         (``newTarget = −1`` received); ``held`` samples the predictor held; ``silent``
-        sessions ended by the watchdog; ``dropped`` datagrams of another size.
+        sessions ended by the watchdog; ``stopped`` sessions ended by :meth:`stop` (the lab
+        ramped to rest); ``dropped`` datagrams of another size.
     flags_in
         The ``newTarget`` flag of every vector received in the last session.
     """
@@ -588,7 +589,8 @@ class TargetEmulator:
         heard = time.perf_counter_ns()
         k = 0
         start = time.perf_counter_ns()
-        while not self.stopped.is_set():
+        while True:
+            stopping = self.stopped.is_set()  # still reads what has arrived: a −1 ends it
             messages, closed = self._receive(link, buffer, peer)
             now = time.perf_counter_ns()
             if messages:
@@ -609,8 +611,9 @@ class TargetEmulator:
                 elif new != NEW_TARGET and flag == NEW_TARGET:
                     switch = 0.0
                 flag = new
-            if closed or now - heard > self.watchdog * 1e9:
-                self.counters["closed" if closed else "silent"] += 1
+            if closed or stopping or now - heard > self.watchdog * 1e9:
+                why = "closed" if closed else "stopped" if stopping else "silent"
+                self.counters[why] += 1
                 self._rest(k)
                 return
             reached = not started
