@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 from hybridlab.errors import HybridlabError
-from hybridlab.structures.opensees_model import bundled_library_folder
 
 
 def register(sub: Any) -> None:
@@ -47,6 +46,8 @@ def opensees_environment(environ: dict[str, str]) -> dict[str, str]:
     HybridlabError
         If openseespy is not installed in this environment.
     """
+    from hybridlab.structures.opensees_model import bundled_library_folder
+
     lib = bundled_library_folder()
     if lib is None:
         return dict(environ)
