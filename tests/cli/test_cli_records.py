@@ -149,8 +149,8 @@ def test_records_lists_every_record_of_the_examples_with_source_and_checksum(
     assert status == 1
     assert f"records folder: {tmp_path} (${ENVIRONMENT_VARIABLE})" in out
     used = records_used(EXAMPLES.glob("*.toml"))
-    assert len(used) == 8 and set(used) < set(CATALOGUE)  # 28 examples read 8 records
-    assert sum(len(users) for users in used.values()) == 28 + 2 * 6  # 6 read three each
+    assert len(used) == 8 and set(used) < set(CATALOGUE)  # 35 examples read 8 records
+    assert sum(len(users) for users in used.values()) == 35 + 2 * 6  # 6 read three each
     for name, entry in CATALOGUE.items():
         block = _block(out, name)
         assert block.startswith(f"{name}  [missing]")
