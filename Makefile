@@ -28,7 +28,8 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures tools
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
-	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples"
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples"
 
 # every example in full, within its rig's limits or tripping as it documents (about 20 min)
 test-examples: $(STAMP)

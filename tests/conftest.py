@@ -10,6 +10,12 @@ The records are not part of the repository: they live in the records folder of
   at collection, from the examples themselves).
 
 Without the folder every such test skips, naming the folder; with it every one runs.
+
+**Tests that keep time.** The tests of the files in :data:`ALONE` pace runs on the wall
+clock, serve or connect sockets with deadlines, drive a browser, or bound a wall time;
+they get the ``alone`` marker. `make test` runs every other test on both cores
+(pytest-xdist, a file per worker) and then these one at a time on a quiet machine, so that
+no test's timing depends on another test running beside it.
 """
 
 from __future__ import annotations
@@ -29,6 +35,47 @@ ABSENT = (
     f"ground-motion records folder {RECORDS} is absent (set {ENVIRONMENT_VARIABLE}; "
     "`hybridlab records` lists the records and their sources)"
 )
+ALONE = frozenset(
+    {
+        "catalogue/test_catalogue.py",
+        "catalogue/test_catalogue_concurrent_runs.py",
+        "catalogue/test_catalogue_planes.py",
+        "cli/test_cli.py",
+        "cli/test_cli_check.py",
+        "cli/test_cli_first_hour.py",
+        "cli/test_cli_opensees.py",
+        "cli/test_cli_outputs.py",
+        "cli/test_cli_realtime.py",
+        "cli/test_cli_realtime_verdict.py",
+        "cli/test_cli_records.py",
+        "engine/test_engine_one_source.py",
+        "engine/test_engine_realtime.py",
+        "engine/test_engine_recording_live.py",
+        "engine/test_engine_timing_verdict.py",
+        "engine/test_faults.py",
+        "methods/test_rths_opensees.py",
+        "monitor/test_monitor_browser.py",
+        "monitor/test_monitor_scopes.py",
+        "net/test_attacks.py",
+        "net/test_multi_site.py",
+        "net/test_net_cli.py",
+        "net/test_net_frames.py",
+        "net/test_net_fuzz.py",
+        "net/test_net_lab_server.py",
+        "net/test_net_openfresco.py",
+        "net/test_net_opensees.py",
+        "net/test_net_opensees_recipe.py",
+        "net/test_net_security.py",
+        "net/test_udp_frames.py",
+        "report/test_report_figures_bode.py",
+        "report/test_report_html.py",
+        "report/test_report_html_browser.py",
+        "sweep/test_sweep_dask.py",
+        "sweep/test_sweep_members.py",
+        "sweep/test_sweep_resume.py",
+    }
+)
+"""Test files (relative to ``tests/``) that run alone: the module docstring."""
 RECORD_EXAMPLES = frozenset(
     example.name for users in records_used(EXAMPLES.glob("*.toml")).values() for example in users
 )
@@ -38,6 +85,9 @@ RECORD_EXAMPLES = frozenset(
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "records: reads ground-motion records; skipped when their folder is absent"
+    )
+    config.addinivalue_line(
+        "markers", "alone: keeps time (pacing, sockets, a browser, a wall-time bound); run alone"
     )
 
 
@@ -49,7 +99,10 @@ def _names_a_record_example(value: object) -> bool:
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    here = Path(__file__).resolve().parent
     for item in items:
+        if item.path.resolve().relative_to(here).as_posix() in ALONE:
+            item.add_marker(pytest.mark.alone)
         params = getattr(getattr(item, "callspec", None), "params", {})
         if "records_dir" in getattr(item, "fixturenames", ()) or any(
             _names_a_record_example(v) for v in params.values()

@@ -200,13 +200,33 @@ def project_cases(cases: list[int], **overrides: dict) -> dict[str, np.ndarray]:
     return rths_benchmark_criteria(run_virtual(test.method))
 
 
+SEEDS = 8  # noise realisations on each side of the noise-on comparison
+
+
 @pytest.fixture(scope="module")
-def transcription() -> list[dict[str, float]]:
-    """J1–J9 of the transcription for cases 1–4 (once for the module)."""
+def loops() -> dict[str, list[dict[str, float]]]:
+    """J1–J9 of the transcription, once for the module, as one batched loop: cases 1–4
+    without noise (``"clean"``), then case 1 with ``SEEDS`` realisations of the
+    definition's noise (``"noisy"``; numpy's generator, the standard deviations 1.6e-5 m
+    and √(1.16e-3·4096) N on the measured displacement and force)."""
     if not RECORDS.is_dir():
         pytest.skip(f"ground-motion records folder {RECORDS} is absent")
-    out = benchmark_loop(elcentro(RECORDS), [1, 2, 3, 4])
-    return [criteria(out["xm"][b], out["y"][b], out["r"][b]) for b in range(4)]
+    ag = elcentro(RECORDS)
+    rng = np.random.default_rng(20261224)
+    noisy = (ag.size, SEEDS)
+    noise = (
+        np.hstack([np.zeros((ag.size, 4)), rng.normal(0.0, 1.6e-5, noisy)]),
+        np.hstack([np.zeros((ag.size, 4)), rng.normal(0.0, math.sqrt(1.16e-3 * FS), noisy)]),
+    )
+    out = benchmark_loop(ag, [1, 2, 3, 4] + [1] * SEEDS, noise=noise)
+    got = [criteria(out["xm"][b], out["y"][b], out["r"][b]) for b in range(4 + SEEDS)]
+    return {"clean": got[:4], "noisy": got[4:]}
+
+
+@pytest.fixture(scope="module")
+def transcription(loops: dict[str, list[dict[str, float]]]) -> list[dict[str, float]]:
+    """J1–J9 of the transcription for cases 1–4, without noise."""
+    return loops["clean"]
 
 
 @pytest.mark.slow
@@ -234,16 +254,12 @@ def test_the_four_example_cases_run_the_distributed_loop(transcription: list[dic
         assert got[key][0] == pytest.approx(value, abs=0.3 if key in RMS else 0.6), key
 
 
-SEEDS = 8  # noise realisations on each side of the noise-on comparison
-
-
 @pytest.mark.slow
 def test_with_the_benchmark_noise_case_1_matches_the_noisy_transcription(
-    records_dir: Path,
+    loops: dict[str, list[dict[str, float]]],
 ) -> None:
     """Noise on: the project's case 1 over eight noise seeds against the transcription fed
-    with eight realisations of its own (numpy's generator, the definition's standard
-    deviations 1.6e-5 m and √(1.16e-3·4096) N on the measured displacement and force).
+    with eight realisations of its own (:func:`loops`).
 
     The two sets are independent draws of the same distribution, so their means agree
     within a few standard errors: 0.05 for the RMS criteria (spread ≈ 0.002–0.03), 0.35 for
@@ -251,12 +267,7 @@ def test_with_the_benchmark_noise_case_1_matches_the_noisy_transcription(
     means stay within 0.6 (RMS) and 1.0 (peaks) of the noise-free rebuild. One realisation
     can exceed that: the example's own seed 0 gives J3 = 11.96, the top of the spread.
     """
-    ag = elcentro(records_dir)
-    rng = np.random.default_rng(20261224)
-    shape = (ag.size, SEEDS)
-    noise = (rng.normal(0.0, 1.6e-5, shape), rng.normal(0.0, math.sqrt(1.16e-3 * FS), shape))
-    out = benchmark_loop(ag, [1] * SEEDS, noise=noise)
-    ref = [criteria(out["xm"][b], out["y"][b], out["r"][b]) for b in range(SEEDS)]
+    ref = loops["noisy"]
     result = run_virtual(load_test(CASE_1, {"lab": {"seed": list(range(SEEDS))}}).method)
     got = rths_benchmark_criteria(result)
     measured = result["measured_actuator_displacement"] - result["actuator_displacement"]
