@@ -37,18 +37,11 @@ ABSENT = (
 )
 ALONE = frozenset(
     {
-        "catalogue/test_catalogue.py",
-        "catalogue/test_catalogue_concurrent_runs.py",
-        "catalogue/test_catalogue_planes.py",
-        "cli/test_cli.py",
         "cli/test_cli_check.py",
         "cli/test_cli_first_hour.py",
-        "cli/test_cli_opensees.py",
         "cli/test_cli_outputs.py",
         "cli/test_cli_realtime.py",
         "cli/test_cli_realtime_verdict.py",
-        "cli/test_cli_records.py",
-        "engine/test_engine_one_source.py",
         "engine/test_engine_realtime.py",
         "engine/test_engine_recording_live.py",
         "engine/test_engine_timing_verdict.py",
@@ -67,12 +60,8 @@ ALONE = frozenset(
         "net/test_net_opensees_recipe.py",
         "net/test_net_security.py",
         "net/test_udp_frames.py",
-        "report/test_report_figures_bode.py",
-        "report/test_report_html.py",
         "report/test_report_html_browser.py",
         "sweep/test_sweep_dask.py",
-        "sweep/test_sweep_members.py",
-        "sweep/test_sweep_resume.py",
     }
 )
 """Test files (relative to ``tests/``) that run alone: the module docstring."""
