@@ -324,3 +324,34 @@ def test_bad_settings_are_one_line(
     assert status == 2, err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_controller_of_raw_udp_frames_is_checked_as_any_side(tmp_path: Path) -> None:
+    """``check`` of a ``udp_frames`` test against ``hybridlab lab emulate`` of it (the
+    controller in another process): it passes, and the delay it measures through the raw
+    frames equals the in-process model's within 0.2 ms."""
+    example = EXAMPLES / "ifdl_sdof_sine_udp.toml"
+    emulator = subprocess.Popen(
+        [sys.executable, "-m", "hybridlab.cli", "lab", "emulate", str(example), "--port", "0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )  # fmt: skip
+    try:
+        assert emulator.stdout is not None
+        line = emulator.stdout.readline()
+        found = re.findall(r"127\.0\.0\.1:(\d+)", line)
+        assert found, line
+        layout = (EXAMPLES / "controllers" / "ifdl_shaker.toml").as_posix()
+        text = example.read_text().replace("port = 25000", f"port = {found[-1]}")
+        path = tmp_path / "udp.toml"
+        path.write_text(text.replace('"controllers/ifdl_shaker.toml"', f'"{layout}"'))
+        short = ["--rest-time", "1 s", "--identification-time", "4 s", "--json"]
+        proc = hybridlab("check", str(path), "-o", str(tmp_path / "udp.h5"), *short)
+    finally:
+        emulator.send_signal(signal.SIGINT)
+        emulator.wait(timeout=10)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["side_type"] == "udp_frames" and data["passed"]
+    assert data["delay"] == pytest.approx(data["model_delay"], abs=2e-4)
