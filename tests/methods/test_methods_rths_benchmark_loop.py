@@ -22,10 +22,11 @@ from hybridlab.analysis.rths import rths_benchmark_criteria
 from hybridlab.config import load_test
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.engine.executor import run_virtual
+from hybridlab.signals.records import records_folder
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 CASE_1 = EXAMPLES / "rths_benchmark_case1.toml"
-RECORDS = EXAMPLES.parents[1] / "shared" / "records"
+RECORDS = records_folder()  # the folder the example files read their records from
 FS = 4096.0  # Hz
 DT = 1.0 / FS
 
