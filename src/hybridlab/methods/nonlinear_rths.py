@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.nonlinear import (
@@ -32,6 +32,7 @@ from hybridlab.integrators.nonlinear import (
     nonlinear_advance,
     nonlinear_reset,
 )
+from hybridlab.methods.rths_interface import interface_indices, interface_outputs
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 from hybridlab.structures.nonlinear import NonlinearStructure
 
@@ -95,43 +96,21 @@ class NonlinearRTHSTest:
         if coupling_delay < 0:
             raise ConfigError("coupling_delay", coupling_delay, "0 or more samples")
         n_dev = integrator.n_devices
-        if n_dev < 1 or len(force_channels) != n_dev:
-            raise ConfigError(
-                "structure", n_dev, f"one experimental device per force channel ({force_channels})"
-            )
-        if len(side.command_channels) != n_dev:
-            raise ConfigError(
-                "lab", len(side.command_channels), f"{n_dev} actuator commands, one per device"
-            )
+        self.force_index, self.displacement_index = interface_indices(
+            side, n_dev, force_channels, displacement_channels, compensator
+        )
         self.numerical = integrator
         self.coupling_delay = coupling_delay
         self.excitation = np.ascontiguousarray(np.atleast_2d(ground_acceleration), dtype=float)
         self.n_steps = self.excitation.shape[1]
         self.dt = integrator.dt
         self.side = side
-        self.force_index = [channel_index(side.measurement_channels, c) for c in force_channels]
-        names = [c.name for c in side.measurement_channels]
-        if displacement_channels is None:
-            displacement_channels = ("actuator_displacement",) if n_dev == 1 else ()
-        self.displacement_index = [
-            channel_index(side.measurement_channels, c)
-            for c in displacement_channels
-            if c in names
-        ]
-        if compensator is not None and len(self.displacement_index) != n_dev:
-            raise ConfigError(
-                "compensator", compensator.form, "a measured displacement of every device"
-            )
         self.compensator = compensator
         self.limits = list(limits)
         self.ramp_time = ramp_time
         n = integrator.n
         self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
-            *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
-            *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
-            *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_dev)),
+            *interface_outputs(n, n_dev),
             *(Channel(f"energy_{name}", "J") for name in ENERGIES),
             Channel("newton_residual", "N"),
         )

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
 from hybridlab.devices.viscous import LinearViscousDamper
@@ -75,6 +75,7 @@ from hybridlab.integrators.substructure import (
     substructure_reset,
 )
 from hybridlab.methods import nonlinear_rths
+from hybridlab.methods.rths_interface import interface_indices, interface_outputs
 from hybridlab.registry import (
     Context,
     Field,
@@ -170,32 +171,14 @@ class RTHSTest:
         self.coupling_delay = coupling_delay
         self.numerical = NumericalSubstructure(integrators, batch)
         n_dev = self.numerical.n_devices
-        if n_dev < 1 or len(force_channels) != n_dev:
-            raise ConfigError(
-                "structure", n_dev, f"one experimental device per force channel ({force_channels})"
-            )
-        if len(side.command_channels) != n_dev:
-            raise ConfigError(
-                "lab", len(side.command_channels), f"{n_dev} actuator commands, one per device"
-            )
+        self.force_index, self.displacement_index = interface_indices(
+            side, n_dev, force_channels, displacement_channels, compensator
+        )
         self.excitation = as_excitation(ground_acceleration, batch)
         self.n_steps = self.excitation.shape[1]
         self.dt = self.numerical.dt
         self.side = side
         self.batch = batch
-        self.force_index = [channel_index(side.measurement_channels, c) for c in force_channels]
-        names = [c.name for c in side.measurement_channels]
-        if displacement_channels is None:
-            displacement_channels = ("actuator_displacement",) if n_dev == 1 else ()
-        self.displacement_index = [
-            channel_index(side.measurement_channels, c)
-            for c in displacement_channels
-            if c in names
-        ]
-        if compensator is not None and len(self.displacement_index) != n_dev:
-            raise ConfigError(
-                "compensator", compensator.form, "a measured displacement of every device"
-            )
         self.compensator = compensator
         self.reference = NumericalSubstructure(reference, batch) if reference else None
         self.limits = list(limits)
@@ -203,11 +186,7 @@ class RTHSTest:
         n = self.numerical.n
         n_ref = self.reference.n if self.reference else 0
         self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
-            *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
-            *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
-            *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_dev)),
+            *interface_outputs(n, n_dev),
             *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
         )
         self.integrators = list(integrators)

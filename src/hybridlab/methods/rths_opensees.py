@@ -22,9 +22,10 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, PhysicalSide, channel_index
+from hybridlab.contracts import Limit, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
+from hybridlab.methods.rths_interface import interface_indices, interface_outputs
 from hybridlab.structures.opensees_model import OpenSeesScript, OpenSeesSubstructure
 
 
@@ -93,40 +94,16 @@ class OpenSeesRTHS:
         self.n_steps = self.excitation.shape[1]
         self.substructure = model.start(self.dt, self.excitation[0])
         n_dev = self.substructure.n_devices
-        if len(force_channels) != n_dev:
-            raise ConfigError(
-                "structure", n_dev, f"one experimental DOF per force channel ({force_channels})"
-            )
-        if len(side.command_channels) != n_dev:
-            raise ConfigError(
-                "lab", len(side.command_channels), f"{n_dev} actuator commands, one per device"
-            )
+        self.force_index, self.displacement_index = interface_indices(
+            side, n_dev, force_channels, displacement_channels, compensator
+        )
         self.side = side
-        self.force_index = [channel_index(side.measurement_channels, c) for c in force_channels]
-        names = [c.name for c in side.measurement_channels]
-        if displacement_channels is None:
-            displacement_channels = ("actuator_displacement",) if n_dev == 1 else ()
-        self.displacement_index = [
-            channel_index(side.measurement_channels, c)
-            for c in displacement_channels
-            if c in names
-        ]
-        if compensator is not None and len(self.displacement_index) != n_dev:
-            raise ConfigError(
-                "compensator", compensator.form, "a measured displacement of every device"
-            )
         self.compensator = compensator
         self.coupling_delay = coupling_delay
         self.limits = list(limits)
         self.ramp_time = ramp_time
         n = len(self.substructure.response)
-        self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
-            *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)),
-            *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_dev)),
-            *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_dev)),
-        )
+        self.output_channels = interface_outputs(n, n_dev)
         self.attributes: dict[str, object] = {
             "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
             "opensees_script": str(model.script),

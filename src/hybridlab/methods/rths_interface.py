@@ -1,0 +1,85 @@
+"""The interface of an actuator RTHS, common to every numerical substructure.
+
+Whatever steps the numerical substructure — the linear maps of
+:mod:`hybridlab.methods.rths`, the nonlinear integrators of
+:mod:`hybridlab.methods.nonlinear_rths` or an OpenSees script of
+:mod:`hybridlab.methods.rths_opensees` — the physical side is met the same way: one
+actuator command and one measured force per experimental device, a measured displacement
+of every device where a compensator closes its loop on it, and the same first output
+channels (ground acceleration, floor displacements and velocities, command and target of
+each device).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from hybridlab.contracts import Channel, PhysicalSide, channel_index
+from hybridlab.control.compensation import Compensator
+from hybridlab.errors import ConfigError
+
+
+def interface_indices(
+    side: PhysicalSide,
+    n_devices: int,
+    force_channels: Sequence[str],
+    displacement_channels: Sequence[str] | None,
+    compensator: Compensator | None,
+) -> tuple[list[int], list[int]]:
+    """The slots of the measured forces and displacements of ``side``'s measurements.
+
+    Parameters
+    ----------
+    side
+        The physical side: one command channel per device.
+    n_devices
+        Experimental devices of the numerical substructure.
+    force_channels
+        One measured force (N) per device.
+    displacement_channels
+        The measured displacements (m) a compensator uses; ``None``: the side's
+        ``actuator_displacement`` when there is one device. Names the side does not
+        measure are left out.
+    compensator
+        The delay compensator, which needs a measured displacement of every device.
+
+    Raises
+    ------
+    ConfigError
+        When the counts of devices, forces, commands or displacements disagree.
+    """
+    if n_devices < 1 or len(force_channels) != n_devices:
+        raise ConfigError(
+            "structure",
+            n_devices,
+            f"one experimental device per force channel ({tuple(force_channels)})",
+        )
+    if len(side.command_channels) != n_devices:
+        raise ConfigError(
+            "lab", len(side.command_channels), f"{n_devices} actuator commands, one per device"
+        )
+    forces = [channel_index(side.measurement_channels, c) for c in force_channels]
+    names = [c.name for c in side.measurement_channels]
+    if displacement_channels is None:
+        displacement_channels = ("actuator_displacement",) if n_devices == 1 else ()
+    displacements = [
+        channel_index(side.measurement_channels, c) for c in displacement_channels if c in names
+    ]
+    if compensator is not None and len(displacements) != n_devices:
+        raise ConfigError(
+            "compensator", compensator.form, "a measured displacement of every device"
+        )
+    return forces, displacements
+
+
+def interface_outputs(n_floors: int, n_devices: int) -> tuple[Channel, ...]:
+    """The first output channels of every actuator RTHS: ``ground_acceleration`` (m/s²),
+    ``floor_displacement_i`` (m) and ``floor_velocity_i`` (m/s) of the ``n_floors``
+    floors, ``displacement_command_j`` and ``target_displacement_j`` (m) of each device."""
+    return (
+        Channel("ground_acceleration", "m/s^2"),
+        *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n_floors)),
+        *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n_floors)),
+        *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_devices)),
+        *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_devices)),
+    )
