@@ -71,7 +71,7 @@ import numpy as np
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.net.lab_server import check_bind, check_port
-from hybridlab.net.remote import resolve
+from hybridlab.net.remote import LinkedSide, resolve
 from hybridlab.plants.virtual_lab import VirtualLab, lab_exchange, lab_reset
 
 DATA_SIZE = 256
@@ -154,7 +154,7 @@ class PredictorCorrector:
         return False
 
 
-class OpenFrescoTarget:
+class OpenFrescoTarget(LinkedSide):
     """The FE side of an ``ECSpeedgoat``/``ECxPCtarget``-style target (module docstring).
 
     Parameters
@@ -177,8 +177,6 @@ class OpenFrescoTarget:
         Channels whose offsets are measured at set-up (module docstring).
     """
 
-    remote = True
-    kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
     """Compiled pieces of the generated loop: the state of the target is not here."""
 
     def __init__(
@@ -258,13 +256,9 @@ class OpenFrescoTarget:
             f"{self.address[0]}:{self.address[1]} ({self.transport.upper()})"
         )
 
-    def with_specimen(self, specimen: object) -> OpenFrescoTarget:
-        """The same side: its specimen is the target's."""
-        return self
-
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """The rig's trip limits; each must bound a command or an output channel."""
-        limits = self.rig.limits(given)
+        limits = super().limits(given)
         names = {c.name for c in (*self.command_channels, *self.measurement_channels)}
         for lim in limits:
             if lim.channel not in names:
@@ -274,10 +268,6 @@ class OpenFrescoTarget:
                     f"a limit on a command or output channel; add {lim.channel!r} to lab.output",
                 )
         return limits
-
-    def compiled(self, batch: int) -> tuple[np.ndarray, int]:
-        """No parameters and no state in this process."""
-        return np.zeros((batch, 1)), 0
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """A ``frames_lost`` event when steps did not reach their target in time."""

@@ -31,7 +31,7 @@ import socket
 import stat
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 from numba import njit
@@ -67,7 +67,30 @@ CONNECT_TIMEOUT = 2.0
 """Seconds the numerical side waits for ``READY`` (per attempt, three attempts)."""
 
 
-class RemoteLab:
+class LinkedSide:
+    """What every physical side across a link shares (``remote``, ``udp_frames``,
+    ``openfresco_target``): the rig is elsewhere, so the generated loop's compiled pieces
+    hold no state here and the specimen is the far end's."""
+
+    remote = True
+    kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
+    """Compiled pieces of the generated loop: the state of a linked side is not here."""
+    rig: Any
+
+    def with_specimen(self, specimen: object) -> Self:
+        """The same side: its specimen is the one at the far end."""
+        return self
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """The trip limits the rig declares."""
+        return list(self.rig.limits(given))
+
+    def compiled(self, batch: int) -> tuple[np.ndarray, int]:
+        """No parameters and no state in this process."""
+        return np.zeros((batch, 1)), 0
+
+
+class RemoteLab(LinkedSide):
     """A physical side behind ``hybridlab lab serve`` (module docstring).
 
     Parameters
@@ -85,10 +108,6 @@ class RemoteLab:
     secret
         Shared secret of the HMAC-SHA256 tag on every frame (the server's ``--secret``).
     """
-
-    remote = True
-    kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
-    """Compiled pieces of the generated loop: the state of a remote side is not here."""
 
     def __init__(
         self,
@@ -130,18 +149,6 @@ class RemoteLab:
     def title(self) -> str:
         """What the lab is, in a few words."""
         return f"{self.rig.title} at {self.address[0]}:{self.address[1]}"
-
-    def with_specimen(self, specimen: object) -> RemoteLab:
-        """The same lab: its specimen is the one the server loads."""
-        return self
-
-    def limits(self, given: dict[str, float]) -> list[Limit]:
-        """The trip limits the rig declares."""
-        return self.rig.limits(given)
-
-    def compiled(self, batch: int) -> tuple[np.ndarray, int]:
-        """No parameters and no state in this process."""
-        return np.zeros((batch, 1)), 0
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """A ``frame_refused`` event naming the first answer refused (module docstring),

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.net.layout import (
     AT_REST,
@@ -52,7 +52,7 @@ from hybridlab.net.layout import (
     FrameCodec,
     sequence_modulus,
 )
-from hybridlab.net.remote import resolve
+from hybridlab.net.remote import LinkedSide, resolve
 
 OPEN_TIMEOUT = 2.0
 """Seconds the first frame's answer is awaited (per attempt, three attempts)."""
@@ -61,7 +61,7 @@ RECEIVE_SIZE = 65536
 """Bytes of the receive buffer: any datagram is seen whole, and its size told."""
 
 
-class UdpFramesLab:
+class UdpFramesLab(LinkedSide):
     """A physical side behind a controller's raw UDP frames (module docstring).
 
     Parameters
@@ -86,10 +86,8 @@ class UdpFramesLab:
         Time without a measurement that stops the test, either policy (s).
     """
 
-    remote = True
     ramps_on_loss = True
     """A stop of the link is the safe stop: a controller has no ramp of its own."""
-    kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
 
     def __init__(
         self,
@@ -186,18 +184,6 @@ class UdpFramesLab:
         return f"{self.rig.title} behind controller {self.layout.name!r} at " + (
             f"{self.address[0]}:{self.address[1]}"
         )
-
-    def with_specimen(self, specimen: object) -> UdpFramesLab:
-        """The same lab: its specimen is the one in the lab."""
-        return self
-
-    def limits(self, given: dict[str, float]) -> list[Limit]:
-        """The trip limits the rig declares."""
-        return self.rig.limits(given)
-
-    def compiled(self, batch: int) -> tuple[np.ndarray, int]:
-        """No parameters and no state in this process."""
-        return np.zeros((batch, 1)), 0
 
     def record(self) -> dict[str, object]:
         """What the result keeps of the link: the layout as declared and the address."""
