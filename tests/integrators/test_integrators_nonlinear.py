@@ -306,6 +306,35 @@ def test_each_explicit_scheme_converges_at_its_stated_order_on_the_example(
     assert errors[0] < 1e-3 * np.sqrt(np.mean(ref**2))  # and small at the example's dt
 
 
+def test_model_based_velocity_is_the_backward_difference_of_displacement() -> None:
+    """CR's two updates give ``x_{k+1} = x_k + h v_{k+1}``: its velocity is the backward
+    difference of its displacement, first order (error ``−(h/2) ẍ``) whatever the load. The
+    displacement of a yielding building under a smooth pulse is still second order."""
+    laws = [BoucWen(4.0e7, 0.008, 0.05) for _ in range(4)]
+    structure = building(laws)
+    dt = 0.004
+
+    def run(r: int) -> tuple[np.ndarray, np.ndarray]:
+        x, v, _, _ = NonlinearIntegrator(structure, dt / r, "cr").simulate(pulse(dt / r, 6.0))
+        return x, v
+
+    x, v = run(1)
+    np.testing.assert_allclose(v[1:], np.diff(x, axis=0) / dt, rtol=1e-9, atol=1e-12)
+    assert np.abs(x).max() > 3 * 0.008  # the stories yield
+    fine = run(64)
+    runs = {r: run(r) for r in (1, 2, 4)}
+
+    def error(r: int, which: int) -> float:
+        return float(np.sqrt(np.mean((runs[r][which][::r, -1] - fine[which][::64, -1]) ** 2)))
+
+    ex = [error(r, 0) for r in (1, 2, 4)]
+    ev = [error(r, 1) for r in (1, 2, 4)]
+    x_rates = np.log2(np.array(ex[:-1]) / np.array(ex[1:]))
+    v_rates = np.log2(np.array(ev[:-1]) / np.array(ev[1:]))
+    assert np.all(x_rates > 1.8), x_rates
+    assert np.all(np.abs(v_rates - 1.0) < 0.2), v_rates
+
+
 # ---------------------------------------------------------------------- energy
 
 

@@ -16,8 +16,13 @@ computes them for any structure.
     x_{k+1} = x_k + h v_k + h² α a_k,   v_{k+1} = v_k + h α a_k,
     a_{k+1} = M⁻¹(p_{k+1} − C v_{k+1} − R(x_{k+1})).
 
-Second order. Unconditionally stable for linear and softening systems (``δ ≤ 1``); for
-hardening, stable for ``Ω₀ ≤ 2/√(δ − 1)``.
+The two updates give ``x_{k+1} = x_k + h v_{k+1}``: the velocity is the backward
+difference of the displacement, first order (error ``−(h/2) ẍ``). The displacement is
+second order for a linear system (its characteristic equation is the trapezoidal rule's)
+and under a smooth load also when yielding; under the examples' records it falls at order
+1.1–1.8, and the scheme is stated first order there (docs/nonlinear_substructures.md).
+Unconditionally stable for linear and softening systems (``δ ≤ 1``); for hardening, stable
+for ``Ω₀ ≤ 2/√(δ − 1)``.
 
 **KR-α** (Kolay & Ricles 2014, Earthq. Eng. Struct. Dyn. 43(9)), with the
 generalized-α parameters of the user's ``ρ∞ ∈ [0, 1]``
@@ -30,8 +35,9 @@ generalized-α parameters of the user's ``ρ∞ ∈ [0, 1]``
 
 ``(·)_{k+1−α_f} = (1 − α_f)(·)_{k+1} + α_f (·)_k``; the elements are stepped along
 ``x_{k+1−α_f}``. Its characteristic equation for a linear system is that of the
-generalized-α method (Chung & Hulbert 1993): second order, spectral radius ``ρ∞`` at
-``Ω → ∞``. Unconditionally stable for linear and softening systems; for hardening, with
+generalized-α method (Chung & Hulbert 1993): second order for a linear system, spectral
+radius ``ρ∞`` at ``Ω → ∞``; like CR, first order under the examples' records.
+Unconditionally stable for linear and softening systems; for hardening, with
 ``ρ∞ = 1`` stable for ``Ω₀ ≤ 2/√(δ − 1)`` (CR's limit), with ``ρ∞ < 1`` weakly unstable at
 every ``Ω₀`` (spectral radius ``1 + O(Ω₀⁴)``: 1 + 5e−5 at ``Ω₀ = 0.2``, δ = 2, ρ∞ = 0.8).
 
