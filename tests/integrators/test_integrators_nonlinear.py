@@ -308,7 +308,7 @@ def test_each_explicit_scheme_converges_at_its_stated_order_on_the_example(
 
 def test_model_based_velocity_is_the_backward_difference_of_displacement() -> None:
     """CR's two updates give ``x_{k+1} = x_k + h v_{k+1}``: its velocity is the backward
-    difference of its displacement, first order (error ``−(h/2) ẍ``) whatever the load. The
+    difference of its displacement, first order whatever the load. The
     displacement of a yielding building under a smooth pulse is still second order."""
     laws = [BoucWen(4.0e7, 0.008, 0.05) for _ in range(4)]
     structure = building(laws)

@@ -17,7 +17,7 @@ computes them for any structure.
     a_{k+1} = M⁻¹(p_{k+1} − C v_{k+1} − R(x_{k+1})).
 
 The two updates give ``x_{k+1} = x_k + h v_{k+1}``: the velocity is the backward
-difference of the displacement, first order (error ``−(h/2) ẍ``). The displacement is
+difference of the displacement, first order. The displacement is
 second order for a linear system (its characteristic equation is the trapezoidal rule's)
 and under a smooth load also when yielding; under the examples' records it falls at order
 1.1–1.8, and the scheme is stated first order there (docs/nonlinear_substructures.md).
