@@ -44,7 +44,7 @@ ag = np.asarray(ground_acceleration)  # noqa: F821 (set by hybridlab)
 ops.timeSeries("Path", 1, "-dt", dt, "-values", *ag, float(ag[-1]))  # noqa: F821
 ops.pattern("UniformExcitation", 1, 1, "-accel", 1)
 
-ops.constraints("Plain")
+ops.constraints("Transformation")  # exact for a displacement-imposed DOF too
 ops.numberer("Plain")
 ops.system("FullGeneral")
 ops.algorithm("Linear")

@@ -13,6 +13,15 @@ between its compiled pieces (``begin_tick``, then this step, then the exchange a
 The script sets the integrator; with Newmark's average acceleration (``integrator(
 'Newmark', 0.5, 0.25)``) and ``[run] integrator = "newmark"`` on a native test of the same
 structure, the two runs are the same to round-off (``tests/methods/test_rths_opensees.py``).
+
+A displacement-imposed experimental DOF (``(node, dof, "displacement")`` in the script's
+``experimental_dofs``) is commanded the explicit prediction ``d_{k+1}`` of
+:class:`~hybridlab.structures.opensees_model.OpenSeesSubstructure`: the force measured
+one sample later is the specimen's at the displacement the model is then stepped to, so
+the coupling carries no lag of one sample and the run is second-order accurate
+(``tests/methods/test_rths_opensees_imposed.py``); the model's reaction there is recorded
+as ``model_reaction_j``. That force must be the current one: such a test has no coupling
+delay.
 """
 
 from __future__ import annotations
@@ -22,7 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Limit, PhysicalSide
+from hybridlab.contracts import Channel, Limit, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.methods.rths_interface import interface_indices, interface_outputs
@@ -102,8 +111,21 @@ class OpenSeesRTHS:
         self.coupling_delay = coupling_delay
         self.limits = list(limits)
         self.ramp_time = ramp_time
+        imposed = self.substructure.imposed
+        if imposed and coupling_delay:
+            raise ConfigError(
+                "partition.coupling_delay",
+                coupling_delay,
+                "0 with a displacement-imposed DOF (its equation of motion takes the force "
+                "measured at the displacement just commanded)",
+            )
+        if imposed:
+            self.substructure.check_imposed()
         n = len(self.substructure.response)
-        self.output_channels = interface_outputs(n, n_dev)
+        self.output_channels = (
+            *interface_outputs(n, n_dev),
+            *(Channel(f"model_reaction_{j + 1}", "N") for j in imposed),
+        )
         self.attributes: dict[str, object] = {
             "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
             "opensees_script": str(model.script),
@@ -165,6 +187,8 @@ class OpenSeesRTHS:
         x, v = sub.response_state()
         out[1 : 1 + n] = x
         out[1 + n : 1 + 2 * n] = v
+        for i, j in enumerate(sub.imposed):
+            out[1 + 2 * n + 2 * n_dev + i] = sub.reaction[j]
 
 
 @njit(cache=True)

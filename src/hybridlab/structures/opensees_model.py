@@ -12,8 +12,11 @@ of ``ground_acceleration`` in a ``UniformExcitation`` pattern, or nodal loads
 system, algorithm, integrator, ``analysis('Transient')``) — the script chooses them. It
 names the DOFs hybridlab exchanges:
 
-- ``experimental_dofs = [(node, dof), …]`` — one per device, in device order: where the
-  measured restoring forces are imposed and the target displacements read;
+- ``experimental_dofs = [(node, dof), …]`` — one per device, in device order. A pair is
+  *force-imposed*: the measured restoring force is imposed there and the target
+  displacement read. A triple ``(node, dof, "displacement")`` is *displacement-imposed*:
+  hybridlab drives that DOF of the model and reads its reaction (below);
+  ``(node, dof, "force")`` is the pair's mode spelt out;
 - ``response_dofs = [(node, dof), …]`` (optional, default the experimental ones) — the
   DOFs recorded as ``floor_displacement_i`` and ``floor_velocity_i``.
 
@@ -32,6 +35,37 @@ the integrator starts its step from the node's state). With lumped nodal masses 
 the experimental DOFs, ``δa_j = −Δf_j / m_j``; an experimental DOF without a nodal mass
 is refused. With Newmark's average acceleration on both sides the two substructures then
 advance by the same map (``tests/methods/test_rths_opensees.py``, within 1e-9).
+
+**Displacement-imposed DOFs** are the displacement-command, force-feedback coupling of a
+node partition (Belytschko & Mullen 1978, "Stability of explicit–implicit mesh partitions
+in time integration", IJNME 12:1575–1586; the experimental node integrated explicitly as
+in Nakashima et al. 1992's real-time pseudo-dynamic test). The DOF's equation of motion,
+with its nodal mass ``m_j`` (read from the model) and relative acceleration ``a_j``,
+
+    m_j a_j = −R_j − f_j,
+
+is integrated by hybridlab with explicit Newmark (γ = ½, β = 0): ``R_j`` is the reaction
+the model needs to hold the DOF where it is imposed (its elements' forces with damping,
+Rayleigh and element inertia, less the script's loads at the DOF — the ground motion's
+``−m_j ẍ_g`` included, whichever pattern applies it), ``f_j`` the specimen's measured
+force. Each step ``t_k → t_{k+1}``:
+
+1. the target ``d_{k+1} = d_k + dt v_k + dt²/2 a_k`` (explicit prediction), commanded at
+   tick ``k``, so that the force measured at ``t_{k+1}`` is the specimen's at ``d_{k+1}``;
+2. the model steps with the DOF at ``d_{k+1}`` — an ``sp`` constraint, replaced each tick
+   in a ``Plain`` pattern, imposed exactly by ``constraints('Transformation')`` — and at
+   the velocity ``ṽ_{k+1} = v_k + dt a_k`` and acceleration ``a_k`` (set on the node:
+   OpenSees leaves a constrained DOF's rate where it is);
+3. ``R_{k+1}`` from ``reactions('-dynamic')`` less the node's own inertia ``m_j a_k``
+   (hybridlab integrates that mass), then ``a_{k+1} = −(R_{k+1} + f_{k+1}) / m_j`` and
+   ``v_{k+1} = v_k + dt/2 (a_k + a_{k+1})``.
+
+The scheme is second-order accurate (the velocity predictor's ``O(dt²)`` error enters
+``a`` through the damping and ``v`` one step later); it is stable while ``dt < 2/ω_j``,
+``ω_j² = k_j/m_j`` with ``k_j`` the stiffness at the DOF, the specimen's included, with
+the model's other DOFs held (Belytschko & Mullen's explicit-partition limit). A
+penalty spring instead of the constraint would be inexact by the ratio of the model's
+stiffness to the penalty; the transformation imposes the value itself.
 
 openseespy's Linux wheel links ``libblas.so.3`` and ``liblapack.so.3`` and ships them in
 ``openseespylinux/lib``; :func:`openseespy` loads them first (by their full path, so that
@@ -69,6 +103,12 @@ BUNDLED = (
 _FORCE_SERIES = 9_000_001
 """Tags of the time series, load pattern and first parameter that impose the forces (far
 from a script's own)."""
+
+_IMPOSED = 9_100_001
+"""Tag of the time series and ``Plain`` pattern that hold the imposed displacements."""
+
+MODES = ("force", "displacement")
+"""How an experimental DOF is coupled: the measured force imposed, or the displacement."""
 
 
 def bundled_library_folder() -> Path | None:
@@ -137,6 +177,28 @@ def _dofs(namespace: dict[str, Any], name: str, script: Path) -> list[tuple[int,
     return out
 
 
+def _experimental(namespace: dict[str, Any], script: Path) -> list[tuple[int, int, str]]:
+    """``experimental_dofs`` as ``(node, dof, mode)``, a pair's mode ``"force"``."""
+    value = namespace.get("experimental_dofs")
+    where = f"{script.name}: experimental_dofs"
+    expected = 'a list of (node, dof) or (node, dof, "force" | "displacement"), e.g. [(1, 1)]'
+    if not isinstance(value, list | tuple) or not value:
+        raise ConfigError(where, value, expected)
+    out: list[tuple[int, int, str]] = []
+    for entry in value:
+        if not isinstance(entry, list | tuple) or len(entry) not in (2, 3):
+            raise ConfigError(where, entry, expected)
+        node, dof, *mode = entry
+        if not all(isinstance(i, int) and not isinstance(i, bool) for i in (node, dof)):
+            raise ConfigError(where, entry, expected)
+        if mode and mode[0] not in MODES:
+            raise ConfigError(where, entry, f'the mode "force" or "displacement", not {mode[0]!r}')
+        if any((node, dof) == (n, d) for n, d, _ in out):
+            raise ConfigError(where, entry, "each (node, dof) once, in one mode")
+        out.append((int(node), int(dof), mode[0] if mode else "force"))
+    return out
+
+
 class OpenSeesSubstructure:
     """The model the script built, stepped one ``analyze(1, dt)`` per tick.
 
@@ -161,19 +223,35 @@ class OpenSeesSubstructure:
             namespace = runpy.run_path(str(script), init_globals=names, run_name="__opensees__")
         except Exception as err:
             raise HybridlabError(f"{script}: the OpenSees script failed: {err}") from err
-        self.experimental = _dofs(namespace, "experimental_dofs", script)
+        chosen = _experimental(namespace, script)
+        self.experimental = [(node, dof) for node, dof, _ in chosen]
+        self.imposed = [j for j, (*_, mode) in enumerate(chosen) if mode == "displacement"]
+        """Devices whose displacement is imposed (the others' force is)."""
+        self.loaded = [j for j, (*_, mode) in enumerate(chosen) if mode == "force"]
         response = namespace.get("response_dofs", self.experimental)
         self.response = _dofs({"response_dofs": response}, "response_dofs", script)
         self.mass = np.array([self._mass(node, dof) for node, dof in self.experimental])
-        ops.timeSeries("Constant", _FORCE_SERIES)
-        ops.pattern("Plain", _FORCE_SERIES, _FORCE_SERIES)
-        for j, (node, dof) in enumerate(self.experimental):
+        if self.loaded:
+            ops.timeSeries("Constant", _FORCE_SERIES)
+            ops.pattern("Plain", _FORCE_SERIES, _FORCE_SERIES)
+        for j in self.loaded:
+            node, dof = self.experimental[j]
             load = [0.0] * len(ops.nodeDisp(node))
             load[dof - 1] = 1.0
             ops.load(node, *load)
             ops.parameter(_FORCE_SERIES + j, "loadPattern", _FORCE_SERIES, "loadAtNode", node, dof)
             ops.updateParameter(_FORCE_SERIES + j, 0.0)
-        self.force = np.zeros(len(self.experimental))
+        if self.imposed:  # the last pattern: ``sp`` adds to it
+            ops.timeSeries("Constant", _IMPOSED)
+            ops.pattern("Plain", _IMPOSED, _IMPOSED)
+        for j in self.imposed:
+            ops.sp(*self.experimental[j], 0.0)
+        n_dev = len(self.experimental)
+        self.force = np.zeros(n_dev)
+        self.state = np.zeros((3, n_dev))
+        """``d_k, v_k, a_k`` of the displacement-imposed DOFs (m, m/s, m/s²)."""
+        self.reaction = np.zeros(n_dev)
+        """``R_k`` of the displacement-imposed DOFs (N)."""
 
     def _mass(self, node: int, dof: int) -> float:
         where = f"{self.script.name}: experimental_dofs"
@@ -185,7 +263,10 @@ class OpenSeesSubstructure:
             raise ConfigError(where, (node, dof), f"a DOF of node {node}, 1 to {len(masses)}")
         if not masses[dof - 1] > 0.0:
             raise ConfigError(
-                where, (node, dof), "DOFs with a nodal mass (the held force's jump needs it)"
+                where,
+                (node, dof),
+                "DOFs with a nodal mass (the held force's jump and the imposed DOF's "
+                "equation of motion need it)",
             )
         return float(masses[dof - 1])
 
@@ -194,9 +275,39 @@ class OpenSeesSubstructure:
         """Experimental DOFs (devices)."""
         return len(self.experimental)
 
+    def check_imposed(self) -> None:
+        """Refuse a constraint handler that does not impose a displacement exactly.
+
+        One step with each displacement-imposed DOF at 1 µm; the model is spent (build
+        it afresh to run it).
+
+        Raises
+        ------
+        ConfigError
+            When a DOF is not where it was imposed (e.g. ``constraints('Plain')``, which
+            takes every ``sp`` as zero, or ``'Penalty'``, which misses it slightly).
+        """
+        ops = self.ops
+        for j in self.imposed:
+            ops.remove("sp", *self.experimental[j], _IMPOSED)
+            ops.sp(*self.experimental[j], 1e-6)
+        self._analyze()
+        for j in self.imposed:
+            node, dof = self.experimental[j]
+            if abs(ops.nodeDisp(node, dof) - 1e-6) > 1e-15:
+                raise ConfigError(
+                    f"{self.script.name}: constraints",
+                    f"DOF {(node, dof)} at {ops.nodeDisp(node, dof):.6g} m where 1e-06 m was "
+                    "imposed",
+                    "constraints('Transformation') (or 'Lagrange'), which impose a "
+                    "displacement-imposed DOF exactly",
+                )
+
     def advance(self, force: np.ndarray) -> None:
-        """One step ``t_k → t_{k+1}`` with the device forces ``force`` (N) held over it
-        (module docstring): the acceleration's jump, the loads ``−f``, ``analyze(1, dt)``.
+        """One step ``t_k → t_{k+1}`` (module docstring): with the forces ``force`` (N)
+        held at the force-imposed DOFs — the acceleration's jump, the loads ``−f`` — and
+        the targets of the displacement-imposed ones; ``analyze(1, dt)``; then those DOFs'
+        reactions, accelerations and next targets with their measured forces ``force``.
 
         Raises
         ------
@@ -205,7 +316,8 @@ class OpenSeesSubstructure:
         """
         ops = self.ops
         jumped = False
-        for j, (node, dof) in enumerate(self.experimental):
+        for j in self.loaded:
+            node, dof = self.experimental[j]
             jump = force[j] - self.force[j]
             if jump != 0.0:
                 accel = ops.nodeAccel(node, dof) - jump / self.mass[j]
@@ -214,23 +326,59 @@ class OpenSeesSubstructure:
                 jumped = True
         if jumped:
             ops.domainChange()
+        d, v, a = self.state
+        h = self.dt
+        for j in self.imposed:
+            node, dof = self.experimental[j]
+            d[j], predicted, _ = self._prediction(j)
+            ops.remove("sp", node, dof, _IMPOSED)
+            ops.sp(node, dof, d[j])
+            ops.setNodeVel(node, dof, predicted)
+            ops.setNodeAccel(node, dof, float(a[j]))
         self.force[:] = force
-        if ops.analyze(1, self.dt) != 0:
+        self._analyze()
+        if self.imposed:
+            ops.reactions("-dynamic")
+        for j in self.imposed:
+            node, dof = self.experimental[j]
+            self.reaction[j] = ops.nodeReaction(node, dof) - self.mass[j] * a[j]
+            accel = -(self.reaction[j] + force[j]) / self.mass[j]
+            v[j] += 0.5 * h * (a[j] + accel)
+            a[j] = accel
+
+    def _analyze(self) -> None:
+        if self.ops.analyze(1, self.dt) != 0:
             raise HybridlabError(
                 f"{self.script}: OpenSees' analyze(1, {self.dt:g}) failed at "
-                f"t = {ops.getTime():.6g} s"
+                f"t = {self.ops.getTime():.6g} s"
             )
 
     def device(self, j: int) -> tuple[float, float, float]:
-        """Displacement, velocity and acceleration of experimental DOF ``j`` (m, m/s, m/s²)."""
+        """The target of experimental DOF ``j`` (m, m/s, m/s²): a force-imposed DOF's
+        displacement, velocity and acceleration now, at ``t_k``; a displacement-imposed
+        DOF's explicit prediction for ``t_{k+1}``, ``d_k + dt v_k + dt²/2 a_k`` with
+        ``v_k + dt a_k`` and ``a_k`` (module docstring)."""
+        if j in self.imposed:
+            return self._prediction(j)
         node, dof = self.experimental[j]
         ops = self.ops
         return ops.nodeDisp(node, dof), ops.nodeVel(node, dof), ops.nodeAccel(node, dof)
 
+    def _prediction(self, j: int) -> tuple[float, float, float]:
+        d, v, a = (float(x) for x in self.state[:, j])
+        h = self.dt
+        return d + h * v + 0.5 * h * h * a, v + h * a, a
+
     def response_state(self) -> tuple[list[float], list[float]]:
-        """Displacements and velocities of the response DOFs (m, m/s)."""
+        """Displacements and velocities of the response DOFs (m, m/s); a
+        displacement-imposed DOF's velocity is hybridlab's ``v_k``, not the predictor
+        the model was given."""
         ops = self.ops
+        imposed = {self.experimental[j]: self.state[1, j] for j in self.imposed}
         return (
             [ops.nodeDisp(node, dof) for node, dof in self.response],
-            [ops.nodeVel(node, dof) for node, dof in self.response],
+            [
+                float(imposed[node, dof]) if (node, dof) in imposed else ops.nodeVel(node, dof)
+                for node, dof in self.response
+            ],
         )
