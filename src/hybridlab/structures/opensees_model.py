@@ -52,8 +52,9 @@ force. Each step ``t_k → t_{k+1}``:
 
 1. the target ``d_{k+1} = d_k + dt v_k + dt²/2 a_k`` (explicit prediction), commanded at
    tick ``k``, so that the force measured at ``t_{k+1}`` is the specimen's at ``d_{k+1}``;
-2. the model steps with the DOF at ``d_{k+1}`` — an ``sp`` constraint, replaced each tick
-   in a ``Plain`` pattern, imposed exactly by ``constraints('Transformation')`` — and at
+2. the model steps with the DOF at ``d_{k+1}`` — a unit ``sp`` constraint in a ``Plain``
+   pattern whose ``Constant`` series' factor is an OpenSees parameter set each tick,
+   imposed exactly by ``constraints('Transformation')`` — and at
    the velocity ``ṽ_{k+1} = v_k + dt a_k`` and acceleration ``a_k`` (set on the node:
    OpenSees leaves a constrained DOF's rate where it is);
 3. ``R_{k+1}`` from ``reactions('-dynamic')`` less the node's own inertia ``m_j a_k``
@@ -105,7 +106,8 @@ _FORCE_SERIES = 9_000_001
 from a script's own)."""
 
 _IMPOSED = 9_100_001
-"""Tag of the time series and ``Plain`` pattern that hold the imposed displacements."""
+"""Tags of the first imposed displacement's time series, ``Plain`` pattern and parameter
+(one of each per displacement-imposed DOF)."""
 
 MODES = ("force", "displacement")
 """How an experimental DOF is coupled: the measured force imposed, or the displacement."""
@@ -241,11 +243,12 @@ class OpenSeesSubstructure:
             ops.load(node, *load)
             ops.parameter(_FORCE_SERIES + j, "loadPattern", _FORCE_SERIES, "loadAtNode", node, dof)
             ops.updateParameter(_FORCE_SERIES + j, 0.0)
-        if self.imposed:  # the last pattern: ``sp`` adds to it
-            ops.timeSeries("Constant", _IMPOSED)
-            ops.pattern("Plain", _IMPOSED, _IMPOSED)
-        for j in self.imposed:
-            ops.sp(*self.experimental[j], 0.0)
+        for j in self.imposed:  # ``sp`` adds to the pattern just made
+            tag = _IMPOSED + j
+            ops.timeSeries("Constant", tag, "-factor", 0.0)
+            ops.pattern("Plain", tag, tag)
+            ops.sp(*self.experimental[j], 1.0)
+            ops.parameter(tag, "loadPattern", tag, "randomProcessDiscretizer", "factor")
         n_dev = len(self.experimental)
         self.force = np.zeros(n_dev)
         self.state = np.zeros((3, n_dev))
@@ -289,8 +292,7 @@ class OpenSeesSubstructure:
         """
         ops = self.ops
         for j in self.imposed:
-            ops.remove("sp", *self.experimental[j], _IMPOSED)
-            ops.sp(*self.experimental[j], 1e-6)
+            ops.updateParameter(_IMPOSED + j, 1e-6)
         self._analyze()
         for j in self.imposed:
             node, dof = self.experimental[j]
@@ -331,8 +333,7 @@ class OpenSeesSubstructure:
         for j in self.imposed:
             node, dof = self.experimental[j]
             d[j], predicted, _ = self._prediction(j)
-            ops.remove("sp", node, dof, _IMPOSED)
-            ops.sp(node, dof, d[j])
+            ops.updateParameter(_IMPOSED + j, d[j])
             ops.setNodeVel(node, dof, predicted)
             ops.setNodeAccel(node, dof, float(a[j]))
         self.force[:] = force
