@@ -1,10 +1,11 @@
 """An OpenSees model in the RTHS loop: its per-tick cost and the rates at which it keeps
 real time, side by side with the native substructure in one process.
 
-1. **The 3-DOF frame** (``examples/rths_opensees_frame.toml``): the real-time executor at
-   1024 Hz for ``--seconds``, with the timing verdict, the tick's p50/p99 and the
-   lateness; then the same test with the native frame (``rths_benchmark`` case 1,
-   Newmark), the baseline.
+1. **The 3-DOF frame** (``examples/rths_opensees_frame.toml``, its experimental DOF
+   force-imposed, and ``examples/rths_opensees_frame_imposed.toml``, displacement-imposed):
+   the real-time executor at 1024 Hz for ``--seconds``, with the timing verdict, the
+   tick's p50/p99 and the lateness; then the same test with the native frame
+   (``rths_benchmark`` case 1, Newmark), the baseline.
 2. **Model size**: shear-building chains of ``n`` DOFs (1 t floors, 2 MN/m stories,
    Rayleigh damping through each spring's damping tangent, one experimental DOF at the
    first floor, ``system('BandSPD')``) as openseespy scripts; for each ``n`` the tick's
@@ -33,6 +34,7 @@ from hybridlab.engine.timing_verdict import TimingCriterion, judge_timing
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 FRAME = EXAMPLES / "rths_opensees_frame.toml"
+FRAME_IMPOSED = EXAMPLES / "rths_opensees_frame_imposed.toml"
 
 CHAIN = """
 import openseespy.opensees as ops
@@ -130,16 +132,22 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         print(f"1. the 3-DOF frame at {args.rate:g} Hz for {args.seconds:g} s")
-        config = tomllib.loads(FRAME.read_text())
-        config["run"]["dt"] = f"{dt!r} s"
-        config["run"]["duration"] = f"{args.seconds} s"
-        config["excitation"]["duration"] = f"{args.seconds} s"
-        frame = prepare(config, EXAMPLES).method
+        frames = []
+        for example in (FRAME, FRAME_IMPOSED):
+            config = tomllib.loads(example.read_text())
+            config["run"]["dt"] = f"{dt!r} s"
+            config["run"]["duration"] = f"{args.seconds} s"
+            config["excitation"]["duration"] = f"{args.seconds} s"
+            frames.append(prepare(config, EXAMPLES).method)
         native = build('type = "rths_benchmark"\ncase = 1', dt, args.seconds, folder)
-        for name, method in (("OpenSees", frame), ("native", native)):
+        for name, method in (
+            ("OpenSees, force-imposed", frames[0]),
+            ("OpenSees, displacement-imposed", frames[1]),
+            ("native", native),
+        ):
             kept, line, t = paced(method, args.cpu, args.rt_priority)
             print(
-                f"   {name:8s} tick p50 {t['compute_p50'] * 1e6:6.1f} µs, p99 "
+                f"   {name:30s} tick p50 {t['compute_p50'] * 1e6:6.1f} µs, p99 "
                 f"{t['compute_p99'] * 1e6:6.1f} µs; lateness p99 "
                 f"{t['lateness_p99'] * 1e6:7.1f} µs; {line}"
             )

@@ -25,7 +25,8 @@ SPECIMEN = 1.19e6
 """The example's specimen stiffness (N/m)."""
 TOLERANCE = 2.5e-4
 """NRMS of floors 1 and 3 against the exact response at 1024 Hz: the scheme's second-order
-error, ``(ω dt)²/12`` of the frame's first mode and the forcing, is ≈ 1e-4."""
+error is of the order of ``(ω₁ dt)²/12 = 5.3e-5`` for the frame's first mode (4.10 Hz with
+the specimen); 7.7e-5 measured."""
 
 
 def run(rate: int, seconds: float = 2.0) -> Result:
@@ -182,6 +183,7 @@ def script_with(tmp_path: Path, dofs: str, constraints: str = "Transformation") 
         ('[(1, 1, "displacement"), (1, 1, "force")]', "Transformation", "each .node, dof. once"),
         ('[(1, 1, "velocity")]', "Transformation", 'mode "force" or "displacement"'),
         ('[(1, 1, "displacement")]', "Plain", "constraints..Transformation"),
+        ('[(1, 1, "displacement")]', "Lagrange", "leaves its velocity as set"),
     ],
 )
 def test_a_bad_choice_of_experimental_dofs_is_refused(

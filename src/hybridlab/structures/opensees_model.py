@@ -279,30 +279,34 @@ class OpenSeesSubstructure:
         return len(self.experimental)
 
     def check_imposed(self) -> None:
-        """Refuse a constraint handler that does not impose a displacement exactly.
+        """Refuse a constraint handler that does not impose a displacement exactly or
+        does not leave the DOF's velocity as set.
 
-        One step with each displacement-imposed DOF at 1 µm; the model is spent (build
-        it afresh to run it).
+        One step with each displacement-imposed DOF at 1 µm and 1 mm/s; the model is spent
+        (build it afresh to run it).
 
         Raises
         ------
         ConfigError
-            When a DOF is not where it was imposed (e.g. ``constraints('Plain')``, which
-            takes every ``sp`` as zero, or ``'Penalty'``, which misses it slightly).
+            When a DOF is not where it was imposed (``constraints('Plain')`` takes every
+            ``sp`` as zero, ``'Penalty'`` misses it by the penalty's compliance) or its
+            velocity was integrated over (``'Lagrange'``, which keeps the DOF's equation).
         """
         ops = self.ops
         for j in self.imposed:
             ops.updateParameter(_IMPOSED + j, 1e-6)
+            ops.setNodeVel(*self.experimental[j], 1e-3)
         self._analyze()
         for j in self.imposed:
             node, dof = self.experimental[j]
-            if abs(ops.nodeDisp(node, dof) - 1e-6) > 1e-15:
+            found = ops.nodeDisp(node, dof), ops.nodeVel(node, dof)
+            if abs(found[0] - 1e-6) > 1e-15 or found[1] != 1e-3:
                 raise ConfigError(
                     f"{self.script.name}: constraints",
-                    f"DOF {(node, dof)} at {ops.nodeDisp(node, dof):.6g} m where 1e-06 m was "
-                    "imposed",
-                    "constraints('Transformation') (or 'Lagrange'), which impose a "
-                    "displacement-imposed DOF exactly",
+                    f"DOF {(node, dof)} at {found[0]:.6g} m and {found[1]:.6g} m/s where "
+                    "1e-06 m and 0.001 m/s were imposed",
+                    "constraints('Transformation'), which imposes a displacement-imposed "
+                    "DOF exactly and leaves its velocity as set",
                 )
 
     def advance(self, force: np.ndarray) -> None:
