@@ -57,11 +57,15 @@ def nrms(x: np.ndarray, reference: np.ndarray) -> float:
     return float(np.sqrt(np.mean((x - reference) ** 2) / np.mean(reference**2)))
 
 
-def node_partition(ag: np.ndarray, dt: float) -> dict[str, np.ndarray]:
+def node_partition(
+    ag: np.ndarray, dt: float, top_force: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """The coupling written from its equations (Belytschko & Mullen 1978's node partition):
     floor 1 by explicit Newmark (γ = ½, β = 0) with the specimen's force ``k d``, floors
     2–3 by Newmark's average acceleration with floor 1 at its predicted displacement and
-    velocity. Returns the floor displacements and floor 1's reaction and command."""
+    velocity; ``top_force[i]`` (N), if given, held at floor 3 over the step to ``t_i``
+    against its motion (its start acceleration jumps by ``−Δf/m₃``). Returns the floor
+    displacements and floor 1's reaction and command."""
     frame = reference_frame(1)
     k, c, m = frame.stiffness, frame.damping, np.diag(frame.mass)
     inner = slice(1, 3)
@@ -70,12 +74,15 @@ def node_partition(ag: np.ndarray, dt: float) -> dict[str, np.ndarray]:
     x, v, a = np.zeros(3), np.zeros(3), np.zeros(3)
     n = len(ag)
     out = {"x": np.zeros((n, 3)), "reaction": np.zeros(n), "command": np.zeros(n)}
+    held = np.zeros(n) if top_force is None else top_force
     for i in range(1, n):
+        a[2] -= (held[i] - held[i - 1]) / m[2]
         d = x[0] + dt * v[0] + dt * dt / 2 * a[0]  # commanded at tick i − 1
         v_pred = v[0] + dt * a[0]
         x_guess = x[inner] + dt * v[inner] + dt * dt / 4 * a[inner]
         v_guess = v[inner] + dt / 2 * a[inner]
         load = -m[inner] * ag[i] - k[inner, 0] * d - c[inner, 0] * v_pred
+        load[1] -= held[i]
         a_inner = solve @ (load - c_ii @ v_guess - k_ii @ x_guess)
         x[inner] = x_guess + dt * dt / 4 * a_inner
         v[inner] = v_guess + dt / 2 * a_inner
@@ -160,6 +167,28 @@ def test_the_reaction_of_a_single_dof_is_its_spring_damper_and_ground_load(
         assert sub.state[2, 0] == pytest.approx(-(expected + force[i]) / m, rel=1e-12)
         checked += abs(d) > 1e-6
     assert checked > steps // 2  # the DOF moved
+
+
+def test_one_model_with_a_dof_in_each_mode_is_their_node_partition(tmp_path: Path) -> None:
+    """Floor 1 displacement-imposed, floor 3 force-imposed, in one model."""
+    dt, steps = 1.0 / 1024, 600
+    ag = np.sin(np.arange(steps + 1) * 2 * np.pi * 2.5 * dt)
+    top = 2.0e3 * np.sin(np.arange(steps + 1) * 2 * np.pi * 1.5 * dt)
+    top[0] = 0.0
+    text = FRAME_SCRIPT.read_text().replace(
+        "experimental_dofs = [(1, 1)]", 'experimental_dofs = [(1, 1, "displacement"), (3, 1)]'
+    )
+    script = tmp_path / "mixed.py"
+    script.write_text(text)
+    sub = OpenSeesScript(script).start(dt, ag)
+    x = np.zeros((steps + 1, 3))
+    for i in range(1, steps + 1):
+        d, _, _ = sub.device(0)
+        sub.advance(np.array([SPECIMEN * d, top[i]]))
+        x[i] = sub.response_state()[0]
+    reference = node_partition(ag, dt, top_force=top)["x"]
+    assert np.abs(reference[:, 2]).max() > 1e-4
+    assert np.abs(x - reference).max() <= 1e-9 * np.abs(reference).max()
 
 
 def script_with(tmp_path: Path, dofs: str, constraints: str = "Transformation") -> Path:

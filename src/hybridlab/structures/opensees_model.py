@@ -54,9 +54,9 @@ force. Each step ``t_k → t_{k+1}``:
    tick ``k``, so that the force measured at ``t_{k+1}`` is the specimen's at ``d_{k+1}``;
 2. the model steps with the DOF at ``d_{k+1}`` — a unit ``sp`` constraint in a ``Plain``
    pattern whose ``Constant`` series' factor is an OpenSees parameter set each tick,
-   imposed exactly by ``constraints('Transformation')`` — and at
-   the velocity ``ṽ_{k+1} = v_k + dt a_k`` and acceleration ``a_k`` (set on the node:
-   OpenSees leaves a constrained DOF's rate where it is);
+   imposed exactly by ``constraints('Transformation')`` — and at the velocity
+   ``ṽ_{k+1} = v_k + dt a_k`` and acceleration ``a_k`` (set on the node: OpenSees leaves
+   a constrained DOF's rate where it is);
 3. ``R_{k+1}`` from ``reactions('-dynamic')`` less the node's own inertia ``m_j a_k``
    (hybridlab integrates that mass), then ``a_{k+1} = −(R_{k+1} + f_{k+1}) / m_j`` and
    ``v_{k+1} = v_k + dt/2 (a_k + a_{k+1})``.
@@ -66,7 +66,8 @@ The scheme is second-order accurate (the velocity predictor's ``O(dt²)`` error 
 ``ω_j² = k_j/m_j`` with ``k_j`` the stiffness at the DOF, the specimen's included, with
 the model's other DOFs held (Belytschko & Mullen's explicit-partition limit). A
 penalty spring instead of the constraint would be inexact by the ratio of the model's
-stiffness to the penalty; the transformation imposes the value itself.
+stiffness to the penalty; the transformation imposes the value itself. Another constraint
+handler is refused (:meth:`OpenSeesSubstructure.check_imposed`).
 
 openseespy's Linux wheel links ``libblas.so.3`` and ``liblapack.so.3`` and ships them in
 ``openseespylinux/lib``; :func:`openseespy` loads them first (by their full path, so that
@@ -230,6 +231,7 @@ class OpenSeesSubstructure:
         self.imposed = [j for j, (*_, mode) in enumerate(chosen) if mode == "displacement"]
         """Devices whose displacement is imposed (the others' force is)."""
         self.loaded = [j for j, (*_, mode) in enumerate(chosen) if mode == "force"]
+        """Devices whose measured force is imposed."""
         response = namespace.get("response_dofs", self.experimental)
         self.response = _dofs({"response_dofs": response}, "response_dofs", script)
         self.mass = np.array([self._mass(node, dof) for node, dof in self.experimental])
