@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 import tomllib
 from pathlib import Path
@@ -101,21 +104,56 @@ def test_the_live_monitor_names_the_limit_closest_to_tripping() -> None:
         assert fraction == pytest.approx(expected[name], rel=1e-12)
 
 
-def test_the_recording_writer_is_moved_off_the_loops_core() -> None:
-    """With ``--cpu N`` the writer process may run anywhere but on core N."""
-    import os
-    import subprocess
-    import sys
+THREADED_CHILD = """
+import threading, time
+threading.Thread(target=time.sleep, args=(30,), daemon=True).start()
+print("started", flush=True)
+time.sleep(30)
+"""
+"""A helper process with a second thread, as the writer and the monitor have (BLAS pool,
+a reader of standard input)."""
 
+
+def _threaded_child() -> subprocess.Popen[str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-c", THREADED_CHILD], stdout=subprocess.PIPE, text=True
+    )
+    assert proc.stdout is not None and proc.stdout.readline() == "started\n"
+    return proc
+
+
+def _tids(pid: int) -> list[int]:
+    return [int(t.name) for t in Path(f"/proc/{pid}/task").iterdir()]
+
+
+def test_the_recording_writer_is_moved_off_the_loops_core() -> None:
+    """With ``--cpu N`` every thread of a helper process may run anywhere but on core N
+    (Linux sets affinity per thread: moving the process's first thread leaves the others)."""
     from hybridlab.engine.realtime import _keep_off
 
     cpus = sorted(os.sched_getaffinity(0))
     if len(cpus) < 2:
         pytest.skip("needs a machine with two CPUs to move a process between")
-    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    proc = _threaded_child()
     try:
+        assert len(_tids(proc.pid)) == 2
         _keep_off(proc.pid, cpus[-1])
-        assert os.sched_getaffinity(proc.pid) == set(cpus[:-1])
+        assert [os.sched_getaffinity(t) for t in _tids(proc.pid)] == [set(cpus[:-1])] * 2
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def test_the_monitor_process_gives_way_to_the_loop() -> None:
+    """Every thread of the monitor process runs GIVE_WAY niceness steps below the loop."""
+    from hybridlab.engine.realtime import GIVE_WAY, _give_way
+
+    ours = os.getpriority(os.PRIO_PROCESS, 0)
+    proc = _threaded_child()
+    try:
+        _give_way(proc.pid)
+        niceness = [os.getpriority(os.PRIO_PROCESS, t) for t in _tids(proc.pid)]
+        assert niceness == [min(19, ours + GIVE_WAY)] * 2
     finally:
         proc.kill()
         proc.wait()

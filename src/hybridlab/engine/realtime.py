@@ -85,6 +85,10 @@ Monitor = Callable[[int, int, float, int, tuple[str, float] | None], None]
 (``None`` when the test has no value limits)."""
 
 
+GIVE_WAY = 10
+"""Niceness steps the monitor process runs below the loop (:func:`_give_way`)."""
+
+
 def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, float]:
     """Apply CPU affinity and SCHED_FIFO when asked for; 1.0 where granted, 0.0 where not."""
     granted: dict[str, float] = {}
@@ -103,15 +107,37 @@ def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, flo
     return granted
 
 
-def _keep_off(pid: int, cpu: int) -> None:
-    """Move process ``pid`` (the recording writer) off the loop's core ``cpu``, when it may
-    run on another one."""
+def _threads(pid: int) -> list[int]:
+    """The threads of process ``pid`` (``/proc/PID/task``; ``[pid]`` without it): Linux
+    sets a thread's affinity and niceness one thread at a time, and a helper process has
+    threads from its start (numpy's BLAS pool, a reader of its standard input)."""
     try:
-        others = os.sched_getaffinity(pid) - {cpu}
-        if others:
-            os.sched_setaffinity(pid, others)
-    except OSError:  # it has ended, or the OS refuses: it only competes for the core
-        pass
+        return [int(t.name) for t in Path(f"/proc/{pid}/task").iterdir()]
+    except OSError:  # no /proc (not Linux), or it has ended
+        return [pid]
+
+
+def _keep_off(pid: int, cpu: int) -> None:
+    """Move every thread of process ``pid`` (the recording writer, the monitor) off the
+    loop's core ``cpu``, when it may run on another one."""
+    for tid in _threads(pid):
+        try:
+            others = os.sched_getaffinity(tid) - {cpu}
+            if others:
+                os.sched_setaffinity(tid, others)
+        except OSError:  # it has ended, or the OS refuses: it only competes for the core
+            pass
+
+
+def _give_way(pid: int) -> None:
+    """Lower every thread of process ``pid`` (the monitor) by :data:`GIVE_WAY` niceness
+    steps, so that on a core it shares with the loop the loop's wake-ups come first."""
+    for tid in _threads(pid):
+        try:
+            nice = os.getpriority(os.PRIO_PROCESS, tid)
+            os.setpriority(os.PRIO_PROCESS, tid, min(19, nice + GIVE_WAY))
+        except OSError:  # it has ended
+            pass
 
 
 def _restore_scheduler(granted: dict[str, float]) -> None:
@@ -214,12 +240,14 @@ def run_realtime(
             config, method.name, dict(method.attributes),
         )  # fmt: skip
     remote = method.side if getattr(method.side, "remote", False) else None
-    timing_arrays = shared if live is not None and shared is not None else np.zeros
+    # a streamed run keeps its tick timing in shared memory, monitored or not: the loop
+    # writes the same memory whether the monitor reads it or not
+    timing_arrays = np.zeros if shared is None else shared
     if not paced and hasattr(remote, "pace"):  # a controller's link: wait up to its watchdog
         remote.pace(False)
     ramps_on_loss = getattr(remote, "ramps_on_loss", False)
     try:
-        lateness = timing_arrays((n,))  # in shared memory when the monitor reads them
+        lateness = timing_arrays((n,))
         compute = timing_arrays((n,))
         _warm_up(run)  # compile or load the three pieces before the clock starts
         if remote is not None:
@@ -228,6 +256,8 @@ def run_realtime(
             writer.wait_ready()
         if live is not None and shared is not None:
             live.start(_monitor_job(method, run, shared, record_every, n))
+            if live.process is not None:
+                _give_way(live.process.pid)
     except BaseException:  # a lab that refuses, a writer that cannot write: no result file
         if live is not None:
             live.close()

@@ -175,7 +175,6 @@ async def _serve_live(job: dict[str, Any]) -> None:
         os.kill(run_pid, signal.SIGINT)
 
     runner, url = await _listen(make_app(hub, job["token"], stop), job["host"], job["port"])
-    print(f"listening {url}", flush=True)
     loop = asyncio.get_running_loop()
 
     def wait_for_end() -> None:  # the run's process closes our stdin when it is over
@@ -183,6 +182,9 @@ async def _serve_live(job: dict[str, Any]) -> None:
         loop.call_soon_threadsafe(setattr, feed, "over", True)
 
     threading.Thread(target=wait_for_end, daemon=True).start()
+    # every thread is started before we say so: the run's process moves them all off its
+    # core and lowers their priority once it reads this line
+    print(f"listening {url}", flush=True)
     await hub.pump()
     await asyncio.sleep(2 * UPDATE_PERIOD)  # the pages receive the last update and the end
     await runner.cleanup()
