@@ -50,6 +50,10 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_LOAD = 3.0
 """Seconds given to Chromium to load the page and open its stream before the clock starts."""
+ON_TIME = 1e-6
+"""A lateness under 1 µs is a tick started on time: the spin to the deadline reads the clock
+every ~0.1 µs, so two p99 of 0.07 and 0.1 µs differ by one clock reading, not by a cost.
+The ratios are of the p99 floored at this value (s)."""
 PIN_AND_EXEC = (
     "import os, sys; os.sched_setaffinity(0, map(int, sys.argv[1].split(','))); "
     "os.execv(sys.argv[2], sys.argv[2:])"
@@ -144,14 +148,16 @@ def one_block(args: argparse.Namespace, folder: Path, monitored: bool) -> dict[s
             test.method, stream_to=out, live=live, ready=ready, affinity=args.cpu,
             realtime_priority=args.rt_priority, config=test.config_text,
         )  # fmt: skip
+        # the writer and the monitor have ended and been waited for; the page runs still
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        waited = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+        helpers = waited + _children_cpu() - started[0]
     finally:
         if page is not None:
             if args.page == "chromium":
                 page.terminate()
             page.wait(30)
     out.unlink()
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    helpers = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime - started[0]
     return result.timing | {"load": os.getloadavg()[0], "helpers": helpers / args.seconds}
 
 
@@ -201,13 +207,14 @@ def main() -> None:
                 p99[monitored].append(t["lateness_p99"])
                 label = f"{b + 1}: " + ("with monitor" if monitored else "without")
                 print(_line(label, t), flush=True)
-            pairs.append(pair[True] / max(pair[False], 1e-9))
+            pairs.append(max(pair[True], ON_TIME) / max(pair[False], ON_TIME))
     without, with_ = float(np.median(p99[False])), float(np.median(p99[True]))
-    ratio = with_ / max(without, 1e-9)
+    ratio = max(with_, ON_TIME) / max(without, ON_TIME)
     print(_side("without", p99[False]))
     print(_side("with", p99[True]))
     print(
-        f"   with / without: ratio of the medians {ratio:.2f}, median of the side-by-side "
+        f"   with / without (p99 floored at {ON_TIME * 1e6:g} µs): ratio of the medians "
+        f"{ratio:.2f}, median of the side-by-side "
         f"ratios {np.median(pairs):.2f} ({', '.join(f'{r:.2f}' for r in pairs)}); goal ≤ 1.1 "
         f"[{'met' if ratio <= 1.1 else 'MISSED'}]; load average now {os.getloadavg()[0]:.2f}"
     )
