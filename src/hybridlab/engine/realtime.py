@@ -136,7 +136,7 @@ def _give_way(pid: int) -> None:
         try:
             nice = os.getpriority(os.PRIO_PROCESS, tid)
             os.setpriority(os.PRIO_PROCESS, tid, min(19, nice + GIVE_WAY))
-        except OSError:  # it has ended
+        except (OSError, AttributeError):  # it has ended, or no niceness on this OS
             pass
 
 
