@@ -23,14 +23,14 @@ of the blocks run side by side. Usage::
         [--rt-priority 50] [--page sse|chromium]
 
 Measured on the 2-core development machine (AMD EPYC VM) on 24 December 2026, shared with
-other jobs at nice 10, load average 6.9–12 (docs/monitor.md "What the monitor costs" says
+other jobs at nice 10, load average 5.1–12 (docs/monitor.md "What the monitor costs" says
 what the numbers mean); median p99 lateness without / with, ratio of the medians:
 
 ==========================================  ==================  ===================  =====
 loop                                        page, blocks        p99 without / with   ratio
 ==========================================  ==================  ===================  =====
 ``--cpu 1``                                 SSE, 6 + 6          7794 / 7932 µs       1.02
-``--cpu 1 --rt-priority 50``                SSE, 6 + 6          FIFO_ROW
+``--cpu 1 --rt-priority 50``                SSE, 6 + 6          0.1 / 0.1 µs         1.00
 ``--cpu 1 --rt-priority 50``                Chromium, 3 + 3     0.1 / 0.1 µs         1.00
 one core (``taskset -c 1``), FIFO 50        SSE, 3 + 3          0.1 / 0.1 µs         1.00
 one core (``taskset -c 1``)                 SSE, 3 + 3          9160 / 8725 µs       0.95
