@@ -48,6 +48,7 @@ ALONE = frozenset(
         "engine/test_faults.py",
         "methods/test_rths_opensees.py",
         "methods/test_rths_opensees_imposed.py",
+        "monitor/test_monitor_beside_the_loop.py",
         "monitor/test_monitor_browser.py",
         "monitor/test_monitor_scopes.py",
         "net/test_attacks.py",
