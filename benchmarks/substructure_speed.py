@@ -69,9 +69,12 @@ except (ImportError, RuntimeError):  # the wheel's libblas is not on the loader 
     os.execve(sys.executable, [sys.executable, *sys.argv], env)
 
 from hybridlab.config import prepare
+from hybridlab.devices.hysteretic import BoucWen
 from hybridlab.devices.specimen import LinearSpring
 from hybridlab.engine.executor import run_virtual
 from hybridlab.integrators import ExactDiscretization
+from hybridlab.integrators.nonlinear import NonlinearIntegrator, nonlinear_advance, nonlinear_reset
+from hybridlab.integrators.nonlinear import device_response as nonlinear_device_response
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
     device_response,
@@ -85,6 +88,7 @@ from hybridlab.structures import LinearStructure
 from hybridlab.structures.builders import shear_building
 from hybridlab.structures.damping import rayleigh_damping
 from hybridlab.structures.modal import eigen
+from hybridlab.structures.nonlinear import nonlinear_shear_building
 
 FLOORS = 100
 FLOOR_MASS = 1000.0  # kg
@@ -270,11 +274,125 @@ def rths_rate(method: Any) -> float:
 
 # ---------------------------------------------------------------------- 6. nonlinear
 
+NONLINEAR_AMPLITUDE = 0.5  # m/s², the 0.5 Hz sine of ground()
+BOUC_WEN_YIELD = 0.005  # m, yield drift of every story
+BOUC_WEN_POST_YIELD = 0.05
 
-def nonlinear_rates() -> str | None:
-    """The 100-DOF Bouc–Wen shear building's step rate against openseespy's, or ``None``
-    when this tree has no nonlinear numerical substructure to measure."""
-    return None
+
+def nonlinear_building(form: str, scheme: str) -> NonlinearIntegrator:
+    """The 100-floor building of :func:`building` with Bouc–Wen stories (A = 1,
+    β = γ = ½, n = 2), Rayleigh damping of 2 % at modes 1 and 2, the device in story 1."""
+    k = story_stiffness()
+    laws = [BoucWen(k, BOUC_WEN_YIELD, BOUC_WEN_POST_YIELD) for _ in range(FLOORS)]
+    structure = nonlinear_shear_building([FLOOR_MASS] * FLOORS, laws, 0.02, device_stories=[1])
+    return NonlinearIntegrator(structure, DT, scheme, form=form)
+
+
+@njit
+def _nonlinear_loop(p: np.ndarray, s: np.ndarray, ag: np.ndarray, f: np.ndarray) -> float:
+    """Every step of the record: advance, then the device's response; returns a checksum."""
+    nonlinear_reset(p, s, ag[0])
+    total = 0.0
+    for k in range(1, ag.size):
+        nonlinear_advance(p, s, ag[k - 1], ag[k], f)
+        total += nonlinear_device_response(p, s, 0)[0]
+    return total
+
+
+def nonlinear_rate(integrator: NonlinearIntegrator, ag: np.ndarray) -> float:
+    """Steps/s of the compiled nonlinear advance + device response."""
+    s = np.zeros(integrator.state_size)
+    force = np.array([1.0e3])
+    start = time.perf_counter()
+    _nonlinear_loop(integrator.parameters, s, ag, force)
+    return (ag.size - 1) / (time.perf_counter() - start)
+
+
+def opensees_nonlinear_model(integrator: NonlinearIntegrator, ag: np.ndarray, scheme: str) -> None:
+    """The Bouc–Wen building in OpenSees: ``zeroLength`` elements of its ``BoucWen``
+    material (``z`` in metres: ``γ, β`` over ``x_yⁿ``), the same Rayleigh damping; Newmark's
+    average acceleration with Newton iterations (``NormDispIncr`` 1e-10) or
+    ``CentralDifference`` (no iteration, ``Linear -factorOnce``), ``BandSPD``."""
+    structure = integrator.structure
+    w = 2 * np.pi * eigen(structure.linearised())[0][:2]
+    alpha = 2 * 0.02 * w[0] * w[1] / (w[0] + w[1])
+    beta = 2 * 0.02 / (w[0] + w[1])
+    ops.wipe()
+    ops.model("basic", "-ndm", 1, "-ndf", 1)
+    ops.node(0, 0.0)
+    ops.fix(0, 1)
+    for e, law in enumerate(structure.laws):
+        k, a, xy, amp, b, g, power = law.parameters()
+        ops.node(e + 1, 0.0)
+        ops.mass(e + 1, FLOOR_MASS)
+        ops.uniaxialMaterial(
+            "BoucWen", e + 1, a, k, power, g / xy**power, b / xy**power, amp, 0.0, 0.0, 0.0
+        )
+        ops.element("zeroLength", e + 1, e, e + 1, "-mat", e + 1, "-dir", 1, "-doRayleigh", 1)
+    ops.rayleigh(alpha, 0.0, beta, 0.0)
+    ops.timeSeries("Path", 1, "-dt", DT, "-values", *ag.tolist())
+    ops.pattern("UniformExcitation", 1, 1, "-accel", 1)
+    ops.constraints("Plain")
+    ops.numberer("Plain")
+    ops.system("BandSPD")
+    if scheme == "newmark":
+        ops.test("NormDispIncr", 1e-10, 20)
+        ops.algorithm("Newton")
+        ops.integrator("Newmark", 0.5, 0.25)
+    else:  # M + ½hC is constant: factorised once
+        ops.algorithm("Linear", "-factorOnce")
+        ops.integrator("CentralDifference")
+    ops.analysis("Transient")
+
+
+def opensees_nonlinear_rate(
+    integrator: NonlinearIntegrator, ag: np.ndarray, scheme: str, per_step: bool
+) -> float:
+    """Steps/s of ``analyze(1, dt)`` and a ``nodeDisp`` read per step, or ``analyze(N)``."""
+    opensees_nonlinear_model(integrator, ag, scheme)
+    steps = ag.size - 1
+    start = time.perf_counter()
+    if per_step:
+        for _ in range(steps):
+            ops.analyze(1, DT)
+            ops.nodeDisp(1, 1)
+    else:
+        ops.analyze(steps, DT)
+    return steps / (time.perf_counter() - start)
+
+
+def nonlinear_section(ag: np.ndarray) -> None:
+    """Section 6: hybridlab's compiled step against openseespy on the Bouc–Wen building."""
+    motion = ag * (NONLINEAR_AMPLITUDE / np.max(np.abs(ag)))
+    cr = nonlinear_building("auto", "cr")
+    peak = np.max(np.abs(cr.simulate(motion)[0][:, 0]))
+    print(
+        f"   Bouc–Wen stories (x_y = {BOUC_WEN_YIELD * 1e3:g} mm, a = {BOUC_WEN_POST_YIELD:g}), "
+        f"{NONLINEAR_AMPLITUDE:g} m/s² 0.5 Hz sine: peak story-1 drift "
+        f"{peak / BOUC_WEN_YIELD:.2f} x_y"
+    )
+    rates = {}
+    for name, scheme, per_step in (
+        ("Newmark ½/¼ + Newton, analyze(1) per step", "newmark", True),
+        ("CentralDifference, analyze(1) per step", "central-difference", True),
+        ("CentralDifference, analyze(N) in one call", "central-difference", False),
+    ):
+        rates[name], med = _best(
+            lambda s=scheme, one=per_step: opensees_nonlinear_rate(cr, motion, s, one), 3
+        )
+        print(f"   openseespy {name:42s} {_fmt(rates[name])}steps/s ({_fmt(med)})")
+    ops.wipe()
+    fastest = max(rate for name, rate in rates.items() if "per step" in name)
+    for scheme in ("cr", "central-difference", "kr-alpha"):
+        for form in ("banded", "dense"):
+            integrator = nonlinear_building(form, scheme)
+            nonlinear_rate(integrator, motion[:3])  # compile or load the kernels
+            rate, med = _best(lambda i=integrator: nonlinear_rate(i, motion), 5)
+            print(
+                f"   hybridlab {scheme:18s} {form:6s}: {_fmt(rate)}steps/s ({_fmt(med)}) = "
+                f"{rate / fastest:5.1f}× openseespy analyze(1)"
+                + (f" (goal ≥ 5×) {_goal(rate >= 5 * fastest)}" if form == "banded" else "")
+            )
 
 
 def main() -> None:
@@ -352,8 +470,7 @@ def main() -> None:
     print(f"   {_fmt(rate)}member-steps/s ({_fmt(med)}), {rate / rates[members.form]:.2f}× B = 1")
 
     print("\n6. Nonlinear (Bouc–Wen) 100-DOF shear building against openseespy")
-    line = nonlinear_rates()
-    print(f"   {line}" if line else "   not measured: this tree has no nonlinear substructure")
+    nonlinear_section(ag)
     print(f"\nload average at the end {os.getloadavg()[0]:.2f}")
 
 

@@ -34,10 +34,23 @@ def bouc_wen_force(p: np.ndarray, s: np.ndarray, x: float) -> float:
 
 
 @njit(cache=True)
+def _power(x: float, n: float) -> float:
+    """``x ** n`` for ``x ≥ 0``: by repeated products where ``n`` is a whole number from 1
+    to 4 (the usual Bouc–Wen exponents; a fraction of the cost of ``pow``), else ``pow``."""
+    whole = int(n)
+    if whole == n and 1 <= whole <= 4:
+        result = x
+        for _ in range(whole - 1):
+            result *= x
+        return result
+    return x**n
+
+
+@njit(cache=True)
 def _bouc_wen_slope(p: np.ndarray, z: float, dx: float) -> float:
     aa, beta, gamma, n, xy = p[3], p[4], p[5], p[6], p[2]
     sgn = 1.0 if dx * z >= 0.0 else -1.0
-    return (aa - abs(z) ** n * (beta * sgn + gamma)) / xy
+    return (aa - _power(abs(z), n) * (beta * sgn + gamma)) / xy
 
 
 @njit(cache=True)

@@ -58,6 +58,24 @@ shows when ``N`` does not converge the step. Unconditionally stable for linear s
 the initial-stiffness iteration contracts while ``|k̂_t − k̂₀| < k̂₀`` (any softening,
 hardening up to ``δ < 2 + M/((1 + α) β h² k₀)``).
 
+**Forms.** The gains above are inverses of ``M``, ``C`` and ``K₀`` combinations, dense
+even where ``M``, ``C``, ``K₀`` are banded. Where the mass is lumped (diagonal) and ``C``
+and ``K₀`` are banded with a bandwidth ``b`` such that ``2b + 1 ≤ n/2`` (a shear building
+or a chain: ``b = 1``), and every system below is symmetric positive definite, the
+*banded* form keeps, instead of each inverse, the LU factors (no pivoting: exact and
+stable for a symmetric positive definite matrix) of the banded system, and solves with
+them each step, ``O(n b)`` instead of ``O(n²)`` (Golub & Van Loan 2013, §4.3):
+
+- CR: ``α a = S⁻¹ M a``, ``S = M + ½hC + ¼h²K₀``;
+- central difference: ``a = (M + ½hC)⁻¹ r``;
+- KR-α: ``α₁ a = D⁻¹ M a`` and, with ``N = α_m M + α_f γ h C + α_f β h² K₀`` and
+  ``E = D − N`` (so ``M̂ = M D⁻¹ E``), ``a_{k+1} = M̂⁻¹ r − M̂⁻¹ M α₃ a_k =
+  M⁻¹ r + E⁻¹ N (M⁻¹ r − a_k)``;
+- HHT: ``Δx = K̂⁻¹ r``.
+
+The two forms are the same map (to round-off); every other structure is stepped dense.
+The element forces are per element in both: each story's law at its own drift.
+
 **Energy balance** (relative motion), accumulated per step with ``Δx = x_{k+1} − x_k``::
 
     E_I = −Σ Δxᵀ M ι (ẍ_g,k + ẍ_g,k+1)/2          input
@@ -100,6 +118,9 @@ from hybridlab.structures.nonlinear import (
 FloatArray = np.ndarray
 
 CR, KR_ALPHA, CENTRAL_DIFFERENCE, HHT = range(4)
+DENSE, BANDED = 0, 1
+FORMS = {"dense": DENSE, "banded": BANDED}
+"""Codes of the forms of the gains (module docstring)."""
 SCHEMES: dict[str, int] = {
     "cr": CR,
     "kr-alpha": KR_ALPHA,
@@ -117,13 +138,18 @@ FIELDS = (
     "n", "n_elements", "n_devices", "scheme", "dt", "c1", "c2", "c3", "iterations",
     "mass", "inverse_mass", "damping", "mass_influence", "connectivity", "gain", "gain3",
     "effective", "element_i", "element_j", "law", "law_parameters", "element_stiffness",
-    "device_acceleration", "bands",
+    "device_acceleration", "bands", "form",
 )  # fmt: skip
 (P_N, P_NE, P_ND, P_SCHEME, P_DT, P_C1, P_C2, P_C3, P_ITER) = range(9)
 (P_M, P_MINV, P_C, P_MI, P_GAMMA, P_GAIN, P_GAIN3, P_EFF) = range(9, 17)
-(P_EI, P_EJ, P_LAW, P_LP, P_KE, P_MG, P_BANDS) = range(17, 24)
+(P_EI, P_EJ, P_LAW, P_LP, P_KE, P_MG, P_BANDS, P_FORM) = range(17, 25)
 MATRICES = (P_M, P_MINV, P_C, P_GAIN, P_GAIN3, P_EFF)
-"""The (n, n) matrix fields; each has its bandwidth in ``bands`` (slot ``field − P_M``)."""
+"""The matrix fields; each has its bandwidth in ``bands`` (slot ``field − P_M``). The dense
+form stores each as (n, n), row after row; the banded form as (n, 2b + 1), row ``i``
+holding columns ``i − b … i + b`` (:func:`band_storage`). In the banded form ``gain``,
+``gain3`` and ``effective`` are the scheme's factors and matrices of the module docstring:
+CR and central difference ``gain`` = LU(S) or LU(M + ½hC); KR-α ``gain`` = LU(D),
+``gain3`` = N, ``effective`` = LU(E); HHT ``effective`` = LU(K̂)."""
 
 N_VECTORS = 12
 """Vectors of length n in the state: x, v, a, R, C v, x_k, and six scratch vectors."""
@@ -163,6 +189,9 @@ class NonlinearIntegrator:
         stiffness ``K₀``. A different one models a wrong estimate of ``K₀``.
     guard
         Refuse a ``dt`` beyond the scheme's stability limit for ``K₀`` (default on).
+    form
+        ``"auto"`` (banded where the structure allows it, else dense), ``"banded"`` or
+        ``"dense"`` (module docstring).
     """
 
     name: ClassVar[str] = "nonlinear"
@@ -178,6 +207,7 @@ class NonlinearIntegrator:
         newton_iterations: int = 2,
         gain_stiffness: ArrayLike | None = None,
         guard: bool = True,
+        form: str = "auto",
     ) -> None:
         if not isinstance(structure, NonlinearStructure):
             raise ConfigError("structure", type(structure).__name__, "a NonlinearStructure")
@@ -211,60 +241,119 @@ class NonlinearIntegrator:
         self.n_elements = len(structure.laws)
         self.n_devices = structure.n_devices
         self.state_size = state_size(self.n, self.n_elements, self.n_devices)
+        self.band = self._band()
+        self.form = self._form(form)
         self.parameters = self._pack()
         if guard:
             self._guard()
 
     # ------------------------------------------------------------------ parameters
 
-    def _gains(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]:
-        """``gain``, ``gain3``, ``effective`` and the scheme's three coefficients."""
+    def _coefficients(self) -> tuple[float, float, float]:
+        """The scheme's ``(c1, c2, c3)``: KR-α ``(α_f, γ, 0)``, HHT ``(α, β, γ)``."""
+        if self.scheme == KR_ALPHA:
+            am, af, gamma, _ = self._generalized_alpha()
+            return af, gamma, 0.0
+        if self.scheme == HHT:
+            alpha = self.hht_alpha
+            return alpha, 0.25 * (1.0 - alpha) ** 2, 0.5 - alpha
+        return 0.0, 0.0, 0.0
+
+    def _generalized_alpha(self) -> tuple[float, float, float, float]:
+        """KR-α's ``α_m, α_f, γ, β`` of ``ρ∞`` (module docstring)."""
+        rho = self.rho_infinity
+        am, af = (2.0 * rho - 1.0) / (rho + 1.0), rho / (rho + 1.0)
+        return am, af, 0.5 - am + af, 0.25 * (1.0 - am + af) ** 2
+
+    def _systems(self) -> dict[int, np.ndarray]:
+        """The banded form's matrices by field: the systems it factorises and KR-α's ``N``
+        (module docstring)."""
         s, h = self.structure, self.dt
         m, c, k = s.mass, s.damping, self.gain_stiffness
-        zero = np.zeros_like(m)
         if self.scheme == CR:
-            return (
-                4.0 * np.linalg.solve(4.0 * m + 2.0 * h * c + h * h * k, m),
-                zero,
-                zero,
-                (0, 0, 0),
-            )
+            return {P_GAIN: m + 0.5 * h * c + 0.25 * h * h * k}
         if self.scheme == CENTRAL_DIFFERENCE:
-            return np.linalg.inv(m + 0.5 * h * c), zero, zero, (0.0, 0.0, 0.0)
+            return {P_GAIN: m + 0.5 * h * c}
         if self.scheme == KR_ALPHA:
-            rho = self.rho_infinity
-            am, af = (2.0 * rho - 1.0) / (rho + 1.0), rho / (rho + 1.0)
-            gamma = 0.5 - am + af
-            beta = 0.25 * (1.0 - am + af) ** 2
+            am, af, gamma, beta = self._generalized_alpha()
             d = m + gamma * h * c + beta * h * h * k
-            alpha1 = np.linalg.solve(d, m)
-            alpha3 = np.linalg.solve(d, am * m + af * gamma * h * c + af * beta * h * h * k)
-            mhat_inv = np.linalg.inv(m @ (np.eye(self.n) - alpha3))
-            return alpha1, mhat_inv @ m @ alpha3, mhat_inv, (af, gamma, 0.0)
-        alpha = self.hht_alpha
-        beta, gamma = 0.25 * (1.0 - alpha) ** 2, 0.5 - alpha
+            coupling = am * m + af * gamma * h * c + af * beta * h * h * k
+            return {P_GAIN: d, P_GAIN3: coupling, P_EFF: d - coupling}
+        alpha, beta, gamma = self._coefficients()
         khat = m / (beta * h * h) + (1.0 + alpha) * gamma / (beta * h) * c + (1.0 + alpha) * k
-        return zero, zero, np.linalg.inv(khat), (alpha, beta, gamma)
+        return {P_EFF: khat}
+
+    def _gains(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The dense form's ``gain``, ``gain3`` and ``effective`` (module docstring)."""
+        m = self.structure.mass
+        systems = self._systems()
+        zero = np.zeros_like(m)
+        if self.scheme == CR:  # α = 4 (4S)⁻¹ M, 4S = 4M + 2hC + h²K₀
+            return 4.0 * np.linalg.solve(4.0 * systems[P_GAIN], m), zero, zero
+        if self.scheme == CENTRAL_DIFFERENCE:
+            return np.linalg.inv(systems[P_GAIN]), zero, zero
+        if self.scheme == KR_ALPHA:
+            d = systems[P_GAIN]
+            alpha1 = np.linalg.solve(d, m)
+            alpha3 = np.linalg.solve(d, systems[P_GAIN3])
+            mhat_inv = np.linalg.inv(m @ (np.eye(self.n) - alpha3))
+            return alpha1, mhat_inv @ m @ alpha3, mhat_inv
+        return zero, zero, np.linalg.inv(systems[P_EFF])
+
+    def _band(self) -> int:
+        """The common bandwidth of ``M``, ``C`` and the gain stiffness."""
+        s = self.structure
+        return max(bandwidth(s.mass), bandwidth(s.damping), bandwidth(self.gain_stiffness))
+
+    def _form(self, form: str) -> str:
+        """The form: banded where the mass is diagonal and the systems are symmetric
+        positive definite (forced, or with ``auto`` where ``2b + 1 ≤ n/2``), else dense."""
+        key = str(form).lower()
+        if key not in ("auto", *FORMS):
+            raise ConfigError("form", form, "auto, banded or dense")
+        if key == "dense":
+            return key
+        allowed = bandwidth(self.structure.mass) == 0 and all(
+            positive_definite(system) for system in self._systems().values()
+        )
+        if key == "banded" and not allowed:
+            raise ConfigError(
+                "form", form,
+                "a diagonal mass with symmetric positive definite systems for the banded "
+                "form, or dense",
+            )  # fmt: skip
+        if key == "banded" or (allowed and 2 * self.band + 1 <= self.n / 2):
+            return "banded"
+        return "dense"
 
     def _pack(self) -> np.ndarray:
         s = self.structure
         n, ne, nd = self.n, self.n_elements, self.n_devices
-        gain, gain3, effective, (c1, c2, c3) = self._gains()
+        c1, c2, c3 = self._coefficients()
         pack = Pack(FIELDS, 1)
         for name, value in (
             ("n", n), ("n_elements", ne), ("n_devices", nd), ("scheme", self.scheme),
             ("dt", self.dt), ("c1", c1), ("c2", c2), ("c3", c3),
-            ("iterations", self.newton_iterations),
+            ("iterations", self.newton_iterations), ("form", FORMS[self.form]),
         ):  # fmt: skip
             pack.add(name, value)
-        pack.add("mass", s.mass, (n, n))
-        pack.add("inverse_mass", np.linalg.inv(s.mass), (n, n))
-        pack.add("damping", s.damping, (n, n))
+        zero = np.zeros_like(s.mass)
+        matrices = {P_M: s.mass, P_MINV: np.linalg.inv(s.mass), P_C: s.damping}
+        if self.form == "banded":
+            matrices |= {P_GAIN: zero, P_GAIN3: zero, P_EFF: zero}
+            for key, system in self._systems().items():
+                matrices[key] = system if key == P_GAIN3 else band_lu(system, self.band)
+            stored = {key: band_storage(a, self.band) for key, a in matrices.items()}
+        else:
+            matrices |= dict(zip((P_GAIN, P_GAIN3, P_EFF), self._gains(), strict=True))
+            stored = matrices
+        bands = np.zeros(P_EFF - P_M + 1)
+        for key in MATRICES:
+            bands[key - P_M] = self.band if self.form == "banded" else bandwidth(matrices[key])
+        for key in MATRICES:
+            pack.add(FIELDS[key], stored[key], stored[key].shape)
         pack.add("mass_influence", s.mass @ s.influence, (n,))
         pack.add("connectivity", s.devices, (n, nd))
-        pack.add("gain", gain, (n, n))
-        pack.add("gain3", gain3, (n, n))
-        pack.add("effective", effective, (n, n))
         pack.add("element_i", [float(i) for i, _ in s.elements], (ne,))
         pack.add("element_j", [float(j) for _, j in s.elements], (ne,))
         pack.add("law", [float(law_code(law)) for law in s.laws], (ne,))
@@ -275,11 +364,6 @@ class NonlinearIntegrator:
         pack.add("law_parameters", laws, (ne, LAW_PARAMETERS))
         pack.add("element_stiffness", [initial_stiffness(law) for law in s.laws], (ne,))
         pack.add("device_acceleration", np.linalg.solve(s.mass, s.devices), (n, nd))
-        matrices = {P_M: s.mass, P_MINV: np.linalg.inv(s.mass), P_C: s.damping,
-                    P_GAIN: gain, P_GAIN3: gain3, P_EFF: effective}  # fmt: skip
-        bands = np.zeros(P_EFF - P_M + 1)
-        for key, matrix in matrices.items():
-            bands[key - P_M] = bandwidth(matrix)
         pack.add("bands", bands, (bands.size,))
         return pack.array()[0]
 
@@ -291,7 +375,7 @@ class NonlinearIntegrator:
             self.structure.elastic(), self.dt, self.scheme_name,
             rho_infinity=self.rho_infinity, hht_alpha=self.hht_alpha,
             newton_iterations=self.newton_iterations, gain_stiffness=self.gain_stiffness,
-            guard=False,
+            guard=False, form=self.form,
         )  # fmt: skip
         return float(np.max(np.abs(np.linalg.eigvals(one_step_map(elastic)))))
 
@@ -355,6 +439,41 @@ def bandwidth(matrix: np.ndarray) -> int:
     return int(np.max(np.abs(rows - cols))) if rows.size else 0
 
 
+def positive_definite(matrix: np.ndarray) -> bool:
+    """Whether ``matrix`` is symmetric (to 1e-12 of its largest entry) and positive definite."""
+    scale = float(np.max(np.abs(matrix)))
+    if scale == 0.0 or np.max(np.abs(matrix - matrix.T)) > 1e-12 * scale:
+        return False
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def band_storage(matrix: np.ndarray, band: int) -> np.ndarray:
+    """(n, 2b + 1) band storage: ``out[i, b + j − i] = matrix[i, j]`` for ``|i − j| ≤ b``."""
+    n = matrix.shape[0]
+    out = np.zeros((n, 2 * band + 1))
+    for d in range(-band, band + 1):
+        rows = np.arange(max(0, -d), min(n, n - d))
+        out[rows, band + d] = matrix[rows, rows + d]
+    return out
+
+
+def band_lu(matrix: np.ndarray, band: int) -> np.ndarray:
+    """LU factors without pivoting of a matrix of bandwidth ``band``, in one (n, n) array:
+    the unit lower factor's multipliers below the diagonal, the upper factor on and above
+    it (Golub & Van Loan 2013, Algorithm 4.3.1); both keep the band."""
+    a = np.array(matrix, dtype=float)
+    n = a.shape[0]
+    for k in range(n - 1):
+        last = min(n, k + band + 1)
+        a[k + 1 : last, k] /= a[k, k]
+        a[k + 1 : last, k + 1 : last] -= np.outer(a[k + 1 : last, k], a[k, k + 1 : last])
+    return a
+
+
 def one_step_map(integrator: NonlinearIntegrator) -> np.ndarray:
     """(3n, 3n) one-step map of ``(x, v, a)``, probed on the compiled step (elastic laws)."""
     n = integrator.n
@@ -382,7 +501,7 @@ def stability_limit(integrator: NonlinearIntegrator, upper: float | None = None)
         trial = NonlinearIntegrator(
             s, dt, integrator.scheme_name, rho_infinity=integrator.rho_infinity,
             hht_alpha=integrator.hht_alpha, newton_iterations=integrator.newton_iterations,
-            gain_stiffness=integrator.gain_stiffness, guard=False,
+            gain_stiffness=integrator.gain_stiffness, guard=False, form=integrator.form,
         )  # fmt: skip
         return trial.spectral_radius() <= 1.0 + 1e-9
 
@@ -405,17 +524,57 @@ def scheme_names() -> Sequence[str]:
 
 
 @njit(cache=True)
-def _matvec(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
-    """``s[dst:dst+n] = P s[src:src+n]`` with the (n, n) matrix of ``field``, over its band
-    only (a lumped mass is diagonal, a shear building's Rayleigh damping tridiagonal)."""
+def _row(p: np.ndarray, field: int, n: int, i: int, s: np.ndarray, src: int) -> float:
+    """Row ``i`` of the matrix of ``field`` times ``s[src:src+n]``, over its band only
+    (a lumped mass is diagonal, a shear building's Rayleigh damping tridiagonal)."""
     base = int(p[field])
     band = int(p[int(p[P_BANDS]) + field - P_M])
-    for i in range(n):
-        total = 0.0
+    total = 0.0
+    if int(p[P_FORM]) == BANDED:
+        row = base + i * (2 * band + 1) + band - i
+    else:
         row = base + i * n
-        for j in range(max(0, i - band), min(n, i + band + 1)):
-            total += p[row + j] * s[src + j]
+    for j in range(max(0, i - band), min(n, i + band + 1)):
+        total += p[row + j] * s[src + j]
+    return total
+
+
+@njit(cache=True)
+def _matvec(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
+    """``s[dst:dst+n] = P s[src:src+n]`` with the matrix of ``field`` (distinct slices)."""
+    for i in range(n):
+        s[dst + i] = _row(p, field, n, i, s, src)
+
+
+@njit(cache=True)
+def _solve(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
+    """``s[dst:dst+n] = A⁻¹ s[src:src+n]`` with the banded LU factors of ``A`` in ``field``
+    (:func:`band_lu`): forward, then back substitution; ``dst`` may be ``src``."""
+    base = int(p[field])
+    band = int(p[int(p[P_BANDS]) + field - P_M])
+    width = 2 * band + 1
+    for i in range(n):
+        row = base + i * width + band - i
+        total = s[src + i]
+        for j in range(max(0, i - band), i):
+            total -= p[row + j] * s[dst + j]
         s[dst + i] = total
+    for i in range(n - 1, -1, -1):
+        row = base + i * width + band - i
+        total = s[dst + i]
+        for j in range(i + 1, min(n, i + band + 1)):
+            total -= p[row + j] * s[dst + j]
+        s[dst + i] = total / p[row + i]
+
+
+@njit(cache=True)
+def _inverse(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
+    """``s[dst:] = A⁻¹ s[src:]``: the dense form's stored inverse, or the banded form's
+    solve with the factors of ``A``."""
+    if int(p[P_FORM]) == BANDED:
+        _solve(p, field, n, s, src, dst)
+    else:
+        _matvec(p, field, n, s, src, dst)
 
 
 @njit(cache=True)
@@ -523,8 +682,13 @@ def nonlinear_advance(
     for i in range(n):
         s[x0 + i] = s[x + i]
     work = 0.0
+    banded = int(p[P_FORM]) == BANDED
     if scheme == CR:
-        _matvec(p, P_GAIN, n, s, a, t1)
+        if banded:  # α a_k = S⁻¹ M a_k
+            _matvec(p, P_M, n, s, a, t1)
+            _solve(p, P_GAIN, n, s, t1, t1)
+        else:
+            _matvec(p, P_GAIN, n, s, a, t1)
         for i in range(n):
             s[x + i] += h * s[v + i] + h * h * s[t1 + i]
             s[v + i] += h * s[t1 + i]
@@ -543,13 +707,17 @@ def nonlinear_advance(
         _load(p, s, ag1, f_dev, t3)
         for i in range(n):
             s[t3 + i] -= s[r + i] + s[t2 + i]
-        _matvec(p, P_GAIN, n, s, t3, a)
+        _inverse(p, P_GAIN, n, s, t3, a)
         for i in range(n):
             s[v + i] = s[t1 + i] + 0.5 * h * s[a + i]
     elif scheme == KR_ALPHA:
         af, gamma = p[P_C1], p[P_C2]
-        _matvec(p, P_GAIN, n, s, a, t1)  # α₁ a_k
-        _matvec(p, P_GAIN3, n, s, a, t6)  # M̂⁻¹ M α₃ a_k
+        if banded:  # α₁ a_k = D⁻¹ M a_k
+            _matvec(p, P_M, n, s, a, t1)
+            _solve(p, P_GAIN, n, s, t1, t1)
+        else:
+            _matvec(p, P_GAIN, n, s, a, t1)  # α₁ a_k
+            _matvec(p, P_GAIN3, n, s, a, t6)  # M̂⁻¹ M α₃ a_k
         for i in range(n):
             s[t4 + i] = s[v + i]  # v_k
             s[x + i] += h * s[v + i] + (0.5 + gamma) * h * h * s[t1 + i]
@@ -561,9 +729,18 @@ def nonlinear_advance(
         _load(p, s, (1.0 - af) * ag1 + af * ag0, f_dev, t5)
         for i in range(n):
             s[t5 + i] -= s[t4 + i] + s[r + i]
-        _matvec(p, P_EFF, n, s, t5, a)
-        for i in range(n):
-            s[a + i] -= s[t6 + i]
+        if banded:  # a_{k+1} = M⁻¹ r + E⁻¹ N (M⁻¹ r − a_k)
+            _matvec(p, P_MINV, n, s, t5, t4)
+            for i in range(n):
+                s[t6 + i] = s[t4 + i] - s[a + i]
+            _matvec(p, P_GAIN3, n, s, t6, a)
+            _solve(p, P_EFF, n, s, a, a)
+            for i in range(n):
+                s[a + i] += s[t4 + i]
+        else:
+            _matvec(p, P_EFF, n, s, t5, a)
+            for i in range(n):
+                s[a + i] -= s[t6 + i]
     else:  # HHT with a fixed number of initial-stiffness Newton iterations
         alpha, beta, gamma = p[P_C1], p[P_C2], p[P_C3]
         # t1 = x̃, t2 = ṽ, t3 = the constant part q of the residual, t4 = x_{k+1}
@@ -597,7 +774,7 @@ def nonlinear_advance(
                     total += s[t6 + i] * s[t6 + i]
                 s[en + RESIDUAL] = math.sqrt(total)
             else:
-                _matvec(p, P_EFF, n, s, t6, t5)
+                _inverse(p, P_EFF, n, s, t6, t5)
                 for i in range(n):
                     s[t4 + i] += s[t5 + i]
         for i in range(n):
@@ -621,14 +798,9 @@ def energies(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """The energies of :data:`ENERGIES` (J) of the current state into ``out[:7]``."""
     n, ne = int(p[P_N]), int(p[P_NE])
     en = N_VECTORS * n + 6 * ne
-    m = int(p[P_M])
-    band = int(p[int(p[P_BANDS])])  # the mass matrix's
     kinetic = 0.0
     for i in range(n):
-        row = 0.0
-        for j in range(max(0, i - band), min(n, i + band + 1)):
-            row += p[m + i * n + j] * s[V * n + j]
-        kinetic += 0.5 * s[V * n + i] * row
+        kinetic += 0.5 * s[V * n + i] * _row(p, P_M, n, i, s, V * n)
     fe = N_VECTORS * n + 4 * ne
     strain = 0.0
     for e in range(ne):
