@@ -38,7 +38,16 @@ What is measured
    two paths' runs interleaved, so that a change of the machine's load hits both).
 5. **Batch** — B = 1000 members of the building (modal form), the compiled step of (3)
    over the members, member-steps/s.
-6. **Nonlinear** — the 100-DOF Bouc–Wen shear building (not in this tree: the line says so).
+6. **Nonlinear** — the same 100 floors with Bouc–Wen stories (``x_y`` = 5 mm, 5 %
+   post-yield stiffness, A = 1, β = γ = ½, n = 2), Rayleigh damping of 2 % at modes 1 and
+   2 on the initial stiffness, a 0.5 m/s² 0.5 Hz sine. openseespy on the same model
+   (``zeroLength`` elements of its ``BoucWen`` material, as in
+   ``tests/integrators/test_nonlinear_against_opensees.py``; ``BandSPD``): Newmark ½/¼ with
+   Newton iterations and ``CentralDifference`` (``Linear -factorOnce``), ``analyze(1)`` and
+   a ``nodeDisp`` read per step, and ``analyze(N)`` in one call. hybridlab:
+   ``nonlinear_advance`` + ``device_response`` in a compiled loop, CR, central difference
+   and KR-α (ρ∞ = 1), in the banded form (chosen for this building) and the dense form.
+   Steps/s; the goal is ≥ 5× openseespy's fastest ``analyze(1)``-per-step rate.
 
 Run with ``python benchmarks/substructure_speed.py`` (it puts openseespy's bundled BLAS on
 the loader path itself, as ``hybridlab opensees`` does).

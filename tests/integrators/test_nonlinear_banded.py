@@ -146,9 +146,9 @@ def test_a_consistent_mass_or_an_unknown_form_is_refused_by_name() -> None:
     mass = s.mass + np.diag(np.full(7, 1e3), 1) + np.diag(np.full(7, 1e3), -1)
     consistent = NonlinearStructure(mass, s.damping, s.elements, s.laws)
     assert NonlinearIntegrator(consistent, 1e-3, "cr").form == "dense"
-    with pytest.raises(ConfigError, match="form.*diagonal mass"):
+    with pytest.raises(ConfigError, match=r"form.*diagonal mass"):
         NonlinearIntegrator(consistent, 1e-3, "cr", form="banded")
-    with pytest.raises(ConfigError, match="form.*auto, banded or dense"):
+    with pytest.raises(ConfigError, match=r"form.*auto, banded or dense"):
         NonlinearIntegrator(s, 1e-3, "cr", form="sparse")
 
 

@@ -252,7 +252,7 @@ class NonlinearIntegrator:
     def _coefficients(self) -> tuple[float, float, float]:
         """The scheme's ``(c1, c2, c3)``: KR-α ``(α_f, γ, 0)``, HHT ``(α, β, γ)``."""
         if self.scheme == KR_ALPHA:
-            am, af, gamma, _ = self._generalized_alpha()
+            _, af, gamma, _ = self._generalized_alpha()
             return af, gamma, 0.0
         if self.scheme == HHT:
             alpha = self.hht_alpha
