@@ -425,21 +425,21 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
     if s[base] < s[base + 1]:
         return
     block = ahead_block(n)
-    q = s[base + 2 : base + 2 + n * block].reshape((block, n))  # a tick a row
-    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((block, n))
+    q = s[base + 2 : base + 2 + n * block].reshape((n, block))
+    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((n, block))
     filled = 0
     for c in range(block):
         kk = k + c
         if kk >= ag.size:
             break
         substructure_advance(p, s, ag[kk - 1], ag[kk], f)
-        q[c] = s[:n]
+        q[:, c] = s[:n]
         filled += 1
-    if p[P_MODAL] > 0.0:  # Xᵀ = Qᵀ Φᵀ
+    if p[P_MODAL] > 0.0:
         modes = int(p[P_MODES])
-        np.dot(q, p[modes : modes + n * n].reshape((n, n)).T, x)
+        np.dot(p[modes : modes + n * n].reshape((n, n)), q, x)
     else:
-        x[:filled] = q[:filled]
+        x[:, :filled] = q[:, :filled]
     s[base], s[base + 1] = 0.0, float(filled)
 
 
@@ -452,5 +452,5 @@ def ahead_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
         out[:] = 0.0
         return
     block = ahead_block(n)
-    row = base + 2 + n * block + int(s[base]) * n
-    out[:] = s[row : row + out.size]
+    x = s[base + 2 + n * block : base + 2 + 2 * n * block].reshape((n, block))
+    out[:] = x[: out.size, int(s[base])]
