@@ -355,3 +355,51 @@ def test_a_controller_of_raw_udp_frames_is_checked_as_any_side(tmp_path: Path) -
     data = json.loads(proc.stdout)
     assert data["side_type"] == "udp_frames" and data["passed"]
     assert data["delay"] == pytest.approx(data["model_delay"], abs=2e-4)
+
+
+@pytest.mark.slow
+def test_an_openfresco_target_is_checked_as_any_side(tmp_path: Path) -> None:
+    """``check`` of an ``openfresco_target`` test against ``lab serve --protocol
+    openfresco`` (the target in another process, TCP on loopback): it passes, and the gain
+    and delay it measures through the predictor–corrector are the ideal actuator's. The
+    target holds its daq at each target (docs/openfresco_target.md), so what ``acquire()``
+    reads is the spring at the commanded displacement: 0 dB and no delay; a daq read one
+    sample before the target would show 1/1024 s, a step late 10/1024 s."""
+    example = EXAMPLES / "rths_sdof_openfresco.toml"
+    lab = EXAMPLES / "openfresco_spring_lab.toml"
+    target = subprocess.Popen(
+        [sys.executable, "-m", "hybridlab.cli", "lab", "serve", str(lab), "--port", "0",
+         "--protocol", "openfresco", "--substeps", "10",
+         "--daq", "actuator_displacement,specimen_force"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )  # fmt: skip
+    try:
+        assert target.stdout is not None
+        line = target.stdout.readline()
+        found = re.findall(r"127\.0\.0\.1:(\d+)", line)
+        assert found, line
+        path = tmp_path / "openfresco.toml"
+        path.write_text(example.read_text().replace("port = 8095", f"port = {found[-1]}"))
+        short = ["--rest-time", "1 s", "--identification-time", "3 s", "--json"]
+        proc = hybridlab("check", str(path), "-o", str(tmp_path / "of.h5"), *short)
+    finally:
+        target.send_signal(signal.SIGTERM)
+        out, err = target.communicate(timeout=20)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["side_type"] == "openfresco_target" and data["passed"], data["failures"]
+    assert (data["drive"], data["response"]) == (
+        "actuator_displacement_command",
+        "actuator_displacement",
+    )
+    assert data["model_delay"] == pytest.approx(0.0, abs=1e-9)  # the ideal actuator's
+    assert data["delay"] == pytest.approx(0.0, abs=1e-6)  # not a sample (9.8e-4 s)
+    assert len(data["frequencies"]) >= 3
+    for f in data["frequencies"]:
+        assert f["gain_db"] == pytest.approx(0.0, abs=0.01), f
+        assert f["delay"] == pytest.approx(0.0, abs=1e-6), f
+    counters = json.loads(out.strip().splitlines()[-1])
+    assert target.returncode == 0, err
+    # one session, ended by the FE side's newTarget = −1 (not by the target's watchdog)
+    assert counters["sessions"] == 1 and counters["ends"] == 1

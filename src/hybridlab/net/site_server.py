@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from hybridlab.contracts import channel_index
 from hybridlab.errors import ConfigError, HybridlabError
@@ -65,6 +66,10 @@ from hybridlab.registry import Context, Field
 SHUTDOWN, DIE = 98, 99
 SIZES = struct.Struct("<11i")
 UNANSWERED = (OPEN, SETUP, SET_TRIAL, EXECUTE, COMMIT)
+ACTIONS = {float(kind): kind for kind in (*range(OPEN, GET_MASS + 1), SHUTDOWN, DIE)}
+"""The action codes of the protocol, by the number that carries them."""
+ZERO_ANSWERS = bytes(kind in (GET_DAMP, GET_MASS) for kind in range(GET_MASS + 1))
+"""1 for the requests answered with zeros whatever the trial (getDamp, getMass)."""
 READ_AHEAD = 8
 """Messages one read may take at once (the element writes unanswered ones ahead)."""
 QUICK_ACK = getattr(socket, "TCP_QUICKACK", None)
@@ -95,9 +100,9 @@ SEND_TIMEOUT = 5.0
 TICK = 0.1
 """Seconds between two looks at the stop flag while waiting on a connection."""
 BACKLOG = 8
+"""Connections the listening socket queues."""
 BUSY_GRACE = 0.5
 """Seconds a new connection waits for the element being served to finish."""
-"""Connections the listening socket queues."""
 BUSY_LINE = b"hybridlab site: busy serving another element; try again when it has gone\n"
 
 
@@ -154,16 +159,12 @@ class Site:
         self.time = 0.0
         self.sample = self.measured.copy()
 
-    def _apply(self, state: np.ndarray, d: float, measured: np.ndarray) -> None:
-        """One sample of the lab from ``state`` (changed) with the actuator at ``d``; its
-        measurement into ``measured``."""
-        self.command[0] = d
-        lab_exchange(self.step, self.p0, state, self.command, measured, self.truth)
-
     def set_trial(self, d: float, time: float) -> None:
         """Apply trial displacement ``d`` (m) from the last committed state."""
-        np.copyto(self.trial, self.committed)
-        self._apply(self.trial, d, self.sample)
+        site_trial(
+            self.step, self.p0, self.committed, self.trial, self.command, d, self.sample,
+            self.truth,
+        )  # fmt: skip
         self.d, self.time = d, time
 
     def commit(self) -> None:
@@ -176,12 +177,39 @@ class Site:
         base = self.at_rest if initial else self.committed
         d = 0.0 if initial else self.d
         h = 1e-6 * max(abs(d), 1e-3)
-        forces = []
-        for side in (d + h, d - h):
-            np.copyto(self.scratch, base)
-            self._apply(self.scratch, side, self.measured)
-            forces.append(float(self.measured[self.i_force]))
-        return (forces[0] - forces[1]) / (2.0 * h)
+        return site_tangent(
+            self.step, self.p0, base, self.scratch, self.command, d, h, self.measured,
+            self.truth, self.i_force,
+        )  # fmt: skip
+
+
+@njit(cache=True)
+def site_trial(
+    k: int, p: np.ndarray, committed: np.ndarray, trial: np.ndarray, command: np.ndarray,
+    d: float, measured: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` of the lab from the ``committed`` state into ``trial`` with the actuator
+    at ``d`` (m); its measurement into ``measured`` (one compiled call per trial)."""
+    trial[:] = committed
+    command[0] = d
+    lab_exchange(k, p, trial, command, measured, truth)
+
+
+@njit(cache=True)
+def site_tangent(
+    k: int, p: np.ndarray, base: np.ndarray, scratch: np.ndarray, command: np.ndarray,
+    d: float, h: float, measured: np.ndarray, truth: np.ndarray, i_force: int,
+) -> float:  # fmt: skip
+    """``(f(d + h) − f(d − h)) / 2h`` (N/m): the measured force ``measured[i_force]`` one
+    tick of the lab from ``base`` with the actuator at ``d ± h`` (m) (module docstring)."""
+    scratch[:] = base
+    command[0] = d + h
+    lab_exchange(k, p, scratch, command, measured, truth)
+    up = measured[i_force]
+    scratch[:] = base
+    command[0] = d - h
+    lab_exchange(k, p, scratch, command, measured, truth)
+    return (up - measured[i_force]) / (2.0 * h)
 
 
 class RemoteSite:
@@ -409,57 +437,60 @@ class SiteServer:
         start = end = 0
         i_time = 1 + sum(ctrl[:3])
         head = struct.Struct(f"<{min(i_time + 1, data_size)}d")  # the action, u, …, the time
-        zeros = bytes(8 * data_size)  # getDamp and getMass: the site adds neither
-        answers: dict[float, bytes] = {}  # of the trial in place (module docstring)
-        while True:
-            if end - start < size:  # read on: at least the rest of a message, all there is
-                left = end - start
-                view[:left] = view[start:end]
-                start, end = 0, left
-                got = self._read_into(conn, view[left:], self.timeout, size - left, left > 0)
-                if not got:
-                    return  # the element went away between two messages
-                end += got
-            values = head.unpack_from(buffer, start)
-            start += size
-            self.counters["messages"] += 1
-            action = values[0]
-            if QUICK_ACK is not None and action in UNANSWERED:
-                conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
-            if action == SET_TRIAL:
-                u = values[1 : 1 + n]
-                time = values[i_time] if ctrl[4] else site.time
-                d = u[0] if n == 1 else u[1] - u[0]  # d = aᵀu, a = [1] or [−1, 1]
-                if not all(map(math.isfinite, (*u, d, time))):
-                    raise SiteError("non_finite")
-                if abs(d) > site.stroke:
-                    raise SiteError("out_of_range")
-                site.set_trial(d, time)
-                answers.clear()
-                continue
-            if action == COMMIT:
-                site.commit()
-                answers.clear()
-                self.counters["commits"] += 1
-                continue
-            if action in (OPEN, SETUP, EXECUTE):
-                continue
-            if action in (SHUTDOWN, DIE):
-                return
-            if action in (GET_DAMP, GET_MASS):
-                reply = zeros
-            elif (cached := answers.get(action)) is not None:
-                reply = cached
-            else:
-                numbers = self._answer(action, n, daq)
-                if numbers is None:
+        # one preallocated answer per action, values first and zeros after: getDamp and
+        # getMass are zero for good (the site adds neither), the others are packed when first
+        # asked after a trial and sent as they are until the next trial or commit
+        replies = [bytearray(size) for _ in range(GET_MASS + 1)]
+        fresh = bytearray(ZERO_ANSWERS)  # 1: replies[kind] answers the trial in place
+        messages = 0
+        try:
+            while True:
+                if end - start < size:  # read on: at least the rest of a message, all there is
+                    left = end - start
+                    view[:left] = view[start:end]
+                    start, end = 0, left
+                    got = self._read_into(conn, view[left:], self.timeout, size - left, left > 0)
+                    if not got:
+                        return  # the element went away between two messages
+                    end += got
+                values = head.unpack_from(buffer, start)
+                start += size
+                messages += 1
+                kind = ACTIONS.get(values[0])
+                if kind is None:
                     raise SiteError("unknown_action")
-                if not all(map(math.isfinite, numbers)):
-                    raise SiteError("non_finite_reply")
-                reply = struct.pack(f"<{len(numbers)}d", *numbers) + zeros[8 * len(numbers) :]
-                if action != GET_INITIAL_STIFF:  # the initial one is asked for once
-                    answers[action] = reply
-            self._write(conn, reply)
+                if QUICK_ACK is not None and kind in UNANSWERED:
+                    conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
+                if kind == SET_TRIAL:
+                    u = values[1 : 1 + n]
+                    time = values[i_time] if ctrl[4] else site.time
+                    d = u[0] if n == 1 else u[1] - u[0]  # d = aᵀu, a = [1] or [−1, 1]
+                    if not all(map(math.isfinite, (*u, d, time))):
+                        raise SiteError("non_finite")
+                    if abs(d) > site.stroke:
+                        raise SiteError("out_of_range")
+                    site.set_trial(d, time)
+                    fresh[:] = ZERO_ANSWERS
+                    continue
+                if kind == COMMIT:
+                    site.commit()
+                    fresh[:] = ZERO_ANSWERS
+                    self.counters["commits"] += 1
+                    continue
+                if kind in UNANSWERED:  # open, setup, execute
+                    continue
+                if kind in (SHUTDOWN, DIE):
+                    return
+                reply = replies[kind]
+                if not fresh[kind]:
+                    numbers = self._answer(kind, n, daq)
+                    if not all(map(math.isfinite, numbers)):
+                        raise SiteError("non_finite_reply")
+                    struct.pack_into(f"<{len(numbers)}d", reply, 0, *numbers)
+                    fresh[kind] = kind != GET_INITIAL_STIFF  # the initial one is asked once
+                self._write(conn, reply)
+        finally:
+            self.counters["messages"] += messages
 
     def _read_into(
         self,
@@ -518,27 +549,24 @@ class SiteServer:
             except (BlockingIOError, TimeoutError):  # TICK without room
                 continue
 
-    def _answer(self, action: float, n: int, daq: Any) -> list[float] | None:
-        """The values that answer ``action`` (``None``: not an action of the protocol), in
-        Python floats: ``u = a x / aᵀa`` for a displacement or velocity ``x``, ``q = a f``
-        for the force, ``k_t a aᵀ`` column by column for a stiffness."""
+    def _answer(self, kind: int, n: int, daq: Any) -> list[float]:
+        """The values that answer request ``kind`` (6–13), in Python floats:
+        ``u = a x / aᵀa`` for a displacement or velocity ``x``, ``q = a f`` for the force,
+        ``k_t a aᵀ`` column by column for a stiffness."""
         site = self.site
-        a = (1.0,) if n == 1 else (-1.0, 1.0)
-        basic = (1.0,) if n == 1 else (-0.5, 0.5)
-        x, v, f = (float(site.sample[i]) for i in (site.i_disp, site.i_vel, site.i_force))
-        parts = {
-            GET_DISP: [b * x for b in basic],
-            GET_VEL: [b * v for b in basic],
-            GET_ACCEL: [0.0] * n,
-            GET_FORCE: [c * f for c in a],
-            GET_TIME: [site.time],
-        }
-        if action == GET_DAQ:
+        if kind == GET_DAQ:
             kinds = (GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE, GET_TIME)
-            return [y for kind, size in zip(kinds, daq, strict=True) for y in parts[kind][:size]]
-        if action in parts:
-            return parts[action]
-        if action in (GET_INITIAL_STIFF, GET_TANGENT_STIFF):
-            k = site.tangent(initial=action == GET_INITIAL_STIFF)
-            return [k * ai * aj for aj in a for ai in a]
-        return None
+            parts = (self._answer(k, n, daq)[:size] for k, size in zip(kinds, daq, strict=True))
+            return [y for part in parts for y in part]
+        if kind in (GET_DISP, GET_VEL):
+            x = float(site.sample[site.i_disp if kind == GET_DISP else site.i_vel])
+            return [x] if n == 1 else [-0.5 * x, 0.5 * x]
+        if kind == GET_FORCE:
+            f = float(site.sample[site.i_force])
+            return [f] if n == 1 else [-f, f]
+        if kind == GET_ACCEL:
+            return [0.0] * n
+        if kind == GET_TIME:
+            return [site.time]
+        k = site.tangent(initial=kind == GET_INITIAL_STIFF)
+        return [k] if n == 1 else [k, -k, -k, k]
