@@ -183,7 +183,10 @@ def lab_serve(rate: float, n: int, cpu: int | None, tmp: Path) -> Iterator[Excha
     text = LAB.read_text().replace('dt = "1 ms"', f'dt = "{dt}"')
     (tmp / "lab.toml").write_text(text)
     cli = [sys.executable, "-m", "hybridlab.cli"]
-    proc, port = far_end([*cli, "lab", "serve", str(tmp / "lab.toml"), "--port", "0"], cpu)
+    # the links take turns: the served session must outlive the others' turns (its
+    # default watchdog, 0.5 s, would end it during them and lose every later frame)
+    serve = [*cli, "lab", "serve", str(tmp / "lab.toml"), "--port", "0", "--watchdog", "30 s"]
+    proc, port = far_end(serve, cpu)
     rig = load_test(tmp / "lab.toml").method.side
     rig = rig.sides[0] if hasattr(rig, "sides") else rig
     side = RemoteLab(rig, "127.0.0.1", port, 1.0 / rate, 1.0 / rate, 10**9)

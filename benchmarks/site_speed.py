@@ -10,9 +10,14 @@ process over loopback TCP. Each analysis is timed from the first ``analyze`` to 
 median beside it (the machine may be shared: interference only slows a run down). The
 script also prints the messages the site answered per step, from its counters.
 
+With ``--cpu N`` the analysis and the site are both pinned to CPU ``N`` (``taskset``),
+the native analysis too: the element and its site take turns, one always waiting for the
+other, so one core serves both and each message wakes its reader on the core it runs on
+(on a virtual machine a wake-up across cores costs tens of microseconds).
+
 Goal: the served frame at ≥ 2,000 steps/s. Prints, asserts nothing::
 
-    python benchmarks/site_speed.py [--repeat 3]
+    python benchmarks/site_speed.py [--repeat 3] [--cpu 0]
 """
 
 from __future__ import annotations
@@ -58,9 +63,14 @@ def child(record: Path, port: int | None) -> None:
     print(json.dumps({"seconds": took, "steps": int(result["time"].size - 1)}))
 
 
-def analyse(record: Path, port: int | None) -> float:
+def pinned(cpu: int | None) -> list[str]:
+    """The ``taskset`` prefix that pins a command to ``cpu`` (none without)."""
+    return [] if cpu is None else ["taskset", "-c", str(cpu)]
+
+
+def analyse(record: Path, port: int | None, cpu: int | None) -> float:
     """Steps per second of one analysis (a subprocess in openseespy's environment)."""
-    args = [sys.executable, __file__, "--child", str(record)]
+    args = [*pinned(cpu), sys.executable, __file__, "--child", str(record)]
     if port is not None:
         args += ["--port", str(port)]
     out = subprocess.run(args, capture_output=True, text=True, env=opensees_env(), timeout=600)
@@ -70,17 +80,17 @@ def analyse(record: Path, port: int | None) -> float:
     return got["steps"] / got["seconds"]
 
 
-def served(record: Path) -> tuple[float, dict[str, int]]:
+def served(record: Path, cpu: int | None) -> tuple[float, dict[str, int]]:
     """Steps per second with the first story served; the site's counters."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(ROOT / "src")}
-    cmd = [sys.executable, "-m", "hybridlab.cli", "site", "serve", str(SITE)]
+    cmd = [*pinned(cpu), sys.executable, "-m", "hybridlab.cli", "site", "serve", str(SITE)]
     proc = subprocess.Popen(
         [*cmd, "--port", "0", "--once"], stdout=subprocess.PIPE, text=True, env=env
     )
     assert proc.stdout is not None
     port = int(re.findall(r"127\.0\.0\.1:(\d+)", proc.stdout.readline())[-1])
     try:
-        rate = analyse(record, port)
+        rate = analyse(record, port, cpu)
         out, _ = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
@@ -92,6 +102,7 @@ def served(record: Path) -> tuple[float, dict[str, int]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--cpu", type=int, help="pin the analyses and the site to this CPU")
     parser.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--port", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -103,11 +114,12 @@ def main() -> None:
     record = records_folder() / "elcentro_1940_ns_peknold.AT2"
     if not record.is_file():
         raise SystemExit(f"{record}: the El Centro record is needed (hybridlab records)")
-    print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    where = "unpinned" if args.cpu is None else f"all pinned to CPU {args.cpu}"
+    print(f"load average at start: {os.getloadavg()[0]:.2f}; {where}")
     native, site, counts = [], [], {}
     for _ in range(args.repeat):  # interleaved: both see the same minutes of load
-        native.append(analyse(record, None))
-        rate, counts = served(record)
+        native.append(analyse(record, None, args.cpu))
+        rate, counts = served(record, args.cpu)
         site.append(rate)
     native.sort()
     site.sort()

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import os
 import re
-import select
 import socket
+import struct
 import subprocess
 import sys
 from collections import Counter
@@ -36,6 +36,9 @@ from hybridlab.plants.virtual_lab import VirtualLab, lab_exchange, lab_reset
 
 POLL = 0.05
 """Seconds between looks at the stop flag while no frame comes."""
+RECEIVE_TIMEOUT = struct.pack("ll", 0, round(POLL * 1e6))
+"""``SO_RCVTIMEO``: :data:`POLL` (``struct timeval``); the receive itself sleeps, with no
+``select`` before it on the path of a frame."""
 
 
 def emulated_lab(
@@ -105,6 +108,7 @@ class ControllerEmulator:
                 f"--port {port}: cannot listen at {bind}:{port} ({err})"
             ) from None
         self.port: int = self.sock.getsockname()[1]
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, RECEIVE_TIMEOUT)
         self.stopped = False
         lab_reset(self.p[0], self.s[0], self.measured, self.truth)  # compile (load) now
         lab_exchange(0, self.p[0], self.s[0].copy(), self.command, self.measured.copy(),
@@ -114,10 +118,10 @@ class ControllerEmulator:
         """Answer frames until :attr:`stopped` is set."""
         view = memoryview(self.buffer)
         while not self.stopped:
-            if not select.select([self.sock], [], [], POLL)[0]:
-                continue
             try:
                 n, peer = self.sock.recvfrom_into(view)
+            except BlockingIOError:  # POLL without a frame
+                continue
             except OSError:
                 return
             reply = self.answer(view, n)

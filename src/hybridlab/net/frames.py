@@ -51,9 +51,9 @@ HEADER = struct.Struct("!4sBBHQQqQq")
 TAG_SIZE = 32
 MAX_VALUES = 64
 MAX_FRAME = HEADER.size + 8 * MAX_VALUES + TAG_SIZE
+"""The largest frame either side accepts (bytes); anything longer is *oversized*."""
 _VALUES = tuple(struct.Struct(f"!{n}d") for n in range(MAX_VALUES + 1))
 """The values of a frame of ``n`` values, one :class:`struct.Struct` per ``n``."""
-"""The largest frame either side accepts (bytes); anything longer is *oversized*."""
 
 MALFORMED, OVERSIZED, UNAUTHENTICATED, REPLAYED = (
     "malformed",
@@ -92,6 +92,41 @@ class Frame:
     """``(n,)`` float64 (native byte order)."""
 
 
+class FrameBuffer:
+    """One frame of ``n`` values built in place, for a link that sends one per tick.
+
+    :attr:`values` is a big-endian view of the values in :attr:`buffer`: write them there
+    (``values[:] = x`` converts the byte order without a temporary), then :meth:`seal`
+    writes the header (and the tag) and returns the frame — a view of the buffer, valid
+    until the next :meth:`seal`. Nothing is allocated per frame without a secret.
+    """
+
+    def __init__(self, n: int) -> None:
+        if not 0 <= n <= MAX_VALUES:
+            raise ValueError(f"{n} values; a frame holds 0 to {MAX_VALUES}")
+        self.n = n
+        self.buffer = bytearray(MAX_FRAME)
+        self.values = np.frombuffer(self.buffer, dtype=">f8", count=n, offset=HEADER.size)
+        self.size = HEADER.size + 8 * n
+        view = memoryview(self.buffer)
+        self._body, self._tagged = view[: self.size], view[: self.size + TAG_SIZE]
+
+    def seal(
+        self, kind: int, session: int, seq: int, step: int, nonce: int, timestamp: int,
+        secret: bytes | None = None,
+    ) -> memoryview:  # fmt: skip
+        """Write the header (and with ``secret`` the tag); the frame's bytes."""
+        HEADER.pack_into(
+            self.buffer, 0, MAGIC, VERSION, kind, self.n, session, seq, step, nonce, timestamp
+        )
+        if not secret:
+            return self._body
+        self.buffer[self.size : self.size + TAG_SIZE] = hmac.digest(
+            secret, self._body, hashlib.sha256
+        )
+        return self._tagged
+
+
 def pack(
     kind: int,
     session: int,
@@ -103,35 +138,51 @@ def pack(
     secret: bytes | None = None,
 ) -> bytes:
     """The bytes of one frame (module docstring)."""
-    data = np.asarray(values, dtype=">f8")
-    head = HEADER.pack(MAGIC, VERSION, kind, data.size, session, seq, step, nonce, timestamp)
-    body = head + data.tobytes()
-    return body + hmac.digest(secret, body, hashlib.sha256) if secret else body
+    data = np.asarray(values, dtype=np.float64).ravel()
+    frame = FrameBuffer(data.size)
+    frame.values[:] = data
+    return bytes(frame.seal(kind, session, seq, step, nonce, timestamp, secret))
 
 
 def parse(data: bytes, secret: bytes | None = None) -> Frame:
-    """Decode and check one frame; :class:`FrameError` when it must be dropped.
+    """Decode and check one frame; :class:`FrameError` when it must be dropped
+    (:func:`unpack_from`)."""
+    *head, raw = unpack_from(data, len(data), secret)
+    return Frame(*head, np.array(raw, dtype=np.float64))
+
+
+Head = tuple[int, int, int, int, int, int, tuple[float, ...]]
+"""kind, session, seq, step, nonce, timestamp and the values of one frame."""
+
+
+def unpack_from(
+    data: bytes | bytearray | memoryview, size: int, secret: bytes | None = None
+) -> Head:
+    """Decode and check the frame in the first ``size`` bytes of ``data``, in place: its
+    header fields and values as Python numbers; :class:`FrameError` when it must be
+    dropped.
 
     The checks, in order: length within :data:`MAX_FRAME` (else *oversized*); a whole
     header with the magic, version and a known kind, ``n ≤ MAX_VALUES`` and a length
     of exactly header + 8·n (+ tag) bytes (else *malformed*); the tag (else
     *unauthenticated*); finite values (else *malformed*).
     """
-    if len(data) > MAX_FRAME:
-        raise FrameError(OVERSIZED, f"{len(data)} bytes, at most {MAX_FRAME}")
-    if len(data) < HEADER.size:
-        raise FrameError(MALFORMED, f"{len(data)} bytes, shorter than the header")
+    if size > MAX_FRAME:
+        raise FrameError(OVERSIZED, f"{size} bytes, at most {MAX_FRAME}")
+    if size < HEADER.size:
+        raise FrameError(MALFORMED, f"{size} bytes, shorter than the header")
     magic, version, kind, n, session, seq, step, nonce, timestamp = HEADER.unpack_from(data)
     if magic != MAGIC or version != VERSION or kind not in KINDS or n > MAX_VALUES:
         raise FrameError(MALFORMED, "magic, version, kind or value count")
-    size = HEADER.size + 8 * n
-    if len(data) != size + (TAG_SIZE if secret else 0):
-        raise FrameError(MALFORMED, f"{len(data)} bytes for {n} values")
+    body = HEADER.size + 8 * n
+    if size != body + (TAG_SIZE if secret else 0):
+        raise FrameError(MALFORMED, f"{size} bytes for {n} values")
     if secret:
-        expected = hmac.digest(secret, data[:size], hashlib.sha256)
-        if not hmac.compare_digest(expected, data[size:]):
+        view = memoryview(data)
+        expected = hmac.digest(secret, view[:body], hashlib.sha256)
+        if not hmac.compare_digest(expected, view[body:size]):
             raise FrameError(UNAUTHENTICATED, "the HMAC tag does not verify")
     raw = _VALUES[n].unpack_from(data, HEADER.size)
     if not all(map(math.isfinite, raw)):
         raise FrameError(MALFORMED, "a value is not finite")
-    return Frame(kind, session, seq, step, nonce, timestamp, np.array(raw, dtype=np.float64))
+    return kind, session, seq, step, nonce, timestamp, raw

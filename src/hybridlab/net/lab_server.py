@@ -45,6 +45,7 @@ import ipaddress
 import secrets
 import select
 import socket
+import struct
 import sys
 import threading
 import time
@@ -70,9 +71,11 @@ from hybridlab.net.frames import (
     READY,
     REFUSED,
     REPLAYED,
+    Frame,
+    FrameBuffer,
     FrameError,
     pack,
-    parse,
+    unpack_from,
 )
 from hybridlab.plants.virtual_lab import VirtualLab, lab_exchange, lab_reset
 
@@ -87,6 +90,7 @@ MAX_SOURCES = 1024
 OPENING = 5.0
 """Seconds a session may stay silent between READY and its first command."""
 BATCH = 64
+"""Datagrams read at once; the live session's commands among them are served first."""
 POLL = 0.05
 """Seconds the server sleeps waiting for a datagram before it looks at its watchdog."""
 RATE_LIMITED = "rate_limited"
@@ -96,7 +100,8 @@ HELLO_WINDOW = 30.0
 """Seconds a keyed HELLO's timestamp may differ from the server's wall clock (default of
 ``--hello-window``): a HELLO recorded longer ago is not answered at all."""
 REUSE_PORT = getattr(socket, "SO_REUSEPORT", None)
-"""Datagrams read at once; the live session's commands among them are served first."""
+RECEIVE_TIMEOUT = struct.pack("ll", 0, round(POLL * 1e6))
+"""``SO_RCVTIMEO`` of the live session's socket: :data:`POLL` (``struct timeval``)."""
 WATCHDOG = 0.5
 """Seconds of silence after which the live session ends (default of ``--watchdog``)."""
 RAMP_TIME = 0.2
@@ -281,6 +286,9 @@ class LabServer:
         if self.ranges.shape != (self.n_commands,) or not np.all(self.ranges > 0):
             raise ConfigError("limits.channels", ranges, "a positive range per command channel")
         self._reading = np.zeros((1, 2 * n_ch))  # what a MEASUREMENT carries, in place
+        self._finite = np.zeros((1, 2 * n_ch), dtype=bool)
+        self._measurement = FrameBuffer(2 * n_ch)  # the reply, built in place
+        self._received = bytearray(RECEIVE_SIZE)  # every datagram is read into it
         self.measured = self._reading[:, :n_ch]
         self.truth = self._reading[:, n_ch:]
         self._ranges = self.ranges.tolist()
@@ -325,6 +333,10 @@ class LabServer:
         self.sock.setblocking(False)
         while not self.stopped.is_set():
             self.watch()
+            if self._link is not None and not spin:  # sleep in the session's own receive
+                self._drain(self._link, wait=True)
+                self._drain(self.sock)
+                continue
             sockets = [self.sock] if self._link is None else [self._link, self.sock]
             try:
                 ready = sockets if spin else select.select(sockets, [], [], POLL)[0]
@@ -334,14 +346,19 @@ class LabServer:
                 if sock in ready:
                     self._drain(sock)
 
-    def _drain(self, sock: socket.socket) -> None:
-        """Answer up to :data:`BATCH` datagrams waiting at ``sock``."""
+    def _drain(self, sock: socket.socket, wait: bool = False) -> None:
+        """Answer up to :data:`BATCH` datagrams waiting at ``sock`` (``wait``: the first
+        one awaited up to :data:`POLL`, in the receive itself: the session's socket blocks
+        with that timeout, so no ``select`` stands between a command and its answer)."""
+        received = self._received
+        flags = 0 if wait else socket.MSG_DONTWAIT
         for _ in range(BATCH):
             try:
-                data, peer = sock.recvfrom(RECEIVE_SIZE)
+                size, peer = sock.recvfrom_into(received, RECEIVE_SIZE, flags)
             except OSError:  # nothing waiting, or the session's socket closed meanwhile
                 return
-            reply = self.handle(data, peer)
+            flags = socket.MSG_DONTWAIT
+            reply = self.handle(received, peer, size)
             if reply is not None:
                 try:
                     sock.sendto(reply, peer)
@@ -362,7 +379,9 @@ class LabServer:
         except OSError:
             link.close()
             return None
-        link.setblocking(False)
+        # blocking, with the kernel's timeout: a receive sleeps at most POLL, and nothing
+        # polls before it (as Python's own timeouts would); the others pass MSG_DONTWAIT
+        link.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, RECEIVE_TIMEOUT)
         return link
 
     def stop(self) -> None:
@@ -422,53 +441,55 @@ class LabServer:
         if self.on_rest is not None:
             self.on_rest(rest)
 
-    def handle(self, data: bytes, peer: Any = ("127.0.0.1", 0)) -> bytes | None:
-        """The reply to one datagram from ``peer``, or ``None`` when it is dropped (and
-        counted)."""
+    def handle(
+        self, data: bytes | bytearray, peer: Any = ("127.0.0.1", 0), size: int | None = None
+    ) -> bytes | memoryview | None:
+        """The reply to one datagram from ``peer`` (its first ``size`` bytes of ``data``,
+        all by default), or ``None`` when it is dropped (and counted). A MEASUREMENT is a
+        view of the server's reply buffer, valid until the next call."""
         self.counters["frames"] += 1
         try:
-            frame = parse(data, self.secret)
-            if frame.kind == HELLO:
+            kind, session, seq, step, nonce, stamp, values = unpack_from(
+                data, len(data) if size is None else size, self.secret
+            )
+            if kind == HELLO:
+                frame = Frame(kind, session, seq, step, nonce, stamp, np.array(values))
                 return self._hello(frame, peer)
-            if frame.kind not in (COMMAND, BYE):
+            if kind not in (COMMAND, BYE):
                 raise FrameError(MALFORMED, "only HELLO, COMMAND and BYE frames are served")
-            if (
-                frame.session != self._session
-                or frame.nonce != self._nonce
-                or frame.seq <= self._seq_in
-            ):
+            if session != self._session or nonce != self._nonce or seq <= self._seq_in:
                 raise FrameError(REPLAYED, "not the live session, or an old sequence number")
-            if frame.kind == BYE:
+            if kind == BYE:
                 self._end("ended by its client")
                 return None
-            if frame.step <= self._step:
-                raise FrameError(REPLAYED, f"step {frame.step} is already done")
-            if frame.values.size != self.n_commands:
-                raise FrameError(MALFORMED, f"{frame.values.size} commands")
+            if step <= self._step:
+                raise FrameError(REPLAYED, f"step {step} is already done")
+            if len(values) != self.n_commands:
+                raise FrameError(MALFORMED, f"{len(values)} commands")
         except FrameError as err:
             self.counters[err.reason] += 1
             return None
-        self._seq_in, self._heard = frame.seq, time.monotonic()
-        outside = [
-            i
-            for i, (c, r) in enumerate(zip(frame.values.tolist(), self._ranges, strict=True))
-            if abs(c) > r
-        ]
-        if outside:
-            i = outside[0]
-            self.counters["out_of_range"] += 1
-            refusal = (OUT_OF_RANGE, i, frame.values[i], self.ranges[i])
-            return self._reply(REFUSED, frame.step, np.array(refusal))
-        self._step = frame.step
-        self.command[0] = frame.values
-        lab_exchange(frame.step, self.p[0], self.s[0], self.command[0], self.measured[0],
-                     self.truth[0], 1.0)  # fmt: skip
+        self._seq_in, self._heard = seq, time.monotonic()
+        for i, (c, r) in enumerate(zip(values, self._ranges, strict=True)):
+            if abs(c) > r:
+                self.counters["out_of_range"] += 1
+                refusal = (OUT_OF_RANGE, i, c, self.ranges[i])
+                return self._reply(REFUSED, step, np.array(refusal))
+        command = self.command[0]
+        for i, c in enumerate(values):
+            command[i] = c
+        self._step = step
+        lab_exchange(step, self.p[0], self.s[0], command, self.measured[0], self.truth[0], 1.0)
         self.counters["steps"] += 1
-        if not np.isfinite(self._reading).all():
+        if not np.isfinite(self._reading, out=self._finite).all():
             self.counters["non_finite_reply"] += 1
             self._end("ended: a reading that is not finite is not sent")
             return None
-        return self._reply(MEASUREMENT, frame.step)
+        self._seq_out += 1
+        reply = self._measurement
+        reply.values[:] = self._reading[0]
+        return reply.seal(MEASUREMENT, session, self._seq_out, step, nonce,
+                          time.perf_counter_ns(), self.secret)  # fmt: skip
 
     def _hello(self, frame: Any, peer: Any) -> bytes | None:
         if not self._within_budget(str(peer[0])):

@@ -43,6 +43,7 @@ from hybridlab.net.frames import (
     BYE,
     CHALLENGE,
     COMMAND,
+    HEADER,
     HELLO,
     KINDS,
     MAX_FRAME,
@@ -50,9 +51,10 @@ from hybridlab.net.frames import (
     OUT_OF_RANGE,
     READY,
     REFUSED,
+    FrameBuffer,
     FrameError,
     pack,
-    parse,
+    unpack_from,
 )
 
 KIND_NAMES = dict(
@@ -195,24 +197,29 @@ class RemoteLab(LinkedSide):
         self.last_sent = np.zeros(len(self.command_channels))
         self.held: np.ndarray | None = None
         n_ch = len(self.truth_channels)
+        self._command = FrameBuffer(len(self.command_channels))  # built in place each tick
+        self._received = bytearray(MAX_FRAME + 1)  # every datagram is read into it
+        values = np.frombuffer(self._received, dtype=">f8", count=2 * n_ch, offset=HEADER.size)
+        self._measured, self._truth = values[:n_ch], values[n_ch:]  # of a MEASUREMENT
         hello = (len(self.command_channels), n_ch, self.dt)
         where = f"lab at {self.address[0]}:{self.address[1]}"
         for _ in range(3):
             self.nonce = 0
             self.seq += 1
             self._send(HELLO, -1, hello)
-            frame = self._receive(-1, time.perf_counter_ns() + round(CONNECT_TIMEOUT * 1e9))
-            if frame is None or frame.kind != CHALLENGE or frame.nonce == 0:
+            answer = self._receive(-1, time.perf_counter_ns() + round(CONNECT_TIMEOUT * 1e9))
+            if answer is None or answer[0] != CHALLENGE or answer[1] == 0:
                 continue
-            self.nonce = frame.nonce
+            self.nonce = answer[1]
             self.seq += 1
             self._send(HELLO, -1, hello)
-            frame = self._receive(-1, time.perf_counter_ns() + round(CONNECT_TIMEOUT * 1e9))
-            if frame is None:
+            answer = self._receive(-1, time.perf_counter_ns() + round(CONNECT_TIMEOUT * 1e9))
+            if answer is None:
                 continue
-            if frame.kind == REFUSED and frame.values.size == 4:
+            kind, _, values = answer
+            if kind == REFUSED and len(values) == 4:
                 self.close()
-                why, *theirs = frame.values
+                why, *theirs = values
                 if why == BUSY:
                     raise HybridlabError(
                         f"{where}: it is serving another test (a live session); try again "
@@ -223,9 +230,9 @@ class RemoteLab(LinkedSide):
                     f"dt = {theirs[2] * 1e3:g} ms; this test has {hello[0]} commands, "
                     f"{hello[1]} channels at dt = {self.dt * 1e3:g} ms"
                 )
-            if frame.kind == READY and frame.values.size == 2 * n_ch:
-                measured[:] = frame.values[:n_ch]
-                truth[:] = frame.values[n_ch:]
+            if kind == READY and len(values) == 2 * n_ch:
+                measured[:] = values[:n_ch]
+                truth[:] = values[n_ch:]
                 self.live = True
                 return
         self.close()
@@ -258,79 +265,88 @@ class RemoteLab(LinkedSide):
         self.last_sent[:] = command
         self.seq += 1
         sent = self._send(COMMAND, k, command)
-        frame = self._receive(k, sent + round(self.deadline * 1e9))
-        if frame is None or frame.kind != MEASUREMENT:
+        answer = self._receive(k, sent + round(self.deadline * 1e9))
+        if answer is None or answer[0] != MEASUREMENT:
             self.lost[k] = 1.0
-            if frame is not None:
-                self._refuse(k, frame)
+            if answer is not None:
+                self._refuse(k, answer[0], answer[2])
             return False
-        n_ch = measured.size
-        measured[:] = frame.values[:n_ch]
-        truth[:] = frame.values[n_ch:]
+        np.copyto(measured, self._measured)  # from the frame received, in place
+        np.copyto(truth, self._truth)
         self.round_trip[k] = (time.perf_counter_ns() - sent) * 1e-9
         return True
 
-    def _refuse(self, k: int, frame: Any) -> None:
+    def _refuse(self, k: int, kind: int, values: tuple[float, ...]) -> None:
         """Note an answer to tick ``k`` that is not its measurement (module docstring)."""
         self.n_refused += 1
         if self.refused is not None:
             return
         self.refused_at = k
         where = f"{self.address[0]}:{self.address[1]}"
-        if frame.kind == REFUSED and frame.values.size == 4 and frame.values[0] == OUT_OF_RANGE:
-            i, value, bound = int(frame.values[1]), frame.values[2], frame.values[3]
+        if kind == REFUSED and len(values) == 4 and values[0] == OUT_OF_RANGE:
+            i, value, bound = int(values[1]), values[2], values[3]
             name = self.command_channels[i].name if 0 <= i < len(self.command_channels) else i
             self.refused = (
                 f"the lab at {where} refused the command of tick {k}: {name} = {value:g} is "
                 f"outside its range ±{bound:g}"
             )
         else:
-            kind = KIND_NAMES.get(frame.kind, str(frame.kind))
+            name = KIND_NAMES.get(kind, str(kind))
             self.refused = (
-                f"a {kind} frame came from {where} for tick {k}, where only its MEASUREMENT "
+                f"a {name} frame came from {where} for tick {k}, where only its MEASUREMENT "
                 "is accepted (a reflected or misdirected frame); the run was stopped"
             )
 
     def _send(self, kind: int, step: int, values: Any) -> int:
         assert self.sock is not None
         now = time.perf_counter_ns()
-        stamp = time.time_ns() if kind == HELLO else now  # a keyed server checks it is fresh
-        data = pack(kind, self.session, self.seq, step, self.nonce, stamp, values, self.secret)
+        if kind == COMMAND:  # every tick: the frame built in place
+            self._command.values[:] = values
+            data = self._command.seal(kind, self.session, self.seq, step, self.nonce, now,
+                                      self.secret)  # fmt: skip
+        else:
+            stamp = time.time_ns() if kind == HELLO else now  # a keyed server checks it
+            data = pack(kind, self.session, self.seq, step, self.nonce, stamp, values,
+                        self.secret)  # fmt: skip
         self.sock.send(data)
         return now
 
-    def _receive(self, step: int, until: int) -> Any:
-        """The server's answer to ``step``, or ``None`` at ``until`` (ns); stale, forged or
-        malformed datagrams are skipped and counted in :attr:`dropped`."""
+    def _receive(self, step: int, until: int) -> tuple[int, int, tuple[float, ...]] | None:
+        """The server's answer to ``step`` — its kind, nonce and values — or ``None`` at
+        ``until`` (ns); stale, forged or malformed datagrams are skipped and counted in
+        :attr:`dropped`. The datagram stays in the receive buffer until the next one."""
         assert self.sock is not None
+        sock, received = self.sock, self._received
         n_values = 2 * len(self.truth_channels)
         while True:  # poll: waking a sleeping thread costs more than the round trip
             if time.perf_counter_ns() >= until:
                 return None
             try:
-                data = self.sock.recv(MAX_FRAME + 1)
+                size = sock.recv_into(received)
             except BlockingIOError:
                 continue
             except ConnectionRefusedError:  # nobody at the port (ICMP): wait out the deadline
                 continue
             try:
-                frame = parse(data, self.secret)
+                kind, session, seq, of_step, nonce, _, values = unpack_from(
+                    received, size, self.secret
+                )
             except FrameError:
                 self.dropped += 1
                 continue
             fresh = (
-                frame.session == self.session
-                and frame.seq > self.seq_in
-                and (frame.nonce == self.nonce or (self.nonce == 0 and frame.kind == CHALLENGE))
+                session == self.session
+                and seq > self.seq_in
+                and (nonce == self.nonce or (self.nonce == 0 and kind == CHALLENGE))
             )
-            if not fresh or frame.step != step:
+            if not fresh or of_step != step:
                 self.dropped += int(not fresh)
                 continue
-            if frame.kind == MEASUREMENT and frame.values.size != n_values:
+            if kind == MEASUREMENT and len(values) != n_values:
                 self.dropped += 1
                 continue
-            self.seq_in = frame.seq
-            return frame
+            self.seq_in = seq
+            return kind, nonce, values
 
     def close(self) -> None:
         """End the session with a BYE (the server brings its side to rest; were it lost,

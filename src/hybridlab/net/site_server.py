@@ -145,8 +145,10 @@ class Site:
         self.measured, self.truth = np.zeros(n_ch), np.zeros(n_ch)
         self.committed = np.zeros(size)
         self.trial = np.zeros(size)
+        self.reset()  # compile (or load) the site's kernels before an element comes
+        self.set_trial(0.0, 0.0)
+        self.tangent(initial=True)
         self.reset()
-        self.tangent(initial=True)  # compile (or load) the lab's kernel before an element
 
     def reset(self) -> None:
         """The lab at rest, nothing committed."""
