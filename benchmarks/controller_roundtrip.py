@@ -23,24 +23,31 @@ Usage::
     .venv/bin/python benchmarks/controller_roundtrip.py [--seconds 10] [--cpu-near 0 --cpu-far 1]
 
 Measured on the development machine (2 cores shared with other jobs, load average 5 to
-7, loopback, no pinning, 3 s per link and rate in 0.5 s turns; p50 / p99, µs):
+6, loopback, no pinning, 3 s per link and rate in 0.5 s turns; p50 / p99, µs), this code
+and the code before its exchange was made allocation-free, run one after the other:
 
-=======  ============  =============  ==============  ============
-rate     floor         udp_frames     lab serve       goal p99
-=======  ============  =============  ==============  ============
-1024 Hz  20.3 / 79.8   75.6 / 817.7   161.6 / 546.2   ≤ 115.7
-2048 Hz  14.9 / 79.1   41.8 / 191.8   141.1 / 392.3   ≤ 114.9
-4096 Hz  11.4 / 66.5   35.8 / 162.4   130.6 / 258.4   ≤ 99.8
-=======  ============  =============  ==============  ============
+=======  ============  =============  ===============================  ============
+rate     floor         udp_frames     lab serve (before → now)         goal p99
+=======  ============  =============  ===============================  ============
+1024 Hz  17.4 / 63.2   58.7 / 196.2   139.8 / 592.5 → 115.0 / 291.7    ≤ 95.8
+2048 Hz  14.6 / 57.1   35.7 / 158.7   127.8 / 374.2 →  92.7 / 324.2    ≤ 88.6
+4096 Hz   7.2 / 46.8   32.5 / 103.9   127.3 / 240.0 →  89.9 / 233.4    ≤ 76.1
+=======  ============  =============  ===============================  ============
 
-The goal is missed by both links on this machine. ``udp_frames`` adds 20–55 µs at p50
-(its Python pack, poll and unpack; a profile of its exchange puts nearly all of the rest in
-the kernel's loopback ``sendto``), ``lab serve`` 120–140 µs: its ``handle`` (parse, range
-check, the lab's kernel, two finiteness checks, the reply) and the client's ``parse`` —
-both made free of per-frame numpy temporaries in this change, which halved ``handle`` and
-``parse`` measured side by side with the previous code in one session (handle 139–152 →
-67–114 µs, parse of a measurement 30–32 → 14–26 µs under that load) — and the wake-up of
-a server sleeping in ``select`` (``--spin`` removes it).
+The goal is missed by both links on this machine. Both ends of ``lab serve`` now build
+and read their frames in place (``frames.FrameBuffer``, ``frames.unpack_from``,
+``recv_into``) and the server sleeps in the receive of the session's socket, not in a
+``select`` before it; in one process, alternately with the previous code on the same
+frames, ``handle`` took 36 → 19 µs per command and the client's reading of a measurement
+8 → 4 µs (equal answers, byte for byte but the nonce and the time stamp). What remains
+above the floor is the server's wake-up from its sleep (``--spin`` removes it: a bare
+ping-pong here answers in 95 µs sleeping, 16 µs polling, docs/networking.md), the lab's
+kernel and Python's own work per frame, and under this load the scheduler. ``udp_frames``
+adds 20–40 µs at p50: its pack and unpack are already in place (``pack_into``,
+``recvfrom_into``); it sends with ``sendto`` and reads the sender of each datagram, since a
+controller may answer from another port than it listens on (Simulink's UDP Send).
+Before this change the served session's default watchdog (0.5 s) ended it during the
+other links' turns, and every later frame of ``lab serve`` was lost.
 """
 
 from __future__ import annotations
