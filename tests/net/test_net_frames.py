@@ -17,9 +17,11 @@ from hybridlab.net.frames import (
     COMMAND,
     MEASUREMENT,
     READY,
+    FrameBuffer,
     FrameError,
     pack,
     parse,
+    unpack_from,
 )
 from hybridlab.net.remote import RemoteLab
 from hybridlab.plants.actuator import IdealActuator
@@ -47,6 +49,31 @@ def test_the_layout_is_the_documented_one() -> None:
         parse(data[:32] + bytes([data[32] ^ 1]) + data[33:], b"key")
     with pytest.raises(FrameError, match="malformed"):
         parse(data)  # a tagged frame where none is expected is too long for its n
+
+
+@pytest.mark.parametrize("secret", [None, b"key"])
+def test_a_frame_built_in_place_is_the_documented_one_and_is_read_in_place(
+    secret: bytes | None,
+) -> None:
+    """``FrameBuffer`` (the per-tick frame of both ends) against the layout packed here with
+    ``struct`` from the module docstring's table; ``unpack_from`` reads only the datagram's
+    ``size`` bytes of a larger receive buffer."""
+    frame = FrameBuffer(3)
+    rng = np.random.default_rng(5)
+    for seq in range(1, 50):  # the same buffer, frame after frame
+        x = rng.normal(size=3) * 10.0 ** rng.integers(-300, 300, size=3)
+        frame.values[:] = x
+        sent = bytes(frame.seal(MEASUREMENT, 77, seq, seq - 1, 0xABC, -5, secret))
+        body = struct.pack(">4sBBHQQqQq3d", b"HLab", 2, MEASUREMENT, 3, 77, seq, seq - 1,
+                           0xABC, -5, *x.tolist())  # fmt: skip
+        tag = hmac.new(secret, body, hashlib.sha256).digest() if secret else b""
+        assert sent == body + tag
+        received = bytearray(sent) + bytes(range(200))  # what follows is not the frame's
+        head = unpack_from(received, len(sent), secret)
+        assert head[:6] == (MEASUREMENT, 77, seq, seq - 1, 0xABC, -5)
+        assert head[6] == tuple(x.tolist())  # bit for bit
+    with pytest.raises(FrameError, match="malformed"):
+        unpack_from(received, len(sent) + 1, secret)  # a size its n does not announce
 
 
 def test_the_remote_side_skips_stale_forged_and_replayed_answers() -> None:
