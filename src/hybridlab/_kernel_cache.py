@@ -175,29 +175,36 @@ def _digests() -> _Digests:
     return _Digests(kernel_dir() / "digests.json")
 
 
-@functools.cache
-def code_stamp(path: str) -> str:
-    """The freshness stamp of a module: the digests of it and of its package imports.
+GENERATED: dict[str, str] = {}
+"""Package file → digest of the generated module it exposes (a family's dispatch)."""
 
-    Parameters
-    ----------
-    path
-        A source file. Outside the package (a generated run loop), its whole text counts
-        and its package imports are followed as for a package module.
 
-    Returns
-    -------
-    str
-        SHA-256 (hex) over the sorted ``(file, digest)`` pairs of the import closure.
+def register_generated(module_file: str, digest: str) -> None:
+    """Count ``digest`` (of a generated module's source) as part of the code of the
+    package module ``module_file`` that exposes it.
+
+    A kernel that imports that module, directly or through others, is then stale when the
+    generated source changes (a part declared or removed), and its cache entries are kept
+    apart per generated source (:meth:`ImportClosureLocator.get_disambiguator`), so that
+    runs with and without a part of ``HYBRIDLAB_PARTS`` do not overwrite each other's.
     """
+    GENERATED[str(Path(module_file).resolve())] = digest
+    code_stamp.cache_clear()
+    _closure.cache_clear()
+
+
+@functools.cache
+def _closure(path: str) -> dict[str, str]:
+    """File → code digest of ``path``'s package imports, directly or through others, and of
+    ``path`` itself when it is a package module (a generated module counts its whole text
+    in :func:`code_stamp`)."""
     memo = _digests()
     start = Path(path).resolve()
     if start.is_relative_to(PACKAGE):
         pending = [start]
-    else:  # a generated loop: its own text and what it imports from the package
+    else:  # a generated module: what it imports from the package
         pending = []
-        text = start.read_bytes()
-        tree = ast.parse(text)
+        tree = ast.parse(start.read_bytes())
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.module:
                 found = _module_file(node.module)
@@ -209,9 +216,37 @@ def code_stamp(path: str) -> str:
         if str(file) in seen:
             continue
         digest, imports = memo.of(file)
-        seen[str(file)] = digest
+        seen[str(file)] = digest + GENERATED.get(str(file), "")
         pending.extend(Path(f) for f in imports if f not in seen)
     memo.save()
+    return seen
+
+
+def generated_tag(path: str) -> str:
+    """A short digest of the generated modules in the import closure of ``path`` (""
+    for none)."""
+    found = sorted(GENERATED[f] for f in _closure(path) if f in GENERATED)
+    return hashlib.sha256("".join(found).encode()).hexdigest()[:8] if found else ""
+
+
+@functools.cache
+def code_stamp(path: str) -> str:
+    """The freshness stamp of a module: the digests of it and of its package imports.
+
+    Parameters
+    ----------
+    path
+        A source file. Outside the package (a generated module), its whole text counts
+        and its package imports are followed as for a package module.
+
+    Returns
+    -------
+    str
+        SHA-256 (hex) over the sorted ``(file, digest)`` pairs of the import closure (a
+        file that exposes a generated module with that module's digest appended).
+    """
+    start = Path(path).resolve()
+    seen = _closure(path)
     hasher = hashlib.sha256()
     if not start.is_relative_to(PACKAGE):
         hasher.update(start.read_bytes())
@@ -233,7 +268,7 @@ class ImportClosureLocator(UserProvidedCacheLocator):
         return code_stamp(self._py_file)
 
     def get_disambiguator(self) -> str:
-        return "k"
+        return "k" + generated_tag(self._py_file)
 
     @classmethod
     def from_function(cls, py_func: object, py_file: str) -> ImportClosureLocator | None:

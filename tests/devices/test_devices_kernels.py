@@ -8,19 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from hybridlab.devices.specimen import (
-    BINGHAM,
-    COULOMB,
-    FREQUENCY_MR,
-    GAVIN,
-    GAVIN_DRIVEN,
-    KELVIN_VOIGT,
-    LINEAR_SPRING,
-    SHOCK_ABSORBER,
-    TAYLOR,
-    VISCOUS,
-    specimen_force,
-)
+from hybridlab.devices.specimen import SPECIMENS, specimen_force
+
+BINGHAM, COULOMB = SPECIMENS.code("bingham"), SPECIMENS.code("coulomb_friction")
+FREQUENCY_MR, GAVIN = SPECIMENS.code("frequency_mr"), SPECIMENS.code("gavin")
+GAVIN_DRIVEN, KELVIN_VOIGT = SPECIMENS.code("gavin_driven"), SPECIMENS.code("kelvin_voigt")
+LINEAR_SPRING, SHOCK_ABSORBER = SPECIMENS.code("linear_spring"), SPECIMENS.code("shock_absorber")
+TAYLOR, VISCOUS = SPECIMENS.code("taylor_damper"), SPECIMENS.code("viscous")
 
 RNG = np.random.default_rng(2024)
 POINTS = 50

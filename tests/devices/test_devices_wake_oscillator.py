@@ -12,8 +12,7 @@ from scipy.integrate import solve_ivp
 from hybridlab.analysis.viv import viv_coefficients
 from hybridlab.config import prepare
 from hybridlab.devices.specimen import (
-    STATE_SIZE,
-    WAKE_OSCILLATOR,
+    SPECIMENS,
     specimen_commit,
     specimen_force,
     specimen_part,
@@ -40,7 +39,7 @@ def test_defaults_and_derived_values() -> None:
 def test_kernel_is_rk4_of_the_wake_equation_and_its_force() -> None:
     """The compiled step against scipy for a cylinder under a constant acceleration."""
     kind, p = specimen_part(FLUID, 1)
-    assert kind == WAKE_OSCILLATOR and STATE_SIZE[kind] == 3
+    assert kind == SPECIMENS.code("wake_oscillator") and SPECIMENS.state_size(kind) == 3
     s = np.zeros(3)
     acc, dt, n = 0.05, 1e-3, 4000
     for _ in range(n):

@@ -9,7 +9,7 @@ import pytest
 import scipy.signal
 
 from hybridlab.analysis.rths import equivalent_delay
-from hybridlab.devices.specimen import KELVIN_VOIGT
+from hybridlab.devices.specimen import SPECIMENS
 from hybridlab.plants.servo_hydraulic import (
     NonlinearServoHydraulicActuator,
     ServoHydraulicActuator,
@@ -33,7 +33,9 @@ def drive(
     command = np.zeros(1)
     for k, value in enumerate(u):
         command[0] = value
-        servo_hydraulic_step(plant.kind, p, s, KELVIN_VOIGT, SPECIMEN, np.zeros(1), command, truth)
+        servo_hydraulic_step(
+            plant.kind, p, s, SPECIMENS.code("kelvin_voigt"), SPECIMEN, np.zeros(1), command, truth
+        )
         out[k] = truth
     return out
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hybridlab.devices.specimen import LINEAR_SPRING
+from hybridlab.devices.specimen import SPECIMENS
 from hybridlab.plants.servo_hydraulic import NonlinearServoHydraulicActuator, _derivative
 
 
@@ -27,7 +27,7 @@ def test_the_oil_column_sees_the_square_root_orifice_flow(
     ps = act.supply_pressure
     z = np.array([spool, 0.0, load * ps, 0.0, 0.0])
     dz = np.zeros(5)
-    _derivative(1, p, z, 0.0, LINEAR_SPRING, np.array([1e5]), np.zeros(1), dz)
+    _derivative(1, p, z, 0.0, SPECIMENS.code("linear_spring"), np.array([1e5]), np.zeros(1), dz)
     oil = 4.0 * act.bulk_modulus / act.volume
     expected = oil * (act.flow_gain * spool * root - act.leakage * load * ps)
     assert dz[2] == pytest.approx(expected, rel=1e-9)

@@ -18,6 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.specimen_kind import specimen
+
 
 @njit(cache=True)
 def taylor_damper_force(c: float, alpha: float, v: float) -> float:
@@ -37,6 +39,23 @@ def shock_absorber_force(c_pos: float, c_neg: float, alpha: float, v: float) -> 
     return 0.0
 
 
+@njit(cache=True)
+def taylor_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """:func:`taylor_damper_force` as a specimen, ``p = [C, α]``."""
+    return taylor_damper_force(p[0], p[1], v)
+
+
+@njit(cache=True)
+def shock_absorber_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """:func:`shock_absorber_force` as a specimen, ``p = [C₊, C₋, α]``."""
+    return shock_absorber_force(p[0], p[1], p[2], v)
+
+
+@specimen("taylor_damper", (("c", "N·(s/m)^α"), ("alpha", "1")), force=taylor_specimen_force)
 class TaylorDamper:
     """Fluid-viscous damper ``F = C |v|^α sgn v``.
 
@@ -58,6 +77,11 @@ class TaylorDamper:
         return np.asarray(self.c) * np.abs(v) ** np.asarray(self.alpha) * np.sign(v)
 
 
+@specimen(
+    "shock_absorber",
+    (("c_positive", "N·(s/m)^α"), ("c_negative", "N·(s/m)^α"), ("alpha", "1")),
+    force=shock_absorber_specimen_force,
+)
 class ShockAbsorber:
     """Asymmetric shock absorber: ``C₊ |v|^α`` in extension, ``−C₋ |v|^α`` in compression.
 

@@ -34,6 +34,7 @@ from hybridlab.devices.hysteretic import (
     bouc_wen_commit,
     bouc_wen_force,
 )
+from hybridlab.devices.specimen_kind import specimen
 
 COLUMNS = {"linear": 0, "bouc_wen": 1, "bilinear": 2}
 """Column models and their kernel codes."""
@@ -43,6 +44,70 @@ PARAMETER_SIZE = 19
 STATE_SIZE = 2
 
 
+@njit(cache=True)
+def _columns(p: np.ndarray, s: np.ndarray, x: float) -> float:
+    kind = int(p[F_COL])
+    if kind == 0:
+        return p[F_K] * x
+    if kind == 1:
+        return bouc_wen_force(p[F_K:], s, x)
+    return bilinear_force(p[F_K:], s, x)
+
+
+@njit(cache=True)
+def frame_force(p: np.ndarray, s: np.ndarray, x: float, v: float) -> float:
+    """The frame's restoring force (N) at ``x`` (m), ``v`` (m/s); module docstring."""
+    f = _columns(p, s, x) + p[F_C] * v
+    if p[F_NT] != 0.0:
+        f += p[F_NT] * taylor_damper_force(p[F_TC], p[F_TA], v)
+    if p[F_NF] != 0.0 or p[F_NR] != 0.0:
+        f += p[F_NF] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], v)
+        f -= p[F_NR] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], -v)
+    return f + coulomb_force(p[F_FR], p[F_VR], v)
+
+
+@njit(cache=True)
+def frame_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
+    """Advance the columns' hysteretic state to ``x`` (linear columns: nothing)."""
+    kind = int(p[F_COL])
+    if kind == 1:
+        bouc_wen_commit(p[F_K:], s, x)
+    elif kind == 2:
+        bilinear_commit(p[F_K:], s, x)
+
+
+@njit(cache=True)
+def frame_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """:func:`frame_force` as a specimen."""
+    return frame_force(p, s, x, v)
+
+
+@njit(cache=True)
+def frame_specimen_commit(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
+) -> None:
+    """:func:`frame_commit` as a specimen."""
+    frame_commit(p, s, x)
+
+
+@specimen(
+    "frame",
+    (
+        ("columns", "1"), ("stiffness", "N/m"), ("post_yield_ratio", "1"),
+        ("yield_displacement", "m"), ("bouc_wen_a", "1"), ("bouc_wen_beta", "1"),
+        ("bouc_wen_gamma", "1"), ("bouc_wen_n", "1"), ("damping", "N·s/m"),
+        ("taylor_c", "N·(s/m)^α"), ("taylor_alpha", "1"), ("taylor_count", "1"),
+        ("shock_c_positive", "N·(s/m)^α"), ("shock_c_negative", "N·(s/m)^α"),
+        ("shock_alpha", "1"), ("shock_forward", "1"), ("shock_reversed", "1"),
+        ("friction", "N"), ("regularisation_velocity", "m/s"),
+    ),
+    state_size=STATE_SIZE,
+    values=lambda model: model.parameters(),
+    force=frame_specimen_force,
+    commit=frame_specimen_commit,
+)  # fmt: skip
 @dataclass(frozen=True)
 class Frame:
     """The EFT / shake-table frame's restoring force (module docstring); SI throughout.
@@ -127,35 +192,3 @@ class Frame:
                 * (self.shock_c_positive + self.shock_c_negative)
             )
         return c
-
-
-@njit(cache=True)
-def _columns(p: np.ndarray, s: np.ndarray, x: float) -> float:
-    kind = int(p[F_COL])
-    if kind == 0:
-        return p[F_K] * x
-    if kind == 1:
-        return bouc_wen_force(p[F_K:], s, x)
-    return bilinear_force(p[F_K:], s, x)
-
-
-@njit(cache=True)
-def frame_force(p: np.ndarray, s: np.ndarray, x: float, v: float) -> float:
-    """The frame's restoring force (N) at ``x`` (m), ``v`` (m/s); module docstring."""
-    f = _columns(p, s, x) + p[F_C] * v
-    if p[F_NT] != 0.0:
-        f += p[F_NT] * taylor_damper_force(p[F_TC], p[F_TA], v)
-    if p[F_NF] != 0.0 or p[F_NR] != 0.0:
-        f += p[F_NF] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], v)
-        f -= p[F_NR] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], -v)
-    return f + coulomb_force(p[F_FR], p[F_VR], v)
-
-
-@njit(cache=True)
-def frame_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
-    """Advance the columns' hysteretic state to ``x`` (linear columns: nothing)."""
-    kind = int(p[F_COL])
-    if kind == 1:
-        bouc_wen_commit(p[F_K:], s, x)
-    elif kind == 2:
-        bilinear_commit(p[F_K:], s, x)

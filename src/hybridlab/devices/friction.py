@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.specimen_kind import specimen
+
 REGULARISATION_VELOCITY = 1e-3
 """Default ``v_r`` (m/s) of the regularised sign function."""
 
@@ -24,6 +26,19 @@ def coulomb_force(f_c: float, v_r: float, v: float) -> float:
     return f_c * math.tanh(v / v_r)
 
 
+@njit(cache=True)
+def coulomb_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """:func:`coulomb_force` as a specimen, ``p = [F_c, v_r]``."""
+    return coulomb_force(p[0], p[1], v)
+
+
+@specimen(
+    "coulomb_friction",
+    (("friction_force", "N"), ("regularisation_velocity", "m/s")),
+    force=coulomb_specimen_force,
+)
 class CoulombFriction:
     """Regularised Coulomb friction ``F = F_c tanh(v / v_r)``.
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.specimen_kind import specimen
+
 BOUC_WEN_SUBSTEPS = 8
 """Midpoint substeps of ``dz/dx`` per displacement increment."""
 
@@ -69,6 +71,49 @@ def bilinear_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
     s[0] = x
 
 
+@njit(cache=True)
+def bouc_wen_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """:func:`bouc_wen_force` as a specimen."""
+    return bouc_wen_force(p, s, x)
+
+
+@njit(cache=True)
+def bouc_wen_specimen_commit(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
+) -> None:
+    """:func:`bouc_wen_commit` as a specimen."""
+    bouc_wen_commit(p, s, x)
+
+
+@njit(cache=True)
+def bilinear_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """:func:`bilinear_force` as a specimen."""
+    return bilinear_force(p, s, x)
+
+
+@njit(cache=True)
+def bilinear_specimen_commit(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
+) -> None:
+    """:func:`bilinear_commit` as a specimen."""
+    bilinear_commit(p, s, x)
+
+
+_SPRING = (("stiffness", "N/m"), ("post_yield_ratio", "1"), ("yield_displacement", "m"))
+
+
+@specimen(
+    "bouc_wen",
+    (*_SPRING, ("a", "1"), ("beta", "1"), ("gamma", "1"), ("n", "1")),
+    state_size=2,
+    values=lambda model: model.values,
+    force=bouc_wen_specimen_force,
+    commit=bouc_wen_specimen_commit,
+)
 class BoucWen:
     """Bouc–Wen hysteretic spring (module docstring).
 
@@ -103,6 +148,14 @@ class BoucWen:
         return np.array(self.values, dtype=float)
 
 
+@specimen(
+    "bilinear",
+    _SPRING,
+    state_size=2,
+    values=lambda model: model.values,
+    force=bilinear_specimen_force,
+    commit=bilinear_specimen_commit,
+)
 class Bilinear:
     """Bilinear elasto-plastic spring with kinematic hardening (module docstring).
 

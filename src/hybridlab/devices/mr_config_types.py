@@ -17,7 +17,7 @@ from typing import Any
 from hybridlab.devices.config_types import _gavin
 from hybridlab.devices.current_driver import POLE_EQ_6_18
 from hybridlab.devices.mr_damper import BinghamMRDamper, FrequencyDependentMRDamper
-from hybridlab.devices.mr_specimens import MRSpecimen
+from hybridlab.devices.mr_specimens import DrivenBingham, DrivenGavin, LaggedFrequencyMR
 from hybridlab.errors import ConfigError
 from hybridlab.registry import PARTS, Context, Field, part
 
@@ -43,10 +43,10 @@ def _pole(time_constant: float, key: str) -> float:
         **_SMOOTH,
     },
 )
-def _bingham(v: dict[str, Any], ctx: Context) -> MRSpecimen:
+def _bingham(v: dict[str, Any], ctx: Context) -> DrivenBingham:
     model = BinghamMRDamper(v["c2"], v["c1"], v["c0"], v["damping"], v_smooth=v["v_smooth"])
     pole = _pole(v["driver_time_constant"], "driver_time_constant")
-    return MRSpecimen(model, pole, v["clamp"], ctx.dt)
+    return DrivenBingham(model, pole, v["clamp"], ctx.dt)
 
 
 @part(
@@ -59,11 +59,11 @@ def _bingham(v: dict[str, Any], ctx: Context) -> MRSpecimen:
         **_SMOOTH,
     },
 )
-def _frequency(v: dict[str, Any], ctx: Context) -> MRSpecimen:
+def _frequency(v: dict[str, Any], ctx: Context) -> LaggedFrequencyMR:
     model = FrequencyDependentMRDamper(
         ctx.dt, v["gain"], v["corner"], v["damping"], v_smooth=v["v_smooth"]
     )
-    return MRSpecimen(model, 0.0, False, ctx.dt)
+    return LaggedFrequencyMR(model, 0.0, False, ctx.dt)
 
 
 _GAVIN_FIELDS = {k: f for k, f in PARTS["specimen"]["gavin"].fields.items() if k != "type"}
@@ -75,8 +75,8 @@ _GAVIN_FIELDS.pop("current", None)
     "gavin_driven",
     {**_GAVIN_FIELDS, "driver_time_constant": Field("time", 1.0 / POLE_EQ_6_18)},
 )
-def _gavin_driven(v: dict[str, Any], ctx: Context) -> MRSpecimen:
+def _gavin_driven(v: dict[str, Any], ctx: Context) -> DrivenGavin:
     tau = v.pop("driver_time_constant")
     model = _gavin(v, ctx)
     v["driver_time_constant"] = tau
-    return MRSpecimen(model, _pole(tau, "driver_time_constant"), False, ctx.dt)
+    return DrivenGavin(model, _pole(tau, "driver_time_constant"), False, ctx.dt)

@@ -27,6 +27,8 @@ from hybridlab.devices.current_driver import (
     check_batch,
     check_dt,
 )
+from hybridlab.devices.mr_specimens import gavin_specimen_force
+from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.units import unit_factor
 
@@ -38,6 +40,12 @@ _KN_PER_KINE = unit_factor("kN/kine", "damping")  # N*s/m per kN/kine
 _KN_S_PER_M = unit_factor("kN*s/m", "damping")  # N*s/m per kN*s/m
 
 
+@specimen(
+    "gavin",
+    (("f0_a", "N/A"), ("f0_b", "N"), ("d0", "m"), ("v0", "m/s"), ("k0", "N/m"),
+     ("c0", "N·s/m")),
+    force=gavin_specimen_force,
+)  # fmt: skip
 class GavinMRDamper:
     """Hyperbolic-tangent algebraic MR damper model (Gavin et al.).
 

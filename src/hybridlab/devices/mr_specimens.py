@@ -23,10 +23,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.specimen_kind import specimen
+
 
 @dataclass(frozen=True)
 class MRSpecimen:
-    """An MR damper model with the options of its compiled specimen.
+    """An MR damper model with the options of its compiled specimen (one subclass per
+    kind: :class:`DrivenGavin`, :class:`DrivenBingham`, :class:`LaggedFrequencyMR`).
 
     Parameters
     ----------
@@ -87,3 +90,98 @@ def gavin_driven_force(p: np.ndarray, x: float, v: float, current: float) -> flo
 def frequency_mr_force(p: np.ndarray, v: float, level: float) -> float:
     """001 Eq. (3) with ``sign(v)``: ``level · sign(v) + c v``; ``p = [K, ω_c, c, v_smooth]``."""
     return level * _sign(v, p[3]) + p[2] * v
+
+
+@njit(cache=True)
+def gavin_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """000 §4.3.2 Eq. (4.1) with (4.3) at the commanded current (memoryless), ``p`` as
+    :func:`gavin_driven_force`."""
+    return gavin_driven_force(p, x, v, current)
+
+
+@njit(cache=True)
+def gavin_driven_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """Gavin's force at the coil current behind the driver; ``s = [coil current]``."""
+    return gavin_driven_force(p, x, v, lagged(s[0], current, p[6], p[7]))
+
+
+@njit(cache=True)
+def bingham_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """Bingham's force at the coil current behind the driver; ``s = [coil current]``."""
+    return bingham_force(p, v, lagged(s[0], current, p[6], p[7]))
+
+
+@njit(cache=True)
+def driven_specimen_commit(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
+) -> None:
+    """The coil current at the end of the sample (``p[6]``: pole, ``p[7]``: dt)."""
+    s[0] = lagged(s[0], current, p[6], p[7])
+
+
+@njit(cache=True)
+def frequency_mr_specimen_force(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
+) -> float:
+    """001 Eq. (3) at the lagged Coulomb level; ``s = [Coulomb level]``."""
+    return frequency_mr_force(p, v, lagged(s[0], p[0] * current, p[1], p[4]))
+
+
+@njit(cache=True)
+def frequency_mr_specimen_commit(
+    p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
+) -> None:
+    """The Coulomb level at the end of the sample (001 Eq. (2), exact ZOH lag)."""
+    s[0] = lagged(s[0], p[0] * current, p[1], p[4])
+
+
+_GAVIN = (("f0_a", "N/A"), ("f0_b", "N"), ("d0", "m"), ("v0", "m/s"), ("k0", "N/m"),
+          ("c0", "N·s/m"))  # fmt: skip
+_DRIVER = (("driver_pole", "rad/s"), ("dt", "s"))
+
+
+@specimen(
+    "gavin_driven",
+    (*_GAVIN, *_DRIVER),
+    state_size=1,
+    values=lambda s: [*(getattr(s.model, n) for n, _ in _GAVIN), s.driver_pole, s.dt],
+    force=gavin_driven_specimen_force,
+    commit=driven_specimen_commit,
+)
+class DrivenGavin(MRSpecimen):
+    """Gavin's MR damper (000 Eq. 4.1) behind a first-order current driver."""
+
+
+@specimen(
+    "bingham",
+    (("c2", "N/A²"), ("c1", "N/A"), ("c0", "N"), ("c_visc", "N·s/m"), ("clamp", "1"),
+     ("v_smooth", "m/s"), *_DRIVER),
+    state_size=1,
+    values=lambda s: [s.model.c2, s.model.c1, s.model.c0, s.model.c_visc, float(s.clamp),
+                      s.model.v_smooth, s.driver_pole, s.dt],
+    force=bingham_specimen_force,
+    commit=driven_specimen_commit,
+)  # fmt: skip
+class DrivenBingham(MRSpecimen):
+    """The Bingham MR damper (001 Eq. 1) behind a first-order current driver."""
+
+
+@specimen(
+    "frequency_mr",
+    (("gain", "N/A"), ("corner", "rad/s"), ("c_visc", "N·s/m"), ("v_smooth", "m/s"),
+     ("dt", "s")),
+    state_size=1,
+    values=lambda s: [s.model.gain, 2.0 * np.pi * np.asarray(s.model.corner_hz),
+                      s.model.c_visc, s.model.v_smooth, s.dt],
+    force=frequency_mr_specimen_force,
+    commit=frequency_mr_specimen_commit,
+)  # fmt: skip
+class LaggedFrequencyMR(MRSpecimen):
+    """The frequency-dependent MR damper (001 Eq. 2–3): its Coulomb level lags the
+    current."""

@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.devices.current_driver import Param, as_parameter, check_batch
+from hybridlab.devices.specimen_kind import specimen
 
 
+@njit(cache=True)
+def viscous_force(p: np.ndarray, s: np.ndarray, x: float, v: float, current: float) -> float:
+    """``f = c ẋ`` (N), ``p = [c (N·s/m)]``."""
+    return p[0] * v
+
+
+@specimen("viscous", (("c", "N·s/m"),), force=viscous_force)
 class LinearViscousDamper:
     """Linear viscous damper, :math:`f = c\\,\\dot x`.
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError
 
 (W_OMEGA, W_EPS, W_A_OVER_D, W_LIFT, W_DRAG, W_ADDED, W_Q0) = range(7)
@@ -40,6 +41,45 @@ STATE_SIZE = 3
 """``[q, q̇, started]``."""
 
 
+@njit(cache=True)
+def wake_force(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float) -> float:
+    """``F_w`` (N) at cylinder velocity ``v`` (m/s) and acceleration ``a`` (m/s²)."""
+    q = s[0] if s[2] > 0.0 else p[W_Q0]
+    return p[W_LIFT] * q - p[W_DRAG] * v - p[W_ADDED] * a
+
+
+@njit(cache=True)
+def _wake_rhs(p: np.ndarray, q: float, dq: float, a: float) -> float:
+    w = p[W_OMEGA]
+    return -p[W_EPS] * w * (q * q - 1.0) * dq - w * w * q + p[W_A_OVER_D] * a
+
+
+@njit(cache=True)
+def wake_commit(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float, dt: float) -> None:
+    """Advance ``(q, q̇)`` over one sample (RK4, the acceleration ``a`` held)."""
+    if s[2] == 0.0:
+        s[0], s[1], s[2] = p[W_Q0], 0.0, 1.0
+    q, dq = s[0], s[1]
+    k1q, k1v = dq, _wake_rhs(p, q, dq, a)
+    k2q, k2v = dq + 0.5 * dt * k1v, _wake_rhs(p, q + 0.5 * dt * k1q, dq + 0.5 * dt * k1v, a)
+    k3q, k3v = dq + 0.5 * dt * k2v, _wake_rhs(p, q + 0.5 * dt * k2q, dq + 0.5 * dt * k2v, a)
+    k4q, k4v = dq + dt * k3v, _wake_rhs(p, q + dt * k3q, dq + dt * k3v, a)
+    s[0] = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+    s[1] = dq + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+
+
+@specimen(
+    "wake_oscillator",
+    (
+        ("shedding_frequency", "rad/s"), ("epsilon", "1"), ("coupling_per_diameter", "1/m"),
+        ("lift_per_q", "N"), ("fluid_damping", "N·s/m"), ("added_mass", "kg"),
+        ("initial_wake", "1"),
+    ),
+    state_size=STATE_SIZE,
+    values=lambda model: model.parameters(),
+    force=wake_force,
+    commit=wake_commit,
+)  # fmt: skip
 @dataclass(frozen=True)
 class WakeOscillator:
     """Facchinetti's wake oscillator with its fluid force (module docstring), SI.
@@ -127,30 +167,3 @@ class WakeOscillator:
             self.added_mass,
             self.initial_wake,
         ]
-
-
-@njit(cache=True)
-def wake_force(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float) -> float:
-    """``F_w`` (N) at cylinder velocity ``v`` (m/s) and acceleration ``a`` (m/s²)."""
-    q = s[0] if s[2] > 0.0 else p[W_Q0]
-    return p[W_LIFT] * q - p[W_DRAG] * v - p[W_ADDED] * a
-
-
-@njit(cache=True)
-def _wake_rhs(p: np.ndarray, q: float, dq: float, a: float) -> float:
-    w = p[W_OMEGA]
-    return -p[W_EPS] * w * (q * q - 1.0) * dq - w * w * q + p[W_A_OVER_D] * a
-
-
-@njit(cache=True)
-def wake_commit(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float, dt: float) -> None:
-    """Advance ``(q, q̇)`` over one sample (RK4, the acceleration ``a`` held)."""
-    if s[2] == 0.0:
-        s[0], s[1], s[2] = p[W_Q0], 0.0, 1.0
-    q, dq = s[0], s[1]
-    k1q, k1v = dq, _wake_rhs(p, q, dq, a)
-    k2q, k2v = dq + 0.5 * dt * k1v, _wake_rhs(p, q + 0.5 * dt * k1q, dq + 0.5 * dt * k1v, a)
-    k3q, k3v = dq + 0.5 * dt * k2v, _wake_rhs(p, q + 0.5 * dt * k2q, dq + 0.5 * dt * k2v, a)
-    k4q, k4v = dq + dt * k3v, _wake_rhs(p, q + dt * k3q, dq + dt * k3v, a)
-    s[0] = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-    s[1] = dq + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)

@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, Pack
-from hybridlab.devices.specimen import STATE_SIZE, specimen_part
+from hybridlab.devices.specimen import SPECIMENS, specimen_part
 from hybridlab.plants.sensors import SENSOR_FIELDS, SensorChannel, sensor_read
 from hybridlab.plants.transfer import TRANSFER_KINDS, TransferSystem, transfer_step
 
@@ -118,11 +118,8 @@ class VirtualLab:
     def compiled(self, batch: int) -> tuple[np.ndarray, int]:
         """The packed parameters ``(B, P)`` and the state size of :func:`lab_exchange`."""
         pack = Pack(FIELDS, batch)
-        if self.specimen is None:
-            spec_kind, spec_p, spec_size = -1, np.zeros((batch, 1)), 0
-        else:
-            spec_kind, spec_p = specimen_part(self.specimen, batch)
-            spec_size = STATE_SIZE.get(spec_kind, 0)
+        spec_kind, spec_p = specimen_part(self.specimen, batch)
+        spec_size = SPECIMENS.state_size(spec_kind)
         pack.add("plant_kind", TRANSFER_KINDS[type(self.plant)])
         pack.add("specimen_kind", spec_kind)
         pack.add("n_commands", len(self.command_channels))

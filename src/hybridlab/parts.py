@@ -1,0 +1,324 @@
+"""Parts that declare themselves, and the dispatch generated from their declarations.
+
+A part family (the specimens, :mod:`hybridlab.devices.specimen_kind`) is a set of
+*kernel slots* — compiled functions of one signature each, such as a specimen's
+``force(p, s, x, v, current) -> f`` and ``commit(p, s, x, v, current, dt)`` — and the
+kinds declared in it. A kind is one Python class that declares, in one place:
+
+- its TOML ``type`` name (its builder registers in the family's ``config_types.py``);
+- its parameter fields, named and with their units, in the order of the kernel's ``p``
+  (the per-member row is read from the model's attributes of those names, or from its
+  ``values`` function);
+- the size of its internal state ``s``;
+- its kernels, one per slot (a slot it leaves out has the slot's default: a force of 0,
+  no state to commit).
+
+The family then *generates* its dispatch functions — one ``if kind == code`` branch per
+declared kind, calling that kind's own kernel — as a small module kept with the compiled
+kernels (:func:`hybridlab._kernel_cache.loops_dir`) and compiled and cached by numba like
+every other kernel, the way the executor generates its run loop. The kind codes are the
+declared names in sorted order (0, 1, …; ``NONE = -1`` is "no part": the slot's default),
+so the same declarations give the same module in every process. There is no table of
+codes or sizes to keep: a kind is in the dispatch because it is declared, its code and
+sizes come from its declaration, and packing a model whose class is not declared fails
+when the run is assembled, naming the class.
+
+Parts outside the package
+-------------------------
+``HYBRIDLAB_PARTS`` lists modules (dotted names, or paths of ``.py`` files), separated by
+``os.pathsep``, that declare parts of their own; the family imports them before it
+generates its dispatch. A declaration after the dispatch exists is refused, naming the
+kind: the compiled code that calls the dispatch could not reach it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import os
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from hybridlab._kernel_cache import PACKAGE, loops_dir, register_generated
+from hybridlab.errors import HybridlabError
+
+NONE = -1
+"""The kind code of "no part" (a transfer system with nothing mounted): the slot's default."""
+
+PLUGINS_VARIABLE = "HYBRIDLAB_PARTS"
+"""Environment variable listing the modules outside the package that declare parts."""
+
+
+class PartError(HybridlabError):
+    """A part is declared wrongly, too late, or a model is not a declared part."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none)."""
+
+    name: str
+    unit: str
+
+
+@dataclass(frozen=True)
+class Slot:
+    """A kernel slot of a family: the compiled signature every kind's kernel has.
+
+    ``arguments`` are the kernel's arguments after the kind (``"p, s, x, v, current"``);
+    ``default`` is the value returned for :data:`NONE` and for a kind without a kernel in
+    this slot (``None``: the slot returns nothing).
+    """
+
+    name: str
+    arguments: str
+    default: str | None
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A declared kind of a family (see the module docstring)."""
+
+    family: str
+    name: str
+    model: type
+    parameters: tuple[Parameter, ...]
+    state_size: int
+    kernels: dict[str, Any]
+    values: Callable[[Any], Sequence[Any]]
+
+    @property
+    def parameter_size(self) -> int:
+        """The length of the parameter row ``p``."""
+        return len(self.parameters)
+
+
+def _kernel_path(kernel: Any, where: str) -> tuple[str, str]:
+    """``(module, name)`` of a module-level compiled function, or a :class:`PartError`."""
+    py_func = getattr(kernel, "py_func", None)
+    if py_func is None:
+        raise PartError(f"{where}: {kernel!r} is not a compiled (@njit) function")
+    module, name = py_func.__module__, py_func.__name__
+    if getattr(sys.modules.get(module), name, None) is not kernel:
+        raise PartError(f"{where}: {module}.{name} is not a module-level function")
+    return module, name
+
+
+def _attributes(names: tuple[str, ...]) -> Callable[[Any], list[Any]]:
+    """The parameter row read from a model's attributes ``names``."""
+
+    def values(model: Any) -> list[Any]:
+        return [getattr(model, name) for name in names]
+
+    return values
+
+
+class Family:
+    """The declared kinds of one family of parts and their generated dispatch.
+
+    Parameters
+    ----------
+    name
+        The family (``"specimen"``), as the TOML table and the messages name it.
+    slots
+        Its kernel slots; the first is the one every kind must declare.
+    """
+
+    def __init__(self, name: str, slots: tuple[Slot, ...]) -> None:
+        self.name = name
+        self.slots = slots
+        self.kinds: dict[str, Kind] = {}
+        self._by_model: dict[type, Kind] = {}
+        self._module: ModuleType | None = None
+
+    def declare(
+        self,
+        name: str,
+        parameters: Sequence[tuple[str, str]],
+        *,
+        state_size: int = 0,
+        values: Callable[[Any], Sequence[Any]] | None = None,
+        **kernels: Any,
+    ) -> Callable[[type], type]:
+        """Declare the decorated class as kind ``name`` of this family.
+
+        Parameters
+        ----------
+        name
+            The kind's TOML ``type``.
+        parameters
+            ``(field, unit)`` of every entry of the parameter row, in the kernel's order.
+        state_size
+            Length of the kind's internal state ``s``.
+        values
+            The parameter row of a model (floats or ``(B,)`` arrays); by default its
+            attributes named as the fields.
+        **kernels
+            One compiled function per slot, by slot name.
+        """
+        where = f"{self.name} {name!r}"
+        unknown = sorted(set(kernels) - {s.name for s in self.slots})
+        if unknown:
+            slots = ", ".join(s.name for s in self.slots)
+            raise PartError(f"{where}: no kernel slot {unknown[0]!r}; the slots are {slots}")
+        if self.slots[0].name not in kernels:
+            raise PartError(f"{where}: declares no {self.slots[0].name!r} kernel")
+        for kernel_name, kernel in kernels.items():
+            _kernel_path(kernel, f"{where} {kernel_name}")
+        fields = tuple(Parameter(field, unit) for field, unit in parameters)
+        read = values or _attributes(tuple(p.name for p in fields))
+
+        def register(model: type) -> type:
+            if self._module is not None:
+                raise PartError(
+                    f"{where} ({model.__name__}) is declared after the {self.name} dispatch "
+                    f"was generated; declare it in a module the family imports, or list its "
+                    f"module in {PLUGINS_VARIABLE}"
+                )
+            if name in self.kinds:
+                raise PartError(f"{where} is declared twice ({self.kinds[name].model.__name__})")
+            if model in self._by_model:
+                raise PartError(f"{model.__name__} is already {self._by_model[model].name!r}")
+            kind = Kind(self.name, name, model, fields, state_size, dict(kernels), read)
+            self.kinds[name] = kind
+            self._by_model[model] = kind
+            return model
+
+        return register
+
+    @property
+    def codes(self) -> dict[str, int]:
+        """Kind name → kind code: the names in sorted order."""
+        return {name: code for code, name in enumerate(sorted(self.kinds))}
+
+    def code(self, name: str) -> int:
+        """The kind code of the declared kind ``name``."""
+        if name not in self.kinds:
+            raise PartError(f"no {self.name} kind {name!r}; the kinds are {self._names()}")
+        return self.codes[name]
+
+    def _names(self) -> str:
+        return ", ".join(sorted(self.kinds))
+
+    def of(self, model: object) -> Kind:
+        """The declared kind of ``model`` (by its exact class), or a :class:`PartError`."""
+        kind = self._by_model.get(type(model))
+        if kind is None:
+            raise PartError(
+                f"{type(model).__name__} is not a declared {self.name} part (declare it with "
+                f"its family's declare(); the declared kinds are {self._names()})"
+            )
+        return kind
+
+    def pack(self, model: object, batch: int) -> tuple[int, np.ndarray]:
+        """Kind code and per-member parameter rows ``(B, P)`` of ``model``."""
+        kind = self.of(model)
+        row = list(kind.values(model))
+        if len(row) != kind.parameter_size:
+            raise PartError(
+                f"{self.name} {kind.name!r}: {len(row)} parameter values for the "
+                f"{kind.parameter_size} fields {', '.join(p.name for p in kind.parameters)}"
+            )
+        columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in row]
+        return self.codes[kind.name], np.ascontiguousarray(np.stack(columns, axis=1))
+
+    def state_size(self, code: int) -> int:
+        """The internal state length of kind ``code`` (0 for :data:`NONE`)."""
+        if code == NONE:
+            return 0
+        return self.kinds[sorted(self.kinds)[code]].state_size
+
+    def source(self) -> str:
+        """The Python source of the dispatch module over the declared kinds."""
+        lines = [
+            f'"""Dispatch over the {self.name} kinds; generated by hybridlab.parts."""',
+            "",
+        ]
+        outside: set[str] = set()
+        imports: list[str] = []
+        names = sorted(self.kinds)
+        for code, name in enumerate(names):
+            kind = self.kinds[name]
+            for slot, kernel in sorted(kind.kernels.items()):
+                module, function = _kernel_path(kernel, f"{self.name} {name!r} {slot}")
+                imports.append(f"from {module} import {function} as {slot}_{code}")
+                file = getattr(sys.modules[module], "__file__", None)
+                if file and not Path(file).resolve().is_relative_to(PACKAGE):
+                    outside.add(file)
+        for file in sorted(outside):  # their code is part of this module's stamp
+            digest = hashlib.sha256(Path(file).read_bytes()).hexdigest()
+            lines.append(f"# {file} sha256 {digest}")
+        lines += ["from numba import njit", "", *imports]
+        for slot in self.slots:
+            lines += ["", "", "@njit(cache=True)"]
+            lines.append(f"def {self.name}_{slot.name}(kind, {slot.arguments}):")
+            for code, name in enumerate(names):
+                if slot.name not in self.kinds[name].kernels:
+                    continue
+                call = f"{slot.name}_{code}({slot.arguments})"
+                lines.append(f"    if kind == {code}:  # {name}")
+                lines.append(f"        return {call}" if slot.default else f"        {call}")
+                if slot.default is None:
+                    lines.append("        return")
+            lines.append(f"    return {slot.default}" if slot.default else "    return")
+        return "\n".join(lines) + "\n"
+
+    def generate(self, family_module: str) -> ModuleType:
+        """Import the parts of :data:`PLUGINS_VARIABLE`, then write, import and return the
+        dispatch module; ``family_module`` (the file that exposes the dispatch) carries its
+        digest in the kernel cache's stamps (:func:`register_generated`)."""
+        if self._module is not None:
+            return self._module
+        load_plugins()
+        source = self.source()
+        digest = hashlib.sha256(source.encode()).hexdigest()
+        name = f"hybridlab_{self.name}_dispatch_{digest[:12]}"
+        folder = loops_dir()
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{name}.py"
+        if not path.exists() or path.read_text() != source:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(source)
+            tmp.replace(path)
+        spec = importlib.util.spec_from_file_location(name, path)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        register_generated(family_module, digest)
+        self._module = module
+        return module
+
+
+def load_plugins() -> list[ModuleType]:
+    """Import every module named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path
+    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``)."""
+    loaded = []
+    for entry in filter(None, os.environ.get(PLUGINS_VARIABLE, "").split(os.pathsep)):
+        if entry.endswith(".py"):
+            path = Path(entry).resolve()
+            name = f"hybridlab_part_{path.stem}"
+            if name in sys.modules:
+                loaded.append(sys.modules[name])
+                continue
+            if not path.is_file():
+                raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
+            spec = importlib.util.spec_from_file_location(name, path)
+            assert spec is not None and spec.loader is not None
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[name] = module
+            spec.loader.exec_module(module)
+        else:
+            try:
+                module = importlib.import_module(entry)
+            except ImportError as err:
+                raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} ({err})") from None
+        loaded.append(module)
+    return loaded
