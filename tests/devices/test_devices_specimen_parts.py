@@ -122,7 +122,7 @@ def test_a_kind_declared_after_the_dispatch_fails_naming_it() -> None:
 
 
 def test_a_declaration_without_a_force_kernel_is_refused() -> None:
-    with pytest.raises(PartError, match=r"specimen 'broken' declares no 'force' kernel"):
+    with pytest.raises(PartError, match=r"specimen 'broken': declares no 'force' kernel"):
         specimen("broken", (("stiffness", "N/m"),), commit=late_force)
 
 

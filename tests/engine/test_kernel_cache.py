@@ -65,10 +65,41 @@ def test_an_edit_changes_the_stamps_of_the_module_and_its_importers_only(
     text = specimen.read_text()
     specimen.write_text(text.replace('"""', '"""An edited docstring line.\n', 1))
     assert _stamps(root, cache) == before
-    assert "return p[0] * v\n" in text
-    specimen.write_text(text.replace("return p[0] * v\n", "return v * p[0]\n", 1))
+    assert "return p[0] * x\n" in text
+    specimen.write_text(text.replace("return p[0] * x\n", "return x * p[0]\n", 1))
     after = _stamps(root, cache)
     assert after["devices/specimen.py"] != before["devices/specimen.py"]
     assert after["plants/virtual_lab.py"] != before["plants/virtual_lab.py"]
     assert after["integrators/exact.py"] == before["integrators/exact.py"]
     assert json.loads((cache / "kernels").glob("*/digests.json").__next__().read_text())
+
+
+GENERATED = """
+import json, sys
+from hybridlab import _kernel_cache as kc
+files = [str(kc.PACKAGE / f) for f in sys.argv[1:]]
+def look():
+    return [[kc.code_stamp(f), kc.generated_tag(f)] for f in files]
+before = look()
+kc.register_generated(files[0], "a")
+first = look()
+kc.register_generated(files[0], "b")
+print(json.dumps([before, first, look()]))
+"""
+
+
+def test_a_generated_dispatch_counts_in_its_importers_stamps_and_names(tmp_path: Path) -> None:
+    """The digest of a generated module, registered on the package file that exposes it,
+    changes the stamp and the cache name of that file and of its importers only."""
+    env = dict(os.environ, HYBRIDLAB_CACHE=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, "-c", GENERATED, *FILES], env=env, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    before, first, second = json.loads(out.stdout)
+    assert [tag for _, tag in before] == ["", "", ""]
+    for stamps in (first, second):
+        for i in (0, 1):  # devices/specimen.py and its importer plants/virtual_lab.py
+            assert stamps[i][0] != before[i][0] and stamps[i][1] != ""
+        assert stamps[2] == before[2]  # integrators/exact.py does not import it
+    assert first[0] != second[0] and first[1][1] != second[1][1]
