@@ -44,6 +44,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+import numba
 import numpy as np
 
 from hybridlab._kernel_cache import PACKAGE, loops_dir, register_generated
@@ -103,6 +104,8 @@ class Kind:
 def _kernel_path(kernel: Any, where: str) -> tuple[str, str]:
     """``(module, name)`` of a module-level compiled function, or a :class:`PartError`."""
     py_func = getattr(kernel, "py_func", None)
+    if py_func is None and numba.config.DISABLE_JIT and callable(kernel):
+        py_func = kernel  # NUMBA_DISABLE_JIT=1: the same function, run as Python
     if py_func is None:
         raise PartError(f"{where}: {kernel!r} is not a compiled (@njit) function")
     module, name = py_func.__module__, py_func.__name__
