@@ -73,7 +73,7 @@ def main() -> None:
             ("cold (empty cache)", None),
             ("warm", None),
             ("docstring edit", text.replace('"""', '"""An edited docstring line.\n', 1)),
-            ("kernel body edit", text.replace("return p[0] * v\n", "return v * p[0]\n", 1)),
+            ("kernel body edit", text.replace("return p[0] * x\n", "return x * p[0]\n", 1)),
         ]
         for i, (name, edit) in enumerate(steps):
             if edit is not None:
