@@ -40,6 +40,23 @@ loops and the device rows are compiled with reassociation allowed (``fastmath``
 ``reassoc``/``contract``: sums may be reordered into SIMD lanes, a round-off change only;
 NaN and infinity keep their IEEE meaning for the executor's guards).
 
+**Energy balance** (relative motion; Uang & Bertero 1990, Earthq. Eng. Struct. Dyn.
+19(1)), in J, with the quadrature of the nonlinear integrators
+(:mod:`hybridlab.integrators.nonlinear`): from ``M ẍ + C ẋ + K x = −M ι ẍ_g − Γ f_dev``
+times ``dx``, each step accumulates, with ``Δx = x_{k+1} − x_k``::
+
+    E_I = −Σ Δxᵀ M ι (ẍ_g,k + ẍ_g,k+1)/2     input
+    E_D = Σ Δxᵀ C (ẋ_k + ẋ_{k+1})/2           damping
+    E_F = Σ Δxᵀ Γ f_dev                        interface (into the devices)
+
+and the state gives ``E_K = ½ ẋᵀ M ẋ`` (kinetic) and ``E_S = ½ xᵀ K x`` (strain; the
+trapezoid of a linear force is exact, so this is the nonlinear path's ``E_R``); the
+balance error is ``E_I − E_K − E_D − E_S − E_F``. The sums run in the coordinates the map
+steps (``x``, or ``q`` with ``ΦᵀMΦ = I``, ``ΦᵀCΦ`` and ``ΦᵀKΦ = Ω²`` diagonal), over the
+bands of ``M``, ``C`` and ``K`` (:func:`band_rows`): ``O(n)`` a step for a modal or a
+shear-building map. A substructure packed with ``energy=False`` (the reference) skips
+them.
+
 A structure without feedback (the reference of RTHS) is stepped ahead in blocks of
 ``AHEAD`` ticks, its DOF displacements for the block recovered by one matrix–matrix product
 (:func:`ahead_advance`).
@@ -55,6 +72,8 @@ from numba import njit
 from hybridlab.contracts import Pack
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
+from hybridlab.integrators.nonlinear import ENERGIES as NONLINEAR_ENERGIES
+from hybridlab.integrators.nonlinear import bandwidth
 from hybridlab.structures.modal import eigen
 
 FORMS = ("auto", "modal", "dense")
@@ -63,6 +82,7 @@ MODAL_TOLERANCE = 1e-11
 still counts as decoupled (round-off of the transformation is ~1e-14)."""
 
 P_N, P_NDEV, P_MODAL, P_STEP, P_DEVICE, P_DEVICE_ACC, P_MODES, P_ACC = range(8)
+P_ENERGY, P_MI, P_EM, P_EC, P_EK, P_BM, P_BC, P_BK = range(8, 16)
 PARAMETER_FIELDS = (
     "n",
     "n_devices",
@@ -72,7 +92,23 @@ PARAMETER_FIELDS = (
     "device_acceleration",
     "modes",
     "acceleration",
+    "energy",
+    "mass_influence",
+    "energy_mass",
+    "energy_damping",
+    "energy_stiffness",
+    "mass_band",
+    "damping_band",
+    "stiffness_band",
 )
+
+ENERGIES = tuple(name for name in NONLINEAR_ENERGIES if name != "hysteretic")
+"""The energies a linear substructure records (J), in the order of
+:func:`substructure_energies`: those of the nonlinear integrators but the hysteretic one,
+which a linear structure does not have."""
+E_INPUT, E_DAMPING, E_INTERFACE = range(3)
+N_ACCUMULATED = 3
+"""Energies accumulated step by step in the state (input, damping, interface)."""
 
 FAST = {"reassoc", "contract"}
 """numba ``fastmath`` flags of the dot products: reordering of sums and fused multiply–add."""
@@ -145,6 +181,9 @@ class NumericalSubstructure:
     accelerations
         Also pack the map of every DOF's acceleration (``n × W`` more values a member), for
         :func:`dof_accelerations`; the device accelerations are always packed.
+    energy
+        Accumulate the energy balance each step (module docstring) for
+        :func:`substructure_energies`; off for a structure whose energies nobody reads.
 
     Attributes
     ----------
@@ -158,6 +197,7 @@ class NumericalSubstructure:
         batch: int,
         form: str = "auto",
         accelerations: bool = False,
+        energy: bool = True,
     ) -> None:
         if len(integrators) not in (1, batch):
             raise ConfigError("structure", len(integrators), f"1 or {batch} structures")
@@ -198,7 +238,30 @@ class NumericalSubstructure:
         )
         if accelerations:  # one row over w per DOF
             pack.add("acceleration", acc.transpose(0, 2, 1), (n, self.width))
+        self.energy = energy
+        if energy:
+            self._pack_energy(pack, maps)
         self.parameters = pack.array()
+
+    def _pack_energy(self, pack: Pack, maps: list[dict[str, FloatArray] | None]) -> None:
+        """Pack ``M ι`` and the bands of ``M``, ``C``, ``K`` in the stepped coordinates."""
+        pack.add("energy", 1.0)
+        names = ("mass", "damping", "stiffness")
+        members = []  # per member: M ι, M, C, K
+        for b, integ in enumerate(self.integrators):
+            s = integ.structure
+            mi, matrices = s.mass @ s.influence, [getattr(s, name) for name in names]
+            modal = maps[b] if self.form == "modal" else None
+            if modal is not None:  # ΦᵀMΦ = I; ΦᵀCΦ, ΦᵀKΦ diagonal (to MODAL_TOLERANCE)
+                f = modal["modes"]
+                mi, matrices = f.T @ mi, [np.diag(np.diag(f.T @ m @ f)) for m in matrices]
+            members.append((mi, *matrices))
+        pack.add("mass_influence", np.stack([m[0] for m in members]), (self.n,))
+        for r, name in enumerate(names, start=1):
+            band = max(bandwidth(m[r]) for m in members)
+            rows = np.stack([band_rows(m[r], band) for m in members])
+            pack.add(f"{name}_band", band)
+            pack.add(f"energy_{name}", rows, rows.shape[1:])
 
     def _pack_dense(self, pack: Pack) -> FloatArray:
         """Pack ``Sᵀ`` (2n, W) and ``Γᵀ``; return the acceleration maps (B, W, n)."""
@@ -230,8 +293,39 @@ class NumericalSubstructure:
 
     @property
     def state_size(self) -> int:
-        """Length of one member's state: work vector and next-state scratch."""
-        return self.width + 2 * self.n
+        """Length of one member's state: work vector, next-state scratch and the
+        accumulated energies."""
+        return state_size(self.n, self.n_devices)
+
+
+def band_rows(matrix: FloatArray, band: int) -> FloatArray:
+    """The band of a square ``matrix`` as ``(n, w)`` rows, ``w = min(2 band + 1, n)``.
+
+    Row ``i`` holds ``matrix[i, j0 : j0 + w]`` with ``j0 = min(max(i − band, 0), n − w)``
+    (:func:`_band_start`): every non-zero entry of the row when ``band`` is at least the
+    matrix's :func:`~hybridlab.integrators.nonlinear.bandwidth`; a full matrix is its own
+    rows.
+    """
+    n = matrix.shape[0]
+    width = min(2 * band + 1, n)
+    rows = np.empty((n, width))
+    for i in range(n):
+        j0 = _band_start(i, band, n)
+        rows[i] = matrix[i, j0 : j0 + width]
+    return rows
+
+
+@njit(cache=True)
+def _band_start(i: int, band: int, n: int) -> int:
+    """First column of row ``i`` stored by :func:`band_rows`."""
+    return min(max(i - band, 0), n - min(2 * band + 1, n))
+
+
+@njit(cache=True)
+def state_size(n: int, n_devices: int) -> int:
+    """State of one member of ``n`` DOFs and ``n_devices`` devices: the work vector
+    (``2n + 2 + n_dev``), the next-state scratch (``2n``) and the accumulated energies."""
+    return 4 * n + 2 + n_devices + N_ACCUMULATED
 
 
 def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
@@ -270,13 +364,6 @@ def _matvec(
         out[j] = total
 
 
-@njit(cache=True)
-def _dense_step(p: np.ndarray, s: np.ndarray, n: int, width: int) -> None:
-    """``z⁺ = Sᵀ w`` (one matrix–vector product) into the scratch, then over ``z``."""
-    _matvec(p, int(p[P_STEP]), 2 * n, width, s[:width], s[width : width + 2 * n])
-    s[: 2 * n] = s[width : width + 2 * n]
-
-
 @njit(cache=True, fastmath=FAST)
 def _modal_step(p: np.ndarray, s: np.ndarray, n: int, n_dev: int) -> None:
     """Each mode's 2×2 map and its ground and device-force gains, in place."""
@@ -306,18 +393,102 @@ def substructure_advance(
     """One step ``t_k → t_{k+1}`` with the device forces ``f_dev`` (N) held over it.
 
     ``z⁺ = Sᵀ [z; ag0; ag1; f_dev]`` in the structure's form (module docstring); ``ag0``,
-    ``ag1`` are the ground accelerations (m/s²) at both ends.
+    ``ag1`` are the ground accelerations (m/s²) at both ends. The energies of the step are
+    accumulated from ``z`` and ``z⁺`` (the scratch holds the one the form overwrites).
     """
     n = int(p[P_N])
     n_dev = int(p[P_NDEV])
+    width = 2 * n + 2 + n_dev
+    energy = p[P_ENERGY] > 0.0
     s[2 * n] = ag0
     s[2 * n + 1] = ag1
     for j in range(n_dev):
         s[2 * n + 2 + j] = f_dev[j]
     if p[P_MODAL] > 0.0:
+        if energy:  # z kept in the scratch, stepped in place
+            s[width : width + 2 * n] = s[: 2 * n]
         _modal_step(p, s, n, n_dev)
-    else:
-        _dense_step(p, s, n, 2 * n + 2 + n_dev)
+        if energy:
+            _energy_step(p, s, width, 0, ag0, ag1)
+    else:  # z⁺ = Sᵀ w (one matrix–vector product) into the scratch, then over z
+        _matvec(p, int(p[P_STEP]), 2 * n, width, s[:width], s[width : width + 2 * n])
+        if energy:
+            _energy_step(p, s, 0, width, ag0, ag1)
+        s[: 2 * n] = s[width : width + 2 * n]
+
+
+@njit(cache=True, fastmath=FAST)
+def _band_product(
+    p: np.ndarray, rows: int, band: int, n: int, s: np.ndarray, left: int, right: int
+) -> float:
+    """``s[left:left+n]ᵀ A s[right:right+n]`` for the band rows of ``A`` at ``p[rows:]``
+    (:func:`band_rows`)."""
+    width = min(2 * band + 1, n)
+    total = 0.0
+    for i in range(n):
+        j0 = _band_start(i, band, n)
+        row = rows + i * width
+        inner = 0.0
+        for c in range(width):
+            inner += p[row + c] * s[right + j0 + c]
+        total += s[left + i] * inner
+    return total
+
+
+@njit(cache=True, fastmath=FAST)
+def _energy_step(p: np.ndarray, s: np.ndarray, old: int, new: int, ag0: float, ag1: float) -> None:
+    """Add the step's input, damping and interface energy (J, module docstring) from the
+    state before (``s[old:]``) and after it (``s[new:]``), the device forces held over it
+    in the work vector."""
+    n, n_dev = int(p[P_N]), int(p[P_NDEV])
+    width = 2 * n + 2 + n_dev
+    e = width + 2 * n
+    mi = int(p[P_MI])
+    ag = 0.5 * (ag0 + ag1)
+    work_input = 0.0
+    for i in range(n):  # Δxᵀ M ι
+        work_input += (s[new + i] - s[old + i]) * p[mi + i]
+    s[e + E_INPUT] -= work_input * ag
+    rows, band = int(p[P_EC]), int(p[P_BC])
+    damping = 0.0
+    c_width = min(2 * band + 1, n)
+    for i in range(n):  # Δxᵀ C (ẋ_k + ẋ_{k+1}) over the band of C
+        j0 = _band_start(i, band, n)
+        row = rows + i * c_width
+        inner = 0.0
+        for c in range(c_width):
+            j = n + j0 + c
+            inner += p[row + c] * (s[old + j] + s[new + j])
+        damping += (s[new + i] - s[old + i]) * inner
+    s[e + E_DAMPING] += 0.5 * damping
+    device = int(p[P_DEVICE])
+    interface = 0.0
+    for j in range(n_dev):
+        shift = 0.0
+        for i in range(n):
+            shift += p[device + j * n + i] * (s[new + i] - s[old + i])
+        interface += shift * s[2 * n + 2 + j]
+    s[e + E_INTERFACE] += interface
+
+
+@njit(cache=True)
+def substructure_energies(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
+    """The energies of :data:`ENERGIES` (J) at the current state into ``out[:6]``: input,
+    kinetic ``½ ẋᵀ M ẋ``, damping, strain ``½ xᵀ K x``, interface and the balance error
+    ``E_I − E_K − E_D − E_S − E_F`` (module docstring); zero for ``energy=False``."""
+    n, n_dev = int(p[P_N]), int(p[P_NDEV])
+    if p[P_ENERGY] == 0.0:
+        out[:6] = 0.0
+        return
+    e = state_size(n, n_dev) - N_ACCUMULATED
+    kinetic = 0.5 * _band_product(p, int(p[P_EM]), int(p[P_BM]), n, s, n, n)
+    strain = 0.5 * _band_product(p, int(p[P_EK]), int(p[P_BK]), n, s, 0, 0)
+    out[0] = s[e + E_INPUT]
+    out[1] = kinetic
+    out[2] = s[e + E_DAMPING]
+    out[3] = strain
+    out[4] = s[e + E_INTERFACE]
+    out[5] = out[0] - kinetic - out[2] - strain - out[4]
 
 
 @njit(cache=True, fastmath=FAST)
@@ -420,7 +591,7 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
     as many matrix–vector products.
     """
     n = int(p[P_N])
-    base = 4 * n + 2 + int(p[P_NDEV])  # after the substructure's own state
+    base = state_size(n, int(p[P_NDEV]))  # after the substructure's own state
     s[base] += 1.0
     if s[base] < s[base + 1]:
         return
@@ -447,7 +618,7 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
 def ahead_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """Displacements (m) of the first ``len(out)`` DOFs at the tick last moved on to."""
     n = int(p[P_N])
-    base = 4 * n + 2 + int(p[P_NDEV])
+    base = state_size(n, int(p[P_NDEV]))
     if s[base + 1] == 0.0:  # nothing stepped yet: at rest
         out[:] = 0.0
         return

@@ -42,7 +42,12 @@ devices the experimental DOFs), ``[specimen]``, ``[lab]``, ``[compensator]``,
 numerical substructure is the structure minus the specimen's linear part (its stiffness
 and damping) and the lab's moving mass at the experimental DOFs, and the structure itself
 is the reference (the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise ``C_n, K_n``).
-``[partition] coupling_delay`` is ``n`` (samples, default 0). With ``[structure] type =
+``[partition] coupling_delay`` is ``n`` (samples, default 0). Every tick records the
+energy balance of the numerical substructure (``energy_input``, ``energy_kinetic``,
+``energy_damping``, ``energy_strain``, ``energy_interface``, ``energy_balance_error``, J;
+:mod:`hybridlab.integrators.substructure`): ``energy_interface`` is the work of the held
+measured forces on the substructure's increments ``Δd_j`` at the devices, growing negative
+when a lagging physical side feeds energy into the structure. With ``[structure] type =
 "opensees"`` the numerical substructure is an OpenSees model stepped by OpenSees itself
 (:mod:`hybridlab.methods.rths_opensees`).
 """
@@ -62,6 +67,7 @@ from hybridlab.devices.viscous import LinearViscousDamper
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
+    ENERGIES,
     NumericalSubstructure,
     ahead_advance,
     ahead_displacements,
@@ -72,6 +78,7 @@ from hybridlab.integrators.substructure import (
     dof_displacements,
     dof_velocities,
     substructure_advance,
+    substructure_energies,
     substructure_reset,
 )
 from hybridlab.methods import nonlinear_rths
@@ -180,7 +187,9 @@ class RTHSTest:
         self.side = side
         self.batch = batch
         self.compensator = compensator
-        self.reference = NumericalSubstructure(reference, batch) if reference else None
+        self.reference = (
+            NumericalSubstructure(reference, batch, energy=False) if reference else None
+        )
         self.limits = list(limits)
         self.ramp_time = ramp_time
         n = self.numerical.n
@@ -188,6 +197,7 @@ class RTHSTest:
         self.output_channels = (
             *interface_outputs(n, n_dev),
             *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
+            *(Channel(f"energy_{name}", "J") for name in ENERGIES),
         )
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -251,7 +261,7 @@ def rths_step(
     After a limit trip (``scale < 1``) the structure is held and the last commands are
     ramped to zero. State: ``[f_dev (n_dev), last command (n_dev), zero forces of the
     reference, forces of t_{k−1} … t_{k−n} (n × n_dev), structure…, compensator of each
-    device…, reference…]``.
+    device…, reference…]``. The energies of the substructure are recorded last.
     """
     n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
@@ -292,10 +302,11 @@ def rths_step(
     dof_velocities(ps, ss, out[1 + n : 1 + 2 * n])
     for j in range(n_dev):
         out[1 + 2 * n + j] = command[j]
+    first = 1 + 2 * n + 2 * n_dev
     if n_ref > 0:
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-        first = 1 + 2 * n + 2 * n_dev
         ahead_displacements(pr, sr, out[first : first + n_ref])
+    substructure_energies(ps, ss, out[first + n_ref : first + n_ref + len(ENERGIES)])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:
