@@ -94,8 +94,8 @@ def _load() -> dict[str, CriteriaSet]:
 def family(result: Result) -> str:
     """The test-method family of a result (module docstring)."""
     method = result.method
-    if method == "rths" and "energy_input" in result.signals:
-        return "nonlinear_rths"  # a nonlinear numerical substructure records its energies
+    if method == "rths" and "energy_hysteretic" in result.signals:
+        return "nonlinear_rths"  # only a nonlinear numerical substructure has hysteresis
     if method == "component_test":
         try:
             law = tomllib.loads(result.config).get("control_law", {}).get("type")

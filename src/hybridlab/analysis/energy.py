@@ -1,9 +1,10 @@
-"""The energy balance of a nonlinear numerical substructure as criteria.
+"""The energy balance of a numerical substructure as criteria.
 
-A run whose numerical substructure records its energies
-(:mod:`hybridlab.integrators.nonlinear`: ``energy_input``, ``energy_kinetic``,
-``energy_damping``, ``energy_strain``, ``energy_hysteretic``, ``energy_interface`` and
-``energy_balance_error``, J) is judged by
+A run whose numerical substructure records its energies (``energy_input``,
+``energy_kinetic``, ``energy_damping``, ``energy_strain``, ``energy_interface`` and
+``energy_balance_error``, J, and ``energy_hysteretic`` of a nonlinear one:
+:mod:`hybridlab.integrators.nonlinear`, :mod:`hybridlab.integrators.substructure`) — every
+``rths``, ``shake_table_rths`` and ``ifdl`` run — is judged by
 
 - the balance error ``max_k |E_I − E_K − E_D − E_R − E_F| / max_k |E_I|`` (%), the
   integrator's own energy error (and, with a physical side in the loop, nothing else:
@@ -11,8 +12,8 @@ A run whose numerical substructure records its energies
 - the interface energy at the end over the input energy (%): the share of the input the
   physical side took (positive) or gave (negative: the loop pumps energy into the
   structure, the usual online sign of a destabilising delay);
-- the hysteretic and damping energy at the end over the input (%), and the peak input
-  energy (kJ).
+- the hysteretic and damping energy at the end over the input (%; a linear substructure
+  has no hysteretic energy: 0), and the peak input energy (kJ).
 """
 
 from __future__ import annotations
@@ -43,14 +44,18 @@ def energy_criteria(result: Result) -> dict[str, np.ndarray]:
     """The criteria of the module docstring, ``{key: (B,) array}`` in :data:`ENERGY_UNITS`."""
     if "energy_input" not in result.signals:
         raise DataFileError(
-            "energy criteria: the result has no energy_* signals (a run with a nonlinear "
-            "numerical substructure records them)"
+            "energy criteria: the result has no energy_* signals (a run with a numerical "
+            "substructure records them)"
         )
     out: dict[str, list[float]] = {k: [] for k in ENERGY_UNITS}
     for b in range(result.batch):
         e_in = result["energy_input"][b]
-        names = ("energy_balance_error", "energy_interface", "energy_hysteretic")
-        err, face, hyst = (result[name][b] for name in names)
+        err, face = result["energy_balance_error"][b], result["energy_interface"][b]
+        hyst = (
+            result["energy_hysteretic"][b]
+            if "energy_hysteretic" in result.signals
+            else np.zeros_like(e_in)  # a linear substructure
+        )
         damp = result["energy_damping"][b]
         n = finite_length(e_in, err, face, hyst, damp)
         peak = float(np.max(np.abs(e_in[:n]))) if n else 0.0
@@ -73,7 +78,7 @@ register(
         compute=energy_criteria,
         units=ENERGY_UNITS,
         descriptions=ENERGY_DESCRIPTIONS,
-        methods=("nonlinear_rths",),
+        methods=("nonlinear_rths", "rths", "shake_table_rths", "ifdl"),
         note=(
             "Relative-motion energies of the numerical substructure, accumulated each step; "
             "percentages of the peak input energy."

@@ -24,6 +24,10 @@ replicates the structure's response at the damper location (000 §3.4.1:
 
 Only the response at the damper location is replicated, so SDOF and MDOF structures are
 handled alike (§3.4.4).
+
+Every tick records the energy balance of the hypothetical structure (``energy_*``, J;
+:mod:`hybridlab.integrators.substructure`): ``energy_interface`` is the work of the held
+specimen force ``f_D(n−1)`` on the structure's increments at the damper.
 """
 
 from __future__ import annotations
@@ -38,11 +42,13 @@ from hybridlab.control.shaker_compensation import ShakerCompensator, compensator
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
+    ENERGIES,
     NumericalSubstructure,
     as_excitation,
     device_response,
     dof_velocities,
     substructure_advance,
+    substructure_energies,
     substructure_reset,
 )
 from hybridlab.plants.ifdl import IFDLSlab
@@ -84,7 +90,8 @@ OUTPUTS: tuple[Channel, ...] = (
     Channel("structure_acceleration", "m/s^2"),
     Channel("shaker_velocity_command", "m/s"),
 )
-"""What the method records each tick, before the floor velocities of an MDOF structure."""
+"""What the method records each tick, before the floor velocities of an MDOF structure and
+the energies."""
 
 
 class IFDLTest:
@@ -157,7 +164,9 @@ class IFDLTest:
         self.ramp_time = ramp_time
         n = structure.n_dof
         floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
-        self.output_channels = OUTPUTS + tuple(floors)
+        self.n_floors = len(floors)
+        energies = [Channel(f"energy_{name}", "J") for name in ENERGIES]
+        self.output_channels = OUTPUTS + tuple(floors) + tuple(energies)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(structure.dof_names),
@@ -196,7 +205,7 @@ class IFDLTest:
                 raise ConfigError(
                     "lab", name, f"a physical side that measures it ({err})"
                 ) from None
-        pack.add("n_floors", len(self.output_channels) - len(OUTPUTS))
+        pack.add("n_floors", self.n_floors)
         pack.add_block("structure", self.numerical.parameters)
         comp = self.compensator
         pack.add_block("compensator", comp.parameters(b) if comp else np.zeros((b, 1)))
@@ -280,7 +289,9 @@ def ifdl_step(
     command[0] = drive
     command[1] = p[P_CURRENT]
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
-    dof_velocities(ps, ss, out[5 : 5 + int(p[P_FLOORS])])
+    floors = int(p[P_FLOORS])
+    dof_velocities(ps, ss, out[5 : 5 + floors])
+    substructure_energies(ps, ss, out[5 + floors : 5 + floors + len(ENERGIES)])
 
 
 @method("ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits"))

@@ -16,7 +16,13 @@ Each tick ``k`` (500 Hz in 001):
 
 With ``[lab] type = "numerical"`` the table is ideal: the damper is stroked exactly as the
 structure moves, so the damper acts as a part of the structure model — the pure numerical
-simulation of the same test file. The same method with any structure is the semi-active
+simulation of the same test file.
+
+Every tick records the energy balance of the computed structure (``energy_*``, J;
+:mod:`hybridlab.integrators.substructure`). Both device forces, the measured damper force
+and the slider friction, are held over the step, so ``energy_interface`` is the work of
+both on the structure's increments at their devices (the energy the damper and the
+slider took out of the structure). The same method with any structure is the semi-active
 structure of 000 §6.3–6.4 (the PNS sweeps).
 """
 
@@ -34,6 +40,7 @@ from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
+    ENERGIES,
     P_NDEV,
     NumericalSubstructure,
     as_excitation,
@@ -41,6 +48,7 @@ from hybridlab.integrators.substructure import (
     dof_accelerations,
     dof_displacements,
     substructure_advance,
+    substructure_energies,
     substructure_reset,
 )
 from hybridlab.registry import (
@@ -136,6 +144,7 @@ class ShakeTableRTHS:
             Channel("friction_force", "N"),
             *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
             *(Channel(f"floor_absolute_acceleration_{i + 1}", "m/s^2") for i in range(n)),
+            *(Channel(f"energy_{name}", "J") for name in ENERGIES),
         )
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -207,6 +216,7 @@ def st_rths_step(
     dof_accelerations(ps, ss, out[7 + n : 7 + 2 * n])
     for i in range(n):
         out[7 + n + i] += ag[k]
+    substructure_energies(ps, ss, out[7 + 2 * n : 7 + 2 * n + len(ENERGIES)])
 
 
 _FRICTION = {"force": Field("force", 0.0), "alpha": Field("dimensionless", 200.0)}
