@@ -62,6 +62,9 @@ class CriteriaSet:
         ``twin(result, reference) -> {key: (B,) array}``: criteria of the result against
         a twin run given with ``--reference`` (correlations, ratios), or ``None``; their
         units and descriptions are in :attr:`units` and :attr:`descriptions` too.
+    needs:
+        Signals a result must record for the set to be one of its defaults (a result
+        written before a method recorded them keeps the defaults it had).
     """
 
     name: str
@@ -72,6 +75,7 @@ class CriteriaSet:
     methods: tuple[str, ...] = ()
     note: str = ""
     twin: Callable[[Result, Result], dict[str, np.ndarray]] | None = None
+    needs: tuple[str, ...] = ()
 
 
 _SETS: dict[str, CriteriaSet] = {}
@@ -118,9 +122,15 @@ def listing() -> list[tuple[str, str, tuple[str, ...]]]:
 
 
 def applicable(result: Result) -> list[str]:
-    """The names of the sets that are the default of the result's family."""
+    """The names of the sets that are the default of the result's family and whose
+    :attr:`~CriteriaSet.needs` the result records."""
     fam = family(result)
-    return [n for n, _, families in listing() if fam in families]
+    sets = _load()
+    return [
+        n
+        for n, _, families in listing()
+        if fam in families and all(s in result.signals for s in sets[n].needs)
+    ]
 
 
 def _union(parts: list[CriteriaSet]) -> CriteriaSet:

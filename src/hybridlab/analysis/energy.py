@@ -79,6 +79,7 @@ register(
         units=ENERGY_UNITS,
         descriptions=ENERGY_DESCRIPTIONS,
         methods=("nonlinear_rths", "rths", "shake_table_rths", "ifdl"),
+        needs=("energy_input",),
         note=(
             "Relative-motion energies of the numerical substructure, accumulated each step; "
             "percentages of the peak input energy."
