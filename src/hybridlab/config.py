@@ -59,6 +59,7 @@ RUN_FIELDS = {
         ),
     ),
     "log_interval": Field("time", None),
+    "energy": Field("bool", True),
 }
 
 _TYPICAL_VALUES = 16

@@ -423,8 +423,12 @@ def _band_product(
 ) -> float:
     """``s[left:left+n]ᵀ A s[right:right+n]`` for the band rows of ``A`` at ``p[rows:]``
     (:func:`band_rows`)."""
-    width = min(2 * band + 1, n)
     total = 0.0
+    if band == 0:  # diagonal: the modal form, a lumped mass
+        for i in range(n):
+            total += s[left + i] * p[rows + i] * s[right + i]
+        return total
+    width = min(2 * band + 1, n)
     for i in range(n):
         j0 = _band_start(i, band, n)
         row = rows + i * width
@@ -453,12 +457,15 @@ def _energy_step(p: np.ndarray, s: np.ndarray, old: int, new: int, ag0: float, a
     damping = 0.0
     c_width = min(2 * band + 1, n)
     for i in range(n):  # Δxᵀ C (ẋ_k + ẋ_{k+1}) over the band of C
-        j0 = _band_start(i, band, n)
-        row = rows + i * c_width
-        inner = 0.0
-        for c in range(c_width):
-            j = n + j0 + c
-            inner += p[row + c] * (s[old + j] + s[new + j])
+        if band == 0:  # diagonal: the modal form
+            inner = p[rows + i] * (s[old + n + i] + s[new + n + i])
+        else:
+            j0 = _band_start(i, band, n)
+            row = rows + i * c_width
+            inner = 0.0
+            for c in range(c_width):
+                j = n + j0 + c
+                inner += p[row + c] * (s[old + j] + s[new + j])
         damping += (s[new + i] - s[old + i]) * inner
     s[e + E_DAMPING] += 0.5 * damping
     device = int(p[P_DEVICE])

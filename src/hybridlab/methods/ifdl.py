@@ -27,7 +27,8 @@ handled alike (§3.4.4).
 
 Every tick records the energy balance of the hypothetical structure (``energy_*``, J;
 :mod:`hybridlab.integrators.substructure`): ``energy_interface`` is the work of the held
-specimen force ``f_D(n−1)`` on the structure's increments at the damper.
+specimen force ``f_D(n−1)`` on the structure's increments at the damper; ``[run] energy =
+false`` leaves them out.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     ENERGIES,
+    P_ENERGY,
     NumericalSubstructure,
     as_excitation,
     device_response,
@@ -122,6 +124,8 @@ class IFDLTest:
     limits
         Trip limits the executor checks every tick; ``ramp_time`` the time over which a
         trip ramps the command to zero.
+    energy
+        Record the energy balance of the structure (``[run] energy``, default on).
     """
 
     name = "ifdl"
@@ -146,8 +150,9 @@ class IFDLTest:
         compensator: ShakerCompensator | None = None,
         limits: Sequence[Limit] = (),
         ramp_time: float = 0.2,
+        energy: bool = True,
     ) -> None:
-        self.numerical = NumericalSubstructure(integrators, batch)
+        self.numerical = NumericalSubstructure(integrators, batch, energy=energy)
         structure = self.numerical.structure
         if structure.n_devices < 1:
             raise ConfigError("structure", structure.device_names, "a structure with a damper")
@@ -165,7 +170,7 @@ class IFDLTest:
         n = structure.n_dof
         floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
         self.n_floors = len(floors)
-        energies = [Channel(f"energy_{name}", "J") for name in ENERGIES]
+        energies = [Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())]
         self.output_channels = OUTPUTS + tuple(floors) + tuple(energies)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -291,7 +296,8 @@ def ifdl_step(
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
     floors = int(p[P_FLOORS])
     dof_velocities(ps, ss, out[5 : 5 + floors])
-    substructure_energies(ps, ss, out[5 + floors : 5 + floors + len(ENERGIES)])
+    if ps[P_ENERGY] > 0.0:
+        substructure_energies(ps, ss, out[5 + floors : 5 + floors + len(ENERGIES)])
 
 
 @method("ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits"))
@@ -321,6 +327,7 @@ def _from_toml(ctx: Context) -> IFDLTest:
         compensator=compensator,
         limits=lab.limits(limits),
         ramp_time=ramp_time,
+        energy=ctx.resolved["run"]["energy"],
     )
     test.attributes.update(ctx.attributes)
     return test

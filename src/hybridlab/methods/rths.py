@@ -45,9 +45,10 @@ is the reference (the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise ``C_
 ``[partition] coupling_delay`` is ``n`` (samples, default 0). Every tick records the
 energy balance of the numerical substructure (``energy_input``, ``energy_kinetic``,
 ``energy_damping``, ``energy_strain``, ``energy_interface``, ``energy_balance_error``, J;
-:mod:`hybridlab.integrators.substructure`): ``energy_interface`` is the work of the held
-measured forces on the substructure's increments ``Δd_j`` at the devices, growing negative
-when a lagging physical side feeds energy into the structure. With ``[structure] type =
+:mod:`hybridlab.integrators.substructure`; ``[run] energy = false`` leaves them out):
+``energy_interface`` is the work of the held measured forces on the substructure's
+increments ``Δd_j`` at the devices, growing negative when a lagging physical side feeds
+energy into the structure. With ``[structure] type =
 "opensees"`` the numerical substructure is an OpenSees model stepped by OpenSees itself
 (:mod:`hybridlab.methods.rths_opensees`).
 """
@@ -68,6 +69,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     ENERGIES,
+    P_ENERGY,
     NumericalSubstructure,
     ahead_advance,
     ahead_displacements,
@@ -146,6 +148,9 @@ class RTHSTest:
     coupling_delay
         ``n`` (samples): the step to ``t_k`` holds the forces measured at ``t_{k−n}``
         (module docstring); 0 uses each reading at once, 2 is the RTHS benchmark's loop.
+    energy
+        Record the energy balance of the numerical substructure (``[run] energy``,
+        default on).
     """
 
     name = "rths"
@@ -170,13 +175,14 @@ class RTHSTest:
         displacement_channels: Sequence[str] | None = None,
         reference: Sequence[StructureIntegrator] = (),
         coupling_delay: int = 0,
+        energy: bool = True,
     ) -> None:
         if isinstance(coupling_delay, bool) or not isinstance(coupling_delay, int):
             raise ConfigError("coupling_delay", coupling_delay, "a whole number of samples")
         if coupling_delay < 0:
             raise ConfigError("coupling_delay", coupling_delay, "0 or more samples")
         self.coupling_delay = coupling_delay
-        self.numerical = NumericalSubstructure(integrators, batch)
+        self.numerical = NumericalSubstructure(integrators, batch, energy=energy)
         n_dev = self.numerical.n_devices
         self.force_index, self.displacement_index = interface_indices(
             side, n_dev, force_channels, displacement_channels, compensator
@@ -197,7 +203,7 @@ class RTHSTest:
         self.output_channels = (
             *interface_outputs(n, n_dev),
             *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
-            *(Channel(f"energy_{name}", "J") for name in ENERGIES),
+            *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -306,7 +312,8 @@ def rths_step(
     if n_ref > 0:
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
         ahead_displacements(pr, sr, out[first : first + n_ref])
-    substructure_energies(ps, ss, out[first + n_ref : first + n_ref + len(ENERGIES)])
+    if ps[P_ENERGY] > 0.0:
+        substructure_energies(ps, ss, out[first + n_ref : first + n_ref + len(ENERGIES)])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:
@@ -415,6 +422,7 @@ def _from_toml(ctx: Context) -> Any:
         compensator=compensator,
         reference=reference,
         coupling_delay=split["coupling_delay"],
+        energy=ctx.resolved["run"]["energy"],
     )
     test.attributes.update(ctx.attributes)
     return test

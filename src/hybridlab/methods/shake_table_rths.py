@@ -16,14 +16,14 @@ Each tick ``k`` (500 Hz in 001):
 
 With ``[lab] type = "numerical"`` the table is ideal: the damper is stroked exactly as the
 structure moves, so the damper acts as a part of the structure model — the pure numerical
-simulation of the same test file.
+simulation of the same test file. The same method with any structure is the semi-active
+structure of 000 §6.3–6.4 (the PNS sweeps).
 
 Every tick records the energy balance of the computed structure (``energy_*``, J;
 :mod:`hybridlab.integrators.substructure`). Both device forces, the measured damper force
 and the slider friction, are held over the step, so ``energy_interface`` is the work of
 both on the structure's increments at their devices (the energy the damper and the
-slider took out of the structure). The same method with any structure is the semi-active
-structure of 000 §6.3–6.4 (the PNS sweeps).
+slider took out of the structure); ``[run] energy = false`` leaves them out.
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
     ENERGIES,
+    P_ENERGY,
     P_NDEV,
     NumericalSubstructure,
     as_excitation,
@@ -91,6 +92,8 @@ class ShakeTableRTHS:
         Number of parallel runs.
     limits, ramp_time
         Trip limits and the ramp-down time (s).
+    energy
+        Record the energy balance of the structure (``[run] energy``, default on).
     """
 
     name = "shake_table_rths"
@@ -113,8 +116,11 @@ class ShakeTableRTHS:
         batch: int = 1,
         limits: Sequence[Limit] = (),
         ramp_time: float = 0.2,
+        energy: bool = True,
     ) -> None:
-        self.numerical = NumericalSubstructure(integrators, batch, accelerations=True)
+        self.numerical = NumericalSubstructure(
+            integrators, batch, accelerations=True, energy=energy
+        )
         need = 2 if friction > 0 else 1
         if self.numerical.n_devices != need:
             raise ConfigError(
@@ -144,7 +150,7 @@ class ShakeTableRTHS:
             Channel("friction_force", "N"),
             *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
             *(Channel(f"floor_absolute_acceleration_{i + 1}", "m/s^2") for i in range(n)),
-            *(Channel(f"energy_{name}", "J") for name in ENERGIES),
+            *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -216,7 +222,8 @@ def st_rths_step(
     dof_accelerations(ps, ss, out[7 + n : 7 + 2 * n])
     for i in range(n):
         out[7 + n + i] += ag[k]
-    substructure_energies(ps, ss, out[7 + 2 * n : 7 + 2 * n + len(ENERGIES)])
+    if ps[P_ENERGY] > 0.0:
+        substructure_energies(ps, ss, out[7 + 2 * n : 7 + 2 * n + len(ENERGIES)])
 
 
 _FRICTION = {"force": Field("force", 0.0), "alpha": Field("dimensionless", 200.0)}
@@ -245,6 +252,7 @@ def _from_toml(ctx: Context) -> ShakeTableRTHS:
         friction_alpha=fr["alpha"],
         limits=lab.limits(given),
         ramp_time=ramp,
+        energy=ctx.resolved["run"]["energy"],
     )
 
 
