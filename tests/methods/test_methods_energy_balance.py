@@ -237,3 +237,16 @@ def test_shake_table_rths_energies_and_balance_with_the_damper_and_the_slider(
         errors.append(index["balance_error_pct"][0])
     assert errors[0] < 0.5
     assert 3.0 < errors[0] / errors[1] < 5.0
+
+
+def test_run_energy_false_leaves_the_energies_out_and_every_other_signal_as_it_was() -> None:
+    overrides = {"run": {"duration": "1 s"}}
+    path = EXAMPLES / "ifdl_sdof_sine.toml"
+    on = run_virtual(load_test(path, overrides).method)
+    off = run_virtual(load_test(path, {"run": {"duration": "1 s", "energy": False}}).method)
+    energies = {name for name in on.signals if name.startswith("energy_")}
+    assert len(energies) == 6
+    assert set(off.signals) == set(on.signals) - energies
+    for name in off.signals:
+        np.testing.assert_array_equal(off[name], on[name])
+    assert "energy" not in criteria.applicable(off)
