@@ -59,6 +59,7 @@ def delay_figure() -> None:
     energy.set_ylim(-0.3, 2.0)
     energy.set_ylabel("energy into the structure\nfrom the interface, −E_F / E_I [-]")
     energy.set_xlabel("time [s]")
+    energy.set_xlim(0.0, 10.0)
     energy.legend(loc="upper left", fontsize=8)
     top.set_title("linear SDOF at 1 Hz, 2 %, specimen half its stiffness, 2 s sine burst")
     fig.savefig(OUT / "rths_interface_energy.png", dpi=120)
