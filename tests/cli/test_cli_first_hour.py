@@ -275,7 +275,7 @@ def test_recording_estimate_is_what_the_run_records(short_test, every: int) -> N
 
 def test_run_prints_the_estimate_before_the_summary(short_run: SimpleNamespace) -> None:
     lines = short_run.proc.stdout.splitlines()
-    assert "recording 13 signals × 1 member × 2,001 samples × 8 B = 203.2 KiB" in lines[0]
+    assert "recording 19 signals × 1 member × 2,001 samples × 8 B = 297.0 KiB" in lines[0]
     assert "2001 samples at dt = 1 ms (2.00 s), batch 1" in lines[1]
     assert lines[2].startswith("  ran in ") and lines[2].endswith(" ticks/s)")
     assert lines[3].startswith("  peaks: slab displacement ")

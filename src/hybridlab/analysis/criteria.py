@@ -123,14 +123,16 @@ def listing() -> list[tuple[str, str, tuple[str, ...]]]:
 
 def applicable(result: Result) -> list[str]:
     """The names of the sets that are the default of the result's family and whose
-    :attr:`~CriteriaSet.needs` the result records."""
+    :attr:`~CriteriaSet.needs` the result records: first those that name the family first
+    (made for it), then those it shares with other families, each by name."""
     fam = family(result)
     sets = _load()
-    return [
+    names = [
         n
         for n, _, families in listing()
         if fam in families and all(s in result.signals for s in sets[n].needs)
     ]
+    return sorted(names, key=lambda n: (sets[n].methods.index(fam) > 0, n))
 
 
 def _union(parts: list[CriteriaSet]) -> CriteriaSet:
