@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from hybridlab import __version__
+from hybridlab.analysis.energy import energy_criteria
 from hybridlab.analysis.indices import table_5_4_indices
 from hybridlab.contracts import Event
 from hybridlab.engine.result import Result
@@ -124,7 +125,8 @@ def test_batch_table_has_every_member_mean_and_std(runs: dict[str, Path], tmp_pa
     page = Page((out / "index.html").read_text(encoding="utf-8"))
     table = page.table_with("index", "mean")
     assert table[0] == ["index", "unit", "mean", "std", "member 0", "member 1", "description"]
-    expected = table_5_4_indices(Result.load(runs["batch"]))
+    batch = Result.load(runs["batch"])
+    expected = {**table_5_4_indices(batch), **energy_criteria(batch)}  # the method's, then energy
     assert [row[0] for row in table[1:]] == list(expected)
     for row in table[1:]:
         v = expected[row[0]]

@@ -12,8 +12,8 @@ A run whose numerical substructure records its energies (``energy_input``,
 - the interface energy at the end over the input energy (%): the share of the input the
   physical side took (positive) or gave (negative: the loop pumps energy into the
   structure, the usual online sign of a destabilising delay);
-- the hysteretic and damping energy at the end over the input (%; a linear substructure
-  has no hysteretic energy: 0), and the peak input energy (kJ).
+- the hysteretic (a nonlinear substructure's only) and damping energy at the end over the
+  input (%), and the peak input energy (kJ).
 """
 
 from __future__ import annotations
@@ -47,15 +47,14 @@ def energy_criteria(result: Result) -> dict[str, np.ndarray]:
             "energy criteria: the result has no energy_* signals (a run with a numerical "
             "substructure records them)"
         )
-    out: dict[str, list[float]] = {k: [] for k in ENERGY_UNITS}
+    hysteretic = "energy_hysteretic" in result.signals  # a linear substructure has none
+    out: dict[str, list[float]] = {
+        k: [] for k in ENERGY_UNITS if hysteretic or k != "hysteretic_pct"
+    }
     for b in range(result.batch):
         e_in = result["energy_input"][b]
         err, face = result["energy_balance_error"][b], result["energy_interface"][b]
-        hyst = (
-            result["energy_hysteretic"][b]
-            if "energy_hysteretic" in result.signals
-            else np.zeros_like(e_in)  # a linear substructure
-        )
+        hyst = result["energy_hysteretic"][b] if hysteretic else np.zeros_like(e_in)
         damp = result["energy_damping"][b]
         n = finite_length(e_in, err, face, hyst, damp)
         peak = float(np.max(np.abs(e_in[:n]))) if n else 0.0
@@ -65,7 +64,8 @@ def energy_criteria(result: Result) -> dict[str, np.ndarray]:
             continue
         out["balance_error_pct"].append(100.0 * float(np.max(np.abs(err[:n]))) / peak)
         out["interface_pct"].append(100.0 * float(face[n - 1]) / peak)
-        out["hysteretic_pct"].append(100.0 * float(hyst[n - 1]) / peak)
+        if hysteretic:
+            out["hysteretic_pct"].append(100.0 * float(hyst[n - 1]) / peak)
         out["damping_pct"].append(100.0 * float(damp[n - 1]) / peak)
         out["input_peak"].append(peak * 1e-3)
     return {k: np.array(v) for k, v in out.items()}
