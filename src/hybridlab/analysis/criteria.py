@@ -62,6 +62,9 @@ class CriteriaSet:
         ``twin(result, reference) -> {key: (B,) array}``: criteria of the result against
         a twin run given with ``--reference`` (correlations, ratios), or ``None``; their
         units and descriptions are in :attr:`units` and :attr:`descriptions` too.
+    needs:
+        Signals a result must record for the set to be one of its defaults (a result
+        written before a method recorded them keeps the defaults it had).
     """
 
     name: str
@@ -72,6 +75,7 @@ class CriteriaSet:
     methods: tuple[str, ...] = ()
     note: str = ""
     twin: Callable[[Result, Result], dict[str, np.ndarray]] | None = None
+    needs: tuple[str, ...] = ()
 
 
 _SETS: dict[str, CriteriaSet] = {}
@@ -94,8 +98,8 @@ def _load() -> dict[str, CriteriaSet]:
 def family(result: Result) -> str:
     """The test-method family of a result (module docstring)."""
     method = result.method
-    if method == "rths" and "energy_input" in result.signals:
-        return "nonlinear_rths"  # a nonlinear numerical substructure records its energies
+    if method == "rths" and "energy_hysteretic" in result.signals:
+        return "nonlinear_rths"  # only a nonlinear numerical substructure has hysteresis
     if method == "component_test":
         try:
             law = tomllib.loads(result.config).get("control_law", {}).get("type")
@@ -118,9 +122,17 @@ def listing() -> list[tuple[str, str, tuple[str, ...]]]:
 
 
 def applicable(result: Result) -> list[str]:
-    """The names of the sets that are the default of the result's family."""
+    """The names of the sets that are the default of the result's family and whose
+    :attr:`~CriteriaSet.needs` the result records: first those that name the family first
+    (made for it), then those it shares with other families, each by name."""
     fam = family(result)
-    return [n for n, _, families in listing() if fam in families]
+    sets = _load()
+    names = [
+        n
+        for n, _, families in listing()
+        if fam in families and all(s in result.signals for s in sets[n].needs)
+    ]
+    return sorted(names, key=lambda n: (sets[n].methods.index(fam) > 0, n))
 
 
 def _union(parts: list[CriteriaSet]) -> CriteriaSet:

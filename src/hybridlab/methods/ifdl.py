@@ -24,6 +24,11 @@ replicates the structure's response at the damper location (000 §3.4.1:
 
 Only the response at the damper location is replicated, so SDOF and MDOF structures are
 handled alike (§3.4.4).
+
+Every tick records the energy balance of the hypothetical structure (``energy_*``, J;
+:mod:`hybridlab.integrators.substructure`): ``energy_interface`` is the work of the held
+specimen force ``f_D(n−1)`` on the structure's increments at the damper; ``[run] energy =
+false`` leaves them out.
 """
 
 from __future__ import annotations
@@ -38,11 +43,14 @@ from hybridlab.control.shaker_compensation import ShakerCompensator, compensator
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
+    ENERGIES,
+    P_ENERGY,
     NumericalSubstructure,
     as_excitation,
     device_response,
     dof_velocities,
     substructure_advance,
+    substructure_energies,
     substructure_reset,
 )
 from hybridlab.plants.ifdl import IFDLSlab
@@ -84,7 +92,8 @@ OUTPUTS: tuple[Channel, ...] = (
     Channel("structure_acceleration", "m/s^2"),
     Channel("shaker_velocity_command", "m/s"),
 )
-"""What the method records each tick, before the floor velocities of an MDOF structure."""
+"""What the method records each tick, before the floor velocities of an MDOF structure and
+the energies."""
 
 
 class IFDLTest:
@@ -115,6 +124,8 @@ class IFDLTest:
     limits
         Trip limits the executor checks every tick; ``ramp_time`` the time over which a
         trip ramps the command to zero.
+    energy
+        Record the energy balance of the structure (``[run] energy``, default on).
     """
 
     name = "ifdl"
@@ -139,8 +150,9 @@ class IFDLTest:
         compensator: ShakerCompensator | None = None,
         limits: Sequence[Limit] = (),
         ramp_time: float = 0.2,
+        energy: bool = True,
     ) -> None:
-        self.numerical = NumericalSubstructure(integrators, batch)
+        self.numerical = NumericalSubstructure(integrators, batch, energy=energy)
         structure = self.numerical.structure
         if structure.n_devices < 1:
             raise ConfigError("structure", structure.device_names, "a structure with a damper")
@@ -157,7 +169,9 @@ class IFDLTest:
         self.ramp_time = ramp_time
         n = structure.n_dof
         floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
-        self.output_channels = OUTPUTS + tuple(floors)
+        self.n_floors = len(floors)
+        energies = [Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())]
+        self.output_channels = OUTPUTS + tuple(floors) + tuple(energies)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(structure.dof_names),
@@ -196,7 +210,7 @@ class IFDLTest:
                 raise ConfigError(
                     "lab", name, f"a physical side that measures it ({err})"
                 ) from None
-        pack.add("n_floors", len(self.output_channels) - len(OUTPUTS))
+        pack.add("n_floors", self.n_floors)
         pack.add_block("structure", self.numerical.parameters)
         comp = self.compensator
         pack.add_block("compensator", comp.parameters(b) if comp else np.zeros((b, 1)))
@@ -280,7 +294,10 @@ def ifdl_step(
     command[0] = drive
     command[1] = p[P_CURRENT]
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
-    dof_velocities(ps, ss, out[5 : 5 + int(p[P_FLOORS])])
+    floors = int(p[P_FLOORS])
+    dof_velocities(ps, ss, out[5 : 5 + floors])
+    if ps[P_ENERGY] > 0.0:
+        substructure_energies(ps, ss, out[5 + floors : 5 + floors + len(ENERGIES)])
 
 
 @method("ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits"))
@@ -310,6 +327,7 @@ def _from_toml(ctx: Context) -> IFDLTest:
         compensator=compensator,
         limits=lab.limits(limits),
         ramp_time=ramp_time,
+        energy=ctx.resolved["run"]["energy"],
     )
     test.attributes.update(ctx.attributes)
     return test

@@ -42,7 +42,13 @@ devices the experimental DOFs), ``[specimen]``, ``[lab]``, ``[compensator]``,
 numerical substructure is the structure minus the specimen's linear part (its stiffness
 and damping) and the lab's moving mass at the experimental DOFs, and the structure itself
 is the reference (the benchmark's ``M_n = M − diag(m_e, 0, 0)``, likewise ``C_n, K_n``).
-``[partition] coupling_delay`` is ``n`` (samples, default 0). With ``[structure] type =
+``[partition] coupling_delay`` is ``n`` (samples, default 0). Every tick records the
+energy balance of the numerical substructure (``energy_input``, ``energy_kinetic``,
+``energy_damping``, ``energy_strain``, ``energy_interface``, ``energy_balance_error``, J;
+:mod:`hybridlab.integrators.substructure`; ``[run] energy = false`` leaves them out):
+``energy_interface`` is the work of the held measured forces on the substructure's
+increments ``Δd_j`` at the devices, growing negative when a lagging physical side feeds
+energy into the structure. With ``[structure] type =
 "opensees"`` the numerical substructure is an OpenSees model stepped by OpenSees itself
 (:mod:`hybridlab.methods.rths_opensees`).
 """
@@ -62,6 +68,8 @@ from hybridlab.devices.viscous import LinearViscousDamper
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.substructure import (
+    ENERGIES,
+    P_ENERGY,
     NumericalSubstructure,
     ahead_advance,
     ahead_displacements,
@@ -72,6 +80,7 @@ from hybridlab.integrators.substructure import (
     dof_displacements,
     dof_velocities,
     substructure_advance,
+    substructure_energies,
     substructure_reset,
 )
 from hybridlab.methods import nonlinear_rths
@@ -139,6 +148,9 @@ class RTHSTest:
     coupling_delay
         ``n`` (samples): the step to ``t_k`` holds the forces measured at ``t_{k−n}``
         (module docstring); 0 uses each reading at once, 2 is the RTHS benchmark's loop.
+    energy
+        Record the energy balance of the numerical substructure (``[run] energy``,
+        default on).
     """
 
     name = "rths"
@@ -163,13 +175,14 @@ class RTHSTest:
         displacement_channels: Sequence[str] | None = None,
         reference: Sequence[StructureIntegrator] = (),
         coupling_delay: int = 0,
+        energy: bool = True,
     ) -> None:
         if isinstance(coupling_delay, bool) or not isinstance(coupling_delay, int):
             raise ConfigError("coupling_delay", coupling_delay, "a whole number of samples")
         if coupling_delay < 0:
             raise ConfigError("coupling_delay", coupling_delay, "0 or more samples")
         self.coupling_delay = coupling_delay
-        self.numerical = NumericalSubstructure(integrators, batch)
+        self.numerical = NumericalSubstructure(integrators, batch, energy=energy)
         n_dev = self.numerical.n_devices
         self.force_index, self.displacement_index = interface_indices(
             side, n_dev, force_channels, displacement_channels, compensator
@@ -180,7 +193,9 @@ class RTHSTest:
         self.side = side
         self.batch = batch
         self.compensator = compensator
-        self.reference = NumericalSubstructure(reference, batch) if reference else None
+        self.reference = (
+            NumericalSubstructure(reference, batch, energy=False) if reference else None
+        )
         self.limits = list(limits)
         self.ramp_time = ramp_time
         n = self.numerical.n
@@ -188,6 +203,7 @@ class RTHSTest:
         self.output_channels = (
             *interface_outputs(n, n_dev),
             *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
+            *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -251,7 +267,7 @@ def rths_step(
     After a limit trip (``scale < 1``) the structure is held and the last commands are
     ramped to zero. State: ``[f_dev (n_dev), last command (n_dev), zero forces of the
     reference, forces of t_{k−1} … t_{k−n} (n × n_dev), structure…, compensator of each
-    device…, reference…]``.
+    device…, reference…]``. The energies of the substructure are recorded last.
     """
     n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
@@ -292,10 +308,12 @@ def rths_step(
     dof_velocities(ps, ss, out[1 + n : 1 + 2 * n])
     for j in range(n_dev):
         out[1 + 2 * n + j] = command[j]
+    first = 1 + 2 * n + 2 * n_dev
     if n_ref > 0:
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-        first = 1 + 2 * n + 2 * n_dev
         ahead_displacements(pr, sr, out[first : first + n_ref])
+    if ps[P_ENERGY] > 0.0:
+        substructure_energies(ps, ss, out[first + n_ref : first + n_ref + len(ENERGIES)])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:
@@ -404,6 +422,7 @@ def _from_toml(ctx: Context) -> Any:
         compensator=compensator,
         reference=reference,
         coupling_delay=split["coupling_delay"],
+        energy=ctx.resolved["run"]["energy"],
     )
     test.attributes.update(ctx.attributes)
     return test
