@@ -429,12 +429,19 @@ def main() -> None:
     ops.wipe()
     fastest_per_step = max(per_step, once)
 
-    print("\n3. hybridlab substructure step (advance + device response, compiled loop)")
+    print(
+        "\n3. hybridlab substructure step (advance + device response, compiled loop; no "
+        "energy sums, as numpy and OpenSees compute none)"
+    )
     rates = {}
     for form in ("dense", "modal"):
-        sub = NumericalSubstructure([exact], 1, form)
+        sub = NumericalSubstructure([exact], 1, form, energy=False)
         substructure_rate(sub, ag[:3])  # compile or load the kernels
         rates[form], med = _best(lambda sub=sub: substructure_rate(sub, ag), 7)
+        summed = NumericalSubstructure([exact], 1, form)
+        substructure_rate(summed, ag[:3])
+        with_energy, _ = _best(lambda sub=summed: substructure_rate(sub, ag), 3)
+        print(f"   {form:5s} with the energy balance (the default): {_fmt(with_energy)}steps/s")
         print(
             f"   {form:5s}: {_fmt(rates[form])}steps/s ({_fmt(med)}) = "
             f"{rates[form] / base:5.2f}× numpy, {rates[form] / fastest_per_step:6.1f}× "
@@ -472,7 +479,7 @@ def main() -> None:
     )
 
     print(f"\n5. Batch, B = {BATCH}, modal form, the compiled step of 3")
-    members = NumericalSubstructure([exact], BATCH)
+    members = NumericalSubstructure([exact], BATCH, energy=False)
     short = ag[:1001]
     substructure_rate(members, short[:3])
     rate, med = _best(lambda: substructure_rate(members, short), 3)
