@@ -1,4 +1,4 @@
-"""Sub-commands beyond the core ones of :mod:`hybridlab.cli`.
+"""The sub-commands of :mod:`hybridlab.cli`, one module each (or one per family of commands).
 
 Each module listed in :data:`EXTENSIONS` defines ``register(sub)``, which adds its
 sub-parser(s) to the ``hybridlab`` command with ``set_defaults(func=…)``. A module imports
@@ -8,6 +8,9 @@ only light modules at import time and the heavy ones inside its command function
 from __future__ import annotations
 
 EXTENSIONS: tuple[str, ...] = (
+    "hybridlab.commands.run",
+    "hybridlab.commands.results",
+    "hybridlab.commands.ifdl",
     "hybridlab.commands.lab",
     "hybridlab.commands.check",
     "hybridlab.commands.semi_active",

@@ -1,5 +1,5 @@
 """The EFT commands (003): ``hybridlab stability FILE.toml`` and
-``hybridlab identify servovalve RESULT.h5`` (registered by :mod:`hybridlab.cli` and
+``hybridlab identify servovalve RESULT.h5`` (registered by :mod:`hybridlab.commands.ifdl` and
 :mod:`hybridlab.commands.identify`).
 
 ``stability FILE.toml``: the linear stability of an EFT test file's loop.
