@@ -40,7 +40,7 @@ from hybridlab.memory import check_time_step_range
 from hybridlab.registry import METHODS, Context, Field, channel_limits
 from hybridlab.units import parse_quantity
 
-FAMILIES = ("structures", "signals", "devices", "plants", "control", "methods")
+FAMILIES = ("structures", "signals", "devices", "plants", "net", "control", "methods")
 """Packages whose import registers their TOML types and test methods."""
 
 for _family in FAMILIES:

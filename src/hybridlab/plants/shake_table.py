@@ -20,7 +20,7 @@ by the ideal table), ``damper_current_command`` (A). Truth at the end of the sam
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -29,7 +29,6 @@ from scipy.linalg import expm
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.registry import Context, Field, part
 
 SHAKE_TABLE_COMMANDS = (
     Channel("table_displacement_command", "m"),
@@ -143,28 +142,3 @@ def shake_table_step(
     truth[2] = specimen_force(kind, sp, ss, x, v, current)
     truth[3] = current
     specimen_commit(kind, sp, ss, x, v, current, p[8])
-
-
-_TABLE = {
-    "frequency": Field("frequency", 20.0),
-    "damping_ratio": Field("ratio", 0.7),
-    "delay": Field("time", 0.03),
-}
-
-
-@part("lab", "shake_table", _TABLE, pure=False)
-def _shake_table(v: dict[str, Any], ctx: Context) -> Any:
-    from hybridlab.plants.virtual_lab import VirtualLab
-
-    return VirtualLab(
-        ShakeTable(ctx.dt, v["frequency"], v["damping_ratio"], v["delay"], ideal=False)
-    )
-
-
-@part("lab", "numerical", _TABLE, pure=False)
-def _numerical(v: dict[str, Any], ctx: Context) -> Any:
-    """The ideal table; the shake table's keys are accepted (and not used) so that one
-    test file runs both ways by changing ``type`` alone."""
-    from hybridlab.plants.virtual_lab import VirtualLab
-
-    return VirtualLab(ShakeTable(ctx.dt, ideal=True))
