@@ -64,7 +64,8 @@ from numba import njit
 from hybridlab._kernel_cache import kernel_dir
 from hybridlab.config import load_test, prepare
 from hybridlab.devices import GavinMRDamper
-from hybridlab.engine.executor import prepare_run, run_virtual
+from hybridlab.engine.executor import run_virtual
+from hybridlab.engine.loop import prepare_run
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -396,15 +396,3 @@ def excitation_samples(ctx: Context, ag: np.ndarray) -> np.ndarray:
         return ag
     n = int(np.floor(duration / ctx.dt + 1e-9)) + 1
     return np.concatenate((ag, np.zeros(max(0, n - ag.size))))[:n]
-
-
-def integrator_for(ctx: Context, structure: Any) -> Any:
-    """``run.integrator`` for ``structure`` at ``run.dt`` (shared between members)."""
-    from hybridlab.integrators import make_integrator
-
-    name = ctx.resolved["run"]["integrator"]
-    key = ("integrator", name, ctx.dt, id(structure))
-    if key not in ctx.shared:
-        with within("run", ctx.config):
-            ctx.shared[key] = (make_integrator(name, structure, ctx.dt), {})
-    return ctx.shared[key][0]

@@ -34,7 +34,8 @@ import pytest
 import tomli_w
 
 from hybridlab.config import prepare
-from hybridlab.engine.executor import distinct_digits, run_virtual
+from hybridlab.engine.executor import run_virtual
+from hybridlab.engine.loop import distinct_digits
 from hybridlab.engine.result import Result
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"

@@ -164,7 +164,7 @@ def limit_use(result: Result, member_limits: list[list[Limit]]) -> dict[str, dic
     result
         The run's result.
     member_limits
-        The limits of each member (``hybridlab.engine.executor.member_limits``); rate
+        The limits of each member (``hybridlab.engine.loop.member_limits``); rate
         limits and channels the result does not hold are left out.
 
     Returns

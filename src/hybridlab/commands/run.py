@@ -147,7 +147,7 @@ def recording_bytes(method: Any, n_steps: int, record_every: int = 1) -> tuple[i
     """``(signals, samples, bytes)`` of the recording of a run: signals × B × samples × 8 B.
 
     The signals are the method's outputs, the side's truth channels and its sensed channels
-    (what :func:`hybridlab.engine.executor.prepare_run` allocates); the samples are
+    (what :func:`hybridlab.engine.loop.prepare_run` allocates); the samples are
     ``ceil(n_steps / record_every)``.
     """
     side = method.side
@@ -408,7 +408,7 @@ def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> 
             if progress is not None:
                 progress.close()
     from hybridlab.analysis.capacity import limit_use
-    from hybridlab.engine.executor import member_limits
+    from hybridlab.engine.loop import member_limits
 
     result.attributes["limit_use"] = limit_use(result, member_limits(m))
     if capacity:

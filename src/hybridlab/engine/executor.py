@@ -1,80 +1,29 @@
-"""The executor owns the loop: every method, every physical side, one compiled tick.
+"""The executor of a virtual run: :func:`run_virtual` steps the compiled loop of
+:mod:`hybridlab.engine.loop` (the tick, its stops and the events of a run, written once)
+over every batch member.
 
-Per tick ``k`` of each batch member (DESIGN "The one picture")::
-
-    scale   = 1, or the ramp 1 → 0 after a stop (a limit trip, or one the real-time
-              executor asks for)
-    command = method.step(k, scale, measurement of tick k − 1)
-    measurement, truth = side.exchange(k, command, ramp=scale)   (one sample later)
-    record sample k (every ``record_every``-th tick)
-    stop on a non-finite value (numerical_instability), or when the ramp has reached 0
-    check the limits (value or rate of a true or a command channel); a trip starts the
-    ramp at tick k + 1
-
-The tick is three compiled pieces — ``begin_tick`` (scale and method step),
-``side_tick`` (the exchange) and ``end_tick`` (record, stops, limits) — which the
-compiled loop of a virtual run calls in turn, and which the real-time executor calls one
-by one so that it can time the exchange, or exchange frames with a remote physical side
-in between. A part that is Python — a remote side, or a method that takes its step in
-Python (an OpenSees substructure) — is stepped by that same tick-by-tick loop, unpaced in
-a virtual run (:func:`hybridlab.engine.realtime.run_realtime` with ``paced=False``).
-
-The stop, recording, timing and events are written once, here. The ramp of the physical
-commands is not: the side owns it (:mod:`hybridlab.contracts`, "The safe stop") — from
-the first tick with ``scale < 1`` it blends what it applied last to each command
-channel's rest value, whatever the method computes, so that every method's stop reaches
-the hardware the same way. What the method does with ``scale`` is its own: RTHS and IFDL
-hold their structure and scale their last command, EFT and the component test scale
-their live input. The method and the side are compiled parts
-(:mod:`hybridlab.contracts`); a virtual run is one compiled loop over ticks and members,
-the members spread over the cores. The loop over a method and a side is generated as a
-small module (one per pair of kernels, kept with numba's cache in
-:func:`hybridlab._kernel_cache.loops_dir`), so that it is compiled once and cached like
-every other kernel.
-
-Members are independent: each one stops on its own trip or instability and keeps its
-samples up to then; the others go on.
+A part that is Python — a remote side, or a method that takes its step in Python (an
+OpenSees substructure) — is stepped by the tick-by-tick loop of
+:func:`hybridlab.engine.realtime.run_realtime`, unpaced. :func:`exit_status` and
+:func:`stop_cause` are the exit status and the words of ``hybridlab run`` for a result.
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
-import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from types import ModuleType
-from typing import Any, Protocol
 
 import numpy as np
 
-from hybridlab._kernel_cache import loops_dir
-from hybridlab.contracts import Channel, Event, Limit, channel_index
-from hybridlab.engine.batch import Batch
-from hybridlab.engine.result import Result, vector_groups
-
-RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
-STOP_INTERRUPT, STOP_OVERRUNS, STOP_COMMUNICATION, STOP_FAULT, STOP_RECORDING, STOP_LINK = range(
-    -1, -7, -1
+from hybridlab.engine.loop import (
+    ST_STOP,
+    CompiledMethod,
+    _result,
+    prepare_run,
+    stepped_in_python,
 )
-_RAMPED = "; the physical side ramped its commands to rest"
-STOPS = {
-    STOP_INTERRUPT: ("interrupted", "stopped by the user" + _RAMPED),
-    STOP_OVERRUNS: ("overrun_abort", "too many consecutive overruns" + _RAMPED),
-    STOP_COMMUNICATION: (
-        "communication_loss",
-        "the physical side stopped answering (the watchdog's consecutive lost frames); "
-        "the run stopped at once and the lab ramps its commands to rest on its own watchdog",
-    ),
-    STOP_FAULT: ("loop_exception", "an exception in the real-time loop" + _RAMPED),
-    STOP_RECORDING: ("recording_failed", "the recording failed" + _RAMPED),
-    STOP_LINK: (
-        "link_fault",
-        "the controller's frames were lost, refused or reported a fault" + _RAMPED,
-    ),
-}
-"""Stops the real-time executor asks for (in the limit slot of the status, < 0)."""
+from hybridlab.engine.result import Result
+
 STOP_CAUSES = {
     "limit_trip": "a limit trip",
     "numerical_instability": "a numerical instability",
@@ -86,7 +35,6 @@ STOP_CAUSES = {
     "recording_failed": "a failure of the recording",
 }
 """What stopped a run, by event kind, as the command line says it."""
-(ST_STOP, ST_REASON, ST_TRIP_TICK, ST_LIMIT, ST_VALUE, ST_DONE) = range(6)
 
 EXIT_TRIP = 3
 """Exit status of ``hybridlab run`` when a limit trip stopped the run."""
@@ -98,248 +46,10 @@ EXIT_FAULT = 6
 """Exit status of ``hybridlab run`` when the run's own machinery failed (an exception in the
 real-time loop, the recording writer, the disk)."""
 
-_TEMPLATE = '''"""Run loop of {method} on {side}; generated by hybridlab.engine.executor."""
-
-import numpy as np
-from numba import njit, prange
-
-from {method_module} import {method_step} as method_step
-from {method_module} import {method_reset} as method_reset
-from {side_module} import {side_exchange} as side_exchange
-from {side_module} import {side_reset} as side_reset
-
-
-@njit(cache=True)
-def reset_member(b, mp, ms, ag, lp, ls, measured, truth, status):
-    method_reset(mp[b], ms[b], ag[min(b, ag.shape[0] - 1)])
-    side_reset(lp[b], ls[b], measured[b], truth[b])
-    status[b, :] = -1.0
-
-
-@njit(cache=True)
-def begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status):
-    scale = 1.0
-    if status[b, 2] >= 0.0:
-        scale = max(0.0, 1.0 - (k - status[b, 2]) / ramp_ticks)
-    x = ag[min(b, ag.shape[0] - 1)]
-    method_step(k, scale, mp[b], ms[b], x, measured[b], command[b], out[b])
-    return scale
-
-
-@njit(cache=True)
-def side_tick(k, scale, b, lp, ls, command, measured, truth):
-    side_exchange(k, lp[b], ls[b], command[b], measured[b], truth[b], scale)
-
-
-@njit(cache=True)
-def end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
-             limit_channel, limit_rate, limit_value, limit_last, status):
-    n_out = out.shape[1]
-    n_ch = truth.shape[1]
-    finite = True
-    for j in range(n_out):
-        finite = finite and np.isfinite(out[b, j])
-    for j in range(n_ch):
-        finite = finite and np.isfinite(truth[b, j])
-    if not finite:
-        status[b, 0] = k
-        status[b, 1] = 2.0
-        return True
-    if k % every == 0:
-        i = k // every
-        for j in range(n_out):
-            rec[j, b, i] = out[b, j]
-        for j in range(n_ch):
-            rec[n_out + j, b, i] = truth[b, j]
-        for j in range(sensed.size):
-            rec[n_out + n_ch + j, b, i] = measured[b, sensed[j]]
-    if scale == 0.0:
-        status[b, 0] = k + 1
-        status[b, 1] = 1.0
-        return True
-    for m in range(limit_channel.size):
-        c = limit_channel[m]
-        value = truth[b, c] if c < n_ch else command[b, c - n_ch]
-        checked = value
-        if limit_rate[m] > 0.0:  # a rate limit: the backward difference (value − last)/dt
-            checked = (value - limit_last[b, m]) * limit_rate[m] if k > 0 else 0.0
-            limit_last[b, m] = value
-        if status[b, 2] < 0.0 and abs(checked) > limit_value[b, m]:
-            status[b, 2] = k
-            status[b, 3] = m
-            status[b, 4] = checked
-    status[b, 5] = k + 1
-    return False
-
-
-@njit(cache=True)
-def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-               rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
-               status):
-    for k in range(k0, k1):
-        scale = begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status)
-        side_tick(k, scale, b, lp, ls, command, measured, truth)
-        if end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
-                    limit_channel, limit_rate, limit_value, limit_last, status):
-            return
-
-
-@njit(cache=True, parallel=True)
-def run_batch(k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-              rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
-              status):
-    for i in prange(mp.shape[0]):
-        b = np.int64(i)
-        if status[b, 0] < 0.0:
-            run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-                       rec, sensed, limit_channel, limit_rate, limit_value, limit_last,
-                       ramp_ticks, status)
-'''
-
-
-class CompiledMethod(Protocol):
-    """What the executor needs of a test method (see :mod:`hybridlab.methods`)."""
-
-    name: str
-    title: str
-    batch: int
-    dt: float
-    n_steps: int
-    kernel: tuple[str, str, str]
-    excitation: np.ndarray
-    output_channels: tuple[Channel, ...]
-    limits: list[Limit]
-    ramp_time: float
-    attributes: dict[str, object]
-    side: Any
-
-    def compiled(self) -> tuple[np.ndarray, int]: ...
-
-
-def run_loop_module(method_kernel: tuple[str, str, str], side_kernel: tuple[str, str, str]):
-    """The generated, cached run loop of a method kernel on a side kernel (imported)."""
-    source = _TEMPLATE.format(
-        method=method_kernel[1],
-        side=side_kernel[1],
-        method_module=method_kernel[0],
-        method_step=method_kernel[1],
-        method_reset=method_kernel[2],
-        side_module=side_kernel[0],
-        side_exchange=side_kernel[1],
-        side_reset=side_kernel[2],
-    )
-    digest = hashlib.sha256(source.encode()).hexdigest()[:12]
-    name = f"hybridlab_run_{method_kernel[1]}_{digest}"
-    if name in sys.modules:
-        return sys.modules[name]
-    folder = loops_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.py"
-    if not path.exists() or path.read_text() != source:
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(source)
-        tmp.replace(path)
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    module: ModuleType = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-LAB_KERNEL = ("hybridlab.plants.virtual_lab", "lab_exchange", "lab_reset")
-
-
-@dataclass
-class Prepared:
-    """The arrays of one run, with the generated loop that steps them."""
-
-    loop: ModuleType
-    arrays: tuple
-    rec: np.ndarray
-    status: np.ndarray
-    lab_state: np.ndarray
-    names: list[Channel]
-    every: int
-
-
-Allocate = Callable[[tuple[int, ...]], np.ndarray]
-"""Makes a float64 array of a shape (the recording and status may live in shared memory)."""
-
-
-def prepare_run(
-    method: CompiledMethod, record_every: int = 1, allocate: Allocate | None = None
-) -> Prepared:
-    """Pack the method and its side, allocate the recording, reset every member.
-
-    ``allocate(shape)`` provides the recording and the status arrays (default: in this
-    process); a real-time run puts them in shared memory for its writer process.
-    """
-    make = allocate or (lambda shape: np.empty(shape))
-    side = method.side
-    b = method.batch
-    mp, m_size = method.compiled()
-    lp, l_size = side.compiled(b)
-    ms = np.zeros((b, m_size))
-    ls = np.zeros((b, l_size))
-    n_ch = len(side.truth_channels)
-    command = np.zeros((b, len(side.command_channels)))
-    measured = np.zeros((b, n_ch))
-    truth = np.zeros((b, n_ch))
-    out = np.zeros((b, len(method.output_channels)))
-    sensed = np.array(
-        [channel_index(side.truth_channels, c.name) for c in side.sensed], dtype=np.int64
-    )
-    names = (
-        list(method.output_channels)
-        + list(side.truth_channels)
-        + [Channel(f"measured_{c.name}", c.unit) for c in side.sensed]
-    )
-    n_rec = -(-method.n_steps // record_every)
-    rec = make((len(names), b, n_rec))
-    rec.fill(np.nan)  # never-recorded samples read NaN; touched here, not in the timed loop
-    monitored = tuple(side.truth_channels) + tuple(side.command_channels)
-    limit_channel = np.array(
-        [channel_index(monitored, lim.channel) for lim in method.limits], dtype=np.int64
-    )
-    limit_rate = np.array([1.0 / method.dt if lim.rate else 0.0 for lim in method.limits])
-    limit_last = np.zeros((b, len(method.limits)))
-    limit_value = np.array(
-        [[lim.value for lim in limits] for limits in member_limits(method)], dtype=float
-    ).reshape(b, len(method.limits))
-    ramp_ticks = float(max(1, round(method.ramp_time / method.dt)))
-    status = make((b, 6))
-    loop = run_loop_module(method.kernel, getattr(side, "kernel", LAB_KERNEL))
-    ag = method.excitation
-    for member in range(b):
-        loop.reset_member(member, mp, ms, ag, lp, ls, measured, truth, status)
-    if stepped_in_python(method):
-        method.open()
-    arrays = (
-        mp, ms, ag, lp, ls, command, measured, truth, out,
-        rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks, status,
-    )  # fmt: skip
-    return Prepared(loop, arrays, rec, status, ls, names, record_every)
-
-
 Progress = Callable[[int, int], None]
 
 CHUNK = 1 << 14
 """Ticks per compiled call: Ctrl-C is noticed between calls (a few ms apart)."""
-
-
-def stepped_in_python(method: CompiledMethod) -> bool:
-    """Whether ``method`` takes its step in Python (e.g. an OpenSees substructure,
-    :mod:`hybridlab.methods.rths_opensees`): its ``step(k, scale, measured, command,
-    out)`` follows the compiled ``begin_tick`` of every tick, after its ``open()``."""
-    return bool(getattr(method, "stepped_in_python", False))
-
-
-def member_limits(method: CompiledMethod) -> list[list[Limit]]:
-    """The limits of each member (a :class:`~hybridlab.engine.batch.Batch` has its own)."""
-    if isinstance(method, Batch):
-        return method.member_limits
-    return [method.limits] * method.batch
 
 
 def run_virtual(
@@ -398,89 +108,6 @@ def run_virtual(
     return _result(method, run, wall, config, interrupted_at)
 
 
-def _result(
-    method: CompiledMethod,
-    run: Prepared,
-    wall: float,
-    config: str,
-    interrupted_at: int | None,
-    timing: dict[str, float] | None = None,
-    tick_timing: dict[str, np.ndarray] | None = None,
-) -> Result:
-    """The recorded samples as views, with every event of the run."""
-    status = run.status
-    dt = method.dt
-    done = np.maximum(status[:, ST_DONE], 0)  # ticks each member has completed
-    stop = np.where(status[:, ST_STOP] < 0, done, status[:, ST_STOP]).astype(int)
-    n_rec = -(-stop // run.every)
-    kept = int(n_rec.max()) if n_rec.size else 0
-    for b in np.flatnonzero(n_rec < kept):
-        run.rec[:, b, n_rec[b] :] = np.nan
-    events: list[Event] = []
-    batch = method.batch
-    for b in range(batch):
-        member = f" (batch member {b})" if batch > 1 else ""
-        reason = status[b, ST_REASON]
-        if reason == LIMIT_TRIP and status[b, ST_LIMIT] < 0:  # a stop asked for, ramped down
-            kind, why = STOPS[int(status[b, ST_LIMIT])]
-            events.append(Event(status[b, ST_TRIP_TICK] * dt, kind, why + member))
-        elif reason == LIMIT_TRIP:
-            lim = member_limits(method)[b][int(status[b, ST_LIMIT])]
-            value, bound = distinct_digits(
-                abs(status[b, ST_VALUE]) * lim.display_scale, lim.value * lim.display_scale
-            )
-            events.append(
-                Event(
-                    status[b, ST_TRIP_TICK] * dt,
-                    "limit_trip",
-                    f"{lim.name.replace('_', ' ')} {value} {lim.display_unit} exceeds the "
-                    f"limit {bound} {lim.display_unit}{member}",
-                )
-            )
-        elif reason == NON_FINITE:
-            events.append(
-                Event(
-                    status[b, ST_STOP] * dt,
-                    "numerical_instability",
-                    f"the state became non-finite at t = {status[b, ST_STOP] * dt:.6g} s"
-                    f"{member}; every sample before it is kept (a smaller run.dt or another "
-                    "integrator may help)",
-                )
-            )
-    if interrupted_at is not None:
-        ticks_done = int(stop.max()) if stop.size else 0
-        events.append(
-            Event(ticks_done * dt, "interrupted", f"stopped by the user after {ticks_done} ticks")
-        )
-    events.extend(method.side.events(run.lab_state, int(stop.max()) if stop.size else 0))
-    events.sort(key=lambda e: e.time)
-    signals = {ch.name: run.rec[j, :, :kept] for j, ch in enumerate(run.names)}
-    units = {ch.name: ch.unit for ch in run.names}
-    vectors = vector_groups(
-        ((ch.name, ch.unit) for ch in method.output_channels),
-        method.attributes.get("dof_names"),
-    )
-    ticks = int(stop.max()) if stop.size else 0
-    return Result(
-        dt=dt * run.every,
-        signals=signals,
-        units=units,
-        config=config,
-        method=method.name,
-        events=events,
-        timing={
-            "wall_time": wall,
-            "ticks": float(ticks),
-            "record_every": float(run.every),
-            "member_ticks": float(stop.sum()),
-            **(timing or {}),
-        },
-        attributes=dict(method.attributes),
-        tick_timing=dict(tick_timing or {}),
-        vectors=vectors,
-    )
-
-
 def exit_status(result: Result) -> int:
     """0; :data:`EXIT_FAULT` after an exception in the loop or a failed recording;
     :data:`EXIT_INTERRUPTED` after Ctrl-C or an overrun abort; :data:`EXIT_INSTABILITY`
@@ -509,13 +136,3 @@ def stop_cause(result: Result) -> str:
                 return f"{STOP_CAUSES[event.kind]} ({refused[0]})"
             return STOP_CAUSES[event.kind]
     return ""
-
-
-def distinct_digits(value: float, limit: float) -> tuple[str, str]:
-    """``value`` and ``limit`` printed with the fewest significant digits (at least 3, at
-    most 17) that tell them apart, so that a trip message shows the excess."""
-    for digits in range(3, 18):
-        shown = f"{value:.{digits}g}", f"{limit:.{digits}g}"
-        if shown[0] != shown[1]:
-            return shown
-    return shown

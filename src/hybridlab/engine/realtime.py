@@ -47,12 +47,12 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
 from hybridlab.contracts import Event, channel_index
-from hybridlab.engine.executor import (
+from hybridlab.engine.loop import (
     LIMIT_TRIP,
     ST_DONE,
     ST_LIMIT,
@@ -76,8 +76,20 @@ from hybridlab.engine.recording import SharedBuffers, StreamWriter, check_space
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError
 
-if TYPE_CHECKING:
-    from hybridlab.monitor.process import LiveMonitor
+
+class LiveView(Protocol):
+    """What the loop uses of a live view of the run, such as the browser monitor
+    :class:`hybridlab.monitor.process.LiveMonitor` (the engine imports no monitor)."""
+
+    process: Any
+    """Its process (``None`` before :meth:`start`), kept off the loop's CPU."""
+
+    def start(self, job: dict[str, Any]) -> None:
+        """Start on the run's shared recording, status and tick timing (``job``)."""
+
+    def close(self) -> None:
+        """End with the run."""
+
 
 Monitor = Callable[[int, int, float, int, tuple[str, float] | None], None]
 """``monitor(k, n, lateness_s, overruns, margin)``, called about ten times a second;
@@ -145,7 +157,7 @@ def run_realtime(
     monitor: Monitor | None = None,
     stream_to: Path | None = None,
     ready: Callable[[], None] | None = None,
-    live: LiveMonitor | None = None,
+    live: LiveView | None = None,
     paced: bool = True,
 ) -> Result:
     """Run ``method`` at its own rate ``1/dt`` against the wall clock.
@@ -425,7 +437,7 @@ def check_realtime_arguments(
 
 
 def recording_size(method: CompiledMethod, record_every: int) -> int:
-    """Bytes of the recording :func:`~hybridlab.engine.executor.prepare_run` allocates."""
+    """Bytes of the recording :func:`~hybridlab.engine.loop.prepare_run` allocates."""
     side = method.side
     n_signals = len(method.output_channels) + len(side.truth_channels) + len(side.sensed)
     return 8 * n_signals * method.batch * -(-method.n_steps // record_every)

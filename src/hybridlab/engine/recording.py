@@ -110,7 +110,7 @@ def _reserve(path: Path, size: int) -> None:
 
 
 class SharedBuffers:
-    """``allocate(shape)`` for :func:`~hybridlab.engine.executor.prepare_run`: float64
+    """``allocate(shape)`` for :func:`~hybridlab.engine.loop.prepare_run`: float64
     arrays in shared memory, whose names a writer process attaches to."""
 
     def __init__(self) -> None:

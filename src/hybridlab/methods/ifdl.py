@@ -37,6 +37,7 @@ from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_inde
 from hybridlab.control.shaker_compensation import ShakerCompensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
+from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
     as_excitation,
@@ -49,7 +50,6 @@ from hybridlab.plants.ifdl import IFDLSlab
 from hybridlab.registry import (
     Context,
     excitation_samples,
-    integrator_for,
     method,
     read_limits,
 )

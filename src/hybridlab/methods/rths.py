@@ -61,6 +61,7 @@ from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
 from hybridlab.devices.viscous import LinearViscousDamper
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
+from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     NumericalSubstructure,
     ahead_advance,
@@ -80,7 +81,6 @@ from hybridlab.registry import (
     Context,
     Field,
     excitation_samples,
-    integrator_for,
     method,
     read_limits,
 )

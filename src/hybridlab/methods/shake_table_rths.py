@@ -33,6 +33,7 @@ from hybridlab.control.semi_active import STATE_SIZE as LAW_STATE
 from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
+from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     P_NDEV,
     NumericalSubstructure,
@@ -47,7 +48,6 @@ from hybridlab.registry import (
     Context,
     Field,
     excitation_samples,
-    integrator_for,
     method,
     part,
     read_limits,

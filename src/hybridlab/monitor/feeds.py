@@ -5,7 +5,7 @@
 tick, and the lateness and compute time of every tick. It reads them and never writes:
 the loop does no work for the monitor. The events are those the status says (a limit
 trip, a stop asked for, a non-finite state), as the executor words them when the run
-ends (:func:`hybridlab.engine.executor._result`).
+ends (:func:`hybridlab.engine.loop._result`).
 
 :class:`ReplayFeed` plays a result file back at ``speed`` times its own pace: the samples
 of the first ``speed · t_wall`` seconds are "recorded", the events up to then have
@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from hybridlab.contracts import Event
-from hybridlab.engine.executor import (
+from hybridlab.engine.loop import (
     NON_FINITE,
     ST_DONE,
     ST_LIMIT,

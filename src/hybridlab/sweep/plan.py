@@ -1,7 +1,7 @@
 """How a sweep is split: chunks of members sized to the memory and the workers.
 
 A chunk is one batched run, so it holds the recording of all its members at once
-(``signals × B × samples × 8`` bytes, :func:`hybridlab.engine.executor.prepare_run`),
+(``signals × B × samples × 8`` bytes, :func:`hybridlab.engine.loop.prepare_run`),
 plus the summary's temporaries and the kept histories. The chunk size ``B`` is the
 largest whose memory fits the memory given to one worker, and at most
 ``⌈members / (4 · workers)⌉`` so that every worker gets several chunks (balance, and a
