@@ -28,6 +28,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures tools
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
+	$(BIN)/lint-imports --no-cache
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples"
 
@@ -57,6 +58,7 @@ test-min: $(MIN_STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures tools
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
+	$(BIN)/lint-imports --no-cache
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks docs/figures tools

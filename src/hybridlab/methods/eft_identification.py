@@ -28,7 +28,7 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Pack
 from hybridlab.errors import ConfigError
-from hybridlab.methods.eft import ActuatorSetup
+from hybridlab.plants.eft_config_types import ActuatorSetup
 from hybridlab.registry import Context, Field, excitation_samples, method
 
 
