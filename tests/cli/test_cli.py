@@ -40,8 +40,12 @@ def test_indices_json_has_every_table_5_4_key(sine_result: Path) -> None:
     values = json.loads(proc.stdout)
     expected = ["E_s", "Nr_s", "E_sv", "Nr_sv", "E_f", "Nr_f"]
     expected += ["E_ev", "Nr_ev", "E_ef", "Nr_ef", "E_de"]
+    # then the energy set, a default of every result with a linear numerical substructure
+    expected += ["balance_error_pct", "interface_pct", "damping_pct", "input_peak"]
     assert list(values) == expected
     assert 1.0 < values["E_s"]["value"] < 1.2 and values["E_s"]["unit"] == "cm"
+    assert values["balance_error_pct"]["unit"] == "%"
+    assert 0.0 <= values["balance_error_pct"]["value"] < 0.01
 
 
 def test_indices_table_with_reference(sine_result: Path) -> None:
