@@ -4,7 +4,8 @@ A run whose numerical substructure records its energies (``energy_input``,
 ``energy_kinetic``, ``energy_damping``, ``energy_strain``, ``energy_interface`` and
 ``energy_balance_error``, J, and ``energy_hysteretic`` of a nonlinear one:
 :mod:`hybridlab.integrators.nonlinear`, :mod:`hybridlab.integrators.substructure`) — every
-``rths``, ``shake_table_rths`` and ``ifdl`` run — is judged by
+``rths`` (but on an OpenSees model, which records the interface energy only),
+``shake_table_rths``, ``ifdl`` and ``multi_axial_rths`` run — is judged by
 
 - the balance error ``max_k |E_I − E_K − E_D − E_R − E_F| / max_k |E_I|`` (%), the
   integrator's own energy error (and, with a physical side in the loop, nothing else:
@@ -78,7 +79,7 @@ register(
         compute=energy_criteria,
         units=ENERGY_UNITS,
         descriptions=ENERGY_DESCRIPTIONS,
-        methods=("nonlinear_rths", "rths", "shake_table_rths", "ifdl"),
+        methods=("nonlinear_rths", "rths", "shake_table_rths", "ifdl", "multi_axial_rths"),
         needs=("energy_input",),
         note=(
             "Relative-motion energies of the numerical substructure, accumulated each step; "

@@ -30,6 +30,25 @@ the acceleration carried from step to step (the frame's rotations are massless, 
 is no ``M⁻¹``). ``M_g`` is the whole frame's mass: the bay's measured force is relative
 (its actuators stand on the strong floor), so the ground still loads the mass the
 partition removed (as :func:`hybridlab.methods.rths.split_structure`).
+
+**Energy balance** (relative motion; Uang & Bertero 1990), in J, of the numerical
+substructure, from its own ``M``, ``C``, ``K`` and the load ``M_g ι``, with the channels
+and the trapezoid sums of :mod:`hybridlab.integrators.substructure`: from
+``M Ü + C U̇ + K U = −M_g ι ẍ_g − Γ F`` times ``dU``, each step ``t_{k−1} → t_k``
+accumulates, with ``ΔU = U_k − U_{k−1}``::
+
+    E_I = −Σ ΔUᵀ M_g ι (ẍ_g,k−1 + ẍ_g,k)/2     input
+    E_D = Σ ΔUᵀ C (U̇_k−1 + U̇_k)/2              damping
+    E_F = Σ ΔUᵀ Γ (F_k−1 + F_k)/2               interface (into the physical part)
+
+and the state gives ``E_K = ½ U̇ᵀ M U̇`` and ``E_S = ½ Uᵀ K U``; the balance error is
+``E_I − E_K − E_D − E_S − E_F``. The interface force enters the trapezoid as the load
+does: Newmark's scheme holds equilibrium at both ends of the step, with ``F_{k−1}`` and
+``F_k``, not a force held over it. For γ = ½, β = ¼ and symmetric ``M``, ``C``, ``K``
+these sums are the scheme's own energy identity, so the balance error is round-off
+(up to the first step's start from rest, ``A_0 = 0``, with ``ẍ_g,0`` and ``F_0`` that
+may differ from 0); the interface energy carries what the loop's delay and the physical
+part's model do (``[run] energy = false`` leaves the channels out).
 """
 
 from __future__ import annotations
@@ -45,6 +64,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.substructure import ENERGIES
 from hybridlab.plants.coupler import (
     RigidLinkSetup,
     setup_forward,
@@ -91,10 +111,13 @@ FIELDS = (
     "reference_state",
     "compensator_state",
     "scratch",
+    "energy",
+    "energy_matrices",
+    "energy_state",
 )
 (Q_N, Q_NT, Q_NA, Q_NF, Q_NR, Q_DT, Q_NEWMARK, Q_TMAP, Q_TDOF, Q_FDOF) = range(10)
 (Q_RDOF, Q_FMODEL, Q_MEAS, Q_SETUP, Q_CSIZE, Q_CWIDTH, Q_COMP) = range(10, 17)
-(Q_NSTATE, Q_RSTATE, Q_CSTATE, Q_SCRATCH) = range(17, 21)
+(Q_NSTATE, Q_RSTATE, Q_CSTATE, Q_SCRATCH, Q_ENERGY, Q_EMAT, Q_ESTATE) = range(17, 24)
 
 
 @dataclass(frozen=True)
@@ -138,6 +161,11 @@ class NewmarkSubstructure:
         )
         return np.concatenate([b.ravel() for b in blocks] + [np.array([a0, a2, a3, a6, a7])])
 
+    def energy_matrices(self) -> np.ndarray:
+        """``[M, C, K (n × n each), M_g ι (n)]`` for the energy sums (module docstring)."""
+        blocks = (self.mass, self.damping, self.stiffness, self.ground_load)
+        return np.concatenate([np.asarray(b, float).ravel() for b in blocks])
+
 
 @dataclass(frozen=True)
 class InterfaceForce:
@@ -179,6 +207,9 @@ class MultiAxialRTHS:
         ``(N,)`` ground acceleration (m/s²).
     trial_units
         Unit of each trial DOF (``"m"`` or ``"rad"``).
+    energy
+        Record the energy balance of the numerical substructure (module docstring;
+        ``[run] energy``, default on).
     """
 
     name = "multi_axial_rths"
@@ -208,6 +239,7 @@ class MultiAxialRTHS:
         limits: Sequence[Limit] = (),
         ramp_time: float = 0.2,
         trial_units: Sequence[str] = ("m", "rad"),
+        energy: bool = True,
     ) -> None:
         n_t, n_a = len(trial_dofs), setup.n_actuators
         if len(setup.dofs) != n_t or len(trial_signs) != n_t:
@@ -230,6 +262,7 @@ class MultiAxialRTHS:
         self.batch = 1
         self.limits = list(limits)
         self.ramp_time = ramp_time
+        self.energy = energy
         self.integrators: list = []
         self.measured_index = [
             channel_index(side.measurement_channels, f"measured_displacement_{i + 1}")
@@ -247,6 +280,7 @@ class MultiAxialRTHS:
             *(Channel(f"target_stroke_{i + 1}", "m") for i in range(n_a)),
             *(Channel(f"stroke_command_{i + 1}", "m") for i in range(n_a)),
             *(Channel(f"interface_force_{j + 1}", "N") for j in range(len(force.stiffness))),
+            *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
         self.attributes: dict[str, object] = {
             "trial_dofs": [d + 1 for d in self.trial_dofs],
@@ -307,8 +341,13 @@ class MultiAxialRTHS:
         pack.add("compensator_state", head + 8 * n)
         scratch = head + 8 * n + n_a * max(c_size, 0)
         pack.add("scratch", scratch)
-        size = scratch + setup_scratch_size(n_a) + 2 * n_t
-        return pack.array(), size
+        pack.add("energy", 1.0 if self.energy else 0.0)
+        em = self.numerical.energy_matrices()
+        pack.add("energy_matrices", em, (em.size,))
+        # energies: E_I, E_D, E_F (3), F_{k−1} (n_f), U_{k−1} and U̇_{k−1} (2n)
+        energy_state = scratch + setup_scratch_size(n_a) + 2 * n_t
+        pack.add("energy_state", energy_state)
+        return pack.array(), energy_state + 3 + n_f + 2 * n
 
 
 @njit(cache=True)
@@ -342,6 +381,50 @@ def _newmark(nm: np.ndarray, n: int, n_f: int, s: np.ndarray, f: np.ndarray, ag:
 
 
 @njit(cache=True)
+def _energy_step(
+    em: np.ndarray, n: int, fdof: np.ndarray, s: np.ndarray, e: np.ndarray,
+    force: np.ndarray, ag0: float, ag1: float,
+) -> None:  # fmt: skip
+    """Add the step's input, damping and interface energy (J, module docstring):
+    ``s = [U, U̇, …]`` after it, ``e = [E_I, E_D, E_F, F_{k−1}, U_{k−1}, U̇_{k−1}]``."""
+    n_f = force.size
+    c, mg = n * n, 3 * n * n
+    old = 3 + n_f
+    work_input, damping, interface = 0.0, 0.0, 0.0
+    for i in range(n):
+        du = s[i] - e[old + i]
+        work_input += du * em[mg + i]
+        inner = 0.0
+        for j in range(n):
+            inner += em[c + i * n + j] * (e[old + n + j] + s[n + j])
+        damping += du * inner
+    for j in range(n_f):
+        dof = int(fdof[j])
+        interface += (s[dof] - e[old + dof]) * (e[3 + j] + force[j])
+    e[0] -= work_input * 0.5 * (ag0 + ag1)
+    e[1] += 0.5 * damping
+    e[2] += 0.5 * interface
+
+
+@njit(cache=True)
+def _energies(em: np.ndarray, n: int, s: np.ndarray, e: np.ndarray, out: np.ndarray) -> None:
+    """:data:`ENERGIES` into ``out[:6]``: ``E_I``, ``½ U̇ᵀ M U̇``, ``E_D``, ``½ Uᵀ K U``,
+    ``E_F`` and the balance error (module docstring)."""
+    kinetic, strain = 0.0, 0.0
+    k0 = 2 * n * n
+    for i in range(n):
+        mv, ku = 0.0, 0.0
+        for j in range(n):
+            mv += em[i * n + j] * s[n + j]
+            ku += em[k0 + i * n + j] * s[j]
+        kinetic += s[n + i] * mv
+        strain += s[i] * ku
+    out[0], out[1], out[2] = e[0], 0.5 * kinetic, e[1]
+    out[3], out[4] = 0.5 * strain, e[2]
+    out[5] = out[0] - out[1] - out[2] - out[3] - out[4]
+
+
+@njit(cache=True)
 def marths_step(
     k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
@@ -366,6 +449,10 @@ def marths_step(
     ns = s[int(p[Q_NSTATE]) : int(p[Q_NSTATE]) + 4 * n]
     rs = s[int(p[Q_RSTATE]) : int(p[Q_RSTATE]) + 4 * n]
     scratch = s[int(p[Q_SCRATCH]) :]
+    energy = p[Q_ENERGY] > 0.0
+    em = p[int(p[Q_EMAT]) :]
+    es = s[int(p[Q_ESTATE]) :]
+    fdof = p[int(p[Q_FDOF]) : int(p[Q_FDOF]) + n_f]
     n_scr = 4 * n_a + 12
     prev = scratch[n_scr : n_scr + n_t]
     acc = scratch[n_scr + n_t : n_scr + 2 * n_t]
@@ -399,11 +486,17 @@ def marths_step(
                 total += fm[n_f * n_t + row] * rate[j]
                 total += fm[2 * n_f * n_t + row] * acc[j]
             force[i] = total
-        # step 3: Newmark to t_k with F_k; the reference without it
+        # step 3: Newmark to t_k with F_k; the reference without it; the energies
         if k > 0:
+            if energy:
+                es[3 + n_f : 3 + n_f + 2 * n] = ns[: 2 * n]
             _newmark(nm, n, n_f, ns, force, ag[k])
+            if energy:
+                _energy_step(em, n, fdof, ns, es, force, ag[k - 1], ag[k])
             zero = scratch[n_scr + 2 * n_t : n_scr + 2 * n_t]
             _newmark(rm, n, 0, rs, zero, ag[k])
+        if energy:
+            es[3 : 3 + n_f] = force
     # step 4: the targets
     target = scratch[:n_a]
     trial = scratch[4 * n_a : 4 * n_a + 3]
@@ -455,6 +548,8 @@ def marths_step(
         out[out_ref + j] = rs[int(p[rdof + j])]
     for i in range(n_f):
         out[out_f + i] = force[i]
+    if energy:
+        _energies(em, n, ns, es, out[out_f + n_f : out_f + n_f + 6])
 
 
 PHYSICAL = ("bay", "ideal")
@@ -546,6 +641,7 @@ def _from_toml(ctx: Context) -> MultiAxialRTHS:
         limits=lab.limits(limits),
         ramp_time=ramp_time,
         trial_units=units,
+        energy=ctx.resolved["run"]["energy"],
     )
     test.attributes.update(ctx.attributes)
     return test

@@ -22,6 +22,20 @@ the coupling carries no lag of one sample and the run is second-order accurate
 (``tests/methods/test_rths_opensees_imposed.py``); the model's reaction there is recorded
 as ``model_reaction_j``. That force must be the current one: such a test has no coupling
 delay.
+
+**Interface energy.** Every tick records ``energy_interface`` (J), the work of the forces
+held over each step on the model's increments at the experimental DOFs, with the sign
+and quadrature of the linear path (:mod:`hybridlab.integrators.substructure`),
+
+    E_F,k = Σ_{i≤k} Σ_j (d_j,i − d_j,i−1) f_j,i,
+
+``d_j`` the model's displacement at DOF ``j`` (``nodeDisp``) and ``f_j,i`` the force the
+step to ``t_i`` holds: positive when the physical side takes energy out of the model,
+falling when a lagging side feeds energy in (the usual online stability indicator). The
+balance error is not recorded: it needs the model's kinetic, damping and strain energies,
+which OpenSees keeps inside its elements and does not report to openseespy in general
+(a script's materials, damping and constraints are its own), and the input energy at the
+model's masses, which only the script knows.
 """
 
 from __future__ import annotations
@@ -125,6 +139,7 @@ class OpenSeesRTHS:
         self.output_channels = (
             *interface_outputs(n, n_dev),
             *(Channel(f"model_reaction_{j + 1}", "N") for j in imposed),
+            Channel("energy_interface", "J"),
         )
         self.attributes: dict[str, object] = {
             "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
@@ -151,6 +166,7 @@ class OpenSeesRTHS:
         comp = self.compensator
         self.compensator_row = comp.row() if comp else np.zeros(1)
         self.compensator_state = np.zeros((n_dev, comp.state_size if comp else 1))
+        self.interface_energy = 0.0
 
     def step(
         self, k: int, scale: float, measured: np.ndarray, command: np.ndarray, out: np.ndarray
@@ -168,8 +184,10 @@ class OpenSeesRTHS:
                 self.f_dev[:] = self.history[-1]
                 self.history[1:] = self.history[:-1]
                 self.history[0] = now
-        if scale == 1.0 and k > 0:  # step 2
+        if scale == 1.0 and k > 0:  # step 2, and its interface work (module docstring)
+            before = sub.displacements()
             sub.advance(self.f_dev)
+            self.interface_energy += float((sub.displacements() - before) @ self.f_dev)
         n = len(sub.response)
         for j in range(n_dev):
             d, v, a = sub.device(j)
@@ -189,6 +207,7 @@ class OpenSeesRTHS:
         out[1 + n : 1 + 2 * n] = v
         for i, j in enumerate(sub.imposed):
             out[1 + 2 * n + 2 * n_dev + i] = sub.reaction[j]
+        out[1 + 2 * n + 2 * n_dev + len(sub.imposed)] = self.interface_energy
 
 
 @njit(cache=True)

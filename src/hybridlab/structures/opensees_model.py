@@ -371,6 +371,11 @@ class OpenSeesSubstructure:
         ops = self.ops
         return ops.nodeDisp(node, dof), ops.nodeVel(node, dof), ops.nodeAccel(node, dof)
 
+    def displacements(self) -> np.ndarray:
+        """The model's displacement at each experimental DOF now (m or rad, ``nodeDisp``;
+        a displacement-imposed DOF is where it was imposed)."""
+        return np.array([self.ops.nodeDisp(node, dof) for node, dof in self.experimental])
+
     def _prediction(self, j: int) -> tuple[float, float, float]:
         d, v, a = (float(x) for x in self.state[:, j])
         h = self.dt
