@@ -121,7 +121,6 @@ def test_energy_false_leaves_the_multi_axial_channels_out(records_dir: Path) -> 
     assert "interface_force_1" in r.signals
 
 
-@pytest.mark.slow
 def test_opensees_interface_energy_is_the_work_of_the_held_force(tmp_path: Path) -> None:
     short = {"excitation": {"duration": "1 s"}}
     a = run_virtual(load_test(OPENSEES_EXAMPLE, short).method)
