@@ -27,6 +27,9 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 CHECK = EXAMPLES / "marths_partition_check.toml"  # the ideal actuators, one step late
 NINE = {"run": {"duration": "9 s"}}  # El Centro starts after 5 s of zeros
 FINE = {"run": {"duration": "9 s", "dt": "0.48828125 ms"}}
+OPENSEES_IMPOSED = EXAMPLES / "rths_opensees_frame_imposed.toml"
+ONE_SECOND = {"excitation": {"duration": "1 s"}}
+SPRING = 1.19e6  # N/m, the examples' linear specimen
 
 
 def newmark(sub: NewmarkSubstructure, dt: float, ag: np.ndarray, force: np.ndarray):  # type: ignore[no-untyped-def]
@@ -122,15 +125,31 @@ def test_energy_false_leaves_the_multi_axial_channels_out(records_dir: Path) -> 
 
 
 def test_opensees_interface_energy_is_the_work_of_the_held_force(tmp_path: Path) -> None:
-    short = {"excitation": {"duration": "1 s"}}
-    a = run_virtual(load_test(OPENSEES_EXAMPLE, short).method)
+    a = run_virtual(load_test(OPENSEES_EXAMPLE, ONE_SECOND).method)
     assert "energy_balance_error" not in a.signals  # the model's energies are OpenSees'
     e = a["energy_interface"][0]
     d, f = a["target_displacement_1"][0], a["specimen_force"][0]
+    peak = np.abs(e).max()
+    assert peak > 0.1  # joules go through the spring
     # the step to t_k holds the force of the exchange before tick k, recorded at k − 1
     expected = np.concatenate(([0.0], np.cumsum(np.diff(d) * f[:-1])))
-    assert np.abs(e).max() > 0.1  # joules go through the spring
-    assert np.abs(e - expected).max() <= 1e-12 * np.abs(e).max()
-    native = run_virtual(load_test(native_twin(tmp_path), short).method)
+    assert np.abs(e - expected).max() <= 1e-12 * peak
+    # the held force lags the spring's: the loop feeds energy in, E_F < ½ k d²
+    fed = e - 0.5 * SPRING * d**2
+    assert fed.max() <= 1e-12 * peak and fed[-1] < -0.05 * peak
+    native = run_virtual(load_test(native_twin(tmp_path), ONE_SECOND).method)
     reference = native["energy_interface"][0]
     assert np.abs(e - reference).max() <= 1e-9 * np.abs(reference).max()
+
+
+def test_opensees_interface_energy_of_an_imposed_dof_is_the_spring_s() -> None:
+    """Measured at the imposed displacements, the forces are trapezoided: on a linear
+    spring that is its stored energy ``½ k d²`` exactly, nothing fed in."""
+    r = run_virtual(load_test(OPENSEES_IMPOSED, ONE_SECOND).method)
+    e, d, f = r["energy_interface"][0], r["floor_displacement_1"][0], r["specimen_force"][0]
+    peak = np.abs(e).max()
+    assert peak > 1e-3
+    held = np.concatenate(([0.0], f[:-1]))  # the force tick k holds, recorded at k − 1
+    expected = np.concatenate(([0.0], np.cumsum(np.diff(d) * 0.5 * (held[1:] + held[:-1]))))
+    assert np.abs(e - expected).max() <= 1e-12 * peak
+    assert np.abs(e - 0.5 * SPRING * d**2).max() <= 1e-9 * peak

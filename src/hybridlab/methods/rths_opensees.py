@@ -23,14 +23,18 @@ the coupling carries no lag of one sample and the run is second-order accurate
 as ``model_reaction_j``. That force must be the current one: such a test has no coupling
 delay.
 
-**Interface energy.** Every tick records ``energy_interface`` (J), the work of the forces
-held over each step on the model's increments at the experimental DOFs, with the sign
-and quadrature of the linear path (:mod:`hybridlab.integrators.substructure`),
+**Interface energy.** Every tick records ``energy_interface`` (J), the work of the
+measured forces on the model's increments at the experimental DOFs, with the sign of the
+linear path (:mod:`hybridlab.integrators.substructure`),
 
-    E_F,k = Σ_{i≤k} Σ_j (d_j,i − d_j,i−1) f_j,i,
+    E_F,k = Σ_{i≤k} Σ_j (d_j,i − d_j,i−1) f̄_j,i,
 
-``d_j`` the model's displacement at DOF ``j`` (``nodeDisp``) and ``f_j,i`` the force the
-step to ``t_i`` holds: positive when the physical side takes energy out of the model,
+``d_j`` the model's displacement at DOF ``j`` (``nodeDisp``). At a force-imposed DOF
+``f̄_j,i = f_j,i``, the force the step to ``t_i`` holds (the linear path's quadrature: the
+work the step applies); at a displacement-imposed DOF the forces are measured at the
+imposed displacements, ``f_j,i`` at ``d_j,i``, so the step's work is their trapezoid,
+``f̄_j,i = (f_j,i−1 + f_j,i)/2``. ``E_F`` is positive when the physical side takes
+energy out of the model,
 falling when a lagging side feeds energy in (the usual online stability indicator). The
 balance error is not recorded: it needs the model's kinetic, damping and strain energies,
 which OpenSees keeps inside its elements and does not report to openseespy in general
@@ -167,6 +171,7 @@ class OpenSeesRTHS:
         self.compensator_row = comp.row() if comp else np.zeros(1)
         self.compensator_state = np.zeros((n_dev, comp.state_size if comp else 1))
         self.interface_energy = 0.0
+        self.f_previous = np.zeros(n_dev)
 
     def step(
         self, k: int, scale: float, measured: np.ndarray, command: np.ndarray, out: np.ndarray
@@ -187,7 +192,12 @@ class OpenSeesRTHS:
         if scale == 1.0 and k > 0:  # step 2, and its interface work (module docstring)
             before = sub.displacements()
             sub.advance(self.f_dev)
-            self.interface_energy += float((sub.displacements() - before) @ self.f_dev)
+            work = self.f_dev.copy()
+            imposed = sub.imposed
+            work[imposed] = 0.5 * (self.f_previous[imposed] + self.f_dev[imposed])
+            self.interface_energy += float((sub.displacements() - before) @ work)
+        if scale == 1.0:
+            self.f_previous[:] = self.f_dev
         n = len(sub.response)
         for j in range(n_dev):
             d, v, a = sub.device(j)
