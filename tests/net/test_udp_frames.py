@@ -253,3 +253,20 @@ def test_run_emulate_dry_runs_the_example_against_its_emulated_controller(tmp_pa
     assert result.timing["frames_lost"] == 0 and result.timing["frames_sent"] == 502
     assert result.attributes["controller_frame_bytes"] == [24, 80]
     assert 'name = "ifdl_shaker"' in result.attributes["controller_layout"]
+
+
+@pytest.mark.slow
+def test_a_check_whose_link_faults_fails_and_names_the_fault(tmp_path, controller, capsys):
+    """``check`` against a controller that answers in frames of another size: the
+    identification cannot run, so the check fails (exit 1) naming the link fault, instead
+    of passing with nothing identified."""
+    path, _ = udp_test_file("ifdl_sdof_sine_lab.toml", IFDL_FRAMES, tmp_path, "1 s")
+    _, port = controller(path, "ifdl", "--extra")
+    pointed = tmp_path / "pointed.toml"
+    pointed.write_text(path.read_text().replace("port = 1", f"port = {port}"))
+    status = main(["check", str(pointed), "-o", str(tmp_path / "check.h5"), "--json",
+                   "--rest-time", "0.5 s", "--identification-time", "1 s"])  # fmt: skip
+    out = capsys.readouterr().out
+    data = json.loads(out)
+    assert status == 1 and not data["passed"], out
+    assert any("a fault of the link to the controller" in f for f in data["failures"]), out

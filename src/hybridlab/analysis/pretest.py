@@ -38,7 +38,9 @@ The check fails, naming the item, when
 
 - a sensor reads out of range at rest: beyond ``fraction`` of a limit declared on its
   channel, or at its full scale;
-- the identification run stopped early (a trip at ``fraction`` of a limit, a lost link);
+- the identification run stopped early, by any cause a run can stop by
+  (:data:`hybridlab.engine.executor.STOP_CAUSES`: a trip at ``fraction`` of a limit, a lost
+  link, a fault of the link to a controller, …) or ended short of its samples;
 - no report frequency reached the coherence :data:`MIN_COHERENCE` (the response is lost
   in noise);
 - the gain or the delay differs from the model's by more than ``max_gain_mismatch`` (dB)
@@ -60,6 +62,7 @@ import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Limit, Pack, channel_index
+from hybridlab.engine.executor import STOP_CAUSES
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.identify import FRF, estimate_frf, phase_delay
@@ -611,14 +614,23 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
         {"source_file": path.name, "check_amplitude": rms, "check_fraction": settings.fraction}
     )
     failures: list[str] = []
-    stopped = [e for e in result.events if e.kind in ("limit_trip", "communication_loss")]
+    stopped = [e for e in result.events if e.kind in STOP_CAUSES]
     for e in stopped:
+        trips = (
+            f" (the check trips at {100 * settings.fraction:g} % of each limit)"
+            if e.kind == "limit_trip"
+            else ""
+        )
         failures.append(
-            f"the identification run stopped at {e.time:.3f} s: {e.message} (the check trips "
-            f"at {100 * settings.fraction:g} % of each limit)"
+            f"the identification run stopped at {e.time:.3f} s by {STOP_CAUSES[e.kind]}: "
+            f"{e.message}{trips}"
+        )
+    if not stopped and result.n_steps < playback.n_steps:
+        failures.append(
+            f"the identification run ended after {result.n_steps} of {playback.n_steps} samples"
         )
     for e in result.events:
-        if e.kind not in ("limit_trip", "communication_loss"):
+        if e.kind not in STOP_CAUSES:
             notes.append(f"{e.kind} at {e.time:.3f} s: {e.message}")
 
     t = np.arange(result.n_steps) * dt
