@@ -25,61 +25,27 @@ from __future__ import annotations
 
 import statistics
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from numba import njit
-
 from hybridlab.config import load_test
 from hybridlab.devices.specimen import LinearSpring
-from hybridlab.engine.executor import run_virtual
 from hybridlab.integrators import ExactDiscretization
 from hybridlab.integrators.substructure import (
     P_ENERGY,
     NumericalSubstructure,
-    device_response,
-    substructure_advance,
-    substructure_reset,
 )
 from hybridlab.methods.rths import RTHSTest
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.virtual_lab import VirtualLab
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from substructure_speed import building, ground, story_stiffness
+from substructure_speed import building, ground, rths_rate, story_stiffness, substructure_rate
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 DT = 1e-3  # s
 REPEATS = 7
-
-
-@njit  # not cached: numba would not see a change of the kernels it calls
-def _step_loop(p: np.ndarray, s: np.ndarray, ag: np.ndarray, f: np.ndarray) -> float:
-    """Every step of the record: advance, then the device's response; returns a checksum."""
-    substructure_reset(p, s, ag[0])
-    total = 0.0
-    for k in range(1, ag.size):
-        substructure_advance(p, s, ag[k - 1], ag[k], f)
-        total += device_response(p, s, 0)[0]
-    return total
-
-
-def step_rate(sub: NumericalSubstructure, ag: np.ndarray) -> float:
-    """Steps/s of the compiled advance + device response."""
-    p = sub.parameters[0]
-    s = np.zeros(sub.state_size)
-    start = time.perf_counter()
-    _step_loop(p, s, ag, np.array([1.0e3]))
-    return (ag.size - 1) / (time.perf_counter() - start)
-
-
-def tick_rate(method: Any) -> float:
-    """Ticks/s of ``run_virtual`` (wall time of the run loop)."""
-    result = run_virtual(method)
-    return result.timing["ticks"] / result.timing["wall_time"]
 
 
 def without_energy(method: Any) -> Any:
@@ -112,15 +78,17 @@ def main() -> None:
     for form in ("modal", "dense"):
         on = NumericalSubstructure([exact], 1, form, energy=True)
         off = NumericalSubstructure([exact], 1, form, energy=False)
-        line = side_by_side(lambda on=on: step_rate(on, ag), lambda off=off: step_rate(off, ag))
+        line = side_by_side(
+            lambda on=on: substructure_rate(on, ag), lambda off=off: substructure_rate(off, ag)
+        )
         print(f"   {form:<5}: {line}")
     print("2. Ticks of run_virtual, energies recorded against cleared")
     ifdl = EXAMPLES / "ifdl_sdof_sine.toml"
     print(
         "   IFDL SDOF (ifdl_sdof_sine): "
         + side_by_side(
-            lambda: tick_rate(load_test(ifdl).method),
-            lambda: tick_rate(without_energy(load_test(ifdl).method)),
+            lambda: rths_rate(load_test(ifdl).method),
+            lambda: rths_rate(without_energy(load_test(ifdl).method)),
         )
     )
 
@@ -130,7 +98,7 @@ def main() -> None:
 
     print(
         "   RTHS 100 floors (API path): "
-        + side_by_side(lambda: tick_rate(rths()), lambda: tick_rate(without_energy(rths())))
+        + side_by_side(lambda: rths_rate(rths()), lambda: rths_rate(without_energy(rths())))
     )
 
 
