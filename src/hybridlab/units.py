@@ -36,11 +36,13 @@ from __future__ import annotations
 
 import functools
 import math
+import pickle
 import re
 from dataclasses import dataclass
 
 import pint
 
+from hybridlab._kernel_cache import cache_root
 from hybridlab.errors import ConfigError
 
 G_STANDARD = 9.80665
@@ -48,9 +50,20 @@ G_STANDARD = 9.80665
 
 
 def _build_registry() -> pint.UnitRegistry:
+    """pint's registry with the units of the seeds added.
+
+    pint parses its definition file on every start (about 1 s); its own disk cache
+    (``cache_folder``, kept beside the compiled kernels in :func:`cache_root`) keeps the
+    parsed file, so a command starts in a fraction of that. The cache's files are written
+    in place, not atomically: a start that finds one half-written by a concurrent start
+    parses the definitions itself.
+    """
     # pint's default definitions load without redefinitions; "ignore" only lets the two
     # deliberate overrides below replace pint's meaning of "gal" and "ton" silently.
-    ureg = pint.UnitRegistry(on_redefinition="ignore")
+    try:
+        ureg = pint.UnitRegistry(on_redefinition="ignore", cache_folder=cache_root() / "pint")
+    except (OSError, EOFError, pickle.UnpicklingError):
+        ureg = pint.UnitRegistry(on_redefinition="ignore")
     ureg.define("kine = centimeter / second")
     ureg.define("@alias galileo = gal")  # not the US gallon
     ureg.define("@alias metric_ton = ton")  # not the short ton

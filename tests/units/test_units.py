@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from hypothesis import given
@@ -251,3 +255,28 @@ def test_parse_in_refuses_another_dimension_or_a_bare_number(text: object, unit:
 
     with pytest.raises(ConfigError, match="expected"):
         parse_in(text, unit, "limits.channels.x")
+
+
+def _start(cache: Path) -> subprocess.CompletedProcess[str]:
+    """A fresh interpreter that reads '30 gal' with the cache folder ``cache``."""
+    code = (
+        "from hybridlab.units import parse_quantity;"
+        "print(parse_quantity('30 gal', 'acceleration'))"
+    )
+    env = dict(os.environ, HYBRIDLAB_CACHE=str(cache))
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+
+
+def test_pint_definitions_are_cached_and_a_half_written_cache_is_parsed_again(
+    tmp_path: Path,
+) -> None:
+    first = _start(tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert float(first.stdout) == pytest.approx(0.30, rel=1e-12)  # 30 gal = 0.30 m/s²
+    pickles = list((tmp_path / "pint").glob("*.pickle"))
+    assert pickles, "pint kept no parsed definitions in the cache folder"
+    for cached in pickles:  # as a concurrent start would see a file being written
+        cached.write_bytes(cached.read_bytes()[:100])
+    again = _start(tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert float(again.stdout) == pytest.approx(0.30, rel=1e-12)
