@@ -501,3 +501,4 @@ def test_an_out_of_range_argument_is_one_line_and_status_2(
     assert proc.returncode == 2
     assert one_line(proc.stderr).startswith("hybridlab: error: " + said)
     assert not out.exists()
+    assert "recording" not in proc.stdout  # refused before the test is built or compiled

@@ -374,6 +374,10 @@ def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> 
     )
     if args.monitor is not None and not args.realtime:
         raise HybridlabError("--monitor: the live monitor watches a --realtime run")
+    if args.realtime or args.emulate:
+        from hybridlab.engine.realtime import check_realtime_options
+
+        check_realtime_options(args.overrun, args.max_overruns, args.cpu, args.rt_priority)
     run = {k: v for k, v in (("dt", args.dt), ("duration", args.duration)) if v is not None}
     from hybridlab.config import load_test
 

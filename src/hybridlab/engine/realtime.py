@@ -450,6 +450,15 @@ def check_realtime_arguments(
         raise ConfigError("batch", method.batch, "one member for a real-time run")
     if n_steps < 1:
         raise ConfigError("duration", f"{n_steps} ticks", "a run of one tick or more")
+    check_realtime_options(overrun, max_overruns, affinity, realtime_priority)
+
+
+def check_realtime_options(
+    overrun: str, max_overruns: int, affinity: int | None, realtime_priority: int | None
+) -> None:
+    """Refuse the options of a real-time run that are out of range whatever the test
+    (:class:`ConfigError` naming the option): the command line checks them before it
+    builds, compiles or estimates anything."""
     if overrun not in ("log", "abort"):
         raise ConfigError("--overrun", overrun, "'log' or 'abort'")
     if max_overruns < 1:  # 0 would abort before the first tick could be late
