@@ -54,9 +54,10 @@ def test_realtime_run_takes_its_duration_and_equals_the_virtual_run(tmp_path: Pa
         np.testing.assert_array_equal(a[name], b[name])
 
 
-def _interrupt(cmd: list[str], after: float, begun: str = "recording") -> tuple[int, str]:
-    """SIGINT ``after`` s once the run has started (its line ``begun`` is out: "recording
-    …" for a virtual run, "real time at …" once a real-time loop's clock has started)."""
+def _interrupt(cmd: list[str], after: float, begun: str) -> tuple[int, str]:
+    """SIGINT ``after`` s once the run has started (its line ``begun`` is out: "virtual
+    clock: …" once a virtual run's loop is compiled, "real time at …" once a real-time
+    loop's clock has started)."""
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout is not None
     first = ""
@@ -110,7 +111,7 @@ def test_ctrl_c_in_a_virtual_run_keeps_every_sample_so_far(tmp_path: Path) -> No
     )
     subprocess.run([*HYBRIDLAB, "run", str(short), "-o", str(tmp_path / "w.h5")], check=True)
     out = tmp_path / "v.h5"
-    code, err = _interrupt([*HYBRIDLAB, "run", str(path), "-o", str(out)], 1.5)
+    code, err = _interrupt([*HYBRIDLAB, "run", str(path), "-o", str(out)], 1.5, "virtual clock")
     assert code == 130, (code, err[-2000:])
     result = Result.load(out)
     assert [e.kind for e in result.events if e.kind == "interrupted"] == ["interrupted"]

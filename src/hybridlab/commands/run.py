@@ -406,7 +406,15 @@ def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> 
             if progress is not None:
                 progress.start()
             result = run_virtual(
-                m, n, config=test.config_text, progress=progress, record_every=test.record_every
+                m,
+                n,
+                config=test.config_text,
+                progress=progress,
+                record_every=test.record_every,
+                ready=lambda: print(
+                    f"  virtual clock: {n:,} ticks of {m.dt * 1e3:g} ms, as fast as the CPU goes",
+                    flush=True,
+                ),
             )
         finally:
             if progress is not None:

@@ -60,6 +60,7 @@ def run_virtual(
     progress: Progress | None = None,
     record_every: int = 1,
     chunk: int = 0,
+    ready: Callable[[], None] | None = None,
 ) -> Result:
     """Run ``method`` on its side as fast as the CPU allows; return its :class:`Result`.
 
@@ -80,6 +81,9 @@ def run_virtual(
         Ticks per compiled call (0: all at once unless ``progress`` asks for updates).
         Ctrl-C between chunks stops the run with an ``interrupted`` event, keeping every
         sample so far.
+    ready
+        Called once the loop is compiled (or loaded) and its first tick is next: a
+        Ctrl-C before it stops the command with no result, since no sample exists yet.
     """
     n = method.n_steps if n_steps is None else n_steps
     if stepped_in_python(method) or getattr(method.side, "remote", False):
@@ -90,6 +94,8 @@ def run_virtual(
     loop = run.loop.run_batch  # the parallel build is also the faster one at B = 1
     step = chunk or (max(1, n // 50) if progress is not None else CHUNK)
     loop(0, 0, record_every, *run.arrays)  # compile or load the loop before the clock starts
+    if ready is not None:
+        ready()
     start = time.perf_counter()
     interrupted_at = None
     k = 0
