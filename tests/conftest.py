@@ -38,8 +38,6 @@ ABSENT = (
 ALONE = frozenset(
     {
         "cli/test_cli_check.py",
-        "cli/test_cli_first_hour.py",
-        "cli/test_cli_outputs.py",
         "cli/test_cli_realtime.py",
         "cli/test_cli_realtime_verdict.py",
         "engine/test_engine_realtime.py",

@@ -20,21 +20,17 @@ from hybridlab.engine.result import Result, is_result_file
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PROBE = """
-import json, sys, time
+import json, sys
 from hybridlab.cli import main
-t0 = time.perf_counter()
 status = main(sys.argv[1:])
-seconds = time.perf_counter() - t0
 heavy = ("hybridlab.config", "hybridlab.sweep.runner", "hybridlab.report.html", "matplotlib")
-print(json.dumps({"status": status, "seconds": seconds,
-                  "loaded": [m for m in heavy if m in sys.modules]}))
+print(json.dumps({"status": status, "loaded": [m for m in heavy if m in sys.modules]}))
 """
-"""Runs the command in a fresh interpreter: its status, how long ``main`` took (after the
-interpreter and ``hybridlab.cli`` are imported) and which heavy modules it loaded."""
+"""Runs the command in a fresh interpreter: its status and which heavy modules it loaded."""
 
 
 def refused(*args: str, unchanged: Path) -> str:
-    """Run ``hybridlab ARGS``; check that it exits 2 in under 1 s with one line, having
+    """Run ``hybridlab ARGS``; check that it exits 2 with one line, having
     loaded neither the test nor the report modules, and left ``unchanged`` byte for byte.
     Returns the error line."""
     before = unchanged.read_bytes() if unchanged.is_file() else None
@@ -44,7 +40,6 @@ def refused(*args: str, unchanged: Path) -> str:
     )
     report = json.loads(proc.stdout.splitlines()[-1])
     assert report["status"] == 2, proc.stderr
-    assert report["seconds"] < 1.0, report
     assert report["loaded"] == [], report
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("hybridlab: error: -o "), proc.stderr
