@@ -251,7 +251,7 @@ def tick_latencies(method: Any, function: Any = None) -> np.ndarray:
     def run(calls: int) -> np.ndarray:
         prep = prepare_run(method)
         (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed, limit_channel,
-         limit_rate, limit_value, limit_last, ramp_ticks, status) = prep.arrays  # fmt: skip
+         limit_rate, limit_value, limit_last, stop, status) = prep.arrays  # fmt: skip
         begin, side, end = prep.loop.begin_tick, prep.loop.side_tick, prep.loop.end_tick
         times = np.empty(calls, dtype=np.int64)
         clock = time.perf_counter_ns
@@ -260,7 +260,7 @@ def tick_latencies(method: Any, function: Any = None) -> np.ndarray:
             if function is not None:
                 function(k, 1.0, 0, mp, ms, ag, lp, ls, command, measured, truth, out)
             else:
-                scale = begin(k, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
+                scale = begin(k, 0, mp, ms, ag, command, measured, out, stop, status)
                 side(k, scale, 0, lp, ls, command, measured, truth)
                 end(k, scale, 0, 1, command, measured, truth, out, rec, sensed, limit_channel,
                     limit_rate, limit_value, limit_last, status)  # fmt: skip

@@ -165,6 +165,7 @@ class Playback:
     title = "pre-test check"
     batch = 1
     kernel = ("hybridlab.analysis.pretest", "playback_step", "playback_reset")
+    command_outputs: tuple[str | None, ...] = ()
     ramp_time = 0.2
 
     def __init__(
@@ -197,15 +198,15 @@ def playback_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
 
 @njit(cache=True)
 def playback_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, x: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, x: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
-    """Tick ``k``: every command at rest, the drive at ``rest + scale·x[k]``."""
+    """Tick ``k``: every command at rest, the drive at ``rest + x[k]``."""
     rest = int(p[2])
     for i in range(int(p[1])):
         command[i] = p[rest + i]
     out[0] = x[k]
-    command[int(p[0])] += scale * x[k]
+    command[int(p[0])] += x[k]
 
 
 def play(method: Playback) -> Result:

@@ -105,6 +105,7 @@ class Batch:
         self.limits: list[Limit] = first.limits
         self.member_limits = [m.limits for m in members]
         self.ramp_time = first.ramp_time
+        self.command_outputs = first.command_outputs
         self.attributes = dict(first.attributes)
         self.batch = len(members)
         self.integrators = [i for m in members for i in m.integrators]

@@ -4,7 +4,8 @@ Per tick ``k`` of each batch member (DESIGN "The one picture")::
 
     scale   = 1, or the ramp 1 → 0 after a stop (a limit trip, or one the real-time
               executor asks for)
-    command = method.step(k, scale, measurement of tick k − 1)
+    command = method.step(k, measurement of tick k − 1)    while scale = 1
+              the last command ramped to rest, the method held  after a stop
     measurement, truth = side.exchange(k, command, ramp=scale)   (one sample later)
     record sample k (every ``record_every``-th tick)
     stop on a non-finite value (numerical_instability), or when the ramp has reached 0
@@ -20,18 +21,16 @@ Python (an OpenSees substructure) — is stepped by that same tick-by-tick loop,
 a virtual run (:func:`hybridlab.engine.realtime.run_realtime` with ``paced=False``).
 
 The stop, recording, timing and events are written once, here (the virtual run over the
-loop is :func:`hybridlab.engine.executor.run_virtual`). The ramp of the physical
-commands is not: the side owns it (:mod:`hybridlab.contracts`, "The safe stop") — from
-the first tick with ``scale < 1`` it blends what it applied last to each command
-channel's rest value, whatever the method computes, so that every method's stop reaches
-the hardware the same way. What the method does with ``scale`` is its own: RTHS and IFDL
-hold their structure and scale their last command, EFT and the component test scale
-their live input. The method and the side are compiled parts
-(:mod:`hybridlab.contracts`); a virtual run is one compiled loop over ticks and members,
-the members spread over the cores. The loop over a method and a side is generated as a
-small module (one per pair of kernels, kept with numba's cache in
-:func:`hybridlab._kernel_cache.loops_dir`), so that it is compiled once and cached like
-every other kernel.
+loop is :func:`hybridlab.engine.executor.run_virtual`), and so is the method's side of the
+safe stop (:mod:`hybridlab.engine.safe_stop`): from the first tick with ``scale < 1`` no
+method is stepped any more — its model is held — and its commands ramp from their last
+values to rest, the same ramp the physical side applies to what it applied last
+(:mod:`hybridlab.contracts`, "The safe stop"). No method kernel sees the ramp. The
+method and the side are compiled parts (:mod:`hybridlab.contracts`); a virtual run is one
+compiled loop over ticks and members, the members spread over the cores. The loop over a
+method and a side is generated as a small module (one per pair of kernels, kept with
+numba's cache in :func:`hybridlab._kernel_cache.loops_dir`), so that it is compiled once
+and cached like every other kernel.
 
 Members are independent: each one stops on its own trip or instability and keeps its
 samples up to then; the others go on.
@@ -53,6 +52,7 @@ from hybridlab._kernel_cache import loops_dir
 from hybridlab.contracts import Channel, Event, Limit, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.result import Result, vector_groups
+from hybridlab.engine.safe_stop import stop_vectors
 
 RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
 STOP_INTERRUPT, STOP_OVERRUNS, STOP_COMMUNICATION, STOP_FAULT, STOP_RECORDING, STOP_LINK = range(
@@ -86,6 +86,7 @@ from {method_module} import {method_step} as method_step
 from {method_module} import {method_reset} as method_reset
 from {side_module} import {side_exchange} as side_exchange
 from {side_module} import {side_reset} as side_reset
+from hybridlab.engine.safe_stop import hold_method, stop_ramp
 
 
 @njit(cache=True)
@@ -96,12 +97,12 @@ def reset_member(b, mp, ms, ag, lp, ls, measured, truth, status):
 
 
 @njit(cache=True)
-def begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status):
-    scale = 1.0
-    if status[b, 2] >= 0.0:
-        scale = max(0.0, 1.0 - (k - status[b, 2]) / ramp_ticks)
-    x = ag[min(b, ag.shape[0] - 1)]
-    method_step(k, scale, mp[b], ms[b], x, measured[b], command[b], out[b])
+def begin_tick(k, b, mp, ms, ag, command, measured, out, stop, status):
+    scale = stop_ramp(k, status[b, 2], stop[b])
+    if scale < 1.0:
+        hold_method(k, status[b, 2], scale, stop[b], command[b], out[b])
+    else:
+        method_step(k, mp[b], ms[b], ag[min(b, ag.shape[0] - 1)], measured[b], command[b], out[b])
     return scale
 
 
@@ -153,10 +154,10 @@ def end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
 
 @njit(cache=True)
 def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-               rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+               rec, sensed, limit_channel, limit_rate, limit_value, limit_last, stop,
                status):
     for k in range(k0, k1):
-        scale = begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status)
+        scale = begin_tick(k, b, mp, ms, ag, command, measured, out, stop, status)
         side_tick(k, scale, b, lp, ls, command, measured, truth)
         if end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
                     limit_channel, limit_rate, limit_value, limit_last, status):
@@ -165,14 +166,14 @@ def run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, o
 
 @njit(cache=True, parallel=True)
 def run_batch(k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
-              rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+              rec, sensed, limit_channel, limit_rate, limit_value, limit_last, stop,
               status):
     for i in prange(mp.shape[0]):
         b = np.int64(i)
         if status[b, 0] < 0.0:
             run_member(b, k0, k1, every, mp, ms, ag, lp, ls, command, measured, truth, out,
                        rec, sensed, limit_channel, limit_rate, limit_value, limit_last,
-                       ramp_ticks, status)
+                       stop, status)
 '''
 
 
@@ -189,6 +190,7 @@ class CompiledMethod(Protocol):
     output_channels: tuple[Channel, ...]
     limits: list[Limit]
     ramp_time: float
+    command_outputs: tuple[str | None, ...]
     attributes: dict[str, object]
     side: Any
 
@@ -286,7 +288,10 @@ def prepare_run(
     limit_value = np.array(
         [[lim.value for lim in limits] for limits in member_limits(method)], dtype=float
     ).reshape(b, len(method.limits))
-    ramp_ticks = float(max(1, round(method.ramp_time / method.dt)))
+    stop = stop_vectors(
+        b, method.ramp_time, method.dt, side.command_channels,
+        method.output_channels, method.command_outputs,
+    )  # fmt: skip
     status = make((b, 6))
     loop = run_loop_module(method.kernel, getattr(side, "kernel", LAB_KERNEL))
     ag = method.excitation
@@ -296,15 +301,15 @@ def prepare_run(
         method.open()
     arrays = (
         mp, ms, ag, lp, ls, command, measured, truth, out,
-        rec, sensed, limit_channel, limit_rate, limit_value, limit_last, ramp_ticks, status,
+        rec, sensed, limit_channel, limit_rate, limit_value, limit_last, stop, status,
     )  # fmt: skip
     return Prepared(loop, arrays, rec, status, ls, names, record_every)
 
 
 def stepped_in_python(method: CompiledMethod) -> bool:
     """Whether ``method`` takes its step in Python (e.g. an OpenSees substructure,
-    :mod:`hybridlab.methods.rths_opensees`): its ``step(k, scale, measured, command,
-    out)`` follows the compiled ``begin_tick`` of every tick, after its ``open()``."""
+    :mod:`hybridlab.methods.rths_opensees`): its ``step(k, measured, command, out)``
+    follows the compiled ``begin_tick`` of every tick until a stop, after its ``open()``."""
     return bool(getattr(method, "stepped_in_python", False))
 
 

@@ -26,8 +26,9 @@ not the end of the record — Ctrl-C (SIGINT), an overrun abort, a recording wri
 has ended (:mod:`hybridlab.engine.recording`), an exception anywhere in the loop — is the
 safe stop of a limit trip: the physical side ramps its commands to rest over the method's
 ramp time (:mod:`hybridlab.contracts`, "The safe stop"), the event names the reason and
-every sample is kept. After an exception the method is no longer stepped; the side and
-the recording are, on the clock, until the ramp ends. The watchdog of a remote side
+every sample is kept. After every stop the method is held and its commands ramp to rest
+(:mod:`hybridlab.engine.safe_stop`); after an exception the side and the recording go on
+being stepped, on the clock, until the ramp ends. The watchdog of a remote side
 (``communication_loss``) stops the run at once: the served lab rests on its own watchdog.
 SIGINT and SIGTERM are caught between ticks, never inside one. Garbage collection is off
 during the loop. CPU affinity and a real-time scheduling class
@@ -74,6 +75,7 @@ from hybridlab.engine.loop import (
 )
 from hybridlab.engine.recording import SharedBuffers, StreamWriter, check_space
 from hybridlab.engine.result import Result
+from hybridlab.engine.safe_stop import hold_method, stop_ramp
 from hybridlab.errors import ConfigError
 
 
@@ -241,7 +243,7 @@ def run_realtime(
             shared.release()
         raise
     (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed,
-     limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+     limit_channel, limit_rate, limit_value, limit_last, stop,
      status) = run.arrays  # fmt: skip
     begin, end = run.loop.begin_tick, run.loop.end_tick
     writer = None
@@ -318,9 +320,9 @@ def run_realtime(
                 _ask_stop(status, k, STOP_INTERRUPT)
             deadline = start + k * dt_ns
             now = wait_until(deadline, spin_ns)
-            scale = begin(k, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
-            if python is not None:
-                python(k, scale, measured[0], command[0], out[0])
+            scale = begin(k, 0, mp, ms, ag, command, measured, out, stop, status)
+            if python is not None and scale == 1.0:  # held after a stop (engine.safe_stop)
+                python(k, measured[0], command[0], out[0])
             sent = time.perf_counter_ns()
             if exchange(k, scale):
                 lost_in_a_row = 0
@@ -479,12 +481,12 @@ def _safe_stop(
     """After an exception in the loop: ramp the physical side's commands to rest from the
     first tick not recorded, on the clock, recording each tick; return the ticks done.
 
-    The method is no longer stepped (its outputs stay those of its last tick); when the
-    exchange itself fails again, the run ends there (a remote lab then rests on its own
-    watchdog).
+    The method is held and its commands ramped, as after every stop
+    (:mod:`hybridlab.engine.safe_stop`); when the exchange itself fails again, the run
+    ends there (a remote lab then rests on its own watchdog).
     """
     (command, measured, truth, out, rec, sensed, limit_channel, limit_rate, limit_value,
-     limit_last, ramp_ticks, status) = run.arrays[5:]  # fmt: skip
+     limit_last, stop, status) = run.arrays[5:]  # fmt: skip
     k = int(max(status[0, ST_DONE], 0.0))
     if status[0, ST_STOP] >= 0:
         return k
@@ -492,7 +494,9 @@ def _safe_stop(
         status[0, ST_TRIP_TICK] = max(k - 1, 0)
         status[0, ST_LIMIT] = STOP_FAULT
     while k < n and status[0, ST_STOP] < 0:
-        scale = max(0.0, 1.0 - (k - status[0, ST_TRIP_TICK]) / ramp_ticks)
+        scale = stop_ramp(k, status[0, ST_TRIP_TICK], stop[0])
+        if scale < 1.0:
+            hold_method(k, status[0, ST_TRIP_TICK], scale, stop[0], command[0], out[0])
         wait_until(start + k * dt, spin)
         try:
             exchange(k, scale)
@@ -509,13 +513,13 @@ def _warm_up(run: Prepared) -> None:
     """Call the tick's three compiled pieces once on copies of the run's arrays, so that
     they are compiled (or loaded from the cache) before the clock starts."""
     (mp, ms, ag, lp, ls, command, measured, truth, out, rec, sensed,
-     limit_channel, limit_rate, limit_value, limit_last, ramp_ticks,
+     limit_channel, limit_rate, limit_value, limit_last, stop,
      status) = run.arrays  # fmt: skip
     ms, ls, command, measured, truth, out = (
         a.copy() for a in (ms, ls, command, measured, truth, out)
     )
     rec, limit_last, status = rec[:, :, :1].copy(), limit_last.copy(), status.copy()
-    scale = run.loop.begin_tick(0, 0, mp, ms, ag, command, measured, out, ramp_ticks, status)
+    scale = run.loop.begin_tick(0, 0, mp, ms, ag, command, measured, out, stop, status)
     run.loop.side_tick(0, scale, 0, lp, ls, command, measured, truth)
     run.loop.end_tick(0, scale, 0, 1, command, measured, truth, out, rec, sensed,
                       limit_channel, limit_rate, limit_value, limit_last, status)  # fmt: skip

@@ -62,6 +62,7 @@ class ComponentTest:
     summary = (("table_displacement", 1e3, "mm"), ("damper_force", 1e-3, "kN"))
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.component_test", "component_step", "component_reset")
+    command_outputs = ("stroke_command", None, "current_command")
     output_channels = (
         Channel("stroke_command", "m"),
         Channel("desired_force", "N"),
@@ -114,7 +115,7 @@ def component_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
 
 @njit(cache=True)
 def component_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, x: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, x: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring, steps 1–3)."""
@@ -125,9 +126,9 @@ def component_step(
     force = measured[int(p[P_FORCE])]
     current, desired = law_current(k, p[int(p[P_LAW]) :], s, stroke, velocity, 0.0, force)
     lo, hi = max(k - 1, 0), min(k + 1, n - 1)
-    command[0] = x[k] * scale
-    command[1] = (x[hi] - x[lo]) / ((hi - lo) * dt) * scale
-    command[2] = current * scale
+    command[0] = x[k]
+    command[1] = (x[hi] - x[lo]) / ((hi - lo) * dt)
+    command[2] = current
     out[0], out[1], out[2] = command[0], desired, command[2]
 
 

@@ -186,6 +186,7 @@ class EFTTest:
     )
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.eft", "eft_step", "eft_reset")
+    command_outputs: tuple[str | None, ...] = ()
     output_channels = (
         Channel("ground_acceleration", "m/s^2"),
         Channel("effective_force_command", "N"),
@@ -260,16 +261,16 @@ def eft_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
 
 @njit(cache=True)
 def eft_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k``: steps 1–4 of the module docstring (the table: the record itself)."""
-    peff = -p[E_MEST] * ag[k] * scale
-    out[0] = ag[k] * scale
+    peff = -p[E_MEST] * ag[k]
+    out[0] = ag[k]
     out[1] = peff
     if p[E_MODE] < 0.0:  # shake table
         out[2] = 0.0
-        command[0] = ag[k] * scale
+        command[0] = ag[k]
         return
     comp = 0.0
     if p[E_MODE] > 0.0:
@@ -278,7 +279,7 @@ def eft_step(
             measured[int(p[E_VEL])], measured[int(p[E_SPOOL])], measured[int(p[E_FORCE])],
         )  # fmt: skip
     out[2] = comp
-    command[0] = p[E_GLC] * peff + comp * scale
+    command[0] = p[E_GLC] * peff + comp
 
 
 def _build(ctx: Context) -> EFTTest:
@@ -393,6 +394,7 @@ class ShearFrameTest:
     """
 
     kernel = ("hybridlab.methods.eft", "shear_eft_step", "eft_reset")
+    command_outputs: tuple[str | None, ...] = ()
     batch = 1
 
     def __init__(
@@ -446,14 +448,14 @@ class ShearFrameTest:
 
 @njit(cache=True)
 def shear_eft_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` of every floor's actuator (the table: the record itself)."""
     n = int(p[Q_N])
-    out[0] = ag[k] * scale
+    out[0] = ag[k]
     for i in range(n):
-        peff = -p[int(p[Q_MEST]) + i] * ag[k] * scale
+        peff = -p[int(p[Q_MEST]) + i] * ag[k]
         out[1 + i] = peff
         comp = 0.0
         if p[Q_MODE] > 0.0:
@@ -464,9 +466,9 @@ def shear_eft_step(
             )  # fmt: skip
         out[1 + n + i] = comp
         if p[Q_MODE] >= 0.0:
-            command[i] = p[Q_GLC] * peff + comp * scale
+            command[i] = p[Q_GLC] * peff + comp
     if p[Q_MODE] < 0.0:
-        command[0] = ag[k] * scale
+        command[0] = ag[k]
 
 
 def _build_shear(ctx: Context) -> ShearFrameTest:

@@ -53,6 +53,7 @@ class ServoSystemTest:
     kernel = ("hybridlab.methods.eft_identification", "identification_step",
               "identification_reset")  # fmt: skip
     output_channels = (Channel("stroke_command_voltage", "V"),)
+    command_outputs = ("stroke_command_voltage",)
     batch = 1
     ramp_time = 0.2
 
@@ -88,11 +89,11 @@ def identification_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
 
 @njit(cache=True)
 def identification_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, x: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, x: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k``: the prescribed command voltage."""
-    out[0] = x[k] * scale
+    out[0] = x[k]
     command[0] = out[0]
 
 

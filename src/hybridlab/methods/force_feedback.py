@@ -113,6 +113,7 @@ class ForceFeedbackTest:
     )
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.force_feedback", "force_feedback_step", "force_feedback_reset")
+    command_outputs = ("velocity_command",)
     output_channels = (
         Channel("software_force", "N"),
         Channel("controller_force", "N"),
@@ -208,14 +209,14 @@ def _filter_step(p: np.ndarray, s: np.ndarray, u: float) -> float:
 
 @njit(cache=True)
 def force_feedback_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, x: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, x: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring); ``measured`` is the reading at ``t_k``."""
     if p[P_MODE] == FORCED:
         n = int(p[P_N])
         v = (x[k + 1] - x[k]) / p[P_DT] if k + 1 < n else 0.0
-        command[0] = v * scale
+        command[0] = v
         out[0], out[1], out[2], out[3] = 0.0, measured[int(p[P_FB])], command[0], x[k]
         return
     pf = p[int(p[P_FLT]) :]
@@ -225,7 +226,7 @@ def force_feedback_step(
         f_soft = _filter_step(pf, sf, x[k - 1])
     force = measured[int(p[P_FB])] + f_soft  # step 1 + 2
     v = virtual_dynamics_step(p[int(p[P_CTL]) :], s[int(p[P_CS]) :], force)  # step 3
-    command[0] = v * scale
+    command[0] = v
     out[0], out[1], out[2], out[3] = x[k], force, command[0], 0.0
 
 

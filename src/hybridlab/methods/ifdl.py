@@ -82,8 +82,8 @@ FIELDS = (
 )
 (P_DT, P_MS, P_HS, P_WS, P_ME, P_CURRENT, P_CONTROLLER) = range(7)
 (P_FD, P_AS, P_VE, P_XE, P_FLOORS, P_STRUCT, P_COMP, P_SSTATE, P_CSTATE) = range(7, 16)
-S_VCMD, S_VCMD_RUN, S_FORCE_RUN, S_DEVICE_FORCE = range(4)
-_HEAD = 4  # method state before the structure's block
+S_VCMD = 0
+_HEAD = 1  # method state before the structure's block: the velocity command
 
 OUTPUTS: tuple[Channel, ...] = (
     Channel("ground_acceleration", "m/s^2"),
@@ -123,7 +123,7 @@ class IFDLTest:
         velocity command into the drive; ``None`` sends the Eq. (3.6) force itself.
     limits
         Trip limits the executor checks every tick; ``ramp_time`` the time over which a
-        trip ramps the command to zero.
+        stop ramps the commands to rest (:mod:`hybridlab.engine.safe_stop`).
     energy
         Record the energy balance of the structure (``[run] energy``, default on).
     """
@@ -167,6 +167,7 @@ class IFDLTest:
         self.compensator = compensator
         self.limits = list(limits)
         self.ramp_time = ramp_time
+        self.command_outputs: tuple[str | None, ...] = ()  # the drive is not recorded
         n = structure.n_dof
         floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
         self.n_floors = len(floors)
@@ -260,36 +261,25 @@ def ifdl_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
 
 @njit(cache=True)
 def ifdl_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
-    """Tick ``k`` of 000 §3.3 (module docstring); ``measured`` is the exchange of ``k − 1``.
-
-    ``scale = 1`` in a running test; after a limit trip the executor passes the ramp
-    ``1 → 0`` and the last command is ramped down instead (the structure is held).
-    """
+    """Tick ``k`` of 000 §3.3 (module docstring); ``measured`` is the exchange of ``k − 1``."""
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
     n_dev = int(ps[1])
     f_dev = s[s.size - n_dev :]
     f_d = measured[int(p[P_FD])]
-    if scale == 1.0 and k > 0:
+    if k > 0:
         # steps 1–2: integrate t_{k−1} → t_k with the force measured at tick k−1 held;
         # the specimen's force goes into its own device slot only
         f_dev[0] = f_d
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
     x_a, v_a, a_a = device_response(ps, ss, 0)  # step 3: response at the damper
-    controlled = p[P_CONTROLLER] > 0.0
-    pc, sc = p[int(p[P_COMP]) :], s[int(p[P_CSTATE]) :]
-    if scale == 1.0:  # step 4: Eq. (3.6) and (3.10)
-        f = shaker_force(p[P_MS], p[P_HS], p[P_WS], x_a, v_a, a_a, f_d)
-        s[S_VCMD] = shaker_velocity_command(s[S_VCMD], measured[int(p[P_AS])], f, p[P_ME], p[P_DT])
-        s[S_VCMD_RUN], s[S_FORCE_RUN] = s[S_VCMD], f
-        drive = f
-    else:  # after a trip: the last command scaled linearly to zero
-        if controlled:
-            s[S_VCMD] = s[S_VCMD_RUN] * scale
-        drive = s[S_FORCE_RUN] * scale
-    if controlled:  # PID + band-pass compensation, Fig. 4.20 (000 §4.5 step 5)
+    # step 4: Eq. (3.6) and (3.10)
+    drive = shaker_force(p[P_MS], p[P_HS], p[P_WS], x_a, v_a, a_a, f_d)
+    s[S_VCMD] = shaker_velocity_command(s[S_VCMD], measured[int(p[P_AS])], drive, p[P_ME], p[P_DT])
+    if p[P_CONTROLLER] > 0.0:  # PID + band-pass compensation, Fig. 4.20 (000 §4.5 step 5)
+        pc, sc = p[int(p[P_COMP]) :], s[int(p[P_CSTATE]) :]
         drive = compensator_step(pc, sc, s[S_VCMD], measured[int(p[P_VE])], measured[int(p[P_XE])])
     command[0] = drive
     command[1] = p[P_CURRENT]

@@ -282,6 +282,7 @@ class MultiAxialRTHS:
             *(Channel(f"interface_force_{j + 1}", "N") for j in range(len(force.stiffness))),
             *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
+        self.command_outputs = tuple(f"stroke_command_{i + 1}" for i in range(n_a))
         self.attributes: dict[str, object] = {
             "trial_dofs": [d + 1 for d in self.trial_dofs],
             "response_dofs": [d + 1 for d in self.response_dofs],
@@ -426,12 +427,10 @@ def _energies(em: np.ndarray, n: int, s: np.ndarray, e: np.ndarray, out: np.ndar
 
 @njit(cache=True)
 def marths_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
-    """Tick ``k`` (module docstring, steps 1–5). After a limit trip (``scale < 1``) the
-    structures are held and the last commands ramped to zero (the lab ramps all actuators
-    together)."""
+    """Tick ``k`` (module docstring, steps 1–5)."""
     n, n_t, n_a = int(p[Q_N]), int(p[Q_NT]), int(p[Q_NA])
     n_f, n_r, dt = int(p[Q_NF]), int(p[Q_NR]), p[Q_DT]
     nm = p[int(p[Q_NEWMARK]) :]
@@ -456,47 +455,46 @@ def marths_step(
     n_scr = 4 * n_a + 12
     prev = scratch[n_scr : n_scr + n_t]
     acc = scratch[n_scr + n_t : n_scr + 2 * n_t]
-    if scale == 1.0:
-        # step 1: the measured strokes → the trial estimates
-        for i in range(n_a):
-            strokes[i] = measured[int(p[meas + i])]
-        setup_inverse(ps, strokes, pose, scratch)
-        kind = int(ps[0])
+    # step 1: the measured strokes → the trial estimates
+    for i in range(n_a):
+        strokes[i] = measured[int(p[meas + i])]
+    setup_inverse(ps, strokes, pose, scratch)
+    kind = int(ps[0])
+    for j in range(n_t):
+        prev[j] = d_est[j]
+    if kind == 3:  # identity: the strokes are the trial DOFs
         for j in range(n_t):
-            prev[j] = d_est[j]
-        if kind == 3:  # identity: the strokes are the trial DOFs
-            for j in range(n_t):
-                d_est[j] = strokes[j]
-        else:
-            col = 0
-            for dof in range(3):
-                if ps[2 + dof] > 0.0:
-                    d_est[col] = pose[dof]
-                    col += 1
-        # step 2: the interface force from backward differences (0 at k = 0)
+            d_est[j] = strokes[j]
+    else:
+        col = 0
+        for dof in range(3):
+            if ps[2 + dof] > 0.0:
+                d_est[col] = pose[dof]
+                col += 1
+    # step 2: the interface force from backward differences (0 at k = 0)
+    for j in range(n_t):
+        new_rate = (d_est[j] - prev[j]) / dt if k > 0 else 0.0
+        acc[j] = (new_rate - rate[j]) / dt if k > 0 else 0.0
+        rate[j] = new_rate
+    for i in range(n_f):
+        total = 0.0
         for j in range(n_t):
-            new_rate = (d_est[j] - prev[j]) / dt if k > 0 else 0.0
-            acc[j] = (new_rate - rate[j]) / dt if k > 0 else 0.0
-            rate[j] = new_rate
-        for i in range(n_f):
-            total = 0.0
-            for j in range(n_t):
-                row = i * n_t + j
-                total += fm[row] * d_est[j]
-                total += fm[n_f * n_t + row] * rate[j]
-                total += fm[2 * n_f * n_t + row] * acc[j]
-            force[i] = total
-        # step 3: Newmark to t_k with F_k; the reference without it; the energies
-        if k > 0:
-            if energy:
-                es[3 + n_f : 3 + n_f + 2 * n] = ns[: 2 * n]
-            _newmark(nm, n, n_f, ns, force, ag[k])
-            if energy:
-                _energy_step(em, n, fdof, ns, es, force, ag[k - 1], ag[k])
-            zero = scratch[n_scr + 2 * n_t : n_scr + 2 * n_t]
-            _newmark(rm, n, 0, rs, zero, ag[k])
+            row = i * n_t + j
+            total += fm[row] * d_est[j]
+            total += fm[n_f * n_t + row] * rate[j]
+            total += fm[2 * n_f * n_t + row] * acc[j]
+        force[i] = total
+    # step 3: Newmark to t_k with F_k; the reference without it; the energies
+    if k > 0:
         if energy:
-            es[3 : 3 + n_f] = force
+            es[3 + n_f : 3 + n_f + 2 * n] = ns[: 2 * n]
+        _newmark(nm, n, n_f, ns, force, ag[k])
+        if energy:
+            _energy_step(em, n, fdof, ns, es, force, ag[k - 1], ag[k])
+        zero = scratch[n_scr + 2 * n_t : n_scr + 2 * n_t]
+        _newmark(rm, n, 0, rs, zero, ag[k])
+    if energy:
+        es[3 : 3 + n_f] = force
     # step 4: the targets
     target = scratch[:n_a]
     trial = scratch[4 * n_a : 4 * n_a + 3]
@@ -526,14 +524,13 @@ def marths_step(
     out_cmd = out_st + n_a
     out_f = out_cmd + n_a
     for i in range(n_a):
-        if scale == 1.0:
-            if c_size >= 0:
-                row = pc[i * width :]
-                sc = s[c0 + i * c_size : c0 + (i + 1) * c_size]
-                last[i] = compensator_step(row, sc, target[i], 0.0, 0.0, strokes[i])
-            else:
-                last[i] = target[i]
-        command[i] = last[i] * scale
+        if c_size >= 0:
+            row = pc[i * width :]
+            sc = s[c0 + i * c_size : c0 + (i + 1) * c_size]
+            last[i] = compensator_step(row, sc, target[i], 0.0, 0.0, strokes[i])
+        else:
+            last[i] = target[i]
+        command[i] = last[i]
         out[out_st + i] = target[i]
         out[out_cmd + i] = command[i]
     out[0] = ag[k]

@@ -32,7 +32,11 @@ from hybridlab.integrators.nonlinear import (
     nonlinear_advance,
     nonlinear_reset,
 )
-from hybridlab.methods.rths_interface import interface_indices, interface_outputs
+from hybridlab.methods.rths_interface import (
+    interface_command_outputs,
+    interface_indices,
+    interface_outputs,
+)
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 from hybridlab.structures.nonlinear import NonlinearStructure
 
@@ -114,6 +118,7 @@ class NonlinearRTHSTest:
             *(Channel(f"energy_{name}", "J") for name in ENERGIES),
             Channel("newton_residual", "N"),
         )
+        self.command_outputs = interface_command_outputs(n_dev)
         self.integrators: list[object] = []  # its guard is the integrator's own
         self.attributes: dict[str, object] = {
             "dof_names": list(integrator.structure.dof_names),
@@ -166,44 +171,41 @@ def nonlinear_rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
 
 @njit(cache=True)
 def nonlinear_rths_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` of :mod:`hybridlab.methods.rths`'s loop on the nonlinear substructure.
 
-    State: ``[f_dev (n_dev), last command (n_dev), forces of t_{k−1} … t_{k−n},
-    structure…, compensator of each device…]``. After a trip (``scale < 1``) the
-    structure is held and the last commands ramped to zero.
+    State: ``[f_dev (n_dev), command (n_dev), forces of t_{k−1} … t_{k−n},
+    structure…, compensator of each device…]``.
     """
     n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
     f_dev = s[:n_dev]
     forces, disp = int(p[P_FORCES]), int(p[P_DISP])
-    if scale == 1.0:
-        delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
-        for j in range(n_dev):
-            f_now = measured[int(p[forces + j])]
-            if delay == 0:
-                f_dev[j] = f_now
-                continue
-            f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
-            for i in range(delay - 1, 0, -1):
-                s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
-            s[h0 + j] = f_now
-    if scale == 1.0 and k > 0:
+    delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
+    for j in range(n_dev):
+        f_now = measured[int(p[forces + j])]
+        if delay == 0:
+            f_dev[j] = f_now
+            continue
+        f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
+        for i in range(delay - 1, 0, -1):
+            s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
+        s[h0 + j] = f_now
+    if k > 0:
         nonlinear_advance(ps, ss, ag[k - 1], ag[k], f_dev)
     pc = p[int(p[P_COMP]) :]
     c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
     for j in range(n_dev):
         d, v, a = device_response(ps, ss, j)
-        if scale == 1.0:
-            if p[P_COMPENSATED] > 0.0:
-                xm = measured[int(p[disp + j])]
-                sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
-                s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
-            else:
-                s[n_dev + j] = d
-        command[j] = s[n_dev + j] * scale
+        if p[P_COMPENSATED] > 0.0:
+            xm = measured[int(p[disp + j])]
+            sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
+            s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
+        else:
+            s[n_dev + j] = d
+        command[j] = s[n_dev + j]
         out[1 + 2 * n + n_dev + j] = d
     out[0] = ag[k]
     for i in range(n):

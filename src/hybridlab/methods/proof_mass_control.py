@@ -282,6 +282,7 @@ class ProofMassControlTest:
     summary: tuple[tuple[str, float, str], ...] = ()
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.proof_mass_control", "truss_step", "truss_reset")
+    command_outputs: tuple[str | None, ...] = ()
 
     def __init__(
         self,
@@ -401,14 +402,14 @@ def truss_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
 
 @njit(cache=True)
 def truss_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k``: outputs at ``t_k``, then ``z ← Φ z + Γ f_k``. State: ``[z, scratch]``."""
     m, n_out = int(p[P_NSTATE]), int(p[P_NOUT])
     phi, gamma = int(p[P_PHI]), int(p[P_GAMMA])
     rows, feed = int(p[P_OUT]), int(p[P_FEED])
-    force = ag[k] * scale
+    force = ag[k]
     out[0] = force
     for r in range(n_out):
         acc = p[feed + r] * force

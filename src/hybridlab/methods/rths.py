@@ -85,7 +85,11 @@ from hybridlab.integrators.substructure import (
     substructure_reset,
 )
 from hybridlab.methods import nonlinear_rths
-from hybridlab.methods.rths_interface import interface_indices, interface_outputs
+from hybridlab.methods.rths_interface import (
+    interface_command_outputs,
+    interface_indices,
+    interface_outputs,
+)
 from hybridlab.registry import (
     Context,
     Field,
@@ -205,6 +209,7 @@ class RTHSTest:
             *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
             *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
+        self.command_outputs = interface_command_outputs(n_dev)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(self.numerical.structure.dof_names)
@@ -259,33 +264,31 @@ def rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
 
 @njit(cache=True)
 def rths_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring, steps 1–4); ``measured`` is the exchange of ``k − 1``.
 
-    After a limit trip (``scale < 1``) the structure is held and the last commands are
-    ramped to zero. State: ``[f_dev (n_dev), last command (n_dev), zero forces of the
-    reference, forces of t_{k−1} … t_{k−n} (n × n_dev), structure…, compensator of each
-    device…, reference…]``. The energies of the substructure are recorded last.
+    State: ``[f_dev (n_dev), command (n_dev), zero forces of the reference, forces of
+    t_{k−1} … t_{k−n} (n × n_dev), structure…, compensator of each device…,
+    reference…]``. The energies of the substructure are recorded last.
     """
     n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
     f_dev = s[:n_dev]
     forces, disp = int(p[P_FORCES]), int(p[P_DISP])
     n_ref = int(p[P_NREF])
-    if scale == 1.0:  # step 1: the forces of t_{k−n}, each in its own slot
-        delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
-        for j in range(n_dev):
-            f_now = measured[int(p[forces + j])]  # read at t_k
-            if delay == 0:
-                f_dev[j] = f_now
-                continue
-            f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
-            for i in range(delay - 1, 0, -1):
-                s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
-            s[h0 + j] = f_now
-    if scale == 1.0 and k > 0:  # step 2
+    delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
+    for j in range(n_dev):  # step 1: the forces of t_{k−n}, each in its own slot
+        f_now = measured[int(p[forces + j])]  # read at t_k
+        if delay == 0:
+            f_dev[j] = f_now
+            continue
+        f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
+        for i in range(delay - 1, 0, -1):
+            s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
+        s[h0 + j] = f_now
+    if k > 0:  # step 2
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
         if n_ref > 0:
             pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
@@ -294,14 +297,13 @@ def rths_step(
     c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
     for j in range(n_dev):
         d, v, a = device_response(ps, ss, j)
-        if scale == 1.0:  # steps 3–4: the command for the deformation at each device
-            if p[P_COMPENSATED] > 0.0:
-                xm = measured[int(p[disp + j])]
-                sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
-                s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
-            else:
-                s[n_dev + j] = d
-        command[j] = s[n_dev + j] * scale
+        if p[P_COMPENSATED] > 0.0:  # steps 3–4: the command for the deformation at each device
+            xm = measured[int(p[disp + j])]
+            sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
+            s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
+        else:
+            s[n_dev + j] = d
+        command[j] = s[n_dev + j]
         out[1 + 2 * n + n_dev + j] = d
     out[0] = ag[k]
     dof_displacements(ps, ss, out[1 : 1 + n])

@@ -83,3 +83,9 @@ def interface_outputs(n_floors: int, n_devices: int) -> tuple[Channel, ...]:
         *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_devices)),
         *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_devices)),
     )
+
+
+def interface_command_outputs(n_devices: int) -> tuple[str, ...]:
+    """The output recording each device's command: ``displacement_command_j``, which
+    follows the ramp of a safe stop (:mod:`hybridlab.engine.safe_stop`)."""
+    return tuple(f"displacement_command_{j + 1}" for j in range(n_devices))

@@ -52,7 +52,11 @@ from numba import njit
 from hybridlab.contracts import Channel, Limit, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
-from hybridlab.methods.rths_interface import interface_indices, interface_outputs
+from hybridlab.methods.rths_interface import (
+    interface_command_outputs,
+    interface_indices,
+    interface_outputs,
+)
 from hybridlab.structures.opensees_model import OpenSeesScript, OpenSeesSubstructure
 
 
@@ -145,6 +149,7 @@ class OpenSeesRTHS:
             *(Channel(f"model_reaction_{j + 1}", "N") for j in imposed),
             Channel("energy_interface", "J"),
         )
+        self.command_outputs = interface_command_outputs(n_dev)
         self.attributes: dict[str, object] = {
             "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
             "opensees_script": str(model.script),
@@ -166,49 +171,41 @@ class OpenSeesRTHS:
         n_dev = self.substructure.n_devices
         self.history = np.zeros((self.coupling_delay, n_dev))
         self.f_dev = np.zeros(n_dev)
-        self.last = np.zeros(n_dev)
         comp = self.compensator
         self.compensator_row = comp.row() if comp else np.zeros(1)
         self.compensator_state = np.zeros((n_dev, comp.state_size if comp else 1))
         self.interface_energy = 0.0
         self.f_previous = np.zeros(n_dev)
 
-    def step(
-        self, k: int, scale: float, measured: np.ndarray, command: np.ndarray, out: np.ndarray
-    ) -> None:
+    def step(self, k: int, measured: np.ndarray, command: np.ndarray, out: np.ndarray) -> None:
         """Tick ``k`` (:func:`hybridlab.methods.rths.rths_step`'s steps 1–4); ``measured``
-        is the exchange of ``k − 1``. After a stop (``scale < 1``) the structure is held and
-        the last commands are scaled."""
+        is the exchange of ``k − 1``."""
         sub: OpenSeesSubstructure = self.substructure
         n_dev = sub.n_devices
-        if scale == 1.0:  # step 1: the forces of t_{k−n}, each in its own slot
-            now = measured[self.force_index]
-            if self.coupling_delay == 0:
-                self.f_dev[:] = now
-            else:
-                self.f_dev[:] = self.history[-1]
-                self.history[1:] = self.history[:-1]
-                self.history[0] = now
-        if scale == 1.0 and k > 0:  # step 2, and its interface work (module docstring)
+        now = measured[self.force_index]  # step 1: the forces of t_{k−n}, each in its slot
+        if self.coupling_delay == 0:
+            self.f_dev[:] = now
+        else:
+            self.f_dev[:] = self.history[-1]
+            self.history[1:] = self.history[:-1]
+            self.history[0] = now
+        if k > 0:  # step 2, and its interface work (module docstring)
             before = sub.displacements()
             sub.advance(self.f_dev)
             work = self.f_dev.copy()
             imposed = sub.imposed
             work[imposed] = 0.5 * (self.f_previous[imposed] + self.f_dev[imposed])
             self.interface_energy += float((sub.displacements() - before) @ work)
-        if scale == 1.0:
-            self.f_previous[:] = self.f_dev
+        self.f_previous[:] = self.f_dev
         n = len(sub.response)
         for j in range(n_dev):
             d, v, a = sub.device(j)
-            if scale == 1.0:  # steps 3–4
-                if self.compensator is not None:
-                    xm = float(measured[self.displacement_index[j]])
-                    state = self.compensator_state[j]
-                    self.last[j] = compensator_step(self.compensator_row, state, d, v, a, xm)
-                else:
-                    self.last[j] = d
-            command[j] = self.last[j] * scale
+            if self.compensator is not None:  # steps 3–4
+                xm = float(measured[self.displacement_index[j]])
+                state = self.compensator_state[j]
+                command[j] = compensator_step(self.compensator_row, state, d, v, a, xm)
+            else:
+                command[j] = d
             out[1 + 2 * n + j] = command[j]
             out[1 + 2 * n + n_dev + j] = d
         out[0] = self.excitation[0, k]
@@ -222,7 +219,7 @@ class OpenSeesRTHS:
 
 @njit(cache=True)
 def python_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """The compiled method step of a method stepped in Python: nothing (its

@@ -69,7 +69,6 @@ FIELDS = (
 )  # fmt: skip
 (P_NDOF, P_FORCE, P_FRIC, P_ALPHA, P_LAW, P_STRUCT, P_LSTATE, P_SSTATE) = range(8)
 S_FORCES = 0  # [damper force, friction force]
-S_COMMAND = 2  # last [stroke, velocity, current]
 
 
 class ShakeTableRTHS:
@@ -152,6 +151,7 @@ class ShakeTableRTHS:
             *(Channel(f"floor_absolute_acceleration_{i + 1}", "m/s^2") for i in range(n)),
             *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
+        self.command_outputs = (None, None, "current_command")
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(self.numerical.structure.dof_names)
@@ -172,9 +172,9 @@ class ShakeTableRTHS:
         pack.add("friction_alpha", self.friction_alpha)
         pack.add_block("law", self.law.parameters(self.batch))
         pack.add_block("structure", self.numerical.parameters)
-        pack.add("law_state", 5)
-        pack.add("structure_state", 5 + LAW_STATE)
-        return pack.array(), 5 + LAW_STATE + self.numerical.state_size
+        pack.add("law_state", 2)
+        pack.add("structure_state", 2 + LAW_STATE)
+        return pack.array(), 2 + LAW_STATE + self.numerical.state_size
 
 
 @njit(cache=True)
@@ -187,34 +187,25 @@ def st_rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
 
 @njit(cache=True)
 def st_rths_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
-    """Tick ``k`` (module docstring, steps 1–5); ``measured`` is the exchange of ``k − 1``.
-
-    After a limit trip (``scale < 1``) the structure is held, the stroke command ramped to
-    zero and the current set to 0 A.
-    """
+    """Tick ``k`` (module docstring, steps 1–5); ``measured`` is the exchange of ``k − 1``."""
     n = int(p[P_NDOF])
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
     forces = s[S_FORCES : S_FORCES + 2]
     fmeas = measured[int(p[P_FORCE])]
-    if scale == 1.0 and k > 0:  # steps 1–2
+    if k > 0:  # steps 1–2
         forces[0] = fmeas
         v_now = device_response(ps, ss, 0)[1]
         forces[1] = p[P_FRIC] * np.tanh(p[P_ALPHA] * v_now)
         n_dev = int(ps[P_NDEV])
         substructure_advance(ps, ss, ag[k - 1], ag[k], forces[:n_dev])
     x, v, a = device_response(ps, ss, 0)  # step 3
-    current, desired = 0.0, 0.0
-    if scale == 1.0:  # step 4
-        current, desired = law_current(
-            k, p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :], x, v, ag[k], fmeas
-        )
-        s[S_COMMAND], s[S_COMMAND + 1], s[S_COMMAND + 2] = x, v, current
-    command[0] = s[S_COMMAND] * scale  # step 5
-    command[1] = s[S_COMMAND + 1] * scale
-    command[2] = current
+    current, desired = law_current(  # step 4
+        k, p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :], x, v, ag[k], fmeas
+    )
+    command[0], command[1], command[2] = x, v, current  # step 5
     out[0] = ag[k]
     out[1], out[2], out[3] = x, v, a + ag[k]
     out[4], out[5], out[6] = desired, current, forces[1]

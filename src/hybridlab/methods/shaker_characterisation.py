@@ -54,6 +54,7 @@ class ShakerCharacterisation:
         "characterisation_step",
         "characterisation_reset",
     )
+    command_outputs: tuple[str | None, ...] = ()  # the reference before compensation
     output_channels = (Channel("shaker_velocity_command", "m/s"),)
     limits: list = []  # noqa: RUF012 - no trip limits in a characterisation test
     ramp_time = 0.2
@@ -103,18 +104,18 @@ def characterisation_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
 
 @njit(cache=True)
 def characterisation_step(
-    k: int, scale: float, p: np.ndarray, s: np.ndarray, x: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, x: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k``: command → (compensation) → voltage; no current in the damper."""
     if p[0] > 0.0:
-        out[0] = x[k] * scale
+        out[0] = x[k]
         command[0] = compensator_step(
             p[int(p[3]) :], s, out[0], measured[int(p[1])], measured[int(p[2])]
         )
     else:
         out[0] = 0.0
-        command[0] = x[k] * scale
+        command[0] = x[k]
     command[1] = 0.0
 
 
