@@ -73,7 +73,7 @@ def stop_vectors(
     slots = np.full(n, -1.0)
     for j, name in enumerate(command_outputs):
         if name is not None:
-            slots[j] = channel_index(outputs, name)
+            slots[j] = channel_index(tuple(outputs), name)
     row = np.concatenate(
         ([max(1, round(ramp_time / dt))], [c.rest for c in commands], slots, np.zeros(n))
     )
