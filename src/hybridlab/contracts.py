@@ -19,8 +19,8 @@ the test runs, then ``1 − j/R`` at the ``j``-th tick of the stop (``R`` the ti
 ramp time), 0 at its end. From the first tick with ``r < 1`` the side drives each command
 channel itself, ``u = rest + r (u_held − rest)`` with ``u_held`` the value it applied last
 before the stop, whatever the method computes, and holds ``rest`` from then on. The method
-goes on being stepped with the same ``r`` as its ``scale`` (it may hold its structure),
-but its commands no longer reach the transfer system.
+is held meanwhile and its commands ramp the same way (:mod:`hybridlab.engine.safe_stop`),
+but they no longer reach the transfer system.
 
 Time and the clock
 ------------------

@@ -19,6 +19,7 @@ import pytest
 from hybridlab.config import load_test
 from hybridlab.contracts import Channel, Limit
 from hybridlab.devices.specimen import LinearSpring
+from hybridlab.engine.batch import Batch
 from hybridlab.engine.executor import run_virtual
 from hybridlab.engine.realtime import run_realtime
 from hybridlab.engine.result import Result
@@ -83,7 +84,7 @@ def test_a_trip_holds_the_structure_and_ramps_the_last_command_to_rest() -> None
     applied = result["actuator_displacement"][0, ramp]
     np.testing.assert_allclose(applied, expected, atol=1e-15)
     assert result["actuator_displacement"][0, -1] == 0.0
-    assert result["actuator_displacement_command"][0, -1] == 0.0
+    assert result["displacement_command_1"][0, -1] == 0.0
     # the structure is held where the stop found it: no new force enters it
     for name in ("floor_displacement_1", "floor_displacement_2", "floor_velocity_2"):
         x = result[name][0]
@@ -118,8 +119,10 @@ current = "1.5 A"
 type = "numerical"
 """.replace("'", '"')
     )
-    method = load_test(path).method
+    method = load_test(path).method  # a batch (the frequencies), whose test has no limits
+    assert isinstance(method, Batch)
     method.limits = [Limit("stroke", "table_displacement_command", limit, "mm", 1e3)]
+    method.member_limits = [method.limits] * method.batch
     method.ramp_time = RAMP
     return run_virtual(method)
 
@@ -138,14 +141,15 @@ def test_a_loading_test_ramps_its_last_command_not_the_scaled_waveform(tmp_path:
     # the rule decided here: not the waveform scaled by the ramp, r_j x(t_{k+j})
     scaled = stroke[ramp] * (1.0 - np.arange(1, R + 1) / R)
     assert np.max(np.abs(result["stroke_command"][0, ramp] - scaled)) > 1e-4
-    # the current ramps from 1.5 A to 0 A with the same ramp; the law is held
-    np.testing.assert_allclose(
-        result["current_command"][0, ramp], closed_form_ramp(1.5), rtol=0, atol=1e-15
-    )
+    # the current ramps from 1.5 A to 0 A with the same ramp, in the damper too; the law
+    # is held
+    for name in ("current_command", "damper_current"):
+        np.testing.assert_allclose(result[name][0, ramp], closed_form_ramp(1.5), atol=1e-15)
     desired = result["desired_force"][0]
     np.testing.assert_array_equal(desired[k + 1 :], np.full(R, desired[k]))
-    # the rig at rest: the table and every command at 0 at the end of the record
-    for name in ("table_displacement", "table_displacement_command", "damper_current_command"):
+    # the rig at rest: the table (its displacement and velocity) and the damper's current
+    # at 0 at the end of the record
+    for name in ("table_displacement", "table_velocity", "damper_current"):
         assert result[name][0, -1] == 0.0, name
 
 

@@ -62,7 +62,7 @@ class ComponentTest:
     summary = (("table_displacement", 1e3, "mm"), ("damper_force", 1e-3, "kN"))
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.component_test", "component_step", "component_reset")
-    command_outputs = ("stroke_command", None, "current_command")
+    command_outputs: tuple[str | None, ...] = ("stroke_command", None, "current_command")
     output_channels = (
         Channel("stroke_command", "m"),
         Channel("desired_force", "N"),

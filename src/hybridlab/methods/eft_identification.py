@@ -53,7 +53,7 @@ class ServoSystemTest:
     kernel = ("hybridlab.methods.eft_identification", "identification_step",
               "identification_reset")  # fmt: skip
     output_channels = (Channel("stroke_command_voltage", "V"),)
-    command_outputs = ("stroke_command_voltage",)
+    command_outputs: tuple[str | None, ...] = ("stroke_command_voltage",)
     batch = 1
     ramp_time = 0.2
 

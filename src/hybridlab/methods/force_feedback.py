@@ -113,7 +113,7 @@ class ForceFeedbackTest:
     )
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.force_feedback", "force_feedback_step", "force_feedback_reset")
-    command_outputs = ("velocity_command",)
+    command_outputs: tuple[str | None, ...] = ("velocity_command",)
     output_channels = (
         Channel("software_force", "N"),
         Channel("controller_force", "N"),

@@ -282,7 +282,9 @@ class MultiAxialRTHS:
             *(Channel(f"interface_force_{j + 1}", "N") for j in range(len(force.stiffness))),
             *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
-        self.command_outputs = tuple(f"stroke_command_{i + 1}" for i in range(n_a))
+        self.command_outputs: tuple[str | None, ...] = tuple(
+            f"stroke_command_{i + 1}" for i in range(n_a)
+        )
         self.attributes: dict[str, object] = {
             "trial_dofs": [d + 1 for d in self.trial_dofs],
             "response_dofs": [d + 1 for d in self.response_dofs],

@@ -118,7 +118,7 @@ class NonlinearRTHSTest:
             *(Channel(f"energy_{name}", "J") for name in ENERGIES),
             Channel("newton_residual", "N"),
         )
-        self.command_outputs = interface_command_outputs(n_dev)
+        self.command_outputs: tuple[str | None, ...] = interface_command_outputs(n_dev)
         self.integrators: list[object] = []  # its guard is the integrator's own
         self.attributes: dict[str, object] = {
             "dof_names": list(integrator.structure.dof_names),

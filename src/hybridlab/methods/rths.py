@@ -209,7 +209,7 @@ class RTHSTest:
             *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
             *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
-        self.command_outputs = interface_command_outputs(n_dev)
+        self.command_outputs: tuple[str | None, ...] = interface_command_outputs(n_dev)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(self.numerical.structure.dof_names)

@@ -85,7 +85,7 @@ def interface_outputs(n_floors: int, n_devices: int) -> tuple[Channel, ...]:
     )
 
 
-def interface_command_outputs(n_devices: int) -> tuple[str, ...]:
+def interface_command_outputs(n_devices: int) -> tuple[str | None, ...]:
     """The output recording each device's command: ``displacement_command_j``, which
     follows the ramp of a safe stop (:mod:`hybridlab.engine.safe_stop`)."""
     return tuple(f"displacement_command_{j + 1}" for j in range(n_devices))

@@ -149,7 +149,7 @@ class OpenSeesRTHS:
             *(Channel(f"model_reaction_{j + 1}", "N") for j in imposed),
             Channel("energy_interface", "J"),
         )
-        self.command_outputs = interface_command_outputs(n_dev)
+        self.command_outputs: tuple[str | None, ...] = interface_command_outputs(n_dev)
         self.attributes: dict[str, object] = {
             "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
             "opensees_script": str(model.script),

@@ -151,7 +151,7 @@ class ShakeTableRTHS:
             *(Channel(f"floor_absolute_acceleration_{i + 1}", "m/s^2") for i in range(n)),
             *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
         )
-        self.command_outputs = (None, None, "current_command")
+        self.command_outputs: tuple[str | None, ...] = (None, None, "current_command")
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(self.numerical.structure.dof_names)
