@@ -55,9 +55,15 @@ def test_limit_trip_in_real_time_ramps_down_within_the_ramp_time() -> None:
     assert len(trips) == 1
     k_trip = round(trips[0].time / result.dt)
     assert result.n_steps == k_trip + 100 + 1  # the 0.1 s ramp is recorded, then it stops
+    # the shaker's servo voltage ramps linearly from its value at the trip to 0 V
+    volts = result["shaker_command_voltage"][0]
+    expected = volts[k_trip] * (1.0 - np.arange(1, 101) / 100)
+    np.testing.assert_allclose(volts[k_trip + 1 :], expected, rtol=0, atol=1e-12)
+    assert abs(volts[k_trip]) > 0.01 and volts[-1] == 0.0
+    # the velocity command ahead of the PID is the method's own: held with the method
+    # (engine/safe_stop.py; it never reaches the shaker)
     command = result["shaker_velocity_command"][0]
-    assert command[-1] == 0.0
-    assert np.all(np.abs(command[k_trip + 1 :]) <= np.abs(command[k_trip]) + 1e-12)
+    np.testing.assert_array_equal(command[k_trip + 1 :], np.full(100, command[k_trip]))
     assert result.timing["wall_time"] < 4.0
 
 
