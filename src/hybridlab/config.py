@@ -27,6 +27,7 @@ import numpy as np
 import tomli_w
 
 from hybridlab.engine.batch import Batch
+from hybridlab.engine.clock import check_clock
 from hybridlab.engine.guards import (
     check_memory,
     check_time_step,
@@ -151,7 +152,12 @@ def _guards(test: Any, ctx: Context, run: Mapping[str, Any]) -> list[str]:
 
 
 def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
-    """Build the test described by a parsed TOML document, one batch member at a time."""
+    """Build the test described by a parsed TOML document, one batch member at a time.
+
+    ``run.dt`` is put on the building context before the first part is built, so that
+    every part is built at it; the assembled test is then checked to hold no other time
+    step (:func:`hybridlab.engine.clock.check_clock`).
+    """
     ctx = Context(config, base_dir)
     run = ctx.values("run", RUN_FIELDS)
     if any(key.startswith("run.") for key in ctx.batch_lists):
@@ -192,6 +198,7 @@ def prepare(config: Mapping[str, Any], base_dir: Path) -> PreparedTest:
         members.append(built)
         resolved.append(member.resolved)
     test = Batch(members)
+    check_clock(test, run["dt"])
     warnings = _guards(first, ctx, run) + ctx.warnings
     side = test.side
     n_values = len(test.output_channels) + len(side.truth_channels) + len(side.sensed)

@@ -52,6 +52,7 @@ import numpy as np
 from hybridlab._kernel_cache import loops_dir
 from hybridlab.contracts import Channel, Event, Limit, channel_index
 from hybridlab.engine.batch import Batch
+from hybridlab.engine.clock import check_clock
 from hybridlab.engine.result import Result, vector_groups
 
 RUNNING, COMPLETED, LIMIT_TRIP, NON_FINITE = -1, 0, 1, 2
@@ -252,8 +253,11 @@ def prepare_run(
     """Pack the method and its side, allocate the recording, reset every member.
 
     ``allocate(shape)`` provides the recording and the status arrays (default: in this
-    process); a real-time run puts them in shared memory for its writer process.
+    process); a real-time run puts them in shared memory for its writer process. A part
+    holding another time step than the method's is refused first
+    (:func:`hybridlab.engine.clock.check_clock`).
     """
+    check_clock(method, method.dt, "the method's dt")
     make = allocate or (lambda shape: np.empty(shape))
     side = method.side
     b = method.batch

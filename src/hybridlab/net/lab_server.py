@@ -57,6 +57,7 @@ from typing import Any
 
 import numpy as np
 
+from hybridlab.engine.clock import check_clock
 from hybridlab.errors import ConfigError, DataFileError, HybridlabError
 from hybridlab.net.frames import (
     BUSY,
@@ -132,6 +133,7 @@ def build_side(config: dict[str, Any], base_dir: Path) -> tuple[Any, float]:
     side = ctx.build("lab", default={"type": "ideal"})
     if "specimen" in config:
         side = side.with_specimen(ctx.build("specimen"))
+    check_clock(side, ctx.dt, "run.dt", "lab")
     return side, ctx.dt
 
 
