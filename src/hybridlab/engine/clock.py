@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.parts import PartError
 
 RELATIVE_TOLERANCE = 1e-12
@@ -43,7 +44,11 @@ RELATIVE_TOLERANCE = 1e-12
 step written in other units)."""
 
 _PACKAGE = "hybridlab"
-_LEAVES = frozenset((str, bytes, bool, int, float, complex, type(None), np.ndarray))
+_LEAVES = frozenset(
+    (str, bytes, bool, int, float, complex, type(None), np.ndarray, Channel, Event, Limit)
+)
+"""Types that hold no part: plain values, arrays, and the contracts' channels, limits and
+events (thousands of them in a large batch)."""
 _NOT_PARTS = (ModuleType, type, FunctionType, np.generic)
 
 
