@@ -10,6 +10,9 @@ zero-order-hold and Tustin maps from ``scipy.signal``, the band-pass's −3 dB e
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -22,7 +25,7 @@ from hybridlab.config import load_test, prepare
 from hybridlab.control.compensation import BENCHMARK_LEAD
 from hybridlab.engine.clock import check_clock, clocked_parts
 from hybridlab.engine.loop import prepare_run
-from hybridlab.parts import PartError
+from hybridlab.parts import PLUGINS_VARIABLE, PartError
 from hybridlab.plants.ifdl import R_DT
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -174,3 +177,46 @@ def test_the_check_names_the_member_and_reaches_parts_outside_the_package() -> N
     with pytest.raises(PartError, match=r"method\.members\[1\]\['filter'\] \(Filter\) holds "
                        r"dt = 0\.0005 s, but run\.dt = 0\.001 s"):  # fmt: skip
         check_clock(Method([{"filter": Filter(1e-3)}, {"filter": Filter(5e-4)}]), 1e-3)
+
+
+@pytest.mark.slow
+def test_a_plugin_part_at_its_own_dt_stops_hybridlab_run(tmp_path: Path) -> None:
+    """``hybridlab run`` of a test whose specimen (declared in ``HYBRIDLAB_PARTS``) was built
+    at 2 ms under ``run.dt = 1 ms``: exit 2, one line naming the part and both steps."""
+    (tmp_path / "lagged.toml").write_text(
+        """
+[run]
+method = "rths"
+dt = "1 ms"
+[structure]
+type = "sdof"
+mass = "10 t"
+frequency = "2 Hz"
+damping_ratio = "2 %"
+[excitation]
+type = "sine"
+amplitude = "100 gal"
+frequency = "2 Hz"
+duration = "1 s"
+[specimen]
+type = "lagged_damper"
+damping = "5 kN*s/m"
+time_constant = "10 ms"
+[lab]
+type = "actuator"
+"""
+    )
+    env = {
+        **os.environ,
+        PLUGINS_VARIABLE: str(Path(__file__).parent / "parts" / "lagged_damper.py"),
+    }
+    run = subprocess.run(
+        [sys.executable, "-m", "hybridlab.cli", "run", str(tmp_path / "lagged.toml"), "-o",
+         str(tmp_path / "lagged.h5")],
+        capture_output=True, text=True, env=env, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 2, run.stderr
+    assert "Traceback" not in run.stderr
+    line = "side.specimen (LaggedDamper) holds dt = 0.002 s, but run.dt = 0.001 s"
+    assert line in run.stderr and run.stderr.count("\n") == 1, run.stderr
+    assert not (tmp_path / "lagged.h5").exists()
