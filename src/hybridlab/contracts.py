@@ -24,11 +24,13 @@ but its commands no longer reach the transfer system.
 
 Time and the clock
 ------------------
-A run has one fixed ``dt``; tick ``k`` is time ``k*dt``. The executor owns the clock. At
-tick ``k`` the method computes its command from the measurement returned at tick ``k − 1``;
-``exchange(k, command)`` applies it over ``[t_k, t_{k+1})`` and returns what the sensors
-read at ``t_{k+1}``, one sample after the command — in a virtual run the plant is stepped
-over one sample; in real time the measurement is the one sampled at the next deadline.
+A run has one fixed ``dt``; tick ``k`` is time ``k*dt``. The executor owns the clock: every
+part is built at the run's ``dt``, and a part holding another is refused when the run is
+assembled (:mod:`hybridlab.engine.clock`). At tick ``k`` the method computes its command
+from the measurement returned at tick ``k − 1``; ``exchange(k, command)`` applies it over
+``[t_k, t_{k+1})`` and returns what the sensors read at ``t_{k+1}``, one sample after the
+command — in a virtual run the plant is stepped over one sample; in real time the
+measurement is the one sampled at the next deadline.
 A value measured at tick ``k`` is therefore used at tick ``k + 1`` (000 §3.4.3), whichever
 executor runs the method.
 """

@@ -61,6 +61,7 @@ class ClockedPart:
     dt: float
 
 
+@functools.cache
 def _library_folders() -> tuple[Path, ...]:
     """Folders of the standard library and of installed third-party packages."""
     paths = sysconfig.get_paths()
