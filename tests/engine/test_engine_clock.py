@@ -14,6 +14,7 @@ import os
 import subprocess
 import sys
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -173,7 +174,13 @@ def test_the_check_names_the_member_and_reaches_parts_outside_the_package() -> N
             self.dt = 1e-3
             self.members = parts
 
-    check_clock(Method([{"filter": Filter(1e-3 * (1 + 1e-15))}]), 1e-3)
+    @dataclass(slots=True)
+    class SlottedLag:
+        dt: float
+
+    check_clock(Method([{"filter": Filter(1e-3 * (1 + 1e-15))}, SlottedLag(1e-3)]), 1e-3)
+    with pytest.raises(PartError, match=r"method\.members\[0\] \(SlottedLag\) holds dt = 0\.002"):
+        check_clock(Method([SlottedLag(2e-3)]), 1e-3)
     with pytest.raises(PartError, match=r"method\.members\[1\]\['filter'\] \(Filter\) holds "
                        r"dt = 0\.0005 s, but run\.dt = 0\.001 s"):  # fmt: skip
         check_clock(Method([{"filter": Filter(1e-3)}, {"filter": Filter(5e-4)}]), 1e-3)

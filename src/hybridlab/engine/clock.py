@@ -70,11 +70,21 @@ def _library_folders() -> tuple[Path, ...]:
     return tuple(Path(f).resolve() for f in folders)
 
 
-@functools.cache
+_PART_CLASSES: dict[type, bool] = {}
+""":func:`_is_part_class` of every class met so far."""
+
+
 def _is_part_class(cls: type) -> bool:
     """Whether instances of ``cls`` may be parts: the package's classes and classes of
     modules outside the standard library and installed packages (parts declared in
     ``HYBRIDLAB_PARTS``); never numpy, numba or a socket."""
+    known = _PART_CLASSES.get(cls)
+    if known is None:
+        known = _PART_CLASSES[cls] = _is_project_class(cls)
+    return known
+
+
+def _is_project_class(cls: type) -> bool:
     module_name = cls.__module__ or ""
     root = module_name.partition(".")[0]
     if root == _PACKAGE:
@@ -89,14 +99,20 @@ def _is_part_class(cls: type) -> bool:
     return not any(where.is_relative_to(folder) for folder in _library_folders())
 
 
-@functools.cache
-def _slots(cls: type) -> tuple[str, ...]:
+_SLOTS: dict[type, list[str]] = {}
+"""The ``__slots__`` names of every class met so far, with its bases'."""
+
+
+def _slots(cls: type) -> list[str]:
     """The names of the ``__slots__`` of ``cls`` and its bases."""
-    names: list[str] = []
-    for base in cls.__mro__:
-        slots = base.__dict__.get("__slots__", ())
-        names += [slots] if isinstance(slots, str) else list(slots)
-    return tuple(n for n in names if n not in ("__dict__", "__weakref__"))
+    names = _SLOTS.get(cls)
+    if names is None:
+        names = []
+        for base in cls.__mro__:
+            slots = base.__dict__.get("__slots__", ())
+            names += [slots] if isinstance(slots, str) else list(slots)
+        names = _SLOTS[cls] = [n for n in names if n not in ("__dict__", "__weakref__")]
+    return names
 
 
 def _attributes(obj: object) -> Iterator[tuple[str, Any]]:
