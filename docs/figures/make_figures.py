@@ -27,7 +27,7 @@ import numpy as np
 
 from hybridlab.devices import GavinMRDamper
 from hybridlab.identify import estimate_frf, fit_transfer_function, poles_match
-from hybridlab.integrators import make_integrator
+from hybridlab.integrators import make_integrator, simulate
 from hybridlab.plants.shaker import EQ_4_7_DEN, VelocityModeShaker
 from hybridlab.signals import (
     GroundMotion,
@@ -198,10 +198,10 @@ def _error(kind: str, dt: float, case: str) -> float:
     integ = make_integrator(kind, structure, dt)
     exact: Callable[[np.ndarray], np.ndarray]
     if case == "free":
-        x, _, _ = integ.simulate(np.zeros(n + 1), x0=X0)
+        x, _, _ = simulate(integ, np.zeros(n + 1), x0=X0)
         exact = free_vibration
     else:
-        x, _, _ = integ.simulate(AMP * np.sin(OMEGA_G * t))
+        x, _, _ = simulate(integ, AMP * np.sin(OMEGA_G * t))
         exact = harmonic_from_rest
     ref = exact(t)
     return float(np.max(np.abs(x[0, :, 0] - ref)) / np.max(np.abs(ref)))

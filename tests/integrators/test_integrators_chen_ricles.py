@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from hybridlab.integrators import CentralDifference, ChenRicles, Newmark, make_integrator
+from hybridlab.integrators import CentralDifference, ChenRicles, Newmark, make_integrator, simulate
 from hybridlab.structures import LinearStructure
 from hybridlab.structures.builders import sdof
 
@@ -42,7 +42,7 @@ def test_central_difference_is_the_three_term_recurrence_with_damping() -> None:
     m, c, k, h = 2.0, 0.3, 50.0, 0.01
     structure = LinearStructure(mass=np.eye(1) * m, damping=np.eye(1) * c, stiffness=np.eye(1) * k)
     ag = np.sin(np.arange(400) * h * 3.0)
-    x, _, _ = CentralDifference(structure, h).simulate(ag)
+    x, _, _ = simulate(CentralDifference(structure, h), ag)
     p = -m * ag
     ref = np.zeros(ag.size)
     prev = ref[0] - 0.0 + 0.5 * h * h * p[0] / m  # x_{−1} from x_0 = v_0 = 0
@@ -64,7 +64,7 @@ def test_second_order_convergence_to_the_exact_response(name: str) -> None:
     for dt in (0.004, 0.002):
         t = np.arange(round(4.0 / dt) + 1) * dt
         ag = np.sin(2 * math.pi * 0.8 * t)
-        x, _, _ = make_integrator(name, structure, dt).simulate(ag)
+        x, _, _ = simulate(make_integrator(name, structure, dt), ag)
         system = scipy.signal.StateSpace(a, b[:, None], np.eye(2)[:1], np.zeros((1, 1)))
         _, exact, _ = scipy.signal.lsim(system, ag, t, interp=True)
         errors.append(np.max(np.abs(x[0, :, 0] - exact)))

@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from hybridlab.integrators import RK4, ExactDiscretization, Newmark, StructureIntegrator
+from hybridlab.integrators import RK4, ExactDiscretization, Newmark, StructureIntegrator, simulate
 from hybridlab.structures import sdof
 
 MASS, FREQ, ZETA = 248.53e3, 1.0, 0.02
@@ -89,7 +89,7 @@ def _error(factory: Callable[[float], StructureIntegrator], case: str, divisions
         ground, x0, exact = AMPLITUDE * np.sin(OMEGA_G * t), 0.0, harmonic_from_rest(t)
     else:
         ground, x0, exact = RAMP * t, 0.0, ramp_from_rest(t)
-    x, v, _ = factory(dt).simulate(ground, x0=x0)
+    x, v, _ = simulate(factory(dt), ground, x0=x0)
     scale = np.max(np.abs(exact[0]))
     err_x = np.max(np.abs(x[0, :, 0] - exact[0]))
     err_v = np.max(np.abs(v[0, :, 0] - exact[1])) / OMEGA

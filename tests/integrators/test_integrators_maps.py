@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import tracemalloc
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from hybridlab.integrators import (
     Newmark,
     StructureIntegrator,
     make_integrator,
-    rk4_ode_step,
+    simulate,
 )
 from hybridlab.structures import LinearStructure, modal_damping, sdof
 
@@ -76,9 +75,9 @@ def test_batch_equals_separate_runs(index: int) -> None:
     ground = np.stack([_ground(t), -_ground(t), 0.5 * _ground(t + 0.1)])
     force = rng.normal(scale=100.0, size=(3, t.size - 1, 1))
     integrator = _all(s, dt)[index]
-    xb, vb, ab = integrator.simulate(ground, force, x0, v0)
+    xb, vb, ab = simulate(integrator, ground, force, x0, v0)
     for i in range(3):
-        x1, v1, a1 = integrator.simulate(ground[i], force[i], x0[i], v0[i])
+        x1, v1, a1 = simulate(integrator, ground[i], force[i], x0[i], v0[i])
         np.testing.assert_allclose(xb[i], x1[0], rtol=0, atol=1e-14)
         np.testing.assert_allclose(vb[i], v1[0], rtol=0, atol=1e-14)
         np.testing.assert_allclose(ab[i], a1[0], rtol=0, atol=1e-12)
@@ -90,7 +89,7 @@ def test_exact_foh_matches_lsim_interpolated() -> None:
     t = np.arange(2049) * dt
     u = np.column_stack([_ground(t), np.full(t.size, 800.0)])
     y = _lsim(s, t, u, interp=True)
-    x, v, _ = ExactDiscretization(s, dt, "foh").simulate(u[:, 0], np.full((t.size - 1, 1), 800.0))
+    x, v, _ = simulate(ExactDiscretization(s, dt, "foh"), u[:, 0], np.full((t.size - 1, 1), 800.0))
     np.testing.assert_allclose(x[0], y[:, :3], rtol=0, atol=1e-9 * np.abs(y[:, :3]).max())
     np.testing.assert_allclose(v[0], y[:, 3:], rtol=0, atol=1e-9 * np.abs(y[:, 3:]).max())
 
@@ -103,7 +102,7 @@ def test_exact_zoh_matches_lsim_held_inputs() -> None:
     force = rng.normal(scale=500.0, size=t.size)
     u = np.column_stack([_ground(t), force])
     y = _lsim(s, t, u, interp=False)
-    x, v, _ = ExactDiscretization(s, dt, "zoh").simulate(u[:, 0], force[:-1, None])
+    x, v, _ = simulate(ExactDiscretization(s, dt, "zoh"), u[:, 0], force[:-1, None])
     np.testing.assert_allclose(x[0], y[:, :3], rtol=0, atol=1e-9 * np.abs(y[:, :3]).max())
     np.testing.assert_allclose(v[0], y[:, 3:], rtol=0, atol=1e-9 * np.abs(y[:, 3:]).max())
 
@@ -115,7 +114,7 @@ def test_rk4_matches_lsim_interpolated() -> None:
     t = np.arange(4097) * dt
     u = np.column_stack([_ground(t), np.full(t.size, -300.0)])
     y = _lsim(s, t, u, interp=True)
-    x, _, _ = RK4(s, dt).simulate(u[:, 0], np.full((t.size - 1, 1), -300.0))
+    x, _, _ = simulate(RK4(s, dt), u[:, 0], np.full((t.size - 1, 1), -300.0))
     np.testing.assert_allclose(x[0], y[:, :3], rtol=0, atol=1e-7 * np.abs(y[:, :3]).max())
 
 
@@ -132,8 +131,8 @@ def test_mdof_matches_solve_ivp(index: int, tol: float) -> None:
     t = np.arange(4097) * dt
     z0 = np.array([1e-3, -5e-4, 2e-4, 0.0, 0.01, 0.0])
     ref = scipy.integrate.solve_ivp(rhs, (0, t[-1]), z0, "DOP853", t, rtol=1e-12, atol=1e-15)
-    x, v, _ = _all(s, dt)[index].simulate(
-        _ground(t), np.full((t.size - 1, 1), force), z0[:3], z0[3:]
+    x, v, _ = simulate(
+        _all(s, dt)[index], _ground(t), np.full((t.size - 1, 1), force), z0[:3], z0[3:]
     )
     scale = np.abs(ref.y[:3]).max()
     np.testing.assert_allclose(x[0], ref.y[:3].T, rtol=0, atol=tol * scale)
@@ -146,29 +145,26 @@ def test_constant_device_force_gives_static_deflection(index: int) -> None:
     k, m, f = 4.0e5, 1000.0, 250.0
     s = sdof(m, math.sqrt(k / m) / (2 * math.pi), 0.5)
     dt = 0.01
-    integrator = _all(s, dt)[index]
-    integrator.reset(2, f_dev=np.array([[f], [-f]]))
-    np.testing.assert_allclose(integrator.acceleration[:, 0], [-f / m, f / m], rtol=1e-14)
-    for _ in range(1000):
-        integrator.step(0.0, 0.0, np.array([[f], [-f]]))
-    np.testing.assert_allclose(integrator.displacement[:, 0], [-f / k, f / k], rtol=1e-9)
-    np.testing.assert_allclose(integrator.acceleration, 0.0, atol=1e-9 * f / m)
+    held = np.broadcast_to(np.array([f, -f])[:, None, None], (2, 1000, 1))
+    x, _, a = simulate(_all(s, dt)[index], np.zeros((2, 1001)), held)
+    np.testing.assert_allclose(a[:, 0, 0], [-f / m, f / m], rtol=1e-14)
+    np.testing.assert_allclose(x[:, -1, 0], [-f / k, f / k], rtol=1e-9)
+    np.testing.assert_allclose(a[:, -1], 0.0, atol=1e-9 * f / m)
 
 
 @pytest.mark.parametrize("index", range(4))
 def test_acceleration_is_equation_of_motion_at_step_end(index: int) -> None:
     s = _three_dof()
-    integrator = _all(s, 1e-3)[index]
-    integrator.reset(2, x0=[[1e-3, 0, 0], [0, 2e-3, 0]], v0=0.01)
     f = np.array([[100.0], [-50.0]])
     ag0, ag1 = np.array([0.3, -0.1]), np.array([0.5, 0.2])
-    integrator.step(ag0, ag1, f)
-    x, v = integrator.displacement.copy(), integrator.velocity.copy()
+    x0 = [[1e-3, 0, 0], [0, 2e-3, 0]]
+    xs, vs, a = simulate(_all(s, 1e-3)[index], np.stack([ag0, ag1], axis=1), f[:, None], x0, 0.01)
+    x, v = xs[:, 1], vs[:, 1]
     expected = (
         np.linalg.solve(s.mass, (-s.stiffness @ x.T - s.damping @ v.T - s.devices @ f.T)).T
         - ag1[:, None] * s.influence
     )
-    np.testing.assert_allclose(integrator.acceleration, expected, rtol=1e-12)
+    np.testing.assert_allclose(a[:, 1], expected, rtol=1e-12)
 
 
 def test_exact_transition_matrix_sdof_closed_form() -> None:
@@ -206,49 +202,6 @@ def test_newmark_average_acceleration_unconditionally_stable() -> None:
     assert np.max(np.abs(np.linalg.eigvals(RK4(s, 3.0 / (2 * math.pi)).maps.phi))) > 1.0
 
 
-def test_step_allocates_nothing_of_batch_size() -> None:
-    s = _three_dof()
-    integrator = Newmark(s, 1e-3)
-    batch = 2000  # a (B, 6) float64 temporary would be 96 kB
-    integrator.reset(batch)
-    ag0, ag1 = np.full(batch, 0.1), np.full(batch, 0.2)
-    f = np.full((batch, 1), 10.0)
-    integrator.step(ag0, ag1, f)
-    tracemalloc.start()
-    try:
-        tracemalloc.reset_peak()
-        start, _ = tracemalloc.get_traced_memory()
-        for _ in range(50):
-            integrator.step(ag0, ag1, f)
-        _, peak = tracemalloc.get_traced_memory()
-    finally:
-        tracemalloc.stop()
-    assert peak - start < 16_000
-
-
-def test_views_are_read_only() -> None:
-    integrator = RK4(sdof(1.0, 1.0, 0.02), 0.01)
-    integrator.reset(3)
-    with pytest.raises(ValueError, match="read-only"):
-        integrator.displacement[0, 0] = 1.0
-    assert integrator.displacement.shape == (3, 1)
-    assert integrator.state.shape == (3, 2)
-
-
-def test_rk4_ode_step_order_on_nonlinear_ode() -> None:
-    # ẏ = −y², y(0) = y0  →  y(t) = y0 / (1 + y0 t); batch of two, m = 1
-    y0 = np.array([[1.0], [2.5]])
-    errors = []
-    for steps in (10, 20, 40):
-        h = 1.0 / steps
-        y = y0.copy()
-        for _ in range(steps):
-            y = rk4_ode_step(lambda q: -(q**2), y, h)
-        errors.append(np.max(np.abs(y - y0 / (1 + y0))))
-    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    np.testing.assert_allclose(orders, 4.0, atol=0.3)
-
-
 def test_factory_and_validation() -> None:
     s = sdof(1.0, 1.0, 0.02)
     assert isinstance(make_integrator("rk4", s, 0.01), RK4)
@@ -262,5 +215,5 @@ def test_factory_and_validation() -> None:
         ExactDiscretization(s, 0.01, ground_hold="tustin")
     with pytest.raises(ConfigError):
         Newmark(s, 0.01, beta=-1.0)
-    with pytest.raises(ConfigError):
-        RK4(s, 0.01).reset(0)
+    with pytest.raises(ConfigError, match="ground"):
+        simulate(RK4(s, 0.01), np.zeros(1))

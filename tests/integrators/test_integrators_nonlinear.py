@@ -19,7 +19,7 @@ import pytest
 from hybridlab.config import load_test
 from hybridlab.devices.hysteretic import Bilinear, BoucWen
 from hybridlab.errors import ConfigError
-from hybridlab.integrators import make_integrator
+from hybridlab.integrators import make_integrator, simulate
 from hybridlab.integrators.nonlinear import (
     ENERGIES,
     NonlinearIntegrator,
@@ -59,7 +59,7 @@ def test_with_linear_elements_each_explicit_scheme_is_the_linear_one_step_map(
     ag = pulse(dt)
     f = np.random.default_rng(1).normal(0.0, 1e5, size=(ag.size - 1, 1))
     x, v, _, _ = NonlinearIntegrator(s, dt, scheme).simulate(ag, f)
-    xl, vl, _ = make_integrator(linear, s.linearised(), dt).simulate(ag, f)
+    xl, vl, _ = simulate(make_integrator(linear, s.linearised(), dt), ag, f)
     peak = np.abs(xl).max()
     assert np.abs(x - xl[0]).max() < 1e-10 * peak
     assert np.abs(v - vl[0]).max() < 1e-10 * np.abs(vl).max()
@@ -81,7 +81,7 @@ def test_a_general_mdof_with_a_brace_across_two_floors_is_its_assembled_linear_m
     dt = 2e-3
     ag = pulse(dt)
     x, _, _, _ = NonlinearIntegrator(s, dt, "cr").simulate(ag)
-    xl, _, _ = make_integrator("cr", s.linearised(), dt).simulate(ag)
+    xl, _, _ = simulate(make_integrator("cr", s.linearised(), dt), ag)
     assert np.abs(x - xl[0]).max() < 1e-10 * np.abs(xl).max()
 
 
@@ -90,7 +90,7 @@ def test_implicit_newmark_with_linear_elements_is_newmark_with_a_zero_residual()
     dt = 5e-3
     ag = pulse(dt)
     x, _, _, residual = NonlinearIntegrator(s, dt, "newmark", newton_iterations=1).simulate(ag)
-    xl, _, _ = make_integrator("newmark", s.linearised(), dt).simulate(ag)
+    xl, _, _ = simulate(make_integrator("newmark", s.linearised(), dt), ag)
     assert np.abs(x - xl[0]).max() < 1e-10 * np.abs(xl).max()
     assert residual.max() < 1e-6 * 2e5 * np.abs(ag).max()  # N, against the inertia scale
 

@@ -2,7 +2,7 @@
 
 Both forms are stepped by the compiled kernels and compared with scipy's discretisation of
 the continuous state space (``scipy.signal.cont2discrete``, ``scipy.linalg.expm``), with
-the numpy path of the integrators, and with each other.
+the integrators' maps stepped here in numpy (:func:`recurrence`), and with each other.
 """
 
 from __future__ import annotations
@@ -15,7 +15,13 @@ import scipy.linalg
 import scipy.signal
 
 from hybridlab.errors import ConfigError
-from hybridlab.integrators import RK4, ChenRicles, ExactDiscretization, Newmark
+from hybridlab.integrators import (
+    RK4,
+    ChenRicles,
+    ExactDiscretization,
+    Newmark,
+    StructureIntegrator,
+)
 from hybridlab.integrators.substructure import (
     AHEAD,
     AHEAD_PRODUCT,
@@ -75,6 +81,28 @@ def stepped(
         dof_velocities(p, s, v[k])
         dev[k] = [device_response(p, s, j) for j in range(n_dev)]
     return x, v, dev
+
+
+def recurrence(
+    integrator: StructureIntegrator, ag: np.ndarray, forces: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Displacements, velocities and accelerations (STEPS + 1, n) from rest, written from the
+    equations: ``z⁺ = Φ z + g₀ ẍ_g,k + g₁ ẍ_g,k+1 + Ψ f_k`` with the integrator's maps, and
+    ``ẍ = M⁻¹(−K x − C ẋ − Γ f_k) − ι ẍ_g,k+1`` at the end of step ``k``."""
+    structure = integrator.structure
+    phi, g0, g1, psi = integrator.maps
+    n = structure.n_dof
+    if forces is None:
+        forces = np.zeros((STEPS, structure.n_devices))
+    z = np.zeros(2 * n)
+    x, v, a = np.zeros((STEPS + 1, n)), np.zeros((STEPS + 1, n)), np.zeros((STEPS + 1, n))
+    for k in range(STEPS):
+        z = phi @ z + g0 * ag[k] + g1 * ag[k + 1] + psi @ forces[k]
+        x[k + 1], v[k + 1] = z[:n], z[n:]
+        load = -structure.stiffness @ z[:n] - structure.damping @ z[n:]
+        load -= structure.devices @ forces[k]
+        a[k + 1] = np.linalg.solve(structure.mass, load) - structure.influence * ag[k + 1]
+    return x, v, a
 
 
 def relative(got: np.ndarray, want: np.ndarray) -> float:
@@ -173,26 +201,26 @@ def test_both_forms_step_the_ramped_ground_motion_as_cont2discrete_foh_does(form
     "make", [lambda s: Newmark(s, DT), lambda s: ChenRicles(s, DT), lambda s: RK4(s, DT)]
 )
 def test_the_modal_form_of_every_scheme_agrees_with_its_dense_map(make) -> None:
-    """Newmark, Chen–Ricles and RK4 decouple in the modes too; the numpy path of the
-    integrator (``simulate``) is the reference."""
+    """Newmark, Chen–Ricles and RK4 decouple in the modes too; the integrator's map stepped
+    in numpy (:func:`recurrence`) is the reference."""
     structure = building()
     ag, forces = excitation()
     integrator = make(structure)
-    x_ref, v_ref, a_ref = integrator.simulate(ag, forces)
+    x_ref, v_ref, a_ref = recurrence(integrator, ag, forces)
     for form in ("modal", "dense"):
         sub = NumericalSubstructure([integrator], 1, form, accelerations=True)
         assert sub.form == form
         x, v, dev = stepped(sub, ag, forces)
-        assert relative(x, x_ref[0]) < 1e-11
-        assert relative(v, v_ref[0]) < 1e-11
-        assert relative(dev[1:, :, 2], a_ref[0, 1:] @ structure.devices) < 1e-10
+        assert relative(x, x_ref) < 1e-11
+        assert relative(v, v_ref) < 1e-11
+        assert relative(dev[1:, :, 2], a_ref[1:] @ structure.devices) < 1e-10
         p, s = sub.parameters[0], np.zeros(sub.state_size)  # every floor's acceleration
         substructure_reset(p, s, ag[0])
         for k in range(STEPS):
             substructure_advance(p, s, ag[k], ag[k + 1], forces[k])
         acc = np.empty(FLOORS - 2)  # the first floors only
         dof_accelerations(p, s, acc)
-        assert relative(acc, a_ref[0, -1, : FLOORS - 2]) < 1e-10
+        assert relative(acc, a_ref[-1, : FLOORS - 2]) < 1e-10
 
 
 def test_a_batch_of_different_members_keeps_each_members_structure() -> None:
@@ -211,7 +239,7 @@ def test_a_batch_of_different_members_keeps_each_members_structure() -> None:
         substructure_reset(p[b], s[b], ag[0])
         for k in range(STEPS):
             substructure_advance(p[b], s[b], ag[k], ag[k + 1], forces[k])
-        want = members[b].simulate(ag, forces)[0][0, -1]
+        want = recurrence(members[b], ag, forces)[0][-1]
         got = np.empty(FLOORS)
         dof_displacements(p[b], s[b], got)
         assert relative(got, want) < 1e-11
@@ -227,7 +255,7 @@ def test_a_structure_stepped_ahead_reads_as_stepped_tick_by_tick(form: str) -> N
     structure = building()
     ag, _ = excitation()
     integrator = ExactDiscretization(structure, DT)
-    x_ref = integrator.simulate(ag)[0][0]
+    x_ref = recurrence(integrator, ag)[0]
     sub = NumericalSubstructure([integrator], 1, form)
     p, s = sub.parameters[0], np.zeros(ahead_state_size(sub))
     zero = np.zeros(2)

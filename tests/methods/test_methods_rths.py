@@ -11,7 +11,7 @@ import scipy.signal
 from hybridlab.contracts import Channel
 from hybridlab.devices.specimen import LinearSpring
 from hybridlab.engine.executor import run_virtual
-from hybridlab.integrators import RK4
+from hybridlab.integrators import RK4, simulate
 from hybridlab.methods.rths import RTHSTest, split_structure
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.scripted import ScriptedSide
@@ -51,13 +51,13 @@ def test_scripted_forces_enter_one_tick_later_each_in_its_own_slot() -> None:
     test = RTHSTest([RK4(structure, dt)], ag, side, force_channels=("force_1", "force_2"))
     result = run_virtual(test)
     # independent: the integrator's own map with the force of row k held over step k → k+1
-    x, _, _ = RK4(structure, dt).simulate(ag, f_dev=script[:-1])
+    x, _, _ = simulate(RK4(structure, dt), ag, f_dev=script[:-1])
     got = np.stack([result["floor_displacement_1"][0], result["floor_displacement_2"][0]], 1)
     peak = np.max(np.abs(x[0]))
     assert np.max(np.abs(got - x[0])) < 1e-12 * peak
-    late, _, _ = RK4(structure, dt).simulate(ag, f_dev=np.vstack([np.zeros((1, 2)), script[:-2]]))
+    late, _, _ = simulate(RK4(structure, dt), ag, f_dev=np.vstack([np.zeros((1, 2)), script[:-2]]))
     assert np.max(np.abs(got - late[0])) > 1e-3 * peak  # one more sample of lag is seen
-    swapped, _, _ = RK4(structure, dt).simulate(ag, f_dev=script[:-1, ::-1])
+    swapped, _, _ = simulate(RK4(structure, dt), ag, f_dev=script[:-1, ::-1])
     assert np.max(np.abs(got - swapped[0])) > 1e-3 * peak  # and so is a wrong slot
 
 
@@ -77,12 +77,12 @@ def test_a_coupling_delay_of_n_holds_the_force_read_n_samples_before_the_step_en
     test = RTHSTest([RK4(structure, dt)], ag, side, ("force_1", "force_2"), coupling_delay=delay)
     result = run_virtual(test)
     held = np.vstack([np.zeros((delay, 2)), script[: ag.size - 1 - delay]])
-    x, _, _ = RK4(structure, dt).simulate(ag, f_dev=held)
+    x, _, _ = simulate(RK4(structure, dt), ag, f_dev=held)
     got = np.stack([result["floor_displacement_1"][0], result["floor_displacement_2"][0]], 1)
     peak = np.max(np.abs(x[0]))
     assert np.max(np.abs(got - x[0])) < 1e-12 * peak
     early = np.vstack([np.zeros((delay - 1, 2)), script[: ag.size - delay]])
-    x_early, _, _ = RK4(structure, dt).simulate(ag, f_dev=early)
+    x_early, _, _ = simulate(RK4(structure, dt), ag, f_dev=early)
     assert np.max(np.abs(got - x_early[0])) > 1e-3 * peak  # one sample less is seen
 
 

@@ -27,7 +27,7 @@ from hybridlab.devices.current_driver import (
     check_batch,
     check_dt,
 )
-from hybridlab.devices.mr_specimens import gavin_specimen_force
+from hybridlab.devices.mr_specimens import gavin_forces, gavin_specimen_force
 from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.units import unit_factor
@@ -56,9 +56,10 @@ class GavinMRDamper:
         f(x, \\dot x, I) = (\\alpha I + \\beta)
         \\tanh\\left(\\frac{x}{d_0} + \\frac{\\dot x}{v_0}\\right) + k_0 x + c_0 \\dot x
 
-    The model is memoryless: :meth:`force` is all there is, :meth:`reset` does nothing
-    but check the batch size. The current is used as given (no clipping); keep it in
-    ``[0, i_max]`` upstream (see :meth:`inverse_current`).
+    The model is memoryless: :meth:`force` is all there is (it runs the specimen's
+    compiled kernel, :func:`~hybridlab.devices.mr_specimens.gavin_driven_force`, sample
+    by sample), :meth:`reset` does nothing but check the batch size. The current is used
+    as given (no clipping); keep it in ``[0, i_max]`` upstream (see :meth:`inverse_current`).
 
     Parameters
     ----------
@@ -175,16 +176,17 @@ class GavinMRDamper:
         Returns
         -------
         numpy.ndarray
-            Force (N), ``(B,)``.
+            Force (N), ``(B,)`` (the broadcast shape of the inputs and the parameters).
         """
-        x = np.asarray(x, dtype=np.float64)
-        v = np.asarray(v, dtype=np.float64)
-        i = np.asarray(current, dtype=np.float64)
-        return np.asarray(
-            (self.f0_a * i + self.f0_b) * np.tanh(x / self.d0 + v / self.v0)
-            + self.k0 * x
-            + self.c0 * v
+        arrays = np.broadcast_arrays(
+            *(np.asarray(a, dtype=np.float64) for a in (x, v, current)),
+            *(np.asarray(value, dtype=np.float64) for value in self._params().values()),
         )
+        x_flat, v_flat, i_flat = (np.ascontiguousarray(a).ravel() for a in arrays[:3])
+        rows = np.ascontiguousarray(np.stack([a.ravel() for a in arrays[3:]], axis=1))
+        out = np.empty(x_flat.size)
+        gavin_forces(rows, x_flat, v_flat, i_flat, out)
+        return out.reshape(arrays[0].shape)
 
     def inverse_current(
         self,

@@ -93,6 +93,16 @@ def frequency_mr_force(p: np.ndarray, v: float, level: float) -> float:
 
 
 @njit(cache=True)
+def gavin_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`gavin_driven_force` sample by sample: ``out[j]`` (N) from the row ``p[j]``
+    and ``x[j]`` (m), ``v[j]`` (m/s), ``current[j]`` (A); the arrays flat, of one length."""
+    for j in range(out.size):
+        out[j] = gavin_driven_force(p[j], x[j], v[j], current[j])
+
+
+@njit(cache=True)
 def gavin_specimen_force(
     p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
 ) -> float:

@@ -1,4 +1,4 @@
-"""Fixed-step, batch-vectorised integrators of linear structures (and an RK4 ODE step)."""
+"""Fixed-step integrators of linear structures as one-step maps, and the records of them."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from hybridlab.integrators.base import DiscreteMaps, StructureIntegrator
 from hybridlab.integrators.chen_ricles import CentralDifference, ChenRicles
 from hybridlab.integrators.exact import GROUND_HOLDS, ExactDiscretization
 from hybridlab.integrators.newmark import Newmark
-from hybridlab.integrators.rk4 import RK4, rk4_ode_step
+from hybridlab.integrators.rk4 import RK4
+from hybridlab.integrators.substructure import simulate
 from hybridlab.structures.linear import LinearStructure
 
 INTEGRATORS: dict[str, type[StructureIntegrator]] = {
@@ -68,5 +69,5 @@ __all__ = [
     "Newmark",
     "StructureIntegrator",
     "make_integrator",
-    "rk4_ode_step",
+    "simulate",
 ]

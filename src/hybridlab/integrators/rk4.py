@@ -1,4 +1,4 @@
-"""Classical fourth-order Runge–Kutta: a linear map for structures, a step for any ODE.
+"""Classical fourth-order Runge–Kutta for a linear structure, as a linear map.
 
 000 §5.4 integrates the equations of motion with "a 4th order Runge-Kutta method with 0.001
 sec of time step". For the linear structure ``ż = A z + b_g ẍ_g(t) + B_f f_dev`` the four
@@ -24,10 +24,7 @@ motion known only at the samples.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
-from numpy.typing import NDArray
 
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
 
@@ -69,35 +66,3 @@ class RK4(StructureIntegrator):
         k4 = rhs(z0 + h * k3, 1.0)
         z1 = z0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return z1[:, :n2], z1[:, n2].copy(), z1[:, n2 + 1].copy(), z1[:, n2 + 2 :].copy()
-
-
-def rk4_ode_step(
-    rhs: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    y: NDArray[np.float64],
-    h: float,
-) -> NDArray[np.float64]:
-    """One classical RK4 step of the autonomous ODE ``ẏ = rhs(y)``.
-
-    ``y⁺ = y + h (k₁ + 2k₂ + 2k₃ + k₄)/6`` with ``k₁ = rhs(y)``, ``k₂ = rhs(y + h k₁/2)``,
-    ``k₃ = rhs(y + h k₂/2)``, ``k₄ = rhs(y + h k₃)``; local error ``O(h⁵)``.
-
-    Parameters
-    ----------
-    rhs
-        Right-hand side mapping a (B, m) state to its (B, m) time derivative (per second);
-        inputs that vary in time are held by the caller (or carried as states).
-    y
-        (B, m) state at the start of the step (any units).
-    h
-        Step (s).
-
-    Returns
-    -------
-    ndarray
-        (B, m) state after the step (a new array).
-    """
-    k1 = rhs(y)
-    k2 = rhs(y + (0.5 * h) * k1)
-    k3 = rhs(y + (0.5 * h) * k2)
-    k4 = rhs(y + h * k3)
-    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)

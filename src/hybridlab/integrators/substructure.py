@@ -556,6 +556,80 @@ def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     _matvec(p, int(p[P_ACC]), out.size, width, s[:width], out)
 
 
+def simulate(
+    integrator: StructureIntegrator,
+    ground: np.ndarray,
+    f_dev: np.ndarray | None = None,
+    x0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Run whole records with a prescribed device force (no feedback) on the compiled
+    kernels of the dense form: ``z_{k+1} = Φ z_k + g₀ ẍ_g(t_k) + g₁ ẍ_g(t_{k+1}) + Ψ f_k``
+    (:mod:`hybridlab.integrators.base`), ``f_k`` held over step ``k``.
+
+    Parameters
+    ----------
+    integrator
+        The structure and its one-step map.
+    ground
+        Ground acceleration at the samples ``t_k = k dt``, (N + 1,) or (B, N + 1) (m/s²).
+    f_dev
+        Device forces held over step k, (N, n_dev) or (B, N, n_dev) (N); default zero.
+    x0, v0
+        Initial displacements (m) and velocities (m/s) relative to the ground,
+        broadcastable to (B, n); default zero.
+
+    Returns
+    -------
+    displacement, velocity, acceleration
+        (B, N + 1, n) histories (m, m/s, m/s²) at the samples, relative to the ground; the
+        acceleration ``ẍ = M⁻¹(−K x − C ẋ − Γ f) − ι ẍ_g`` at ``t_0`` uses the force of step 0
+        and at ``t_{k+1}`` that of step k.
+    """
+    ag = np.ascontiguousarray(np.atleast_2d(np.asarray(ground, dtype=np.float64)))
+    batch, samples = ag.shape
+    if ag.ndim != 2 or samples < 2:
+        raise ConfigError("ground", f"shape {ag.shape}", "(N + 1,) or (B, N + 1) with N ≥ 1")
+    n, n_dev = integrator.structure.n_dof, integrator.structure.n_devices
+    shape = (batch, samples - 1, n_dev)
+    forces = np.zeros(shape) if f_dev is None else np.asarray(f_dev, dtype=np.float64)
+    try:
+        forces = np.ascontiguousarray(np.broadcast_to(forces, shape))
+        start = np.zeros((batch, 2 * n))
+        start[:, :n] = np.broadcast_to(np.asarray(0.0 if x0 is None else x0, float), (batch, n))
+        start[:, n:] = np.broadcast_to(np.asarray(0.0 if v0 is None else v0, float), (batch, n))
+    except ValueError:
+        raise ConfigError(
+            "f_dev, x0, v0", "their shapes", f"forces ({samples - 1}, {n_dev}), states ({n},)"
+        ) from None
+    sub = NumericalSubstructure([integrator], batch, "dense", accelerations=True, energy=False)
+    out = np.empty((3, batch, samples, n))
+    _simulate(sub.parameters, np.zeros((batch, sub.state_size)), ag, forces, start, out)
+    return out[0], out[1], out[2]
+
+
+@njit(cache=True)
+def _simulate(
+    p: np.ndarray, s: np.ndarray, ag: np.ndarray, forces: np.ndarray, start: np.ndarray,
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    """The records of :func:`simulate`: per member, the dense state ``w = [z, ẍ_g, f]`` set
+    from ``start`` and the first samples, then stepped; ``out = [x, ẋ, ẍ]`` per sample."""
+    n = int(p[0, P_N])
+    n_dev = int(p[0, P_NDEV])
+    for b in range(ag.shape[0]):
+        substructure_reset(p[b], s[b], ag[b, 0])
+        s[b, : 2 * n] = start[b]
+        for j in range(n_dev):
+            s[b, 2 * n + 2 + j] = forces[b, 0, j]
+        for k in range(ag.shape[1]):
+            if k > 0:
+                substructure_advance(p[b], s[b], ag[b, k - 1], ag[b, k], forces[b, k - 1])
+            dof_displacements(p[b], s[b], out[0, b, k])
+            dof_velocities(p[b], s[b], out[1, b, k])
+            dof_accelerations(p[b], s[b], out[2, b, k])
+
+
 # --- a structure free of device forces, stepped ahead (the reference of RTHS) ---------------
 
 AHEAD = 64

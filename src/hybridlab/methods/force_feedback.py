@@ -54,6 +54,7 @@ from hybridlab.control.virtual_dynamics import (
 )
 from hybridlab.devices.wake_oscillator import WakeOscillator
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.linear_map import linear_map
 from hybridlab.plants.linear_drive import (
     REFERENCE_DRIVE,
     REFERENCE_RIG,
@@ -188,17 +189,13 @@ def force_feedback_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _filter_step(p: np.ndarray, s: np.ndarray, u: float) -> float:
-    """Software force filter: ``x ← A x + B u``; returns ``C x`` after the update."""
+def _filter_step(p: np.ndarray, s: np.ndarray, u: np.ndarray) -> float:
+    """Software force filter: ``x ← A x + B u`` (``u`` of one value); returns ``C x`` after
+    the update."""
     n = int(p[0])
     a, b, c = int(p[1]), int(p[2]), int(p[3])
     scratch = s[n : 2 * n]
-    for i in range(n):
-        acc = p[b + i] * u
-        row = a + i * n
-        for j in range(n):
-            acc += p[row + j] * s[j]
-        scratch[i] = acc
+    linear_map(p[a : a + n * n], p[b : b + n], s, u, scratch)
     y = 0.0
     for i in range(n):
         s[i] = scratch[i]
@@ -222,7 +219,7 @@ def force_feedback_step(
     sf = s[int(p[P_FS]) :]
     f_soft = 0.0
     if k > 0:  # step 2: the software force of the last sample, through the filter copy
-        f_soft = _filter_step(pf, sf, x[k - 1])
+        f_soft = _filter_step(pf, sf, x[k - 1 : k])
     force = measured[int(p[P_FB])] + f_soft  # step 1 + 2
     v = virtual_dynamics_step(p[int(p[P_CTL]) :], s[int(p[P_CS]) :], force)  # step 3
     command[0] = v * scale

@@ -36,6 +36,7 @@ from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.frame import PARAMETER_SIZE as STORY_SIZE
 from hybridlab.devices.frame import Frame, frame_commit, frame_force
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 from hybridlab.plants.force_actuator import (
     H_A,
     H_BETA,
@@ -230,17 +231,13 @@ def shear_frame_step(
     h = p[S_DT] / int(p[S_NSUB])
     for _ in range(int(p[S_NSUB])):
         _rates(p, s, y, k1, command)
-        for j in range(size):
-            tmp[j] = y[j] + 0.5 * h * k1[j]
+        rk4_points(y, k1, 0, h, tmp)
         _rates(p, s, tmp, k2, command)
-        for j in range(size):
-            tmp[j] = y[j] + 0.5 * h * k2[j]
+        rk4_points(y, k2, 1, h, tmp)
         _rates(p, s, tmp, k3, command)
-        for j in range(size):
-            tmp[j] = y[j] + h * k3[j]
+        rk4_points(y, k3, 2, h, tmp)
         _rates(p, s, tmp, k4, command)
-        for j in range(size):
-            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        rk4_advance(y, k1, k2, k3, k4, h)
         for i in range(n):  # the spools stop at ±100 %
             if y[3 * n + i] > 1.0 or y[3 * n + i] < -1.0:
                 y[3 * n + i] = min(max(y[3 * n + i], -1.0), 1.0)

@@ -32,6 +32,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
 
 TABLE_TRUTH: tuple[Channel, ...] = (
     Channel("frame_displacement", "m"),
@@ -134,20 +135,19 @@ def eft_table_step(
     a_cmd = command[0]
     y = s[:4]
     for _ in range(n):
-        x0, v0, a0, d0 = y[0], y[1], y[2], y[3]
+        start = (y[0], y[1], y[2], y[3])
         r1 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0], y[1], y[2], y[3] = (x0 + 0.5 * h * r1[0], v0 + 0.5 * h * r1[1],
-                                  a0 + 0.5 * h * r1[2], d0 + 0.5 * h * r1[3])  # fmt: skip
+        for i in range(4):
+            y[i] = rk4_point(start[i], r1[i], 0, h)
         r2 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0], y[1], y[2], y[3] = (x0 + 0.5 * h * r2[0], v0 + 0.5 * h * r2[1],
-                                  a0 + 0.5 * h * r2[2], d0 + 0.5 * h * r2[3])  # fmt: skip
+        for i in range(4):
+            y[i] = rk4_point(start[i], r2[i], 1, h)
         r3 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0], y[1], y[2], y[3] = x0 + h * r3[0], v0 + h * r3[1], a0 + h * r3[2], d0 + h * r3[3]
+        for i in range(4):
+            y[i] = rk4_point(start[i], r3[i], 2, h)
         r4 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0] = x0 + h / 6.0 * (r1[0] + 2.0 * r2[0] + 2.0 * r3[0] + r4[0])
-        y[1] = v0 + h / 6.0 * (r1[1] + 2.0 * r2[1] + 2.0 * r3[1] + r4[1])
-        y[2] = a0 + h / 6.0 * (r1[2] + 2.0 * r2[2] + 2.0 * r3[2] + r4[2])
-        y[3] = d0 + h / 6.0 * (r1[3] + 2.0 * r2[3] + 2.0 * r3[3] + r4[3])
+        for i in range(4):
+            y[i] = rk4_sum(start[i], r1[i], r2[i], r3[i], r4[i], h)
         specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
     shear = specimen_force(kind, sp, ss, y[0], y[1], 0.0)
     truth[0] = y[0]

@@ -52,6 +52,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 from hybridlab.plants.sensors import standard_normal
 
 PSI = 6894.757293168
@@ -357,17 +358,13 @@ def force_actuator_step(
     k1, k2, k3, k4, tmp = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]  # scratch
     for _ in range(n):
         _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + 0.5 * h * k1[i]
+        rk4_points(y, k1, 0, h, tmp)
         _derivatives(p, tmp, k2, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + 0.5 * h * k2[i]
+        rk4_points(y, k2, 1, h, tmp)
         _derivatives(p, tmp, k3, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + h * k3[i]
+        rk4_points(y, k3, 2, h, tmp)
         _derivatives(p, tmp, k4, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        rk4_advance(y, k1, k2, k3, k4, h)
         if y[3] > 1.0 or y[3] < -1.0:  # the spool stops at ±100 %
             y[3] = min(max(y[3], -1.0), 1.0)
             y[4] = 0.0

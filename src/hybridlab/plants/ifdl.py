@@ -62,6 +62,8 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.linear_map import linear_map
+from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
 from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
 
 
@@ -146,7 +148,8 @@ R_MATRICES = 22
 (X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, D_HEAD) = range(11)
 BEFORE = 11  # the rig state at the start of the sample (8 values), to redo a saturated one
 W_LAG = 19  # the two states of the centring filter
-RIG_STATE = 21
+W_NEXT = 21  # and their next values
+RIG_STATE = 23
 
 
 class IFDLRig:
@@ -334,17 +337,17 @@ def _advance_slab(
     x, v = s[X_S], s[V_S]
     k1x = v
     k1v = _slab_rhs(x, v, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x, v, current))
-    x2, v2 = x + (0.5 * h) * k1x, v + (0.5 * h) * k1v
+    x2, v2 = rk4_point(x, k1x, 0, h), rk4_point(v, k1v, 0, h)
     k2x = v2
     k2v = _slab_rhs(x2, v2, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x2, v2, current))
-    x3, v3 = x + (0.5 * h) * k2x, v + (0.5 * h) * k2v
+    x3, v3 = rk4_point(x, k2x, 1, h), rk4_point(v, k2v, 1, h)
     k3x = v3
     k3v = _slab_rhs(x3, v3, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x3, v3, current))
-    x4, v4 = x + h * k3x, v + h * k3v
+    x4, v4 = rk4_point(x, k3x, 2, h), rk4_point(v, k3v, 2, h)
     k4x = v4
     k4v = _slab_rhs(x4, v4, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x4, v4, current))
-    x = x + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-    v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    x = rk4_sum(x, k1x, k2x, k3x, k4x, h)
+    v = rk4_sum(v, k1v, k2v, k3v, k4v, h)
     s[X_S], s[V_S] = x, v
     s[F_D] = specimen_force(kind, sp, ss, x, v, current)
     s[A_S] = _slab_rhs(x, v, mass, load, c_s, k_s, s[F_D])
@@ -404,10 +407,10 @@ def _centring_force(p: np.ndarray, s: np.ndarray) -> float:
     if p[R_WASHOUT] == 0.0:
         return 0.0
     a, x_e = p[R_CENTRING:], s[X_E]
-    z0, z1 = s[W_LAG], s[W_LAG + 1]
-    c = a[6] * z0 + a[7] * z1 + a[8] * x_e
-    s[W_LAG] = a[0] * z0 + a[1] * z1 + a[4] * x_e
-    s[W_LAG + 1] = a[2] * z0 + a[3] * z1 + a[5] * x_e
+    c = a[6] * s[W_LAG] + a[7] * s[W_LAG + 1] + a[8] * x_e
+    lag, ahead = s[W_LAG : W_LAG + 2], s[W_NEXT : W_NEXT + 2]
+    linear_map(a[:4], a[4:6], lag, s[X_E : X_E + 1], ahead)
+    lag[:] = ahead
     return p[R_ME] * c
 
 

@@ -34,6 +34,7 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.linear_map import linear_map
 from hybridlab.plants.sensors import standard_normal
 
 TWO_PI = 2.0 * math.pi
@@ -230,13 +231,7 @@ def mimo_step(k: int, p: np.ndarray, s: np.ndarray, command: np.ndarray, truth: 
     z = s[:nz]
     zc = s[nz : 2 * nz]
     zc[:] = z
-    for i in range(nz):
-        total = 0.0
-        for j in range(nz):
-            total += p[phi + i * nz + j] * zc[j]
-        for j in range(n):
-            total += p[gam + i * n + j] * command[j]
-        z[i] = total
+    linear_map(p[phi:gam], p[gam:cc], zc, command, z)
     for i in range(n):
         y = 0.0
         for j in range(nz):

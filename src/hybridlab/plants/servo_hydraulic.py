@@ -52,6 +52,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 
 SERVO_TRUTH: tuple[Channel, ...] = (
     Channel("actuator_displacement", "m"),
@@ -316,17 +317,13 @@ def servo_hydraulic_step(
     k1, k2, k3, k4, z = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]
     for _ in range(n_sub):
         _derivative(kind, p, s[:5], u, specimen, sp, ss, k1)
-        for i in range(5):
-            z[i] = s[i] + 0.5 * h * k1[i]
+        rk4_points(s, k1, 0, h, z)
         _derivative(kind, p, z, u, specimen, sp, ss, k2)
-        for i in range(5):
-            z[i] = s[i] + 0.5 * h * k2[i]
+        rk4_points(s, k2, 1, h, z)
         _derivative(kind, p, z, u, specimen, sp, ss, k3)
-        for i in range(5):
-            z[i] = s[i] + h * k3[i]
+        rk4_points(s, k3, 2, h, z)
         _derivative(kind, p, z, u, specimen, sp, ss, k4)
-        for i in range(5):
-            s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        rk4_advance(s, k1, k2, k3, k4, h)
     force = s[2] if kind == 0 else p[8] * s[2]
     specimen_commit(specimen, sp, ss, s[3], s[4], 0.0, p[0])
     truth[0], truth[1], truth[2] = s[3], s[4], force
