@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.samples import each_sample
 from hybridlab.devices.specimen_kind import specimen
 
 
@@ -55,6 +56,26 @@ def shock_absorber_specimen_force(
     return shock_absorber_force(p[0], p[1], p[2], v)
 
 
+@njit(cache=True)
+def taylor_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`taylor_damper_force` sample by sample (:func:`~hybridlab.devices.samples.
+    each_sample`)."""
+    for j in range(out.size):
+        out[j] = taylor_damper_force(p[j, 0], p[j, 1], v[j])
+
+
+@njit(cache=True)
+def shock_absorber_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`shock_absorber_force` sample by sample (:func:`~hybridlab.devices.samples.
+    each_sample`)."""
+    for j in range(out.size):
+        out[j] = shock_absorber_force(p[j, 0], p[j, 1], p[j, 2], v[j])
+
+
 @specimen("taylor_damper", (("c", "N·(s/m)^α"), ("alpha", "1")), force=taylor_specimen_force)
 class TaylorDamper:
     """Fluid-viscous damper ``F = C |v|^α sgn v``.
@@ -72,9 +93,8 @@ class TaylorDamper:
         self.alpha = alpha
 
     def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray | None = None) -> np.ndarray:
-        """``C |v|^α sgn v`` (N), ``(B,)``."""
-        v = np.asarray(v, dtype=float)
-        return np.asarray(self.c) * np.abs(v) ** np.asarray(self.alpha) * np.sign(v)
+        """``C |v|^α sgn v`` (N), ``(B,)``, by :func:`taylor_damper_force`."""
+        return each_sample(taylor_forces, (self.c, self.alpha), x, v, current)
 
 
 @specimen(
@@ -104,7 +124,6 @@ class ShockAbsorber:
         self.alpha = alpha
 
     def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray | None = None) -> np.ndarray:
-        """The asymmetric force (N), ``(B,)``."""
-        v = np.asarray(v, dtype=float)
-        c = np.where(v > 0, self.c_positive, self.c_negative)
-        return c * np.abs(v) ** np.asarray(self.alpha) * np.sign(v)
+        """The asymmetric force (N), ``(B,)``, by :func:`shock_absorber_force`."""
+        row = (self.c_positive, self.c_negative, self.alpha)
+        return each_sample(shock_absorber_forces, row, x, v, current)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
+from hybridlab.devices.samples import each_sample
 from hybridlab.devices.specimen_kind import specimen
 
 REGULARISATION_VELOCITY = 1e-3
@@ -32,6 +33,16 @@ def coulomb_specimen_force(
 ) -> float:
     """:func:`coulomb_force` as a specimen, ``p = [F_c, v_r]``."""
     return coulomb_force(p[0], p[1], v)
+
+
+@njit(cache=True)
+def coulomb_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`coulomb_force` sample by sample (:func:`~hybridlab.devices.samples.
+    each_sample`)."""
+    for j in range(out.size):
+        out[j] = coulomb_force(p[j, 0], p[j, 1], v[j])
 
 
 @specimen(
@@ -57,7 +68,6 @@ class CoulombFriction:
         self.regularisation_velocity = regularisation_velocity
 
     def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray | None = None) -> np.ndarray:
-        """``F_c tanh(v / v_r)`` (N), ``(B,)``."""
-        return np.asarray(self.friction_force) * np.tanh(
-            np.asarray(v, dtype=float) / self.regularisation_velocity
-        )
+        """``F_c tanh(v / v_r)`` (N), ``(B,)``, by :func:`coulomb_force`."""
+        row = (self.friction_force, self.regularisation_velocity)
+        return each_sample(coulomb_forces, row, x, v, current)

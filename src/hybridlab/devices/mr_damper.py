@@ -27,7 +27,8 @@ from hybridlab.devices.current_driver import (
     check_batch,
     check_dt,
 )
-from hybridlab.devices.mr_specimens import gavin_forces, gavin_specimen_force
+from hybridlab.devices.mr_specimens import bingham_forces, gavin_forces, gavin_specimen_force
+from hybridlab.devices.samples import each_sample
 from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.units import unit_factor
@@ -178,15 +179,7 @@ class GavinMRDamper:
         numpy.ndarray
             Force (N), ``(B,)`` (the broadcast shape of the inputs and the parameters).
         """
-        arrays = np.broadcast_arrays(
-            *(np.asarray(a, dtype=np.float64) for a in (x, v, current)),
-            *(np.asarray(value, dtype=np.float64) for value in self._params().values()),
-        )
-        x_flat, v_flat, i_flat = (np.ascontiguousarray(a).ravel() for a in arrays[:3])
-        rows = np.ascontiguousarray(np.stack([a.ravel() for a in arrays[3:]], axis=1))
-        out = np.empty(x_flat.size)
-        gavin_forces(rows, x_flat, v_flat, i_flat, out)
-        return out.reshape(arrays[0].shape)
+        return each_sample(gavin_forces, list(self._params().values()), x, v, current)
 
     def inverse_current(
         self,
@@ -400,8 +393,8 @@ class BinghamMRDamper:
         numpy.ndarray
             Force (N), ``(B,)``.
         """
-        v = np.asarray(v, dtype=np.float64)
-        return np.asarray(self.coulomb_force(current) * _sign(v, self.v_smooth) + self.c_visc * v)
+        row = (self.c2, self.c1, self.c0, self.c_visc, 0.0, self.v_smooth)  # no clamp
+        return each_sample(bingham_forces, row, x, v, current)
 
 
 class FrequencyDependentMRDamper:

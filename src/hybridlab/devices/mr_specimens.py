@@ -96,10 +96,20 @@ def frequency_mr_force(p: np.ndarray, v: float, level: float) -> float:
 def gavin_forces(
     p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
 ) -> None:
-    """:func:`gavin_driven_force` sample by sample: ``out[j]`` (N) from the row ``p[j]``
-    and ``x[j]`` (m), ``v[j]`` (m/s), ``current[j]`` (A); the arrays flat, of one length."""
+    """:func:`gavin_driven_force` sample by sample (:func:`~hybridlab.devices.samples.
+    each_sample`)."""
     for j in range(out.size):
         out[j] = gavin_driven_force(p[j], x[j], v[j], current[j])
+
+
+@njit(cache=True)
+def bingham_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`bingham_force` sample by sample (:func:`~hybridlab.devices.samples.
+    each_sample`)."""
+    for j in range(out.size):
+        out[j] = bingham_force(p[j], v[j], current[j])
 
 
 @njit(cache=True)

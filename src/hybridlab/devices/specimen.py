@@ -26,6 +26,7 @@ from hybridlab.devices import mr_damper as mr_damper
 from hybridlab.devices import mr_specimens as mr_specimens
 from hybridlab.devices import viscous as viscous
 from hybridlab.devices import wake_oscillator as wake_oscillator
+from hybridlab.devices.samples import each_sample
 from hybridlab.devices.specimen_kind import SPECIMENS, specimen
 from hybridlab.parts import NONE
 
@@ -42,6 +43,25 @@ def kelvin_voigt_force(p: np.ndarray, s: np.ndarray, x: float, v: float, current
     return p[0] * x + p[1] * v
 
 
+@njit(cache=True)
+def spring_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`spring_force` sample by sample (:func:`~hybridlab.devices.samples.each_sample`)."""
+    for j in range(out.size):
+        out[j] = spring_force(p[j], p[j, :0], x[j], v[j], current[j])
+
+
+@njit(cache=True)
+def kelvin_voigt_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`kelvin_voigt_force` sample by sample (:func:`~hybridlab.devices.samples.
+    each_sample`)."""
+    for j in range(out.size):
+        out[j] = kelvin_voigt_force(p[j], p[j, :0], x[j], v[j], current[j])
+
+
 @specimen("linear_spring", (("stiffness", "N/m"),), force=spring_force)
 class LinearSpring:
     """Linear elastic specimen, ``f = k x``.
@@ -56,8 +76,8 @@ class LinearSpring:
         self.stiffness = stiffness
 
     def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray:
-        """``f = k x`` (N)."""
-        return np.asarray(self.stiffness) * np.asarray(x)
+        """``f = k x`` (N), by :func:`spring_force`."""
+        return each_sample(spring_forces, (self.stiffness,), x, v, current)
 
 
 @specimen("kelvin_voigt", (("stiffness", "N/m"), ("damping", "N·s/m")), force=kelvin_voigt_force)
@@ -78,8 +98,8 @@ class KelvinVoigt:
         self.damping = damping
 
     def force(self, x: np.ndarray, v: np.ndarray, current: np.ndarray) -> np.ndarray:
-        """``f = k x + c ẋ`` (N)."""
-        return np.asarray(self.stiffness) * np.asarray(x) + np.asarray(self.damping) * v
+        """``f = k x + c ẋ`` (N), by :func:`kelvin_voigt_force`."""
+        return each_sample(kelvin_voigt_forces, (self.stiffness, self.damping), x, v, current)
 
 
 _dispatch = SPECIMENS.generate(__file__)

@@ -7,6 +7,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.devices.current_driver import Param, as_parameter, check_batch
+from hybridlab.devices.samples import each_sample
 from hybridlab.devices.specimen_kind import specimen
 
 
@@ -14,6 +15,15 @@ from hybridlab.devices.specimen_kind import specimen
 def viscous_force(p: np.ndarray, s: np.ndarray, x: float, v: float, current: float) -> float:
     """``f = c ẋ`` (N), ``p = [c (N·s/m)]``."""
     return p[0] * v
+
+
+@njit(cache=True)
+def viscous_forces(
+    p: np.ndarray, x: np.ndarray, v: np.ndarray, current: np.ndarray, out: np.ndarray
+) -> None:
+    """:func:`viscous_force` sample by sample (:func:`~hybridlab.devices.samples.each_sample`)."""
+    for j in range(out.size):
+        out[j] = viscous_force(p[j], p[j, :0], x[j], v[j], current[j])
 
 
 @specimen("viscous", (("c", "N·s/m"),), force=viscous_force)
@@ -47,4 +57,4 @@ class LinearViscousDamper:
         current
             Ignored (kept for the common interface).
         """
-        return np.asarray(self.c * np.asarray(v, dtype=np.float64))
+        return each_sample(viscous_forces, (self.c,), x, v, current)
