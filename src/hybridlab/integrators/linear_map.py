@@ -1,10 +1,10 @@
 """The discrete linear map ``x⁺ = A x + B u``, compiled, for every linear block of the plants
-and controllers.
+and methods.
 
 A block sampled once (zero-order hold, Tustin, the RK4 or exact map of a linear plant) is
-stepped by ``x_{k+1} = A x_k + B u_k`` with ``A`` (n × n) and ``B`` (n × m) stored row-major
-in a block's parameter vector. Each entry is summed in one order, ``(Σⱼ A_ij x_j) + Σⱼ B_ij u_j``
-from ``0``, so that every block rounds the same way.
+stepped by ``x_{k+1} = A x_k + B u_k`` and read by ``y_k = C x_k + D u_k``, the matrices
+stored row-major in the block's parameter vector. Each entry is summed in one order,
+``(Σⱼ A_ij x_j) + Σⱼ B_ij u_j`` from ``0``, so that every block rounds the same way.
 """
 
 from __future__ import annotations
@@ -17,27 +17,28 @@ from numba import njit
 def linear_map(
     a: np.ndarray, b: np.ndarray, x: np.ndarray, u: np.ndarray, out: np.ndarray
 ) -> None:
-    """``out = A x + B u`` for ``n = len(out)`` states and ``m = len(b) // n`` inputs.
+    """``out = A x + B u`` with ``A`` (r × q) and ``B`` (r × m), ``r = len(out)``.
 
     Parameters
     ----------
     a
-        ``A`` row-major, at least ``n²`` values.
+        ``A`` row-major, ``r q`` values (``q = len(a) // r`` states).
     b
-        ``B`` row-major, ``n m`` values.
+        ``B`` row-major, ``r m`` values (``m = len(b) // r`` inputs).
     x
-        The state ``x_k`` (its first ``n`` values); not ``out`` itself.
+        The state ``x_k`` (its first ``q`` values); not ``out`` itself.
     u
         The input ``u_k`` (its first ``m`` values).
     out
-        ``x_{k+1}``, written.
+        ``x_{k+1}`` (or the output ``y_k``), written.
     """
-    n = out.size
-    m = b.size // n
-    for i in range(n):
+    rows = out.size
+    q = a.size // rows
+    m = b.size // rows
+    for i in range(rows):
         total = 0.0
-        for j in range(n):
-            total += a[i * n + j] * x[j]
+        for j in range(q):
+            total += a[i * q + j] * x[j]
         for j in range(m):
             total += b[i * m + j] * u[j]
         out[i] = total

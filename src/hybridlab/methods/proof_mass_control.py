@@ -40,6 +40,7 @@ from hybridlab.control.output_feedback import (
     velocity_output_matrix,
 )
 from hybridlab.errors import ConfigError, DataFileError
+from hybridlab.integrators.linear_map import linear_map
 from hybridlab.plants.proof_mass import LOWEST_TUNING_HZ, PROOF_MASS_002, ProofMassActuator
 from hybridlab.plants.scripted import ScriptedSide
 from hybridlab.plants.virtual_lab import VirtualLab
@@ -408,21 +409,13 @@ def truss_step(
     m, n_out = int(p[P_NSTATE]), int(p[P_NOUT])
     phi, gamma = int(p[P_PHI]), int(p[P_GAMMA])
     rows, feed = int(p[P_OUT]), int(p[P_FEED])
-    force = ag[k] * scale
-    out[0] = force
-    for r in range(n_out):
-        acc = p[feed + r] * force
-        for j in range(m):
-            acc += p[rows + r * m + j] * s[j]
-        out[1 + r] = acc
+    out[0] = ag[k] * scale
+    force = out[0:1]
+    z = s[:m]
+    linear_map(p[rows : rows + n_out * m], p[feed : feed + n_out], z, force, out[1 : 1 + n_out])
     command[0] = out[int(p[P_CMD])] if p[P_CMD] > 0 else 0.0
-    for i in range(m):
-        acc = p[gamma + i] * force
-        for j in range(m):
-            acc += p[phi + i * m + j] * s[j]
-        s[m + i] = acc
-    for i in range(m):
-        s[i] = s[m + i]
+    linear_map(p[phi : phi + m * m], p[gamma : gamma + m], z, force, s[m : 2 * m])
+    z[:] = s[m : 2 * m]
 
 
 @method("proof_mass_control", ("structure", "actuator", "feedback", "hammer", "stability_map"))
