@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
+from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 
 
 class RK4(StructureIntegrator):
@@ -58,11 +59,13 @@ class RK4(StructureIntegrator):
             d[:, n2 + 2 :] += b_dev
             return d
 
-        z0 = np.zeros((n2, width))
-        z0[:, :n2] = np.eye(n2)
-        k1 = rhs(z0, 0.0)
-        k2 = rhs(z0 + 0.5 * h * k1, 0.5)
-        k3 = rhs(z0 + 0.5 * h * k2, 0.5)
-        k4 = rhs(z0 + h * k3, 1.0)
-        z1 = z0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        # the compiled stages of the plants (runge_kutta), entry by entry of the maps
+        z1 = np.zeros((n2, width))
+        z1[:, :n2] = np.eye(n2)
+        slopes = [rhs(z1, 0.0)]
+        point = np.empty_like(z1)
+        for stage, s in enumerate((0.5, 0.5, 1.0)):
+            rk4_points(z1.ravel(), slopes[stage].ravel(), stage, h, point.ravel())
+            slopes.append(rhs(point, s))
+        rk4_advance(z1.ravel(), *(k.ravel() for k in slopes), h)
         return z1[:, :n2], z1[:, n2].copy(), z1[:, n2 + 1].copy(), z1[:, n2 + 2 :].copy()
