@@ -33,6 +33,8 @@ def linear_map(
         ``x_{k+1}`` (or the output ``y_k``), written.
     """
     rows = out.size
+    if rows == 0:  # a block without states (or outputs)
+        return
     q = a.size // rows
     m = b.size // rows
     for i in range(rows):
