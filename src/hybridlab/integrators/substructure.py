@@ -587,9 +587,9 @@ def simulate(
         and at ``t_{k+1}`` that of step k.
     """
     ag = np.ascontiguousarray(np.atleast_2d(np.asarray(ground, dtype=np.float64)))
-    batch, samples = ag.shape
-    if ag.ndim != 2 or samples < 2:
+    if ag.ndim != 2 or ag.shape[1] < 2:
         raise ConfigError("ground", f"shape {ag.shape}", "(N + 1,) or (B, N + 1) with N ≥ 1")
+    batch, samples = ag.shape
     n, n_dev = integrator.structure.n_dof, integrator.structure.n_devices
     shape = (batch, samples - 1, n_dev)
     forces = np.zeros(shape) if f_dev is None else np.asarray(f_dev, dtype=np.float64)
