@@ -67,5 +67,6 @@ class RK4(StructureIntegrator):
         for stage, s in enumerate((0.5, 0.5, 1.0)):
             rk4_points(z1.ravel(), slopes[stage].ravel(), stage, h, point.ravel())
             slopes.append(rhs(point, s))
-        rk4_advance(z1.ravel(), *(k.ravel() for k in slopes), h)
+        k1, k2, k3, k4 = (k.ravel() for k in slopes)
+        rk4_advance(z1.ravel(), k1, k2, k3, k4, h)
         return z1[:, :n2], z1[:, n2].copy(), z1[:, n2 + 1].copy(), z1[:, n2 + 2 :].copy()
