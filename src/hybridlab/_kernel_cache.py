@@ -31,10 +31,13 @@ import hashlib
 import json
 import os
 import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 import numba
-from numba.core.caching import UserProvidedCacheLocator
+from numba.core.caching import NullCache, UserProvidedCacheLocator
+from numba.core.dispatcher import Dispatcher
 
 PACKAGE = Path(__file__).resolve().parent
 """The package's folder: only its modules count towards a stamp."""
@@ -256,26 +259,37 @@ def code_stamp(path: str) -> str:
     return hasher.hexdigest()
 
 
+VARIANT = "_hybridlab_variant"
+"""Attribute of a run's copy of a compiled function (:func:`hybridlab.parts.specialise`):
+the digest of the dispatch it calls, which keeps its cache entries apart."""
+
+
 class ImportClosureLocator(UserProvidedCacheLocator):
     """numba's cache locator for the package: fresh while the import closure's code is.
 
     The cache folder is numba's ``CACHE_DIR`` (set by :func:`configure_kernel_cache`); the
     stamp is :func:`code_stamp` of the function's file; the file name of a cached function
-    carries no line number, so an edit that only moves a kernel keeps its entry.
+    carries no line number, so an edit that only moves a kernel keeps its entry. A run's
+    copy of a function (:data:`VARIANT`) has its variant in its stamp and file name.
     """
 
+    variant = ""
+
     def get_source_stamp(self) -> str:
-        return code_stamp(self._py_file)
+        return code_stamp(self._py_file) + self.variant
 
     def get_disambiguator(self) -> str:
-        return "k" + generated_tag(self._py_file)
+        return "k" + generated_tag(self._py_file) + (f"-v{self.variant}" if self.variant else "")
 
     @classmethod
     def from_function(cls, py_func: object, py_file: str) -> ImportClosureLocator | None:
         path = Path(py_file).resolve()
         if not (path.is_relative_to(PACKAGE) or path.is_relative_to(kernel_dir().resolve())):
             return None
-        return super().from_function(py_func, py_file)
+        locator = super().from_function(py_func, py_file)
+        if locator is not None:
+            locator.variant = getattr(py_func, VARIANT, "")
+        return locator
 
 
 def configure_kernel_cache() -> None:
@@ -296,3 +310,55 @@ def configure_kernel_cache() -> None:
         numba.config.CACHE_LOCATOR_CLASSES = (
             "hybridlab._kernel_cache.ImportClosureLocator,UserProvidedCacheLocator"
         )
+
+
+def global_names(code: Any) -> set[str]:
+    """The global names ``code`` and the code nested in it refer to."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if hasattr(const, "co_names"):
+            names |= global_names(const)
+    return names
+
+
+def reachable(functions: Iterable[Any]) -> list[Any]:
+    """The compiled functions ``functions`` call, directly or through others, and they."""
+    found: dict[int, Any] = {}
+    pending = [f for f in functions if isinstance(f, Dispatcher)]
+    while pending:
+        function = pending.pop()
+        if id(function) in found:
+            continue
+        found[id(function)] = function
+        scope = function.py_func.__globals__
+        for name in global_names(function.py_func.__code__):
+            value = scope.get(name)
+            if isinstance(value, Dispatcher) and id(value) not in found:
+                pending.append(value)
+    return list(found.values())
+
+
+def uncached(functions: Iterable[Any]) -> int:
+    """How many of the package's compiled functions that ``functions`` reach have no
+    fresh entry in the kernel cache: the kernels a first call will compile."""
+    count = 0
+    for function in reachable(functions):
+        cache = function._cache
+        if isinstance(cache, NullCache) or function.overloads:
+            continue
+        if not cache._cache_file._load_index():  # absent, or stale
+            count += 1
+    return count
+
+
+COMPILING: list[Callable[[int], None]] = []
+"""Called with :func:`uncached` of a run's loop before its first call (the command
+line's compile notice, :mod:`hybridlab.commands.compile_notice`)."""
+
+
+def announce(functions: Iterable[Any]) -> None:
+    """Tell :data:`COMPILING` how many kernels the first call of ``functions`` compiles."""
+    if COMPILING:
+        count = uncached(functions)
+        for listener in COMPILING:
+            listener(count)

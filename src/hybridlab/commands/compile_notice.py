@@ -2,10 +2,11 @@
 
 A run on an empty or outdated kernel cache spends tens of seconds compiling before its
 first tick (:mod:`hybridlab._kernel_cache`). On a terminal, :func:`install` shows that
-time as it passes — how many of the package's kernels have been compiled so far — and
-removes the line when the compilation is over; a run whose kernels load from the cache
-shows nothing. It listens to numba's ``numba:compile`` events, so it sees every real
-compilation and no cache load.
+time as it passes — how many of the run's kernels the cache lacks, how many of them have
+been compiled so far — and removes the line when the compilation is over; a run whose
+kernels load from the cache shows nothing. The count comes from the run loop before its
+first call (:func:`hybridlab._kernel_cache.announce`); the progress from numba's
+``numba:compile`` events, so it sees every real compilation and no cache load.
 """
 
 from __future__ import annotations
@@ -29,11 +30,23 @@ class CompileNotice(event.Listener):
         self.console = console
         self.depth = 0
         self.compiled = 0
+        self.expected = 0
         self.first: float | None = None
         self.status: Any = None
 
+    def expect(self, count: int) -> None:
+        """The run about to start compiles ``count`` kernels (the ones its cache lacks)."""
+        self.expected = count
+        self.compiled = 0
+
     def _text(self) -> str:
         elapsed = 0.0 if self.first is None else time.perf_counter() - self.first
+        if self.expected:
+            done = min(self.compiled, self.expected)
+            return (
+                f"compiling {self.expected} kernels (first run only): {done}/{self.expected}"
+                f" done, {elapsed:.0f} s"
+            )
         return f"compiling kernels (first run only): {self.compiled} done, {elapsed:.0f} s"
 
     def on_start(self, ev: event.Event) -> None:
@@ -64,6 +77,9 @@ def install() -> CompileNotice:
 
     from rich.console import Console
 
+    from hybridlab._kernel_cache import COMPILING
+
     notice = CompileNotice(Console(file=sys.stderr))
     event.register("numba:compile", notice)
+    COMPILING.append(notice.expect)
     return notice

@@ -12,12 +12,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 
+import numba
 import numpy as np
 
 from hybridlab.engine.loop import (
     ST_STOP,
     CompiledMethod,
+    Prepared,
     _result,
     prepare_run,
     stepped_in_python,
@@ -87,25 +91,56 @@ def run_virtual(
 
         return run_realtime(method, n, config=config, record_every=record_every, paced=False)
     run = prepare_run(method, record_every)
-    loop = run.loop.run_batch  # the parallel build is also the faster one at B = 1
     step = chunk or (max(1, n // 50) if progress is not None else CHUNK)
-    loop(0, 0, record_every, *run.arrays)  # compile or load the loop before the clock starts
-    start = time.perf_counter()
-    interrupted_at = None
-    k = 0
-    try:
-        while k < n:
-            k1 = min(n, k + step)
-            loop(k, k1, record_every, *run.arrays)
-            k = k1
-            if progress is not None:
-                progress(k, n)
-            if np.all(run.status[:, ST_STOP] >= 0):
-                break
-    except KeyboardInterrupt:
-        interrupted_at = k
+    threads = min(numba.get_num_threads(), method.batch)
+    with ThreadPoolExecutor(threads) if threads > 1 else nullcontext() as pool:
+        advance = _members(run, record_every, threads, pool)
+        advance(0, 0)  # compile or load the loop before the clock starts
+        start = time.perf_counter()
+        interrupted_at = None
+        k = 0
+        try:
+            while k < n:
+                k1 = min(n, k + step)
+                advance(k, k1)
+                k = k1
+                if progress is not None:
+                    progress(k, n)
+                if np.all(run.status[:, ST_STOP] >= 0):
+                    break
+        except KeyboardInterrupt:
+            interrupted_at = k
     wall = time.perf_counter() - start
     return _result(method, run, wall, config, interrupted_at)
+
+
+def _members(
+    run: Prepared, every: int, threads: int, pool: ThreadPoolExecutor | None
+) -> Callable[[int, int], None]:
+    """``advance(k0, k1)``: ticks ``k0 … k1 − 1`` of every member still running.
+
+    Each member is one call of the loop's compiled ``run_member``, which releases the GIL;
+    with ``threads > 1`` the members are split into ``threads`` contiguous shares, one
+    thread each, so that the cores step them side by side.
+    """
+    member = run.loop.run_member
+    arrays = run.arrays
+    status = run.status
+    shares = np.array_split(np.arange(status.shape[0]), max(1, threads))
+
+    def share(k0: int, k1: int, members: np.ndarray) -> None:
+        for b in members:
+            if status[b, ST_STOP] < 0.0:
+                member(int(b), k0, k1, every, *arrays)
+
+    def advance(k0: int, k1: int) -> None:
+        if pool is None:
+            share(k0, k1, shares[0])
+            return
+        for done in [pool.submit(share, k0, k1, members) for members in shares]:
+            done.result()
+
+    return advance
 
 
 def exit_status(result: Result) -> int:

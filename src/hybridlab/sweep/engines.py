@@ -5,12 +5,14 @@ Every engine runs the same :func:`~hybridlab.sweep.evaluate.evaluate` on the sam
 is finished, so that the sweep writes it at once; the results are identical whichever
 engine ran them.
 
-- :class:`InProcess`: one chunk after the other here, the batch spread over ``threads``
-  cores by numba's parallel loop;
+- :class:`InProcess`: one chunk after the other here, the batch's members spread over
+  ``threads`` cores;
 - :class:`Processes`: one process per core (``spawn``, each with one numba thread), the
-  default — on the SDOF IFDL test it is faster than numba's parallel batch because the
+  default — on the SDOF IFDL test it is faster than the threads of one batch because the
   building of the members and the summary run in parallel too (``benchmarks/
-  sweep_engines.py``);
+  sweep_engines.py``). The first chunk's kernels are compiled (or loaded) here before the
+  workers start (:func:`~hybridlab.sweep.evaluate.compile_kernels`), so that the workers
+  load one compilation from the kernel cache instead of each compiling the same;
 - :class:`DaskCluster`: the workers of a ``dask.distributed`` scheduler
   (``tcp://HOST:PORT``), one task per chunk; start them with one thread each
   (``dask worker tcp://HOST:PORT --nthreads 1``), since a compiled batch holds the GIL.
@@ -23,7 +25,7 @@ from collections.abc import Iterable, Iterator
 from typing import Protocol
 
 from hybridlab.errors import HybridlabError
-from hybridlab.sweep.evaluate import ChunkOutput, ChunkTask, evaluate
+from hybridlab.sweep.evaluate import ChunkOutput, ChunkTask, compile_kernels, evaluate
 
 Tasks = Iterable[tuple[int, ChunkTask]]
 _LOST = (
@@ -93,7 +95,10 @@ class Processes:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        futures = {self.pool.submit(evaluate, task): chunk for chunk, task in tasks}
+        todo = list(tasks)
+        if todo:
+            compile_kernels(todo[0][1])
+        futures = {self.pool.submit(evaluate, task): chunk for chunk, task in todo}
         try:
             for future in as_completed(futures):
                 chunk = futures.pop(future)  # dropping the future releases its result

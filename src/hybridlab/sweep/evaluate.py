@@ -187,6 +187,23 @@ def _placed(out: ChunkOutput, members: Sequence[int], refused: dict[int, str]) -
     return ChunkOutput(columns, out.units, histories, out.dt, out.member_ticks)
 
 
+def compile_kernels(task: ChunkTask) -> None:
+    """Compile, or load, the run loop of the chunk's first member in this process, so that
+    the processes started after it find its kernels in the kernel cache (a member the test
+    refuses, or a run stepped in Python, compiles nothing here: its worker says why)."""
+    from hybridlab.engine.loop import prepare_run, stepped_in_python
+
+    try:
+        test = _build(task, [0])
+    except HybridlabError:
+        return
+    method = test.method
+    if stepped_in_python(method) or getattr(method.side, "remote", False):
+        return
+    run = prepare_run(method, test.record_every)
+    run.loop.run_member(0, 0, 0, test.record_every, *run.arrays)
+
+
 def evaluate(task: ChunkTask) -> ChunkOutput:
     """Build the chunk's members as one batch, run it, and summarise every member.
 

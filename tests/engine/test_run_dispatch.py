@@ -1,0 +1,97 @@
+"""A run compiles only the part kinds it packs: the family's dispatch over those kinds,
+and a copy of each compiled function on the way to it (``hybridlab.parts.specialise``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numba import njit
+
+from hybridlab._kernel_cache import VARIANT, ImportClosureLocator, reachable
+from hybridlab.devices.specimen import KelvinVoigt, LinearSpring, specimen_force
+from hybridlab.devices.specimen_kind import SPECIMENS
+from hybridlab.parts import NONE, packing, specialise
+from hybridlab.plants.actuator import IdealActuator
+from hybridlab.plants.virtual_lab import VirtualLab
+
+
+@njit
+def _through(kind: int, p: np.ndarray, x: float) -> float:
+    return specimen_force(kind, p, p[:0], x, 0.0, 0.0)
+
+
+@njit
+def _outer(kind: int, p: np.ndarray, x: float) -> float:
+    return 2.0 * _through(kind, p, x)
+
+
+@njit
+def _alone(x: float) -> float:
+    return x + 1.0
+
+
+def test_packing_records_the_kinds_a_lab_packs() -> None:
+    """Assembling a lab records the specimen kind it packs, and only that one."""
+    with packing() as used:
+        VirtualLab(IdealActuator(1e-3), KelvinVoigt(2.0e5, 300.0)).compiled(2)
+    assert used[SPECIMENS] == {"kelvin_voigt"}
+    with packing() as used:
+        pass
+    assert used == {}
+
+
+def test_a_run_dispatch_has_only_its_kinds_and_refuses_the_others() -> None:
+    """The dispatch over one kind keeps the codes of all declared kinds: its own code
+    reaches its kernel (f = k x), "no specimen" gives 0, another declared kind raises."""
+    name, swaps = SPECIMENS.dispatch({"linear_spring"})
+    assert name.startswith("hybridlab_specimen_dispatch_")
+    force = swaps[specimen_force]
+    p, s = np.array([3.0e4]), np.zeros(0)
+    assert force(SPECIMENS.code("linear_spring"), p, s, 0.02, 0.0, 0.0) == 3.0e4 * 0.02
+    assert force(NONE, p, s, 0.02, 0.0, 0.0) == 0.0
+    with pytest.raises(ValueError, match="did not pack"):
+        force(SPECIMENS.code("kelvin_voigt"), p, s, 0.02, 0.0, 0.0)
+    source = SPECIMENS.source({"linear_spring"})
+    assert source.count("    if kind == ") == 1  # one branch in each slot that it has
+    assert SPECIMENS.dispatch(set(SPECIMENS.kinds)) == ("", {})
+
+
+def test_specialise_copies_only_the_functions_on_the_way_to_the_dispatch() -> None:
+    """``_outer`` → ``_through`` → ``specimen_force`` are copied onto the one-kind
+    dispatch and give that kind's force; ``_alone`` calls no dispatch and stays itself; the
+    copies carry the variant that keeps their cache entries apart."""
+    with packing() as used:
+        VirtualLab(IdealActuator(1e-3), LinearSpring(5.0e4)).compiled(1)
+    got = specialise({"outer": _outer, "alone": _alone}, used)
+    assert got["alone"] is _alone
+    outer = got["outer"]
+    assert outer is not _outer and outer.py_func.__code__ is _outer.py_func.__code__
+    through = outer.py_func.__globals__["_through"]
+    assert through is not _through
+    dispatch = through.py_func.__globals__["specimen_force"]
+    assert dispatch is not specimen_force and dispatch.__module__ != specimen_force.__module__
+    assert getattr(outer.py_func, VARIANT) == getattr(through.py_func, VARIANT) != ""
+    assert specimen_force not in reachable([outer])
+    p = np.array([5.0e4, 70.0])
+    assert outer(SPECIMENS.code("linear_spring"), p, 0.01) == 2.0 * 5.0e4 * 0.01
+    with pytest.raises(ValueError, match="did not pack"):
+        outer(SPECIMENS.code("kelvin_voigt"), p, 0.01)
+    assert specialise({"outer": _outer}, used)["outer"] is outer  # made once per variant
+
+
+def test_a_variant_has_its_own_cache_name_and_stamp() -> None:
+    """The cache locator of a variant's copy differs from the original's in the file name
+    and the freshness stamp, so neither overwrites or loads the other's entry."""
+    import hybridlab.plants.virtual_lab as module
+
+    original = module.lab_exchange.py_func
+    with packing() as used:
+        VirtualLab(IdealActuator(1e-3), LinearSpring(5.0e4)).compiled(1)
+    copy = specialise({"lab": module.lab_exchange}, used)["lab"].py_func
+    plain = ImportClosureLocator.from_function(original, module.__file__)
+    variant = ImportClosureLocator.from_function(copy, module.__file__)
+    assert plain is not None and variant is not None
+    assert variant.get_disambiguator() == (
+        f"{plain.get_disambiguator()}-v{getattr(copy, VARIANT)}"
+    )
+    assert variant.get_source_stamp() != plain.get_source_stamp()
