@@ -275,11 +275,16 @@ class Family:
             digest = hashlib.sha256(Path(file).read_bytes()).hexdigest()
             lines.append(f"# {file} sha256 {digest}")
         lines += ["from numba import njit", "", *imports]
+        decorator = "@njit(cache=True)" if kinds is None else '@njit(cache=True, inline="always")'
         for slot in self.slots:
-            lines += ["", "", "@njit(cache=True)"]
+            lines += ["", "", decorator]
             lines.append(f"def {self.name}_{slot.name}(kind, {slot.arguments}):")
+            without = []  # this run's kinds that leave the slot to its default
             for code, name in enumerate(names):
-                if name not in only or slot.name not in self.kinds[name].kernels:
+                if name not in only:
+                    continue
+                if slot.name not in self.kinds[name].kernels:
+                    without.append(f"kind != {code}")
                     continue
                 call = f"{slot.name}_{code}({slot.arguments})"
                 lines.append(f"    if kind == {code}:  # {name}")
@@ -287,7 +292,7 @@ class Family:
                 if slot.default is None:
                     lines.append("        return")
             if kinds is not None:
-                lines.append(f"    if kind != {NONE}:")
+                lines.append(f"    if {' and '.join([f'kind != {NONE}', *without])}:")
                 lines.append(
                     f'        raise ValueError("a {self.name} kind this run did not pack")'
                 )

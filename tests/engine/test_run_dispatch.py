@@ -8,7 +8,12 @@ import pytest
 from numba import njit
 
 from hybridlab._kernel_cache import VARIANT, ImportClosureLocator, reachable
-from hybridlab.devices.specimen import KelvinVoigt, LinearSpring, specimen_force
+from hybridlab.devices.specimen import (
+    KelvinVoigt,
+    LinearSpring,
+    specimen_commit,
+    specimen_force,
+)
 from hybridlab.devices.specimen_kind import SPECIMENS
 from hybridlab.parts import NONE, packing, specialise
 from hybridlab.plants.actuator import IdealActuator
@@ -42,7 +47,8 @@ def test_packing_records_the_kinds_a_lab_packs() -> None:
 
 def test_a_run_dispatch_has_only_its_kinds_and_refuses_the_others() -> None:
     """The dispatch over one kind keeps the codes of all declared kinds: its own code
-    reaches its kernel (f = k x), "no specimen" gives 0, another declared kind raises."""
+    reaches its kernel (f = k x), "no specimen" gives 0, a slot the kind leaves out keeps
+    its default, another declared kind raises in every slot."""
     name, swaps = SPECIMENS.dispatch({"linear_spring"})
     assert name.startswith("hybridlab_specimen_dispatch_")
     force = swaps[specimen_force]
@@ -51,6 +57,10 @@ def test_a_run_dispatch_has_only_its_kinds_and_refuses_the_others() -> None:
     assert force(NONE, p, s, 0.02, 0.0, 0.0) == 0.0
     with pytest.raises(ValueError, match="did not pack"):
         force(SPECIMENS.code("kelvin_voigt"), p, s, 0.02, 0.0, 0.0)
+    commit = swaps[specimen_commit]  # the spring commits nothing, and does not raise
+    commit(SPECIMENS.code("linear_spring"), p, s, 0.02, 0.0, 0.0, 1e-3)
+    with pytest.raises(ValueError, match="did not pack"):
+        commit(SPECIMENS.code("kelvin_voigt"), p, s, 0.02, 0.0, 0.0, 1e-3)
     source = SPECIMENS.source({"linear_spring"})
     assert source.count("    if kind == ") == 1  # one branch in each slot that it has
     assert SPECIMENS.dispatch(set(SPECIMENS.kinds)) == ("", {})

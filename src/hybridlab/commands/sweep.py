@@ -228,7 +228,7 @@ def register(sub: Any) -> None:
         type=int,
         metavar="N",
         help="local processes, one chunk and one core each (default: the cores available; "
-        "1 runs here with numba's parallel batch over the cores)",
+        "1 runs here with the batch's members over the cores)",
     )
     p.add_argument(
         "--memory",
