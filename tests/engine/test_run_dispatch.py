@@ -3,6 +3,12 @@ and a copy of each compiled function on the way to it (``hybridlab.parts.special
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from numba import njit
@@ -105,3 +111,32 @@ def test_a_variant_has_its_own_cache_name_and_stamp() -> None:
         f"{plain.get_disambiguator()}-v{getattr(copy, VARIANT)}"
     )
     assert variant.get_source_stamp() != plain.get_source_stamp()
+
+
+COUNT = """
+import json, sys
+import numpy as np
+from hybridlab._kernel_cache import uncached
+from hybridlab.plants.sensors import sensor_read
+before = uncached([sensor_read])
+if sys.argv[1] == "call":
+    sensor_read(np.array([1.0, 0.0, 10.0, 16.0]), 0.5, 1, 0)
+print(json.dumps(before))
+"""
+
+
+@pytest.mark.slow
+def test_the_compile_count_is_the_kernels_the_cache_lacks(tmp_path: Path) -> None:
+    """On an empty cache the count of ``sensor_read`` is it and the two kernels it calls
+    (``standard_normal`` → ``_splitmix64``); once they are compiled, another process
+    finds all three in the cache and counts none."""
+    env = dict(os.environ, HYBRIDLAB_CACHE=str(tmp_path))
+    env.pop("NUMBA_CACHE_DIR", None)
+    counts = []
+    for step in ("call", "count"):
+        out = subprocess.run(
+            [sys.executable, "-c", COUNT, step], env=env, capture_output=True, text=True
+        )
+        assert out.returncode == 0, out.stderr
+        counts.append(json.loads(out.stdout))
+    assert counts == [3, 0]
