@@ -27,11 +27,12 @@ channel's rest value, whatever the method computes, so that every method's stop 
 the hardware the same way. What the method does with ``scale`` is its own: RTHS and IFDL
 hold their structure and scale their last command, EFT and the component test scale
 their live input. The method and the side are compiled parts
-(:mod:`hybridlab.contracts`); a virtual run is one compiled loop over ticks and members,
-the members spread over the cores. The loop over a method and a side is generated as a
-small module (one per pair of kernels, kept with numba's cache in
-:func:`hybridlab._kernel_cache.loops_dir`), so that it is compiled once and cached like
-every other kernel.
+(:mod:`hybridlab.contracts`); a virtual run is one compiled loop over the ticks of each
+member (``run_member``, which releases the GIL, so that threads spread the members over
+the cores). The loop over a method and a side is generated as a small module (one per
+pair of kernels, kept with numba's cache in :func:`hybridlab._kernel_cache.loops_dir`),
+so that it is compiled once and cached like every other kernel; :func:`run_loop` gives
+it the dispatch of only the part kinds the run packs (:func:`hybridlab.parts.specialise`).
 
 Members are independent: each one stops on its own trip or instability and keeps its
 samples up to then; the others go on.
