@@ -430,7 +430,7 @@ def specialise(functions: dict[str, Any], used: dict[Family, set[str]]) -> dict[
             copy.__qualname__ = py_func.__qualname__
             copy.__kwdefaults__ = py_func.__kwdefaults__
             setattr(copy, VARIANT, variant)
-            compiled = numba.jit(**{**function.targetoptions, "inline": "always"})(copy)
+            compiled = numba.jit(**function.targetoptions)(copy)
             if not isinstance(function._cache, NullCache):
                 compiled.enable_caching()
             _SPECIALISED[key] = compiled
