@@ -66,8 +66,10 @@ def _run(src: Path, cache: Path, out: Path) -> dict:
 
 
 def _sweep(src: Path, cache: Path, out: Path) -> float:
-    """Wall seconds of the Monte Carlo sweep into ``out``."""
+    """Wall seconds of the Monte Carlo sweep into ``out`` (the records are looked for
+    where the checkout's ``../shared/records`` is, unless ``HYBRIDLAB_RECORDS`` says)."""
     env = dict(os.environ, PYTHONPATH=str(src), HYBRIDLAB_CACHE=str(cache))
+    env.setdefault("HYBRIDLAB_RECORDS", str(ROOT.parent / "shared" / "records"))
     env.pop("NUMBA_CACHE_DIR", None)
     args = [sys.executable, "-m", "hybridlab.cli", "sweep", str(MONTE_CARLO), "-q"]
     started = time.perf_counter()
