@@ -97,7 +97,7 @@ def reset_member(b, mp, ms, ag, lp, ls, measured, truth, status):
     status[b, :] = -1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status):
     scale = 1.0
     if status[b, 2] >= 0.0:
@@ -107,12 +107,12 @@ def begin_tick(k, b, mp, ms, ag, command, measured, out, ramp_ticks, status):
     return scale
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def side_tick(k, scale, b, lp, ls, command, measured, truth):
     side_exchange(k, lp[b], ls[b], command[b], measured[b], truth[b], scale)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def end_tick(k, scale, b, every, command, measured, truth, out, rec, sensed,
              limit_channel, limit_rate, limit_value, limit_last, status):
     n_out = out.shape[1]
