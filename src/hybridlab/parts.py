@@ -252,7 +252,8 @@ class Family:
     def source(self, kinds: Collection[str] | None = None) -> str:
         """The Python source of the dispatch module over the declared kinds, or over only
         ``kinds`` (a run's own dispatch, :func:`specialise`: the codes stay those of every
-        declared kind, and any other kind but :data:`NONE` raises)."""
+        declared kind, any other kind but :data:`NONE` raises, and its functions are
+        inlined into their callers)."""
         names = sorted(self.kinds)
         only = set(names) if kinds is None else set(kinds)
         lines = [
