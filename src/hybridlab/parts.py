@@ -8,8 +8,9 @@ kinds declared in it. A kind is one Python class that declares, in one place:
 - its TOML ``type`` name (its builder registers in the family's ``config_types.py``);
 - its parameter fields, named and with their units, in the order of the kernel's ``p``
   (the per-member row is read from the model's attributes of those names, or from its
-  ``values`` function);
-- the size of its internal state ``s``;
+  ``values`` function); a kernel reads them by name through :func:`offsets`;
+- the size of its internal state ``s`` (a number, or a function of the model where the
+  model sets it, as a compensator's history length);
 - its kernels, one per slot (a slot it leaves out has the slot's default: a force of 0,
   no state to commit).
 
@@ -38,6 +39,7 @@ import importlib
 import importlib.util
 import os
 import sys
+from collections import namedtuple
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,10 +65,37 @@ class PartError(HybridlabError):
 
 @dataclass(frozen=True)
 class Parameter:
-    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none)."""
+    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none) and
+    its length (an ``int``, or a ``str`` saying what a length set by the model depends on,
+    as ``"n_f + 1"``)."""
 
     name: str
     unit: str
+    size: int | str = 1
+
+
+FieldSpec = tuple[str, str] | tuple[str, str, int | str]
+"""A field as declared: ``(name, unit)`` or ``(name, unit, size)``."""
+
+
+def offsets(fields: Sequence[FieldSpec], start: int = 0) -> Any:
+    """The index of every field of ``fields`` in a row that holds them from ``start`` on,
+    as a named tuple a compiled kernel reads as constants (``p[F.stiffness]``).
+
+    A field after one whose length the model sets has no fixed index and is left out;
+    the kernel finds it from the lengths it reads.
+    """
+    names: list[str] = []
+    where: list[int] = []
+    at = start
+    for spec in fields:
+        field = Parameter(*spec)
+        names.append(field.name)
+        where.append(at)
+        if isinstance(field.size, str):
+            break
+        at += field.size
+    return namedtuple("Offsets", names)(*where)  # type: ignore[misc]
 
 
 @dataclass(frozen=True)
@@ -91,14 +120,18 @@ class Kind:
     name: str
     model: type
     parameters: tuple[Parameter, ...]
-    state_size: int
+    state_size: int | Callable[[Any], int]
     kernels: dict[str, Any]
     values: Callable[[Any], Sequence[Any]]
 
     @property
     def parameter_size(self) -> int:
-        """The length of the parameter row ``p``."""
+        """The number of fields of the parameter row ``p``."""
         return len(self.parameters)
+
+    def state_of(self, model: object) -> int:
+        """The internal state length of ``model``, a model of this kind."""
+        return self.state_size(model) if callable(self.state_size) else self.state_size
 
 
 def _kernel_path(kernel: Any, where: str) -> tuple[str, str]:
@@ -144,9 +177,9 @@ class Family:
     def declare(
         self,
         name: str,
-        parameters: Sequence[tuple[str, str]],
+        parameters: Sequence[FieldSpec],
         *,
-        state_size: int = 0,
+        state_size: int | Callable[[Any], int] = 0,
         values: Callable[[Any], Sequence[Any]] | None = None,
         **kernels: Any,
     ) -> Callable[[type], type]:
@@ -157,9 +190,11 @@ class Family:
         name
             The kind's TOML ``type``.
         parameters
-            ``(field, unit)`` of every entry of the parameter row, in the kernel's order.
+            ``(field, unit)`` or ``(field, unit, size)`` of every field of the parameter
+            row, in the kernel's order.
         state_size
-            Length of the kind's internal state ``s``.
+            Length of the kind's internal state ``s``, or the function of a model that
+            gives it.
         values
             The parameter row of a model (floats or ``(B,)`` arrays); by default its
             attributes named as the fields.
@@ -175,7 +210,7 @@ class Family:
             raise PartError(f"{where}: declares no {self.slots[0].name!r} kernel")
         for kernel_name, kernel in kernels.items():
             _kernel_path(kernel, f"{where} {kernel_name}")
-        fields = tuple(Parameter(field, unit) for field, unit in parameters)
+        fields = tuple(Parameter(*spec) for spec in parameters)
         read = values or _attributes(tuple(p.name for p in fields))
 
         def register(model: type) -> type:
@@ -236,7 +271,10 @@ class Family:
         """The internal state length of kind ``code`` (0 for :data:`NONE`)."""
         if code == NONE:
             return 0
-        return self.kinds[sorted(self.kinds)[code]].state_size
+        kind = self.kinds[sorted(self.kinds)[code]]
+        if callable(kind.state_size):
+            raise PartError(f"{self.name} {kind.name!r}: its state size is set by its model")
+        return kind.state_size
 
     def source(self) -> str:
         """The Python source of the dispatch module over the declared kinds."""

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybridlab.analysis.pretest import at_rest, compensated_delay, quantised_rms
-from hybridlab.control.compensation import BENCHMARK_LEAD, Compensator
+from hybridlab.control.compensation import BENCHMARK_LEAD, Extrapolation, PhaseLead
 
 
 def test_rest_statistics_recover_offset_drift_and_noise_of_a_line_plus_noise() -> None:
@@ -42,13 +42,13 @@ def test_quantised_noise_rms_limits() -> None:
 
 def test_delay_each_compensator_is_designed_for() -> None:
     dt = 1 / 4096
-    _, lo, hi = compensated_delay(Compensator("extrapolation", dt, delay=0.012, order=2))
+    _, lo, hi = compensated_delay(Extrapolation(dt, delay=0.012, order=2))
     assert lo == hi == 0.012
     # phase lead (A s + B)/(s + C): ∠ = atan(Aω/B) − atan(ω/C) ≈ ω (A/B − 1/C)
     a, b, c = BENCHMARK_LEAD
-    _, lo, _ = compensated_delay(Compensator("phase_lead", dt, lead=BENCHMARK_LEAD))
+    _, lo, _ = compensated_delay(PhaseLead(dt, lead=BENCHMARK_LEAD))
     w = 2 * np.pi * 0.1
     assert lo == pytest.approx((np.arctan(a * w / b) - np.arctan(w / c)) / w, rel=1e-4)
     # the benchmark's sample controller closes a PI loop: not judged on the open plant
-    assert compensated_delay(Compensator.benchmark(dt))[1] is None
+    assert compensated_delay(PhaseLead.benchmark(dt))[1] is None
     assert compensated_delay(None)[1:] == (0.0, 0.0)

@@ -12,7 +12,12 @@ from hybridlab.control import compensation
 from hybridlab.control.compensation import (
     BENCHMARK_CONVERTER,
     BENCHMARK_LEAD,
+    Adaptive,
     Compensator,
+    DerivativeFeedforward,
+    Extrapolation,
+    Inverse,
+    PhaseLead,
     ad_convert,
     compensator_step,
     da_convert,
@@ -46,9 +51,7 @@ def test_extrapolation_weights_are_the_lagrange_polynomial() -> None:
 @pytest.mark.parametrize("f", [0.5, 1.0, 2.0])
 def test_order_3_error_is_the_fourth_power_law(f: float) -> None:
     tau, spacing = 0.010, 8 * DT
-    comp = Compensator(
-        "extrapolation", DT, delay=tau, order=3, node_spacing=spacing, converters=False
-    )
+    comp = Extrapolation(DT, delay=tau, order=3, node_spacing=spacing, converters=False)
     w = 2 * math.pi * f
     t = np.arange(round(3 / f / DT)) * DT
     u = run(comp, np.sin(w * t))
@@ -61,9 +64,7 @@ def test_order_3_error_is_the_fourth_power_law(f: float) -> None:
 
 def test_extrapolation_noise_gain_is_the_root_sum_of_squares() -> None:
     assert "√Σcᵢ²" in compensation.extrapolation_coefficients.__doc__
-    comp = Compensator(
-        "extrapolation", DT, delay=0.006, order=3, node_spacing=4 * DT, converters=False
-    )
+    comp = Extrapolation(DT, delay=0.006, order=3, node_spacing=4 * DT, converters=False)
     noise = np.random.default_rng(1).normal(size=200_000)
     gain = np.std(run(comp, noise)[20:]) / np.std(noise)
     c = extrapolation_coefficients(3, 0.006, 4 * DT)
@@ -74,7 +75,7 @@ def test_phase_lead_is_the_tustin_filter_of_scipy() -> None:
     d = np.random.default_rng(2).normal(size=2000)
     a, b, c = BENCHMARK_LEAD
     num, den = scipy.signal.bilinear([a, b], [1.0, c], fs=1 / DT)
-    comp = Compensator("phase_lead", DT, converters=False)
+    comp = PhaseLead(DT, converters=False)
     assert np.allclose(run(comp, d), scipy.signal.lfilter(num, den, d), atol=1e-12)
 
 
@@ -93,7 +94,7 @@ def test_benchmark_sample_controller_against_a_plain_loop() -> None:
     e = np.array([ad_convert(x, rng_, step) for x in yp - xm])
     pnum, pden = scipy.signal.bilinear([2.0, 95.0], [1.0, 0.0], fs=1 / DT)
     u = np.array([da_convert(x, rng_, step) for x in scipy.signal.lfilter(pnum, pden, e)])
-    assert np.allclose(run(Compensator.benchmark(DT), d, xm=xm), u, atol=1.01 * step)
+    assert np.allclose(run(PhaseLead.benchmark(DT), d, xm=xm), u, atol=1.01 * step)
 
 
 def test_converters_quantise_and_saturate() -> None:
@@ -109,11 +110,11 @@ def test_inverse_and_derivative_forms() -> None:
     w = 2 * math.pi * 2
     d, v, a = np.sin(w * t), w * np.cos(w * t), -(w**2) * np.sin(w * t)
     tau = 0.01
-    inv = run(Compensator("inverse", DT, delay=tau, gain=1.25, converters=False), d)
+    inv = run(Inverse(DT, delay=tau, gain=1.25, converters=False), d)
     alpha = 1 + tau / DT
     expected = (alpha * d - (alpha - 1) * np.concatenate(([0.0], d[:-1]))) / 1.25
     assert np.allclose(inv, expected, atol=1e-12)
-    ff = run(Compensator("derivative_feedforward", DT, delay=tau, converters=False), d, v, a)
+    ff = run(DerivativeFeedforward(DT, delay=tau, converters=False), d, v, a)
     assert np.allclose(ff, d + tau * v + 0.5 * tau**2 * a, atol=1e-12)
     # the Taylor inverse of e^{-sτ}: one delay ahead up to O((ωτ)³)
     assert np.max(np.abs(ff - np.sin(w * (t + tau)))) < (w * tau) ** 3 / 6 * 1.01
@@ -134,7 +135,7 @@ def plant_loop(comp: Compensator, gain: float, lag: int, n: int) -> tuple[np.nda
         measured = gain * u[k - lag] if k >= lag else 0.0
         x[k] = measured
         u[k] = compensator_step(p, s, d[k], v[k], acc[k], measured)
-        coefficients[k] = s[compensation.S_FORM + 13 : compensation.S_FORM + 16]
+        coefficients[k] = s[compensation.AS.coefficients : compensation.AS.coefficients + 3]
     return coefficients, d
 
 
@@ -142,9 +143,9 @@ def test_adaptive_estimate_converges_to_the_inverse_of_a_delay_and_gain() -> Non
     gain, lag = 0.8, 41  # x = 0.8 u, 10 ms late
     # the measurement of tick k answers the command of tick k − 1: 40 samples ahead
     tau = (lag - 1) * DT
-    comp = Compensator("adaptive", DT, delay=0.005, gain=1.0, converters=False,
-                       bounds=((0.5, 3.0), (0.0, 0.05), (0.0, 2e-3)), warmup=1024,
-                       filter_frequency=10.0)  # fmt: skip
+    comp = Adaptive(DT, delay=0.005, gain=1.0, converters=False,
+                    bounds=((0.5, 3.0), (0.0, 0.05), (0.0, 2e-3)), warmup=1024,
+                    filter_frequency=10.0)  # fmt: skip
     coefficients, _ = plant_loop(comp, gain, lag, 4096 * 8)
     a0, a1, _ = coefficients[-1]
     assert a0 == pytest.approx(1 / gain, rel=0.03)
@@ -153,7 +154,7 @@ def test_adaptive_estimate_converges_to_the_inverse_of_a_delay_and_gain() -> Non
 
 def test_adaptation_stays_within_its_bounds() -> None:
     bounds = ((0.9, 1.1), (0.004, 0.006), (0.0, 2e-5))
-    comp = Compensator("adaptive", DT, delay=0.005, converters=False, bounds=bounds, warmup=512)
+    comp = Adaptive(DT, delay=0.005, converters=False, bounds=bounds, warmup=512)
     coefficients, _ = plant_loop(comp, 0.5, 80, 4096 * 3)
     for i, (lo, hi) in enumerate(bounds):
         assert np.all(coefficients[:, i] >= lo) and np.all(coefficients[:, i] <= hi)
@@ -162,6 +163,6 @@ def test_adaptation_stays_within_its_bounds() -> None:
 
 def test_bad_parameters_name_the_key() -> None:
     with pytest.raises(ConfigError, match="order"):
-        Compensator("extrapolation", DT, delay=0.01, order=4)
-    with pytest.raises(ConfigError, match="type"):
-        Compensator("smith", DT)
+        Extrapolation(DT, delay=0.01, order=4)
+    with pytest.raises(ConfigError, match="delay"):
+        Inverse(DT, delay=-0.01)

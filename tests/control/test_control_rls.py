@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from hybridlab.control.compensation import Compensator, compensator_step
-from hybridlab.control.rls import MARTHS_P0, MARTHS_THETA0
+from hybridlab.control.compensation import compensator_step
+from hybridlab.control.rls import MARTHS_P0, MARTHS_THETA0, RLSInverse
 from hybridlab.errors import ConfigError
 
 DT = 1.0 / 1024
@@ -51,8 +51,7 @@ def test_the_first_16_ticks_equal_the_update_equations(actuator: int) -> None:
     k = np.arange(16)
     targets = 2e-3 * np.sin(2 * np.pi * 2.0 * k * DT) + 1e-4 * k * DT  # m
     measured = 0.9 * np.concatenate(([0.0], targets[:-1])) + 1.2e-5 * rng.standard_normal(16)
-    comp = Compensator(
-        "rls",
+    comp = RLSInverse(
         DT,
         converters=False,
         theta0=MARTHS_THETA0[actuator],
@@ -78,9 +77,9 @@ def test_a_symmetric_positive_definite_covariance_is_required() -> None:
     bad = np.array(MARTHS_P0[0])
     bad[0, 1] += 1.0
     with pytest.raises(ConfigError, match="symmetric positive-definite"):
-        Compensator("rls", DT, theta0=MARTHS_THETA0[0], covariance=tuple(map(tuple, bad)))
+        RLSInverse(DT, theta0=MARTHS_THETA0[0], covariance=tuple(map(tuple, bad)))
     with pytest.raises(ConfigError, match="2 × 2"):
-        Compensator("rls", DT, theta0=(1.0, 0.0), covariance=MARTHS_P0[0])
+        RLSInverse(DT, theta0=(1.0, 0.0), covariance=MARTHS_P0[0])
 
 
 @pytest.mark.slow

@@ -20,7 +20,7 @@ import scipy.signal
 
 from hybridlab.analysis.rths import rths_benchmark_criteria
 from hybridlab.config import load_test
-from hybridlab.control.compensation import Compensator, compensator_step
+from hybridlab.control.compensation import Compensator, PhaseLead, compensator_step
 from hybridlab.engine.executor import run_virtual
 from hybridlab.signals.records import records_folder
 
@@ -319,7 +319,7 @@ def test_the_sample_controller_has_the_lead_of_its_definition() -> None:
     """``G_T`` of the benchmark's sample controller, measured through the whole
     compensator and divided by the PI: DC gain ``B/C = 1`` (read at 0.2 Hz) and the
     phase lead ``atan(Aω/B) − atan(ω/C)`` = 7.49° at the frame's 3.6 Hz mode."""
-    comp = Compensator.benchmark(DT)
+    comp = PhaseLead.benchmark(DT)
     low = _response(comp, 0.2) / _pi_tustin(0.2)
     assert abs(low) == pytest.approx(LEAD[1] / LEAD[2], rel=2e-3)
     w = 2.0 * math.pi * 3.6

@@ -459,7 +459,8 @@ def compensated_delay(compensator: Any) -> tuple[str, float | None, float | None
     if c.form == "adaptive":
         lo, hi = (c.bounds or ((0, 0), (0.5 * c.start[1], 2.0 * c.start[1])))[1]
         return "adaptive, a1 within its bounds", lo * c.gain, hi * c.gain
-    return f"{c.form}, delay {c.delay * 1e3:.3g} ms", c.delay, c.delay
+    delay = getattr(c, "delay", 0.0)  # the rls fit has none of its own
+    return f"{c.form}, delay {delay * 1e3:.3g} ms", delay, delay
 
 
 def _report_bins(frf: FRF, band: tuple[float, float]) -> np.ndarray:

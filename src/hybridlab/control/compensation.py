@@ -1,4 +1,4 @@
-"""Delay and dynamics compensation for actuator RTHS: one compiled block, six forms.
+"""Delay and dynamics compensation for actuator RTHS: one compiled block, seven forms.
 
 In displacement control the specimen lags the command: the actuator's dynamics and the
 loop's delays act as negative damping on the numerical substructure and may destabilise
@@ -42,6 +42,14 @@ benchmark) except the adaptive one:
 - **rls**: the RLS inverse model with Butterworth pre-filter of the multi-axial benchmark,
   ``u = θᵀ [d_k … d_{k−n+1}]`` with ``θ`` fitted on line, its algebraic loop solved
   exactly (:mod:`hybridlab.control.rls`; not scaled by ``1/gain``: the fit is the inverse).
+
+Each form is a compensator kind that declares itself (:mod:`hybridlab.control.
+compensator_kind`): a :class:`Compensator` subclass with its TOML ``type``, its named
+fields with units, its state size and its kernels. This module imports the modules that
+declare the package's kinds and generates the dispatch over every declared kind
+(:meth:`hybridlab.parts.Family.generate`), which :func:`compensator_step` calls; the
+static imports below are also what puts those modules in the kernel cache's stamp of
+every kernel that calls it.
 """
 
 from __future__ import annotations
@@ -53,36 +61,44 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
-from hybridlab.control.rls import rls_row, rls_state_size, rls_step
+from hybridlab.control.compensator_kind import (
+    BENCHMARK_CONVERTER,
+    C_FORM,
+    COMPENSATORS,
+    S_FORM,
+    C,
+    Compensator,
+    S,
+    compensator,
+    width,
+)
+from hybridlab.control.rls import RLSInverse
 from hybridlab.errors import ConfigError
+from hybridlab.parts import offsets
 
-IDENTITY, EXTRAPOLATION, PHASE_LEAD, INVERSE, DERIVATIVE, ADAPTIVE, RLS = range(7)
-KINDS = {
-    "none": IDENTITY,
-    "extrapolation": EXTRAPOLATION,
-    "phase_lead": PHASE_LEAD,
-    "inverse": INVERSE,
-    "derivative_feedforward": DERIVATIVE,
-    "adaptive": ADAPTIVE,
-    "rls": RLS,
-}
-"""Feed-forward form → kernel code."""
+__all__ = [
+    "BENCHMARK_CONVERTER",
+    "BENCHMARK_LEAD",
+    "BENCHMARK_PI",
+    "COMPENSATORS",
+    "Adaptive",
+    "Compensator",
+    "DerivativeFeedforward",
+    "Extrapolation",
+    "Identity",
+    "Inverse",
+    "PhaseLead",
+    "RLSInverse",
+    "compensator_step",
+    "extrapolation_coefficients",
+    "taylor_coefficients",
+    "tustin_lead",
+]
 
 BENCHMARK_LEAD = (50.83163360273612, 8570.397339444286, 8570.397339444286)
 """``(A, B, C)`` of the benchmark's feed-forward ``G_T(s) = (A s + B)/(s + C)``."""
 BENCHMARK_PI = (2.0, 95.0)
 """``(k_p, k_i)`` of the benchmark's ``G_c(s) = 2 + 95/s`` (–, 1/s)."""
-BENCHMARK_CONVERTER = (3.8, 2.0**-18)
-"""A/D and D/A range (±m) and quantisation step (m) of the benchmark."""
-
-C_KIND, C_FEEDBACK, C_KP, C_KI, C_DT, C_TARGET_AD, C_CONV, C_RANGE, C_STEP, C_GAIN = range(10)
-C_FORM = 10
-"""Index of the first form-specific parameter."""
-S_PREV, S_LEAD, S_INT, S_ERR, S_TICK = range(5)
-S_FORM = 8
-"""Index of the first form-specific state value."""
-HEAD = 10
-_ADAPTIVE_STATE = 20
 
 
 def extrapolation_coefficients(order: int, delay: float, spacing: float) -> np.ndarray:
@@ -129,159 +145,373 @@ def tustin_lead(a: float, b: float, c: float, dt: float) -> tuple[float, float, 
     return (a * k + b) / (k + c), (b - a * k) / (k + c), (c - k) / (k + c)
 
 
+def taylor_coefficients(delay: float, gain: float = 1.0) -> tuple[float, float, float]:
+    """``(a₀, a₁, a₂) = (1, τ, τ²/2)/gain`` (–, s, s²): the Taylor inverse of the delay
+    ``e^{−sτ}`` divided by the plant gain, the derivative form's and the adaptive form's
+    start."""
+    return 1.0 / gain, delay / gain, 0.5 * delay**2 / gain
+
+
+def _check_delay(delay: float) -> None:
+    if not delay >= 0:
+        raise ConfigError("delay", delay, "a delay of 0 s or more")
+
+
+# ----------------------------------------------------------------------------- none
+
+
+@njit(cache=True)
+def identity_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
+    """``F = d/gain`` (m)."""
+    return d * p[C.inverse_gain]
+
+
+@compensator("none", (), feedforward=identity_feedforward)
 @dataclass
-class Compensator:
-    """A compensator of the module docstring, with per-member parameters.
+class Identity(Compensator):
+    """No feed-forward, ``F = d/gain``: the converters and the PI loop alone."""
+
+    def values(self) -> list[float]:
+        """No fields of its own."""
+        return []
+
+
+# ----------------------------------------------------------------------------- phase lead
+
+LEAD = (("b0", "1"), ("b1", "1"), ("a1", "1"))
+"""Fields of the phase lead: its Tustin coefficients (:func:`tustin_lead`)."""
+L = offsets(LEAD, C_FORM)
+LEAD_STATE = (("output", "m"),)
+"""State of the phase lead: its last output."""
+LS = offsets(LEAD_STATE, S_FORM)
+
+
+@njit(cache=True)
+def phase_lead_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
+    """``y_k = b0 d_k + b1 d_{k−1} − a1 y_{k−1}``, then ``F = y/gain`` (m)."""
+    y = p[L.b0] * d + p[L.b1] * s[S.previous_target] - p[L.a1] * s[LS.output]
+    s[LS.output] = y
+    return y * p[C.inverse_gain]
+
+
+@compensator("phase_lead", LEAD, state_size=width(LEAD_STATE), feedforward=phase_lead_feedforward)
+@dataclass
+class PhaseLead(Compensator):
+    """Phase lead ``F(s) = (A s + B)/(s + C)`` by Tustin (module docstring).
 
     Parameters
     ----------
-    form
-        Feed-forward form: ``"none"``, ``"phase_lead"``, ``"extrapolation"``,
-        ``"inverse"``, ``"derivative_feedforward"``, ``"adaptive"``.
-    dt
-        Sample time (s).
-    gain
-        Plant DC gain the feed-forward divides by (–).
-    feedback
-        Close the PI loop on ``y_p − x_m``.
-    kp, ki
-        PI gains (–, 1/s).
-    converters
-        Apply the A/D and D/A of the module docstring.
-    target_ad
-        Pass the target through the A/D too (the benchmark's sample controller).
-    converter_range, converter_step
-        ± range and quantisation step of the converters (m).
-    delay
-        ``τ`` (s) of the extrapolation, inverse and derivative forms (and the adaptive
-        form's start).
-    order, node_spacing
-        Extrapolation order (1–3) and node spacing (s, rounded to whole samples).
     lead
-        ``(A, B, C)`` of the phase lead.
-    bounds
-        Adaptive form: ``((lo₀, hi₀), (lo₁, hi₁), (lo₂, hi₂))`` of ``a₀`` (–), ``a₁`` (s),
-        ``a₂`` (s²); default a factor 2 about the start values.
-    forgetting
-        Adaptive form: forgetting factor ``λ`` per sample (memory ``1/(1 − λ)`` samples).
-    filter_frequency
-        Adaptive form: corner of the 2nd-order Butterworth low-pass (Hz).
-    warmup
-        Adaptive form: samples before the first update.
-    theta0, covariance
-        RLS form: ``θ₀`` (n weights) and ``P₀`` (n × n).
-    filter_order
-        RLS form: order of its Butterworth pre-filter (corner ``filter_frequency``).
-    signal_scale
-        RLS form: factor from SI to the units the fit runs in (1000: mm).
+        ``(A, B, C)`` (–, 1/s, 1/s); the benchmark's ``G_T`` by default.
     """
 
-    form: str
-    dt: float
-    gain: float = 1.0
-    feedback: bool = False
-    kp: float = 0.0
-    ki: float = 0.0
-    converters: bool = True
-    target_ad: bool = False
-    converter_range: float = BENCHMARK_CONVERTER[0]
-    converter_step: float = BENCHMARK_CONVERTER[1]
+    lead: tuple[float, float, float] = BENCHMARK_LEAD
+
+    @classmethod
+    def benchmark(cls, dt: float) -> PhaseLead:
+        """The benchmark's sample controller: ``G_T`` phase lead, then PI ``2 + 95/s``,
+        the target through the A/D (``rths_benchmark.md`` "Sample controller")."""
+        kp, ki = BENCHMARK_PI
+        return cls(dt, feedback=True, kp=kp, ki=ki, target_ad=True)
+
+    def values(self) -> list[float]:
+        """``(b0, b1, a1)`` of :func:`tustin_lead`."""
+        return list(tustin_lead(*self.lead, self.dt))
+
+
+# ----------------------------------------------------------------------------- extrapolation
+
+EXTRAPOLATION = (("order", "1"), ("spacing", "1"), ("weights", "1", 4))
+"""Fields of the extrapolation: ``n``, the node spacing in samples, ``c₀ … c₃`` (zero past
+``cₙ``)."""
+X = offsets(EXTRAPOLATION, C_FORM)
+
+
+@njit(cache=True)
+def extrapolation_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
+    """``F = Σᵢ cᵢ d(t − iΔ)/gain`` (m) over the targets kept in a ring of
+    ``n × spacing + 1`` samples (the kind's state); targets before the start are 0."""
+    order, m = int(p[X.order]), int(p[X.spacing])
+    ring = s[S_FORM:]
+    size = order * m + 1
+    k = int(s[S.tick])
+    ring[k % size] = d
+    y = 0.0
+    for i in range(order + 1):
+        j = k - i * m
+        y += p[X.weights + i] * (ring[j % size] if j >= 0 else 0.0)
+    return y * p[C.inverse_gain]
+
+
+@compensator(
+    "extrapolation",
+    EXTRAPOLATION,
+    state_size=lambda c: c.order * c.spacing_samples + 1,
+    feedforward=extrapolation_feedforward,
+)
+@dataclass
+class Extrapolation(Compensator):
+    """Polynomial extrapolation (Horiuchi et al. 1999; module docstring).
+
+    Parameters
+    ----------
+    delay
+        ``τ`` (s), the time ahead.
+    order, node_spacing
+        Order (1–3) and node spacing (s, rounded to whole samples; 0: one sample).
+    """
+
     delay: float = 0.0
     order: int = 3
     node_spacing: float = 0.0
-    lead: tuple[float, float, float] = BENCHMARK_LEAD
+    spacing_samples: int = field(init=False, default=1)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_delay(self.delay)
+        spacing = self.node_spacing if self.node_spacing > 0 else self.dt
+        self.spacing_samples = max(1, round(spacing / self.dt))
+        extrapolation_coefficients(self.order, self.delay, self.spacing_samples * self.dt)
+
+    def values(self) -> list[float | np.ndarray]:
+        """``n``, the spacing in samples and the weights padded to 4."""
+        m = self.spacing_samples
+        c = extrapolation_coefficients(self.order, self.delay, m * self.dt)
+        return [float(self.order), float(m), np.concatenate((c, np.zeros(3 - self.order)))]
+
+
+# ----------------------------------------------------------------------------- inverse
+
+INVERSE = (("alpha", "1"),)
+"""Field of the model-based inverse: ``α = 1 + τ/Δt``."""
+I_ = offsets(INVERSE, C_FORM)
+
+
+@njit(cache=True)
+def inverse_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
+    """``F_k = (α d_k − (α − 1) d_{k−1})/gain`` (m)."""
+    alpha = p[I_.alpha]
+    return (alpha * d - (alpha - 1.0) * s[S.previous_target]) * p[C.inverse_gain]
+
+
+@compensator("inverse", INVERSE, feedforward=inverse_feedforward)
+@dataclass
+class Inverse(Compensator):
+    """Model-based inverse of a first-order actuator (Chen & Ricles 2009).
+
+    Parameters
+    ----------
+    delay
+        ``τ`` (s) of the actuator model.
+    """
+
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_delay(self.delay)
+
+    def values(self) -> list[float]:
+        """``α = 1 + τ/Δt``."""
+        return [1.0 + self.delay / self.dt]
+
+
+# ----------------------------------------------------------------------------- derivative
+
+DERIVATIVE = (("a0", "1"), ("a1", "s"), ("a2", "s^2"))
+"""Fields of the derivative feed-forward: ``(1, τ, τ²/2)``."""
+D = offsets(DERIVATIVE, C_FORM)
+
+
+@njit(cache=True)
+def derivative_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
+    """``F = (d + τ ḋ + ½τ² d̈)/gain`` (m)."""
+    return (p[D.a0] * d + p[D.a1] * v + p[D.a2] * a) * p[C.inverse_gain]
+
+
+@compensator("derivative_feedforward", DERIVATIVE, feedforward=derivative_feedforward)
+@dataclass
+class DerivativeFeedforward(Compensator):
+    """Derivative feed-forward, the Taylor inverse of a delay (module docstring).
+
+    Parameters
+    ----------
+    delay
+        ``τ`` (s).
+    """
+
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_delay(self.delay)
+
+    def values(self) -> list[float]:
+        """``(1, τ, τ²/2)``."""
+        return [1.0, self.delay, 0.5 * self.delay**2]
+
+
+# ----------------------------------------------------------------------------- adaptive
+
+ADAPTIVE = (
+    ("a0", "1"),
+    ("a1", "s"),
+    ("a2", "s^2"),
+    ("bounds", "1, s, s^2", 6),
+    ("forgetting", "1"),
+    ("tau0", "s"),
+    ("phi", "1", 4),
+    ("gamma", "1", 2),
+    ("corner", "rad/s"),
+    ("zeta", "1"),
+    ("warmup", "1"),
+)
+"""Fields of the adaptive form: the start ``a₀, a₁, a₂``, ``(lo, hi)`` of each, ``λ``, the
+regressor scale ``τ₀ = max(τ, Δt)``, the low-pass's ZOH map ``Φ`` (row by row) and ``Γ``,
+its corner ``ω_c`` and damping ``ζ``, the warm-up in samples."""
+A = offsets(ADAPTIVE, C_FORM)
+ADAPTIVE_STATE = (
+    ("command_filter", "m, m/s", 2),
+    ("measurement_filter", "m, m/s", 2),
+    ("normal", "1", 6),
+    ("moment", "1", 3),
+    ("coefficients", "1, s, s^2", 3),
+    ("last_output", "m"),
+    ("scratch", "1", 3),
+)
+"""State of the adaptive form: the low-pass states ``[y_f, ẏ_f]`` of the feed-forward
+output and ``[x_f, ẋ_f]`` of the measurement, ``R`` (upper triangle), ``r``, ``a``, the
+last feed-forward output, a solve scratch."""
+AS = offsets(ADAPTIVE_STATE, S_FORM)
+
+
+@njit(cache=True)
+def _solve3(r: np.ndarray, b: np.ndarray, out: np.ndarray) -> bool:
+    """Solve the symmetric 3×3 system ``R a = b`` (``r`` = upper triangle, row-wise) by
+    Cramer's rule; ``False`` when it is singular to working precision."""
+    r00, r01, r02, r11, r12, r22 = r[0], r[1], r[2], r[3], r[4], r[5]
+    c00 = r11 * r22 - r12 * r12
+    c01 = r02 * r12 - r01 * r22
+    c02 = r01 * r12 - r02 * r11
+    det = r00 * c00 + r01 * c01 + r02 * c02
+    scale = r00 * r11 * r22
+    if not (scale > 0.0) or abs(det) <= 1e-12 * scale:
+        return False
+    c11 = r00 * r22 - r02 * r02
+    c12 = r01 * r02 - r00 * r12
+    c22 = r00 * r11 - r01 * r01
+    out[0] = (c00 * b[0] + c01 * b[1] + c02 * b[2]) / det
+    out[1] = (c01 * b[0] + c11 * b[1] + c12 * b[2]) / det
+    out[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
+    return True
+
+
+@njit(cache=True)
+def adaptive_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
+    """The adaptive form (module docstring): ``F = a₀ d + a₁ ḋ + a₂ d̈`` (m) with ``a``
+    re-fitted on the filtered last output and measurement."""
+    lam, tau0 = p[A.forgetting], p[A.tau0]
+    f00, f01, f10, f11 = p[A.phi], p[A.phi + 1], p[A.phi + 2], p[A.phi + 3]
+    g0, g1, wc, zeta = p[A.gamma], p[A.gamma + 1], p[A.corner], p[A.zeta]
+    coef = s[AS.coefficients : AS.coefficients + 3]
+    if s[S.tick] == 0.0:
+        coef[0], coef[1], coef[2] = p[A.a0], p[A.a1], p[A.a2]
+    # the same low-pass on the last output and on the measurement it produced
+    u_last = s[AS.last_output]
+    yf = s[AS.command_filter : AS.command_filter + 2]
+    uf, duf = yf[0], yf[1]
+    yf[0] = f00 * uf + f01 * duf + g0 * u_last
+    yf[1] = f10 * uf + f11 * duf + g1 * u_last
+    mf = s[AS.measurement_filter : AS.measurement_filter + 2]
+    xf, dxf = mf[0], mf[1]
+    mf[0] = f00 * xf + f01 * dxf + g0 * xm
+    mf[1] = f10 * xf + f11 * dxf + g1 * xm
+    ddxf = wc * wc * (xm - mf[0]) - 2.0 * zeta * wc * mf[1]
+    phi0, phi1, phi2 = mf[0], tau0 * mf[1], tau0 * tau0 * ddxf
+    r, b = s[AS.normal : AS.normal + 6], s[AS.moment : AS.moment + 3]
+    r[0] = lam * r[0] + phi0 * phi0
+    r[1] = lam * r[1] + phi0 * phi1
+    r[2] = lam * r[2] + phi0 * phi2
+    r[3] = lam * r[3] + phi1 * phi1
+    r[4] = lam * r[4] + phi1 * phi2
+    r[5] = lam * r[5] + phi2 * phi2
+    b[0] = lam * b[0] + phi0 * yf[0]
+    b[1] = lam * b[1] + phi1 * yf[0]
+    b[2] = lam * b[2] + phi2 * yf[0]
+    if s[S.tick] >= p[A.warmup]:
+        sol = s[AS.scratch : AS.scratch + 3]
+        if _solve3(r, b, sol):
+            scale = 1.0
+            for i in range(3):
+                value = sol[i] * scale  # a_i = b_i τ0^i
+                coef[i] = min(max(value, p[A.bounds + 2 * i]), p[A.bounds + 2 * i + 1])
+                scale *= tau0
+    return coef[0] * d + coef[1] * v + coef[2] * a
+
+
+@njit(cache=True)
+def adaptive_record(p: np.ndarray, s: np.ndarray, y: float) -> None:
+    """Keep the feed-forward output after the D/A: what the fit inverts."""
+    s[AS.last_output] = y
+
+
+@compensator(
+    "adaptive",
+    ADAPTIVE,
+    state_size=width(ADAPTIVE_STATE),
+    feedforward=adaptive_feedforward,
+    record=adaptive_record,
+)
+@dataclass
+class Adaptive(Compensator):
+    """The adaptive time-series compensator (Chae et al. 2013; module docstring).
+
+    Parameters
+    ----------
+    delay
+        ``τ`` (s) of the start ``(1, τ, τ²/2)/gain``.
+    bounds
+        ``((lo₀, hi₀), (lo₁, hi₁), (lo₂, hi₂))`` of ``a₀`` (–), ``a₁`` (s), ``a₂`` (s²);
+        default a factor 2 about the start values.
+    forgetting
+        Forgetting factor ``λ`` per sample (memory ``1/(1 − λ)`` samples).
+    filter_frequency
+        Corner of the 2nd-order Butterworth low-pass (Hz).
+    warmup
+        Samples before the first update.
+    """
+
+    delay: float = 0.0
     bounds: tuple[tuple[float, float], ...] | None = None
     forgetting: float = 0.9995
     filter_frequency: float = 20.0
     warmup: int = 2048
-    theta0: tuple[float, ...] = ()
-    covariance: tuple[tuple[float, ...], ...] = ()
-    filter_order: int = 4
-    signal_scale: float = 1.0
-    spacing_samples: int = field(init=False, default=1)
 
     def __post_init__(self) -> None:
-        if self.form not in KINDS:
-            raise ConfigError("type", self.form, "one of " + ", ".join(KINDS))
-        if not self.gain > 0:
-            raise ConfigError("gain", self.gain, "a positive plant gain")
-        if not self.delay >= 0:
-            raise ConfigError("delay", self.delay, "a delay of 0 s or more")
-        if self.form == "extrapolation":
-            spacing = self.node_spacing if self.node_spacing > 0 else self.dt
-            self.spacing_samples = max(1, round(spacing / self.dt))
-            extrapolation_coefficients(self.order, self.delay, self.spacing_samples * self.dt)
-        if self.form == "rls":
-            self._rls_row()
-        if self.form == "adaptive" and not 0.0 < self.forgetting <= 1.0:
+        super().__post_init__()
+        _check_delay(self.delay)
+        if not 0.0 < self.forgetting <= 1.0:
             raise ConfigError("forgetting", self.forgetting, "a factor in (0, 1]")
-
-    @classmethod
-    def benchmark(cls, dt: float) -> Compensator:
-        """The benchmark's sample controller: ``G_T`` phase lead, then PI ``2 + 95/s``,
-        the target through the A/D (``rths_benchmark.md`` "Sample controller")."""
-        kp, ki = BENCHMARK_PI
-        return cls("phase_lead", dt, feedback=True, kp=kp, ki=ki, target_ad=True)
 
     @property
     def start(self) -> tuple[float, float, float]:
-        """``(a₀, a₁, a₂)`` of the derivative form: ``(1, τ, τ²/2)/gain``."""
-        return 1.0 / self.gain, self.delay / self.gain, 0.5 * self.delay**2 / self.gain
+        """``(a₀, a₁, a₂)`` at the start: :func:`taylor_coefficients` of ``τ`` and gain."""
+        return taylor_coefficients(self.delay, self.gain)
 
-    @property
-    def state_size(self) -> int:
-        """State length: the common head and the form's own."""
-        if self.form == "extrapolation":
-            return S_FORM + self.order * self.spacing_samples + 1
-        if self.form == "adaptive":
-            return S_FORM + _ADAPTIVE_STATE
-        if self.form == "rls":
-            return S_FORM + rls_state_size(len(self.theta0), self.filter_order)
-        return S_FORM
-
-    def row(self) -> np.ndarray:
-        """The packed parameter row of :func:`compensator_step`."""
-        head = [
-            float(KINDS[self.form]),
-            float(self.feedback),
-            self.kp,
-            self.ki,
-            self.dt,
-            float(self.target_ad),
-            float(self.converters),
-            self.converter_range,
-            self.converter_step,
-            1.0 / self.gain,
-        ]
-        if self.form == "phase_lead":
-            form = list(tustin_lead(*self.lead, self.dt))
-        elif self.form == "extrapolation":
-            m = self.spacing_samples
-            c = extrapolation_coefficients(self.order, self.delay, m * self.dt)
-            form = [float(self.order), float(m), *c, *np.zeros(3 - self.order)]
-        elif self.form == "inverse":
-            form = [1.0 + self.delay / self.dt]
-        elif self.form == "derivative_feedforward":
-            form = [1.0, self.delay, 0.5 * self.delay**2]
-        elif self.form == "adaptive":
-            form = self._adaptive_row()
-        elif self.form == "rls":
-            form = list(self._rls_row())
-        else:
-            form = []
-        return np.array(head + form, dtype=float)
-
-    def _rls_row(self) -> np.ndarray:
-        return rls_row(
-            self.theta0,
-            self.covariance,
-            self.dt,
-            self.filter_frequency,
-            self.filter_order,
-            self.signal_scale,
-        )
-
-    def _adaptive_row(self) -> list[float]:
+    def values(self) -> list[float | list[float]]:
+        """The fields of :data:`ADAPTIVE`."""
         a = self.start
         bounds = self.bounds or tuple(sorted((0.5 * v, 2.0 * v)) for v in a)
         wc = 2.0 * math.pi * self.filter_frequency
@@ -291,18 +521,13 @@ class Compensator:
         b_c = np.array([[0.0], [wc**2]])
         m = scipy.linalg.expm(np.block([[a_c, b_c], [np.zeros((1, 3))]]) * self.dt)
         phi, gam = m[:2, :2], m[:2, 2]
-        tau0 = max(self.delay, self.dt)
         return [
             *a,
-            *(v for pair in bounds for v in pair),
+            [v for pair in bounds for v in pair],
             self.forgetting,
-            tau0,
-            phi[0, 0],
-            phi[0, 1],
-            phi[1, 0],
-            phi[1, 1],
-            gam[0],
-            gam[1],
+            max(self.delay, self.dt),
+            [phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1]],
+            [gam[0], gam[1]],
             wc,
             zeta,
             float(self.warmup),
@@ -344,47 +569,9 @@ def _solve3(r: np.ndarray, b: np.ndarray, out: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
-def _adaptive(p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float) -> float:
-    """The adaptive form (module docstring). State from ``S_FORM``: filter states of the
-    feed-forward output ``[y_f, ẏ_f]`` and of the measurement ``[x_f, ẋ_f]``, ``R`` (6), ``r`` (3),
-    ``a`` (3), the last feed-forward output, a solve scratch (3)."""
-    q = p[C_FORM:]
-    st = s[S_FORM:]
-    lam, tau0 = q[9], q[10]
-    f00, f01, f10, f11, g0, g1, wc, zeta = q[11], q[12], q[13], q[14], q[15], q[16], q[17], q[18]
-    coef = st[13:16]
-    if s[S_TICK] == 0.0:
-        coef[0], coef[1], coef[2] = q[0], q[1], q[2]
-    # the same low-pass on the last command and on the measurement it produced
-    u_last = st[16]
-    uf, duf = st[0], st[1]
-    st[0] = f00 * uf + f01 * duf + g0 * u_last
-    st[1] = f10 * uf + f11 * duf + g1 * u_last
-    xf, dxf = st[2], st[3]
-    st[2] = f00 * xf + f01 * dxf + g0 * xm
-    st[3] = f10 * xf + f11 * dxf + g1 * xm
-    ddxf = wc * wc * (xm - st[2]) - 2.0 * zeta * wc * st[3]
-    phi0, phi1, phi2 = st[2], tau0 * st[3], tau0 * tau0 * ddxf
-    r, b = st[4:10], st[10:13]
-    r[0] = lam * r[0] + phi0 * phi0
-    r[1] = lam * r[1] + phi0 * phi1
-    r[2] = lam * r[2] + phi0 * phi2
-    r[3] = lam * r[3] + phi1 * phi1
-    r[4] = lam * r[4] + phi1 * phi2
-    r[5] = lam * r[5] + phi2 * phi2
-    b[0] = lam * b[0] + phi0 * st[0]
-    b[1] = lam * b[1] + phi1 * st[0]
-    b[2] = lam * b[2] + phi2 * st[0]
-    if s[S_TICK] >= q[19]:
-        sol = st[17:20]
-        if _solve3(r, b, sol):
-            scale = 1.0
-            for i in range(3):
-                value = sol[i] * scale  # a_i = b_i τ0^i
-                coef[i] = min(max(value, q[3 + 2 * i]), q[4 + 2 * i])
-                scale *= tau0
-    return coef[0] * d + coef[1] * v + coef[2] * a
+_dispatch = COMPENSATORS.generate(__file__)
+compensator_feedforward = _dispatch.compensator_feedforward
+compensator_record = _dispatch.compensator_record
 
 
 @njit(cache=True)
@@ -392,54 +579,29 @@ def compensator_step(
     p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
 ) -> float:
     """Command ``u`` (m) for the target ``d`` (m), ``ḋ`` (m/s), ``d̈`` (m/s²) and the
-    measured displacement ``x_m`` (m); the module docstring's equations. State: the common
-    head (previous target, lead output, PI integral and error, tick count) and the form's.
-    """
-    kind = int(p[C_KIND])
-    conv = p[C_CONV] > 0.0
-    rng, step = p[C_RANGE], p[C_STEP]
-    target = ad_convert(d, rng, step) if p[C_TARGET_AD] > 0.0 else d
-    q = p[C_FORM:]
-    if kind == PHASE_LEAD:
-        y = q[0] * target + q[1] * s[S_PREV] - q[2] * s[S_LEAD]
-        s[S_LEAD] = y
-        y *= p[C_GAIN]
-    elif kind == EXTRAPOLATION:
-        order, m = int(q[0]), int(q[1])
-        ring = s[S_FORM:]
-        size = order * m + 1
-        k = int(s[S_TICK])
-        ring[k % size] = target
-        y = 0.0
-        for i in range(order + 1):
-            j = k - i * m
-            y += q[2 + i] * (ring[j % size] if j >= 0 else 0.0)
-        y *= p[C_GAIN]
-    elif kind == INVERSE:
-        y = (q[0] * target - (q[0] - 1.0) * s[S_PREV]) * p[C_GAIN]
-    elif kind == DERIVATIVE:
-        y = (q[0] * target + q[1] * v + q[2] * a) * p[C_GAIN]
-    elif kind == ADAPTIVE:
-        y = _adaptive(p, s, target, v, a, xm)
-    elif kind == RLS:
-        y = rls_step(q, s[S_FORM:], target, xm)
-    else:
-        y = target * p[C_GAIN]
-    s[S_PREV] = target
+    measured displacement ``x_m`` (m); the module docstring's equations: the common head
+    (the converters and the PI loop) around the kind's feed-forward, reached through the
+    generated dispatch. State: the head's (previous target, PI integral and error, tick
+    count) and the kind's."""
+    kind = int(p[C.kind])
+    conv = p[C.converters] > 0.0
+    rng, step = p[C.converter_range], p[C.converter_step]
+    target = ad_convert(d, rng, step) if p[C.target_ad] > 0.0 else d
+    y = compensator_feedforward(kind, p, s, target, v, a, xm)
+    s[S.previous_target] = target
     if conv:
         y = da_convert(y, rng, step)
-    if p[C_FEEDBACK] > 0.0:
+    if p[C.feedback] > 0.0:
         e = y - xm
         if conv:
             e = ad_convert(e, rng, step)
-        s[S_INT] += 0.5 * p[C_KI] * p[C_DT] * (e + s[S_ERR])
-        s[S_ERR] = e
-        u = p[C_KP] * e + s[S_INT]
+        s[S.integral] += 0.5 * p[C.ki] * p[C.dt] * (e + s[S.error])
+        s[S.error] = e
+        u = p[C.kp] * e + s[S.integral]
         if conv:
             u = da_convert(u, rng, step)
     else:
         u = y
-    if kind == ADAPTIVE:  # the feed-forward output is what the fit inverts
-        s[S_FORM + 16] = y
-    s[S_TICK] += 1.0
+    compensator_record(kind, p, s, y)
+    s[S.tick] += 1.0
     return u

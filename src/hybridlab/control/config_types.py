@@ -18,7 +18,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from hybridlab.control.compensation import Compensator
+from hybridlab.control.compensation import (
+    Adaptive,
+    Compensator,
+    DerivativeFeedforward,
+    Extrapolation,
+    Identity,
+    Inverse,
+    PhaseLead,
+    RLSInverse,
+    taylor_coefficients,
+)
 from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.rls import MARTHS_P0, MARTHS_THETA0
@@ -66,19 +76,19 @@ _PI = {
 """Common keys of the RTHS compensators (``ki`` in 1/s, ``gain`` the plant's DC gain)."""
 
 
-def _compensator(form: str, v: dict[str, Any], ctx: Context, **extra: Any) -> Compensator:
-    common = {k: v[k] for k in _PI}
-    return Compensator(form, ctx.dt, **common, **extra)
+def _common(v: dict[str, Any], ctx: Context) -> dict[str, Any]:
+    """The :class:`Compensator` settings of the keys every form has."""
+    return {"dt": ctx.dt, **{k: v[k] for k in _PI}}
 
 
 @part("compensator", "none", {"converters": Field("bool", False)})
 def _no_compensator(v: dict[str, Any], ctx: Context) -> Compensator | None:
-    return Compensator("none", ctx.dt) if v["converters"] else None
+    return Identity(ctx.dt) if v["converters"] else None
 
 
 @part("compensator", "benchmark", {})
 def _benchmark_compensator(v: dict[str, Any], ctx: Context) -> Compensator:
-    return Compensator.benchmark(ctx.dt)
+    return PhaseLead.benchmark(ctx.dt)
 
 
 @part(
@@ -91,7 +101,7 @@ def _phase_lead(v: dict[str, Any], ctx: Context) -> Compensator:
     if not (t > 0 and 0 < alpha < 1):
         raise ConfigError("alpha", alpha, "0 < alpha < 1 and a positive lead_time")
     pole = 1.0 / (alpha * t)  # (T s + 1)/(α T s + 1) = (s/α + pole)/(s + pole)
-    return _compensator("phase_lead", v, ctx, lead=(1.0 / alpha, pole, pole))
+    return PhaseLead(**_common(v, ctx), lead=(1.0 / alpha, pole, pole))
 
 
 @part(
@@ -100,19 +110,19 @@ def _phase_lead(v: dict[str, Any], ctx: Context) -> Compensator:
     {**_PI, "delay": Field("time"), "order": Field("int", 3), "node_spacing": Field("time", 0.0)},
 )
 def _extrapolation(v: dict[str, Any], ctx: Context) -> Compensator:
-    return _compensator(
-        "extrapolation", v, ctx, delay=v["delay"], order=v["order"], node_spacing=v["node_spacing"]
+    return Extrapolation(
+        **_common(v, ctx), delay=v["delay"], order=v["order"], node_spacing=v["node_spacing"]
     )
 
 
 @part("compensator", "inverse", {**_PI, "delay": Field("time")})
 def _inverse(v: dict[str, Any], ctx: Context) -> Compensator:
-    return _compensator("inverse", v, ctx, delay=v["delay"])
+    return Inverse(**_common(v, ctx), delay=v["delay"])
 
 
 @part("compensator", "derivative_feedforward", {**_PI, "delay": Field("time")})
 def _derivative(v: dict[str, Any], ctx: Context) -> Compensator:
-    return _compensator("derivative_feedforward", v, ctx, delay=v["delay"])
+    return DerivativeFeedforward(**_common(v, ctx), delay=v["delay"])
 
 
 @part(
@@ -131,12 +141,11 @@ def _adaptive(v: dict[str, Any], ctx: Context) -> Compensator:
     f = v["bound_factor"]
     if not f > 1:
         raise ConfigError("bound_factor", f, "a factor above 1")
-    start = Compensator("derivative_feedforward", ctx.dt, gain=v["gain"], delay=v["delay"]).start
-    bounds = tuple((a / f, a * f) for a in start)
-    return _compensator(
-        "adaptive",
-        v,
-        ctx,
+    if not v["gain"] > 0:
+        raise ConfigError("gain", v["gain"], "a positive plant gain")
+    bounds = tuple((a / f, a * f) for a in taylor_coefficients(v["delay"], v["gain"]))
+    return Adaptive(
+        **_common(v, ctx),
         delay=v["delay"],
         bounds=bounds,
         forgetting=v["forgetting"],
@@ -158,7 +167,7 @@ def _adaptive(v: dict[str, Any], ctx: Context) -> Compensator:
         "signal_scale": Field("dimensionless", 1000.0),
     },
 )
-def _rls(v: dict[str, Any], ctx: Context) -> Compensator | tuple[Compensator, ...]:
+def _rls(v: dict[str, Any], ctx: Context) -> RLSInverse | tuple[RLSInverse, ...]:
     """One RLS compensator, or one per actuator (``preset = "marths"``, ``actuator = 0``)."""
     if v["preset"] == "custom":
         if v["theta0"] is None or v["covariance"] is None:
@@ -175,8 +184,7 @@ def _rls(v: dict[str, Any], ctx: Context) -> Compensator | tuple[Compensator, ..
         if v["actuator"]:
             sets = [sets[v["actuator"] - 1]]
     built = tuple(
-        Compensator(
-            "rls",
+        RLSInverse(
             ctx.dt,
             converters=False,
             theta0=theta,

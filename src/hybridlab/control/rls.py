@@ -27,16 +27,29 @@ divided by it, which keeps that quirk (docs/decisions.md).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
 from numba import njit
 
+from hybridlab.control.compensator_kind import C_FORM, S_FORM, Compensator, compensator
 from hybridlab.errors import ConfigError
+from hybridlab.parts import offsets
 
-R_N, R_NF, R_SCALE = 0, 1, 2
-R_COEF = 3
-"""Row: ``[n, n_f, scale, b (n_f + 1), a (n_f + 1), θ₀ (n), P₀ (n²)]``."""
+FIELDS = (
+    ("regressors", "1"),
+    ("filter_order", "1"),
+    ("signal_scale", "1"),
+    ("numerator", "1", "filter_order + 1"),
+    ("denominator", "1", "filter_order + 1"),
+    ("theta0", "1", "regressors"),
+    ("covariance", "1", "regressors²"),
+)
+"""The rls kind's fields: ``n``, ``n_f``, the scale, the filter's ``b`` and ``a``, ``θ₀``
+and ``P₀`` (row by row; in the scaled units squared⁻¹)."""
+R = offsets(FIELDS, C_FORM)
+"""Indices of the fields with a fixed place; the rest follow ``numerator`` in order."""
 
 MARTHS_THETA0 = (
     (5.414703531415922, 1.962806653915435, -1.5048252596678648, -4.957763803987514),
@@ -79,8 +92,8 @@ def rls_row(
     filter_frequency: float = 20.0,
     filter_order: int = 4,
     signal_scale: float = 1.0,
-) -> np.ndarray:
-    """The parameter row of :func:`rls_step` (module docstring), checked.
+) -> list[float | np.ndarray]:
+    """The rls kind's field values (:data:`FIELDS`), checked.
 
     Parameters
     ----------
@@ -107,7 +120,7 @@ def rls_row(
     if not signal_scale > 0:
         raise ConfigError("signal_scale", signal_scale, "a positive factor")
     b, a = butterworth(filter_order, filter_frequency, dt)
-    return np.concatenate(([n, filter_order, signal_scale], b, a, theta, p0.ravel()))
+    return [float(n), float(filter_order), signal_scale, b, a, theta, p0.ravel()]
 
 
 def rls_state_size(n: int, filter_order: int) -> int:
@@ -117,33 +130,36 @@ def rls_state_size(n: int, filter_order: int) -> int:
 
 
 @njit(cache=True)
-def rls_step(q: np.ndarray, st: np.ndarray, target: float, measured: float) -> float:
+def rls_feedforward(
+    p: np.ndarray, s: np.ndarray, d: float, v: float, a: float, xm: float
+) -> float:  # fmt: skip
     """Command ``u`` (m) for the target ``d`` (m) and the measurement ``x_m`` (m), the
-    module docstring's update. State: ``[z_x (n_f), z_u (n_f), X (n), T (n), θ (n),
-    P (n²), started, P X (n), Xᵀ P (n)]``."""
-    n, nf, sc = int(q[R_N]), int(q[R_NF]), q[R_SCALE]
-    b = q[R_COEF : R_COEF + nf + 1]
-    a = q[R_COEF + nf + 1 : R_COEF + 2 * nf + 2]
-    th0 = R_COEF + 2 * nf + 2
+    module docstring's update. State from ``S_FORM``: ``[z_x (n_f), z_u (n_f), X (n),
+    T (n), θ (n), P (n²), started, P X (n), Xᵀ P (n)]``."""
+    n, nf, sc = int(p[R.regressors]), int(p[R.filter_order]), p[R.signal_scale]
+    b = p[R.numerator : R.numerator + nf + 1]
+    a_f = p[R.numerator + nf + 1 : R.numerator + 2 * nf + 2]
+    th0 = R.numerator + 2 * nf + 2
+    st = s[S_FORM:]
     zx, zu = st[:nf], st[nf : 2 * nf]
     xs = st[2 * nf : 2 * nf + n]
     ts = st[2 * nf + n : 2 * nf + 2 * n]
     th = st[2 * nf + 2 * n : 2 * nf + 3 * n]
     pm = st[2 * nf + 3 * n : 2 * nf + 3 * n + n * n]
     if st[2 * nf + 3 * n + n * n] == 0.0:  # the first tick: θ₀ and P₀
-        th[:] = q[th0 : th0 + n]
-        pm[:] = q[th0 + n : th0 + n + n * n]
+        th[:] = p[th0 : th0 + n]
+        pm[:] = p[th0 + n : th0 + n + n * n]
         st[2 * nf + 3 * n + n * n] = 1.0
-    x = measured * sc
+    x = xm * sc
     xf = b[0] * x + zx[0]
     for i in range(nf - 1):
-        zx[i] = b[i + 1] * x - a[i + 1] * xf + zx[i + 1]
-    zx[nf - 1] = b[nf] * x - a[nf] * xf
+        zx[i] = b[i + 1] * x - a_f[i + 1] * xf + zx[i + 1]
+    zx[nf - 1] = b[nf] * x - a_f[nf] * xf
     for i in range(n - 1, 0, -1):
         xs[i] = xs[i - 1]
         ts[i] = ts[i - 1]
     xs[0] = xf
-    ts[0] = target * sc
+    ts[0] = d * sc
     den = 1.0
     flag = 2 * nf + 3 * n + n * n
     px = st[flag + 1 : flag + 1 + n]
@@ -167,8 +183,8 @@ def rls_step(q: np.ndarray, st: np.ndarray, target: float, measured: float) -> f
     u = (th_t + g * (zu[0] - th_x)) / (1.0 - g * b[0])  # the algebraic loop, exactly
     uf = b[0] * u + zu[0]
     for i in range(nf - 1):
-        zu[i] = b[i + 1] * u - a[i + 1] * uf + zu[i + 1]
-    zu[nf - 1] = b[nf] * u - a[nf] * uf
+        zu[i] = b[i + 1] * u - a_f[i + 1] * uf + zu[i + 1]
+    zu[nf - 1] = b[nf] * u - a_f[nf] * uf
     err = uf - th_x
     for i in range(n):
         th[i] += px[i] / den * err
@@ -176,3 +192,46 @@ def rls_step(q: np.ndarray, st: np.ndarray, target: float, measured: float) -> f
         for j in range(n):
             pm[i * n + j] -= px[i] / den * xp[j]
     return u / sc
+
+
+@compensator(
+    "rls",
+    FIELDS,
+    state_size=lambda c: rls_state_size(len(c.theta0), c.filter_order),
+    feedforward=rls_feedforward,
+)
+@dataclass
+class RLSInverse(Compensator):
+    """The RLS inverse model with its Butterworth pre-filter (module docstring); not
+    scaled by ``1/gain`` (the fit is the inverse).
+
+    Parameters
+    ----------
+    theta0, covariance
+        ``θ₀`` (n weights) and ``P₀`` (n × n).
+    filter_frequency, filter_order
+        Corner (Hz) and order of the Butterworth pre-filter.
+    signal_scale
+        Factor from SI to the units the fit runs in (1000: mm).
+    """
+
+    theta0: tuple[float, ...] = ()
+    covariance: tuple[tuple[float, ...], ...] = ()
+    filter_frequency: float = 20.0
+    filter_order: int = 4
+    signal_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.values()
+
+    def values(self) -> list[float | np.ndarray]:
+        """:func:`rls_row` of the settings."""
+        return rls_row(
+            self.theta0,
+            self.covariance,
+            self.dt,
+            self.filter_frequency,
+            self.filter_order,
+            self.signal_scale,
+        )
