@@ -98,6 +98,14 @@ def offsets(fields: Sequence[FieldSpec], start: int = 0) -> Any:
     return namedtuple("Offsets", names)(*where)  # type: ignore[misc]
 
 
+def width(fields: Sequence[FieldSpec]) -> int:
+    """The number of values of ``fields``, each of a fixed length."""
+    sizes = [Parameter(*spec).size for spec in fields]
+    if not all(isinstance(size, int) for size in sizes):
+        raise PartError("a field's length is set by its model: no fixed width")
+    return sum(int(size) for size in sizes)
+
+
 @dataclass(frozen=True)
 class Slot:
     """A kernel slot of a family: the compiled signature every kind's kernel has.

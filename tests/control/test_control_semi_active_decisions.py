@@ -10,7 +10,7 @@ import pytest
 
 from hybridlab.config import prepare
 from hybridlab.control.mr_inverse import inverse_bingham
-from hybridlab.control.semi_active import LQR, SemiActiveLaw, law_current
+from hybridlab.control.semi_active import LQRLaw, law_current
 from hybridlab.engine.executor import run_virtual
 
 I_MAX = 4.5  # A
@@ -21,7 +21,7 @@ C2, C1, C0, C_VISC = -226.0, 2867.0, -203.0, 2110.0
 def test_clipped_optimal_is_i_max_exactly_when_the_desired_force_pulls_the_measured_one() -> None:
     """Dyke et al. (1996): ``I = I_max`` if ``(f_d − f)·f > 0``, else 0 — over a grid of
     strokes (the LQR law's desired force ``f_d = 1e5 x``) and measured forces."""
-    law = SemiActiveLaw(LQR, 2e-3, gains=[-1e5, 0.0, 0.0, 0.0], clipped=1, i_max=I_MAX)
+    law = LQRLaw(2e-3, gains=(-1e5, 0.0, 0.0, 0.0), clipped=True, i_max=I_MAX)
     q = law.parameters(1)[0]
     s = np.zeros(8)
     for x in (-0.02, -0.005, 0.004, 0.03):

@@ -70,11 +70,10 @@ from hybridlab.control.compensator_kind import (
     Compensator,
     S,
     compensator,
-    width,
 )
 from hybridlab.control.rls import RLSInverse
 from hybridlab.errors import ConfigError
-from hybridlab.parts import offsets
+from hybridlab.parts import offsets, width
 
 __all__ = [
     "BENCHMARK_CONVERTER",

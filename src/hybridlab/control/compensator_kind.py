@@ -78,11 +78,6 @@ S_FORM = len(STATE)
 """Index of the kind's first state value."""
 
 
-def width(fields: Sequence[FieldSpec]) -> int:
-    """The number of values of ``fields``, each of a fixed length."""
-    return sum(spec[2] if len(spec) == 3 else 1 for spec in fields)  # type: ignore[misc]
-
-
 @dataclass
 class Compensator:
     """The common settings of every compensator kind (module docstring).

@@ -37,18 +37,33 @@ a ground-motion filter (001 Eq. (5)–(7)) the state is ``[x, ẋ, ż, z̈]``. 0
 printed are garbled (B′ has 5 entries for 4 states, D′ 4 for 3 outputs); the matrices here
 are the consistent ones (``docs/semi_active.md``). :func:`dlqr_design` is the
 discrete-time counterpart.
+
+Each law is a kind that declares itself (:mod:`hybridlab.control.law_kind`): a
+:class:`SemiActiveLaw` subclass with its TOML ``type``, its named fields with units and
+its kernel; :func:`law_current` runs the common estimator and then the kind's kernel
+through the dispatch generated here over every declared kind.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numba import njit
 from scipy.linalg import solve_continuous_are, solve_discrete_are
 
-from hybridlab.contracts import Pack
+from hybridlab.control.law_kind import (
+    LAWS,
+    Q_FORM,
+    STATE_SIZE,
+    Q,
+    S,
+    SemiActiveLaw,
+    law,
+)
 from hybridlab.control.mr_inverse import (
     BINGHAM_INVERSE,
     INVERSE_KINDS,
@@ -57,55 +72,22 @@ from hybridlab.control.mr_inverse import (
     inverse_gavin,
 )
 from hybridlab.errors import ConfigError
+from hybridlab.parts import offsets
 from hybridlab.registry import Context, Field, part
 
-PASSIVE, PNS, SKYHOOK, LQR, ENERGY, SQUARE = 0, 1, 2, 3, 4, 5
-FIELDS = (
-    "law", "inverse", "clipped", "i_max", "current", "k_d", "c_d", "gains", "lam", "mass",
-    "stiffness", "damping", "restoring", "c_sky", "hp", "model", "driver_pole", "roll_off",
-    "square", "dt",
-)  # fmt: skip
-(Q_LAW, Q_INV, Q_CLIP, Q_IMAX, Q_CURRENT, Q_KD, Q_CD, Q_GAINS, Q_LAM, Q_MASS) = range(10)
-(Q_K, Q_C, Q_REST, Q_SKY, Q_HP, Q_MODEL, Q_DPOLE, Q_ROLL, Q_SQUARE, Q_DT) = range(10, 20)
-STATE_SIZE = 4
-"""``[ż estimate, z estimate, driver-compensation state, previous z̈]``."""
-
-
-class SemiActiveLaw:
-    """A control law's parameters (module docstring), packed for :func:`law_current`.
-
-    Parameters
-    ----------
-    kind
-        One of the law codes ``PASSIVE … SQUARE``.
-    dt
-        Sample time (s).
-    values
-        Field → value (SI) for the fields of :data:`FIELDS` that the law uses.
-    """
-
-    def __init__(self, kind: int, dt: float, **values: Any) -> None:
-        self.kind, self.dt, self.values = kind, dt, values
-
-    def parameters(self, batch: int) -> np.ndarray:
-        """Packed ``(B, P)`` parameters."""
-        pack = Pack(FIELDS, batch)
-        v = {
-            "inverse": 0, "clipped": 0, "i_max": 4.5, "current": 0.0, "k_d": 0.0, "c_d": 0.0,
-            "lam": 0.0, "mass": 1.0, "stiffness": 0.0, "damping": 0.0, "restoring": 0,
-            "c_sky": 0.0, "hp": 2 * np.pi * 0.05, "driver_pole": 0.0, "roll_off": 100.0,
-        }  # fmt: skip
-        v.update(self.values)
-        pack.add("law", self.kind)
-        pack.add("dt", self.dt)
-        for name in FIELDS:
-            if name in ("law", "dt", "gains", "model", "square"):
-                continue
-            pack.add(name, float(v[name]))
-        pack.add("gains", np.asarray(v.get("gains", np.zeros(4)), dtype=float), (4,))
-        pack.add("model", np.asarray(v.get("model", np.zeros(6)), dtype=float), (6,))
-        pack.add("square", np.asarray(v.get("square", np.zeros(3)), dtype=float), (3,))
-        return pack.array()
+__all__ = [
+    "LAWS",
+    "STATE_SIZE",
+    "EnergyLaw",
+    "LQRLaw",
+    "PassiveLaw",
+    "PseudoNegativeStiffness",
+    "SemiActiveLaw",
+    "Skyhook",
+    "SquareWave",
+    "law_current",
+    "law_reset",
+]
 
 
 @njit(cache=True)
@@ -115,52 +97,259 @@ def law_reset(q: np.ndarray, s: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def law_current(
-    k: int, q: np.ndarray, s: np.ndarray, x: float, v: float, ag: float, f_meas: float
+def to_current(
+    q: np.ndarray, s: np.ndarray, desired: float, x: float, v: float, f: float
 ) -> tuple[float, float]:  # fmt: skip
-    """Tick ``k``: ``(command current (A), desired force (N))`` (module docstring)."""
-    dt = q[Q_DT]
-    # state estimation: leaky integration of the measured ground acceleration
-    hp = q[Q_HP]
-    zv_old = s[0]
-    s[0] = ((1.0 - 0.5 * hp * dt) * s[0] + 0.5 * dt * (ag + s[3])) / (1.0 + 0.5 * hp * dt)
-    s[1] = ((1.0 - 0.5 * hp * dt) * s[1] + 0.5 * dt * (s[0] + zv_old)) / (1.0 + 0.5 * hp * dt)
-    s[3] = ag
-    zv, zd = s[0], s[1]
-    law = int(q[Q_LAW])
-    i_max = q[Q_IMAX]
-    restoring = q[Q_C] * zv + q[Q_K] * zd if q[Q_REST] > 0.0 else 0.0
-    desired = 0.0
-    if law == PASSIVE:
-        return min(max(q[Q_CURRENT], 0.0), i_max), 0.0
-    if law == SQUARE:
-        sq = int(q[Q_SQUARE])
-        phase = (k * dt * q[sq + 2]) % 1.0
-        return (q[sq + 1] if phase < 0.5 else q[sq]), 0.0
-    if law == PNS:
-        desired = q[Q_KD] * x + q[Q_CD] * v
-        if desired * v <= 0.0:  # 000 Eq. (6.16)
-            desired = 0.0
-    elif law == SKYHOOK:
-        va = v + zv
-        desired = q[Q_SKY] * va if va * v > 0.0 else 0.0
-    elif law == LQR:
-        g = int(q[Q_GAINS])
-        desired = -(q[g] * x + q[g + 1] * v + q[g + 2] * zv + q[g + 3] * ag) + restoring
-    elif law == ENERGY:
-        energy = 0.5 * q[Q_MASS] * v * v + 0.5 * q[Q_K] * x * x
-        sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        desired = q[Q_LAM] * math.sqrt(energy) * sgn + restoring
-    if q[Q_CLIP] > 0.0:  # Dyke et al. (1996)
-        current = i_max if (desired - f_meas) * f_meas > 0.0 else 0.0
+    """``(I, f_d)``: the current for the desired force ``f_d`` (N) through the clipped-
+    optimal switch or the inverse model, then the driver compensation, in ``[0, I_max]``."""
+    i_max = q[Q.i_max]
+    if q[Q.clipped] > 0.0:  # Dyke et al. (1996)
+        current = i_max if (desired - f) * f > 0.0 else 0.0
     else:
-        m = int(q[Q_MODEL])
-        if int(q[Q_INV]) == BINGHAM_INVERSE:
+        m = Q.model
+        if int(q[Q.inverse]) == BINGHAM_INVERSE:
             current = inverse_bingham(q[m : m + 4], desired, v, i_max)
         else:
             current = inverse_gavin(q[m : m + 6], desired, x, v, i_max)
-    current = driver_compensation(current, s[2:3], q[Q_DPOLE], q[Q_ROLL], dt)
+    current = driver_compensation(
+        current, s[S.driver : S.driver + 1], q[Q.driver_pole], q[Q.roll_off], q[Q.dt]
+    )
     return min(max(current, 0.0), i_max), desired
+
+
+@njit(cache=True)
+def restoring_force(q: np.ndarray, s: np.ndarray, at: int) -> float:
+    """``c ż + k z`` (001 Eq. (13)) from the fields ``stiffness, damping, restoring`` from
+    index ``at``, or 0 when ``restoring`` is off."""
+    if q[at + 2] > 0.0:
+        return q[at + 1] * s[S.ground_velocity] + q[at] * s[S.ground_displacement]
+    return 0.0
+
+
+PLANT = (("stiffness", "N/m"), ("damping", "N·s/m"), ("restoring", "1"))
+"""The fields of the restoring-force feed-forward, in the order of :func:`restoring_force`."""
+
+
+class _Plant:
+    """The isolated mass's model of a law with the restoring-force feed-forward."""
+
+    stiffness: float
+    damping: float
+    restoring: bool
+
+    def plant(self) -> list[float]:
+        """``k``, ``c`` and the flag, as :data:`PLANT`."""
+        return [self.stiffness, self.damping, float(self.restoring)]
+
+
+# ----------------------------------------------------------------------------- passive
+
+PASSIVE = (("current", "A"),)
+P_ = offsets(PASSIVE, Q_FORM)
+
+
+@njit(cache=True)
+def passive_current(
+    q: np.ndarray, s: np.ndarray, k: int, x: float, v: float, ag: float, f: float
+) -> tuple[float, float]:  # fmt: skip
+    """A constant current in ``[0, I_max]``."""
+    return min(max(q[P_.current], 0.0), q[Q.i_max]), 0.0
+
+
+@law("passive", PASSIVE, current=passive_current)
+@dataclass
+class PassiveLaw(SemiActiveLaw):
+    """A constant ``current`` (A) (001 "0A" and constant currents)."""
+
+    current: float = 0.0
+
+    def values(self) -> list[float]:
+        """The current."""
+        return [self.current]
+
+
+# ----------------------------------------------------------------------------- square
+
+SQUARE = (("low", "A"), ("high", "A"), ("frequency", "Hz"))
+W = offsets(SQUARE, Q_FORM)
+
+
+@njit(cache=True)
+def square_current(
+    q: np.ndarray, s: np.ndarray, k: int, x: float, v: float, ag: float, f: float
+) -> tuple[float, float]:  # fmt: skip
+    """``high`` in the first half of each period of ``1/frequency``, else ``low``."""
+    phase = (k * q[Q.dt] * q[W.frequency]) % 1.0
+    return (q[W.high] if phase < 0.5 else q[W.low]), 0.0
+
+
+@law("square", SQUARE, current=square_current)
+@dataclass
+class SquareWave(SemiActiveLaw):
+    """A square-wave current between ``low`` and ``high`` (A) at ``frequency`` (Hz)."""
+
+    low: float = 0.0
+    high: float = 0.0
+    frequency: float = 1.0
+
+    def values(self) -> list[float]:
+        """``low``, ``high``, ``frequency``."""
+        return [self.low, self.high, self.frequency]
+
+
+# ----------------------------------------------------------------------------- pns
+
+PNS = (("k_d", "N/m"), ("c_d", "N·s/m"))
+N_ = offsets(PNS, Q_FORM)
+
+
+@njit(cache=True)
+def pns_current(
+    q: np.ndarray, s: np.ndarray, k: int, x: float, v: float, ag: float, f: float
+) -> tuple[float, float]:  # fmt: skip
+    """000 Eq. (6.1) ``f_c = K_D x + C_D ẋ`` under the constraint Eq. (6.16)."""
+    desired = q[N_.k_d] * x + q[N_.c_d] * v
+    if desired * v <= 0.0:  # 000 Eq. (6.16)
+        desired = 0.0
+    return to_current(q, s, desired, x, v, f)
+
+
+@law("pns", PNS, current=pns_current)
+@dataclass
+class PseudoNegativeStiffness(SemiActiveLaw):
+    """Pseudo-negative stiffness ``k_d`` (N/m) and damping ``c_d`` (N·s/m); the viscous
+    reference is ``k_d = 0``."""
+
+    k_d: float = 0.0
+    c_d: float = 0.0
+
+    def values(self) -> list[float]:
+        """``K_D``, ``C_D``."""
+        return [self.k_d, self.c_d]
+
+
+# ----------------------------------------------------------------------------- skyhook
+
+SKYHOOK = (("c_sky", "N·s/m"),)
+K_ = offsets(SKYHOOK, Q_FORM)
+
+
+@njit(cache=True)
+def skyhook_current(
+    q: np.ndarray, s: np.ndarray, k: int, x: float, v: float, ag: float, f: float
+) -> tuple[float, float]:  # fmt: skip
+    """``f_d = c_sky (ẋ + ż)`` where it dissipates."""
+    va = v + s[S.ground_velocity]
+    desired = q[K_.c_sky] * va if va * v > 0.0 else 0.0
+    return to_current(q, s, desired, x, v, f)
+
+
+@law("skyhook", SKYHOOK, current=skyhook_current)
+@dataclass
+class Skyhook(SemiActiveLaw):
+    """Skyhook damping ``c_sky`` (N·s/m) on the absolute velocity."""
+
+    c_sky: float = 0.0
+
+    def values(self) -> list[float]:
+        """``c_sky``."""
+        return [self.c_sky]
+
+
+# ----------------------------------------------------------------------------- lqr
+
+LQR = (*PLANT, ("gains", "N/m, N·s/m, N·s/m, N·s²/m", 4))
+G_ = offsets(LQR, Q_FORM)
+
+
+@njit(cache=True)
+def lqr_current(
+    q: np.ndarray, s: np.ndarray, k: int, x: float, v: float, ag: float, f: float
+) -> tuple[float, float]:  # fmt: skip
+    """``f_d = −G [x, ẋ, ż, z̈]`` plus the restoring force when it is on."""
+    restoring = restoring_force(q, s, G_.stiffness)
+    g, zv = G_.gains, s[S.ground_velocity]
+    desired = -(q[g] * x + q[g + 1] * v + q[g + 2] * zv + q[g + 3] * ag) + restoring
+    return to_current(q, s, desired, x, v, f)
+
+
+@law("lqr", LQR, current=lqr_current)
+@dataclass
+class LQRLaw(_Plant, SemiActiveLaw):
+    """LQR ``f_d = −G X`` (001 §3.1), ``gains`` padded to ``[x, ẋ, ż, z̈]``, with the
+    restoring force of the isolated mass (``stiffness`` N/m, ``damping`` N·s/m) when
+    ``restoring``."""
+
+    gains: Sequence[float] = (0.0,) * 4
+    stiffness: float = 0.0
+    damping: float = 0.0
+    restoring: bool = False
+
+    def values(self) -> list[float | Sequence[float]]:
+        """The plant, then ``G``."""
+        return [*self.plant(), self.gains]
+
+
+# ----------------------------------------------------------------------------- energy
+
+ENERGY = (*PLANT, ("lam", "N/√J"), ("mass", "kg"))
+E_ = offsets(ENERGY, Q_FORM)
+
+
+@njit(cache=True)
+def energy_current(
+    q: np.ndarray, s: np.ndarray, k: int, x: float, v: float, ag: float, f: float
+) -> tuple[float, float]:  # fmt: skip
+    """001 Eq. (14)–(15): ``f_d = λ √(½ m ẋ² + ½ k x²) sign(ẋ)``, plus the restoring force
+    when it is on."""
+    restoring = restoring_force(q, s, E_.stiffness)
+    energy = 0.5 * q[E_.mass] * v * v + 0.5 * q[E_.stiffness] * x * x
+    sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+    desired = q[E_.lam] * math.sqrt(energy) * sgn + restoring
+    return to_current(q, s, desired, x, v, f)
+
+
+@law("energy", ENERGY, current=energy_current)
+@dataclass
+class EnergyLaw(_Plant, SemiActiveLaw):
+    """Energy-function control (001 Eq. (14)–(15)): ``lam`` ``λ`` (N/√J) on the energy of
+    the isolated mass (``mass`` kg, ``stiffness`` N/m), with its restoring force
+    (``damping`` N·s/m) when ``restoring``."""
+
+    lam: float = 0.0
+    mass: float = 1.0
+    stiffness: float = 0.0
+    damping: float = 0.0
+    restoring: bool = False
+
+    def values(self) -> list[float]:
+        """The plant, then ``λ`` and ``m``."""
+        return [*self.plant(), self.lam, self.mass]
+
+
+_dispatch = LAWS.generate(__file__)
+control_law_current = _dispatch.control_law_current
+
+
+@njit(cache=True)
+def law_current(
+    k: int, q: np.ndarray, s: np.ndarray, x: float, v: float, ag: float, f_meas: float
+) -> tuple[float, float]:  # fmt: skip
+    """Tick ``k``: ``(command current (A), desired force (N))`` (module docstring): the
+    estimator, then the kind's kernel through the generated dispatch."""
+    dt = q[Q.dt]
+    # state estimation: leaky integration of the measured ground acceleration
+    hp = q[Q.hp]
+    zv_old = s[S.ground_velocity]
+    s[S.ground_velocity] = (
+        (1.0 - 0.5 * hp * dt) * s[S.ground_velocity] + 0.5 * dt * (ag + s[S.previous_ag])
+    ) / (1.0 + 0.5 * hp * dt)
+    s[S.ground_displacement] = (
+        (1.0 - 0.5 * hp * dt) * s[S.ground_displacement]
+        + 0.5 * dt * (s[S.ground_velocity] + zv_old)
+    ) / (1.0 + 0.5 * hp * dt)
+    s[S.previous_ag] = ag
+    return control_law_current(int(q[Q.law]), q, s, k, x, v, ag, f_meas)
 
 
 # ----------------------------------------------------------------------------- design
@@ -283,7 +472,7 @@ def _common(v: dict[str, Any], ctx: Context) -> dict[str, Any]:
         raise ConfigError("i_max", v["i_max"], "a current of 0 A or more")
     return {
         "inverse": INVERSE_KINDS[v["inverse"]],
-        "clipped": float(v["clipped"]),
+        "clipped": v["clipped"],
         "i_max": v["i_max"],
         "model": model,
         "driver_pole": 1.0 / tau if tau > 0 else 0.0,
@@ -294,7 +483,7 @@ def _common(v: dict[str, Any], ctx: Context) -> dict[str, Any]:
 
 @part("control_law", "passive", {"current": Field("current", 0.0), "i_max": Field("current", 4.5)})
 def _passive(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
-    return SemiActiveLaw(PASSIVE, ctx.dt, current=v["current"], i_max=v["i_max"])
+    return PassiveLaw(ctx.dt, current=v["current"], i_max=v["i_max"])
 
 
 @part(
@@ -307,8 +496,8 @@ def _passive(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
     },
 )
 def _square(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
-    return SemiActiveLaw(
-        SQUARE, ctx.dt, square=[v["low"], v["high"], v["frequency"]], i_max=max(v["high"], 0)
+    return SquareWave(
+        ctx.dt, low=v["low"], high=v["high"], frequency=v["frequency"], i_max=max(v["high"], 0)
     )
 
 
@@ -318,17 +507,17 @@ def _square(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
     {"stiffness": Field("stiffness"), "damping": Field("damping"), **_COMMON},
 )
 def _pns(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
-    return SemiActiveLaw(PNS, ctx.dt, k_d=v["stiffness"], c_d=v["damping"], **_common(v, ctx))
+    return PseudoNegativeStiffness(ctx.dt, k_d=v["stiffness"], c_d=v["damping"], **_common(v, ctx))
 
 
 @part("control_law", "viscous", {"damping": Field("damping"), **_COMMON})
 def _viscous(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
-    return SemiActiveLaw(PNS, ctx.dt, k_d=0.0, c_d=v["damping"], **_common(v, ctx))
+    return PseudoNegativeStiffness(ctx.dt, k_d=0.0, c_d=v["damping"], **_common(v, ctx))
 
 
 @part("control_law", "skyhook", {"damping": Field("damping"), **_COMMON})
 def _skyhook(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
-    return SemiActiveLaw(SKYHOOK, ctx.dt, c_sky=v["damping"], **_common(v, ctx))
+    return Skyhook(ctx.dt, c_sky=v["damping"], **_common(v, ctx))
 
 
 @part(
@@ -354,14 +543,12 @@ def _lqr(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
     gf = (v["filter_frequency"], v["filter_damping"]) if v["ground_filter"] else None
     weights = (v["alpha_d"], v["alpha_v"], v["alpha_a"])
     gains = lqr_design(v["mass"], v["stiffness"], v["damping"], weights, v["r"], gf)
-    return SemiActiveLaw(
-        LQR,
+    return LQRLaw(
         ctx.dt,
-        gains=gains,
-        mass=v["mass"],
+        gains=tuple(gains),
         stiffness=v["stiffness"],
         damping=v["damping"],
-        restoring=float(v["restoring"]),
+        restoring=v["restoring"],
         **_common(v, ctx),
     )
 
@@ -379,13 +566,12 @@ def _lqr(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
 )
 def _energy(v: dict[str, Any], ctx: Context) -> SemiActiveLaw:
     """EF1 / EF2 (``restoring``): ``λ`` (``coefficient``) in N/√J."""
-    return SemiActiveLaw(
-        ENERGY,
+    return EnergyLaw(
         ctx.dt,
         lam=v["coefficient"],
         mass=v["mass"],
         stiffness=v["stiffness"],
         damping=v["damping"],
-        restoring=float(v["restoring"]),
+        restoring=v["restoring"],
         **_common(v, ctx),
     )
