@@ -75,20 +75,6 @@ from hybridlab.errors import ConfigError
 from hybridlab.parts import offsets
 from hybridlab.registry import Context, Field, part
 
-__all__ = [
-    "LAWS",
-    "STATE_SIZE",
-    "EnergyLaw",
-    "LQRLaw",
-    "PassiveLaw",
-    "PseudoNegativeStiffness",
-    "SemiActiveLaw",
-    "Skyhook",
-    "SquareWave",
-    "law_current",
-    "law_reset",
-]
-
 
 @njit(cache=True)
 def law_reset(q: np.ndarray, s: np.ndarray) -> None:
