@@ -28,12 +28,16 @@ Parts outside the package
 -------------------------
 ``HYBRIDLAB_PARTS`` lists modules (dotted names, or paths of ``.py`` files), separated by
 ``os.pathsep``, that declare parts of their own; the family imports them before it
-generates its dispatch. A declaration after the dispatch exists is refused, naming the
-kind: the compiled code that calls the dispatch could not reach it.
+generates its dispatch: the first family that generates and whose package the module
+imports from (a compensator's module, which imports ``hybridlab.control``, waits for the
+compensators: while the specimens generate theirs, the control package cannot be imported
+yet). A declaration after the dispatch exists is refused, naming the kind: the compiled code
+that calls the dispatch could not reach it.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import importlib.util
@@ -325,7 +329,7 @@ class Family:
         digest in the kernel cache's stamps (:func:`register_generated`)."""
         if self._module is not None:
             return self._module
-        load_plugins()
+        load_plugins(_package_of(family_module))
         source = self.source()
         digest = hashlib.sha256(source.encode()).hexdigest()
         name = f"hybridlab_{self.name}_dispatch_{digest[:12]}"
@@ -346,9 +350,10 @@ class Family:
         return module
 
 
-def load_plugins() -> list[ModuleType]:
+def load_plugins(package: str | None = None) -> list[ModuleType]:
     """Import every module named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path
-    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``)."""
+    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``) that imports from
+    ``package`` (a dotted package name; ``None``: every module)."""
     loaded = []
     for entry in filter(None, os.environ.get(PLUGINS_VARIABLE, "").split(os.pathsep)):
         if entry.endswith(".py"):
@@ -359,6 +364,8 @@ def load_plugins() -> list[ModuleType]:
                 continue
             if not path.is_file():
                 raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
+            if not _imports_from(path, package):
+                continue
             spec = importlib.util.spec_from_file_location(name, path)
             assert spec is not None and spec.loader is not None
             module = importlib.util.module_from_spec(spec)
@@ -366,8 +373,32 @@ def load_plugins() -> list[ModuleType]:
             spec.loader.exec_module(module)
         else:
             try:
+                found = importlib.util.find_spec(entry)
+                if found is None:
+                    raise ImportError(f"no module named {entry!r}")
+                if found.origin and not _imports_from(Path(found.origin), package):
+                    continue
                 module = importlib.import_module(entry)
             except ImportError as err:
                 raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} ({err})") from None
         loaded.append(module)
     return loaded
+
+
+def _package_of(module_file: str) -> str:
+    """The dotted package of a module file of the package (``hybridlab.control``)."""
+    parts = Path(module_file).resolve().relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1])
+
+
+def _imports_from(path: Path, package: str | None) -> bool:
+    """Whether the module at ``path`` imports from ``package`` (always, for ``None``)."""
+    if package is None:
+        return True
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+    return any(n == package or n.startswith(package + ".") for n in names)

@@ -35,10 +35,10 @@ RNG = np.random.default_rng(18)
 def _inputs() -> tuple[np.ndarray, np.ndarray, float, float, float, float]:
     """One parameter row and state wide enough for every kind, and ``(d, v, a, x_m)``.
 
-    The first two fields are 1 and 2 (an rls fit of one weight behind a 2nd-order filter;
-    an extrapolation of order 1 over 2 samples), so that every kernel reads a valid row."""
+    The first two fields are 2 (an rls fit of two weights behind a 2nd-order filter; an
+    extrapolation of order 2 over 2 samples), so that every kernel reads a valid row."""
     p = RNG.uniform(0.5, 2.0, C_FORM + 64)
-    p[C_FORM], p[C_FORM + 1] = 1.0, 2.0
+    p[C_FORM], p[C_FORM + 1] = 2.0, 2.0
     s = RNG.uniform(0.5, 2.0, S_FORM + 64)
     return p, s, 0.013, -0.21, 1.7, 0.011
 
@@ -149,7 +149,7 @@ type = "{compensator}"
 
 
 def test_an_undeclared_compensator_fails_when_the_test_is_assembled(tmp_path: Path) -> None:
-    method = load_test(_rths(tmp_path, "inverse", 'delay = "5 ms"')).method
+    method = load_test(_rths(tmp_path, "inverse", 'delay = "5 ms"')).method.members[0]
     method.compensator = Undeclared(DT, delay=0.005)
     with pytest.raises(PartError, match=r"^Undeclared is not a declared compensator part"):
         method.compiled()

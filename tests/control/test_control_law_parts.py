@@ -79,7 +79,7 @@ class Undeclared(SemiActiveLaw):
 
 
 def test_an_undeclared_law_fails_when_the_test_is_assembled() -> None:
-    method = load_test(EXAMPLE).method
+    method = load_test(EXAMPLE).method.members[0]
     method.law = Undeclared(DT, c_d=1e3)
     with pytest.raises(PartError, match=r"^Undeclared is not a declared control_law part"):
         method.compiled()
