@@ -8,8 +8,9 @@ kinds declared in it. A kind is one Python class that declares, in one place:
 - its TOML ``type`` name (its builder registers in the family's ``config_types.py``);
 - its parameter fields, named and with their units, in the order of the kernel's ``p``
   (the per-member row is read from the model's attributes of those names, or from its
-  ``values`` function);
-- the size of its internal state ``s``;
+  ``values`` function); a kernel reads them by name through :func:`offsets`;
+- the size of its internal state ``s`` (a number, or a function of the model where the
+  model sets it, as a compensator's history length);
 - its kernels, one per slot (a slot it leaves out has the slot's default: a force of 0,
   no state to commit).
 
@@ -27,17 +28,22 @@ Parts outside the package
 -------------------------
 ``HYBRIDLAB_PARTS`` lists modules (dotted names, or paths of ``.py`` files), separated by
 ``os.pathsep``, that declare parts of their own; the family imports them before it
-generates its dispatch. A declaration after the dispatch exists is refused, naming the
-kind: the compiled code that calls the dispatch could not reach it.
+generates its dispatch: the first family that generates and whose package the module
+imports from (a compensator's module, which imports ``hybridlab.control``, waits for the
+compensators: while the specimens generate theirs, the control package cannot be imported
+yet). A declaration after the dispatch exists is refused, naming the kind: the compiled code
+that calls the dispatch could not reach it.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import importlib.util
 import os
 import sys
+from collections import namedtuple
 from collections.abc import Callable, Collection, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -72,10 +78,45 @@ class PartError(HybridlabError):
 
 @dataclass(frozen=True)
 class Parameter:
-    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none)."""
+    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none) and
+    its length (an ``int``, or a ``str`` saying what a length set by the model depends on,
+    as ``"n_f + 1"``)."""
 
     name: str
     unit: str
+    size: int | str = 1
+
+
+FieldSpec = tuple[str, str] | tuple[str, str, int | str]
+"""A field as declared: ``(name, unit)`` or ``(name, unit, size)``."""
+
+
+def offsets(fields: Sequence[FieldSpec], start: int = 0) -> Any:
+    """The index of every field of ``fields`` in a row that holds them from ``start`` on,
+    as a named tuple a compiled kernel reads as constants (``p[F.stiffness]``).
+
+    A field after one whose length the model sets has no fixed index and is left out;
+    the kernel finds it from the lengths it reads.
+    """
+    names: list[str] = []
+    where: list[int] = []
+    at = start
+    for spec in fields:
+        field = Parameter(*spec)
+        names.append(field.name)
+        where.append(at)
+        if isinstance(field.size, str):
+            break
+        at += field.size
+    return namedtuple("Offsets", names)(*where)  # type: ignore[misc]
+
+
+def width(fields: Sequence[FieldSpec]) -> int:
+    """The number of values of ``fields``, each of a fixed length."""
+    sizes = [Parameter(*spec).size for spec in fields]
+    if not all(isinstance(size, int) for size in sizes):
+        raise PartError("a field's length is set by its model: no fixed width")
+    return sum(int(size) for size in sizes)
 
 
 @dataclass(frozen=True)
@@ -100,14 +141,18 @@ class Kind:
     name: str
     model: type
     parameters: tuple[Parameter, ...]
-    state_size: int
+    state_size: int | Callable[[Any], int]
     kernels: dict[str, Any]
     values: Callable[[Any], Sequence[Any]]
 
     @property
     def parameter_size(self) -> int:
-        """The length of the parameter row ``p``."""
+        """The number of fields of the parameter row ``p``."""
         return len(self.parameters)
+
+    def state_of(self, model: object) -> int:
+        """The internal state length of ``model``, a model of this kind."""
+        return self.state_size(model) if callable(self.state_size) else self.state_size
 
 
 def _kernel_path(kernel: Any, where: str) -> tuple[str, str]:
@@ -153,9 +198,9 @@ class Family:
     def declare(
         self,
         name: str,
-        parameters: Sequence[tuple[str, str]],
+        parameters: Sequence[FieldSpec],
         *,
-        state_size: int = 0,
+        state_size: int | Callable[[Any], int] = 0,
         values: Callable[[Any], Sequence[Any]] | None = None,
         **kernels: Any,
     ) -> Callable[[type], type]:
@@ -166,9 +211,11 @@ class Family:
         name
             The kind's TOML ``type``.
         parameters
-            ``(field, unit)`` of every entry of the parameter row, in the kernel's order.
+            ``(field, unit)`` or ``(field, unit, size)`` of every field of the parameter
+            row, in the kernel's order.
         state_size
-            Length of the kind's internal state ``s``.
+            Length of the kind's internal state ``s``, or the function of a model that
+            gives it.
         values
             The parameter row of a model (floats or ``(B,)`` arrays); by default its
             attributes named as the fields.
@@ -184,7 +231,7 @@ class Family:
             raise PartError(f"{where}: declares no {self.slots[0].name!r} kernel")
         for kernel_name, kernel in kernels.items():
             _kernel_path(kernel, f"{where} {kernel_name}")
-        fields = tuple(Parameter(field, unit) for field, unit in parameters)
+        fields = tuple(Parameter(*spec) for spec in parameters)
         read = values or _attributes(tuple(p.name for p in fields))
 
         def register(model: type) -> type:
@@ -247,7 +294,10 @@ class Family:
         """The internal state length of kind ``code`` (0 for :data:`NONE`)."""
         if code == NONE:
             return 0
-        return self.kinds[sorted(self.kinds)[code]].state_size
+        kind = self.kinds[sorted(self.kinds)[code]]
+        if callable(kind.state_size):
+            raise PartError(f"{self.name} {kind.name!r}: its state size is set by its model")
+        return kind.state_size
 
     def source(self, kinds: Collection[str] | None = None) -> str:
         """The Python source of the dispatch module over the declared kinds, or over only
@@ -306,7 +356,7 @@ class Family:
         digest in the kernel cache's stamps (:func:`register_generated`)."""
         if self._module is not None:
             return self._module
-        load_plugins()
+        load_plugins(_package_of(family_module))
         source = self.source()
         self._module = _generated_module(f"hybridlab_{self.name}_dispatch", source)
         register_generated(family_module, hashlib.sha256(source.encode()).hexdigest())
@@ -441,9 +491,10 @@ def specialise(functions: dict[str, Any], used: dict[Family, set[str]]) -> dict[
     return {name: visit(function) for name, function in functions.items()}
 
 
-def load_plugins() -> list[ModuleType]:
+def load_plugins(package: str | None = None) -> list[ModuleType]:
     """Import every module named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path
-    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``)."""
+    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``) that imports from
+    ``package`` (a dotted package name; ``None``: every module)."""
     loaded = []
     for entry in filter(None, os.environ.get(PLUGINS_VARIABLE, "").split(os.pathsep)):
         if entry.endswith(".py"):
@@ -454,6 +505,8 @@ def load_plugins() -> list[ModuleType]:
                 continue
             if not path.is_file():
                 raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
+            if not _imports_from(path, package):
+                continue
             spec = importlib.util.spec_from_file_location(name, path)
             assert spec is not None and spec.loader is not None
             module = importlib.util.module_from_spec(spec)
@@ -461,8 +514,32 @@ def load_plugins() -> list[ModuleType]:
             spec.loader.exec_module(module)
         else:
             try:
+                found = importlib.util.find_spec(entry)
+                if found is None:
+                    raise ImportError(f"no module named {entry!r}")
+                if found.origin and not _imports_from(Path(found.origin), package):
+                    continue
                 module = importlib.import_module(entry)
             except ImportError as err:
                 raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} ({err})") from None
         loaded.append(module)
     return loaded
+
+
+def _package_of(module_file: str) -> str:
+    """The dotted package of a module file of the package (``hybridlab.control``)."""
+    parts = Path(module_file).resolve().relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1])
+
+
+def _imports_from(path: Path, package: str | None) -> bool:
+    """Whether the module at ``path`` imports from ``package`` (always, for ``None``)."""
+    if package is None:
+        return True
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+    return any(n == package or n.startswith(package + ".") for n in names)
