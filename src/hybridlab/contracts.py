@@ -9,7 +9,8 @@ This module imports nothing of the package. It defines
   on. Every part's per-tick step is a pure function over such vectors (one row per batch
   member), compiled with numba; fields are found through a header of offsets written at
   the start of the parameter vector (a scalar's value, an array's offset);
-- :class:`PhysicalSide` — what a method's commands go to and its measurements come from.
+- :class:`PhysicalSide` — what a method's commands go to and its measurements come from,
+  and :class:`LinkedPhysicalSide`, one across a link.
 
 The safe stop
 -------------
@@ -37,7 +38,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol, TypeGuard
 
 import numpy as np
 
@@ -180,27 +181,107 @@ class PhysicalSide(Protocol):
     """What a test method's commands go to and its measurements come from.
 
     Commands and measurements are vectors whose slots are named by
-    :attr:`command_channels` and :attr:`measurement_channels`. :attr:`truth_channels` are
-    true values of a virtual lab (unmeasurable in a real one) kept for analysis; a method
-    never reads them.
+    :attr:`command_channels` and :attr:`truth_channels` (a measurement has a slot per
+    true channel: the sensor's reading for each channel in :attr:`sensed`, the exact value
+    for the others). The true values are those of a virtual lab (unmeasurable in a real
+    one), kept for analysis; a method never reads them.
+
+    The side is stepped by the generated run loop (:mod:`hybridlab.engine.loop`) through
+    its compiled pieces, :attr:`kernel`, on the parameter vectors of :meth:`compiled`. A
+    side whose rig is across a link (:attr:`remote`) is a :class:`LinkedPhysicalSide` as well: its
+    pieces hold no state in this process, and the executor exchanges each tick with it in
+    Python. Implemented by ``plants.VirtualLab`` and, across a link, by ``net.RemoteLab``,
+    ``net.UdpFramesLab``, ``net.OpenFrescoTarget`` and ``net.MultiSite``.
     """
 
     command_channels: tuple[Channel, ...]
     measurement_channels: tuple[Channel, ...]
     truth_channels: tuple[Channel, ...]
+    sensed: tuple[Channel, ...]
+    """The true channels that a sensor measures (recorded as ``measured_<name>`` too)."""
+    plant: Any
+    """Its transfer system (``plants/``), or for a linked side the rig's description."""
+    remote: bool
+    """Whether the rig is across a link (the side is then a :class:`LinkedPhysicalSide`)."""
+    kernel: tuple[str, str, str]
+    """``(module, exchange, reset)``: the compiled pieces the generated loop calls."""
 
-    def reset(self, batch: int) -> None:
-        """Bring the side to rest for ``batch`` parallel runs."""
+    @property
+    def title(self) -> str:
+        """What the side is, in a few words."""
+        ...
+
+    def with_specimen(self, specimen: object) -> PhysicalSide:
+        """The same side loading ``specimen`` (a linked side: itself, the specimen is the
+        far end's)."""
+        ...
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """The trip limits its transfer system declares, from ``{name: value}`` (SI)."""
+        ...
+
+    def compiled(self, batch: int) -> tuple[np.ndarray, int]:
+        """The packed parameters ``(B, P)`` of :attr:`kernel` and its state size."""
+        ...
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """What happened on the side during a run of ``n_ticks``, from the final states
+        ``(B, S)`` of its kernel."""
+        ...
+
+
+class LinkedPhysicalSide(PhysicalSide, Protocol):
+    """A physical side across a link, exchanged with tick by tick in Python.
+
+    ``exchange(k, command)`` sends the command of tick ``k`` — or, with ``ramp < 1``, the
+    side's own ramp of its last command to the channels' ``rest`` values (the safe stop,
+    module docstring) — and writes what the sensors read one sample later into
+    ``measured`` and ``truth``; ``False`` when that answer was lost (the last one is then
+    held). :attr:`max_lost` losses in a row, or an answer :attr:`refused`, stop the run.
+    """
+
+    ramps_on_loss: bool
+    """Whether a lost link is the safe stop here (the far end has no ramp of its own)."""
+
+    @property
+    def max_lost(self) -> int:
+        """Consecutive lost answers that trip the test (the communication watchdog)."""
+        ...
+
+    @property
+    def refused(self) -> str | None:
+        """Why an answer was refused (a stop at once), ``None`` while none was."""
+        ...
+
+    def open(self, n_ticks: int, measured: np.ndarray, truth: np.ndarray) -> None:
+        """Open the session for a run of ``n_ticks``; the reading at rest into
+        ``measured`` and ``truth`` ``(n_ch,)``."""
         ...
 
     def exchange(
-        self, k: int, command: np.ndarray, ramp: float = 1.0
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Apply ``command`` ``(B, n_cmd)`` at tick ``k`` — or, with ``ramp < 1``, the
-        side's own ramp of its last applied command to the channels' ``rest`` values (the
-        safe stop, module docstring); return the measurement and the true values one
-        sample later, ``(B, n_meas)`` and ``(B, n_truth)``."""
+        self,
+        k: int,
+        command: np.ndarray,
+        measured: np.ndarray,
+        truth: np.ndarray,
+        ramp: float = 1.0,
+    ) -> bool:
+        """Tick ``k`` (class docstring)."""
         ...
+
+    def close(self) -> None:
+        """End the session: the far side rests."""
+        ...
+
+    def link(self) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+        """The link's counts (e.g. frames lost) and per-tick series (e.g. round trips)
+        for the result."""
+        ...
+
+
+def linked(side: PhysicalSide) -> TypeGuard[LinkedPhysicalSide]:
+    """Whether ``side`` is across a link (its :attr:`~PhysicalSide.remote`)."""
+    return side.remote
 
 
 def channel_index(channels: tuple[Channel, ...], name: str) -> int:

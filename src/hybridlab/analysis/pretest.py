@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, channel_index
+from hybridlab.contracts import Channel, Limit, Pack, channel_index, linked
 from hybridlab.engine.executor import STOP_CAUSES
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError, HybridlabError
@@ -214,7 +214,7 @@ def play(method: Playback) -> Result:
     from hybridlab.engine.executor import run_virtual
     from hybridlab.engine.realtime import run_realtime
 
-    if getattr(method.side, "remote", False):
+    if linked(method.side):
         return run_realtime(method)
     return run_virtual(method)
 

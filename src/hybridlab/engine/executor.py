@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hybridlab.contracts import linked
 from hybridlab.engine.loop import (
     ST_STOP,
     CompiledMethod,
@@ -82,7 +83,7 @@ def run_virtual(
         sample so far.
     """
     n = method.n_steps if n_steps is None else n_steps
-    if stepped_in_python(method) or getattr(method.side, "remote", False):
+    if stepped_in_python(method) or linked(method.side):
         from hybridlab.engine.realtime import run_realtime
 
         return run_realtime(method, n, config=config, record_every=record_every, paced=False)

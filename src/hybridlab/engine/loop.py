@@ -45,12 +45,12 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, Protocol
+from typing import Protocol, TypeGuard
 
 import numpy as np
 
 from hybridlab._kernel_cache import loops_dir
-from hybridlab.contracts import Channel, Event, Limit, channel_index
+from hybridlab.contracts import Channel, Event, Limit, PhysicalSide, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.result import Result, vector_groups
 
@@ -190,9 +190,21 @@ class CompiledMethod(Protocol):
     limits: list[Limit]
     ramp_time: float
     attributes: dict[str, object]
-    side: Any
+    side: PhysicalSide
 
     def compiled(self) -> tuple[np.ndarray, int]: ...
+
+
+class SteppedInPython(CompiledMethod, Protocol):
+    """A method whose step is taken in Python (:func:`stepped_in_python`)."""
+
+    stepped_in_python: bool
+
+    def open(self) -> None: ...
+
+    def step(
+        self, k: int, scale: float, measured: np.ndarray, command: np.ndarray, out: np.ndarray
+    ) -> None: ...
 
 
 def run_loop_module(method_kernel: tuple[str, str, str], side_kernel: tuple[str, str, str]):
@@ -224,9 +236,6 @@ def run_loop_module(method_kernel: tuple[str, str, str], side_kernel: tuple[str,
     sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
-
-
-LAB_KERNEL = ("hybridlab.plants.virtual_lab", "lab_exchange", "lab_reset")
 
 
 @dataclass
@@ -288,7 +297,7 @@ def prepare_run(
     ).reshape(b, len(method.limits))
     ramp_ticks = float(max(1, round(method.ramp_time / method.dt)))
     status = make((b, 6))
-    loop = run_loop_module(method.kernel, getattr(side, "kernel", LAB_KERNEL))
+    loop = run_loop_module(method.kernel, side.kernel)
     ag = method.excitation
     for member in range(b):
         loop.reset_member(member, mp, ms, ag, lp, ls, measured, truth, status)
@@ -301,7 +310,7 @@ def prepare_run(
     return Prepared(loop, arrays, rec, status, ls, names, record_every)
 
 
-def stepped_in_python(method: CompiledMethod) -> bool:
+def stepped_in_python(method: CompiledMethod) -> TypeGuard[SteppedInPython]:
     """Whether ``method`` takes its step in Python (e.g. an OpenSees substructure,
     :mod:`hybridlab.methods.rths_opensees`): its ``step(k, scale, measured, command,
     out)`` follows the compiled ``begin_tick`` of every tick, after its ``open()``."""

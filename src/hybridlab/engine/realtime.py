@@ -51,7 +51,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hybridlab.contracts import Event, channel_index
+from hybridlab.contracts import Event, channel_index, linked
 from hybridlab.engine.loop import (
     LIMIT_TRIP,
     ST_DONE,
@@ -251,13 +251,13 @@ def run_realtime(
             Path(stream_to), shared, channels, method.dt * record_every, record_every,
             config, method.name, dict(method.attributes),
         )  # fmt: skip
-    remote = method.side if getattr(method.side, "remote", False) else None
+    remote = method.side if linked(method.side) else None
     # a streamed run keeps its tick timing in shared memory, monitored or not: the loop
     # writes the same memory whether the monitor reads it or not
     timing_arrays = np.zeros if shared is None else shared
     if not paced and hasattr(remote, "pace"):  # a controller's link: wait up to its watchdog
         remote.pace(False)
-    ramps_on_loss = getattr(remote, "ramps_on_loss", False)
+    ramps_on_loss = remote is not None and remote.ramps_on_loss
     try:
         lateness = timing_arrays((n,))
         compute = timing_arrays((n,))

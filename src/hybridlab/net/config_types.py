@@ -21,6 +21,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
+from hybridlab.contracts import linked
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field, part
 
@@ -152,7 +153,7 @@ def _multi_site(v: dict[str, Any], ctx: Context) -> Any:
         if "specimen" in table:
             own = dataclasses.replace(ctx, config={**ctx.config, "specimen": table["specimen"]})
             side = side.with_specimen(own.build("specimen"))
-        elif not getattr(side, "remote", False):
+        elif not linked(side):
             raise ConfigError(f"{key}.specimen", "(missing)", "the specimen of an in-process side")
         sides[name] = side
     return MultiSite(sides, ctx.dt)

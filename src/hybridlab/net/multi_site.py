@@ -37,14 +37,12 @@ from typing import Any
 
 import numpy as np
 
-from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.contracts import Channel, Event, Limit, linked
 from hybridlab.errors import ConfigError
 
 RAMP_TIME = 0.2
 """Seconds of the in-process sides' ramp to rest when the session ends (as ``lab serve``'s
 default ``--ramp-time``)."""
-
-LAB_KERNEL = ("hybridlab.plants.virtual_lab", "lab_exchange", "lab_reset")
 
 
 def _renamed(name: str, channels: tuple[Channel, ...]) -> tuple[Channel, ...]:
@@ -68,6 +66,7 @@ class MultiSite:
     remote = True
     kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
     """Compiled pieces of the generated loop: the sides are stepped here, in Python."""
+    ramps_on_loss = False
 
     def __init__(self, sides: Mapping[str, Any], dt: float, ramp_time: float = RAMP_TIME) -> None:
         if len(sides) < 2:
@@ -87,7 +86,7 @@ class MultiSite:
         self.sensed = sum((_renamed(n, s.sensed) for n, s in sides.items()), ())
         self.commands = self._slices([len(s.command_channels) for s in self.sides])
         self.channels = self._slices([len(s.truth_channels) for s in self.sides])
-        self.remotes = [s for s in self.sides if getattr(s, "remote", False)]
+        self.remotes = [s for s in self.sides if linked(s)]
         self.plant = self.sides[0].plant
         names = {c.name for c in self.truth_channels}
         self.force_channels = tuple(
@@ -159,14 +158,14 @@ class MultiSite:
         opened = []
         try:
             for side, ch in zip(self.sides, self.channels, strict=True):
-                if getattr(side, "remote", False):
+                if linked(side):
                     side.open(n_ticks, measured[ch], truth[ch])
                     opened.append(side)
                     self.steppers.append(None)
                     self.parameters.append(np.zeros(1))
                     self.states.append(np.zeros((1, 1)))
                     continue
-                module, exchange, reset = getattr(side, "kernel", LAB_KERNEL)
+                module, exchange, reset = side.kernel
                 kernels = importlib.import_module(module)
                 p, size = side.compiled(1)
                 s = np.zeros((1, size))

@@ -77,6 +77,8 @@ class LinkedSide:
     remote = True
     kernel = ("hybridlab.net.remote", "remote_exchange", "remote_reset")
     """Compiled pieces of the generated loop: the state of a linked side is not here."""
+    ramps_on_loss = False
+    """The far end ramps to rest on its own when the frames stop coming."""
     rig: Any
 
     def with_specimen(self, specimen: object) -> Self:

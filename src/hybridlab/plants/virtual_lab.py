@@ -69,6 +69,10 @@ class VirtualLab:
         Seed of the sensor noise (a counter-based sequence: the same in every member).
     """
 
+    remote = False
+    kernel = ("hybridlab.plants.virtual_lab", "lab_exchange", "lab_reset")
+    """Its compiled pieces: :func:`lab_exchange` and :func:`lab_reset`."""
+
     def __init__(
         self,
         plant: TransferSystem,
