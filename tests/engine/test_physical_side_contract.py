@@ -39,7 +39,7 @@ def protocol_members(protocol: type) -> dict[str, Any]:
     for cls in reversed(protocol.__mro__):
         if not getattr(cls, "_is_protocol", False) or cls.__module__ == "typing":
             continue
-        for name in cls.__dict__.get("__annotations__", {}):
+        for name in inspect.get_annotations(cls):
             members.setdefault(name, None)
         for name, value in cls.__dict__.items():
             if not name.startswith("_") and (callable(value) or isinstance(value, property)):
