@@ -29,13 +29,12 @@ import tomli_w
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.guards import (
     check_memory,
-    check_time_step,
     excitation_frequency_warning,
-    highest_frequency,
     nyquist_warning,
     samples_per_period_warning,
 )
 from hybridlab.errors import ConfigError, DataFileError
+from hybridlab.integrators.stability import check_time_step, highest_frequency
 from hybridlab.memory import check_time_step_range
 from hybridlab.registry import METHODS, Context, Field, channel_limits
 from hybridlab.units import parse_quantity

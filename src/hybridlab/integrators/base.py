@@ -133,6 +133,46 @@ class StructureIntegrator(ABC):
         self._acc = np.zeros((0, n))
         self._bind_views()
 
+    @property
+    def label(self) -> str:
+        """The scheme as a message names it, with its parameters."""
+        return self.name
+
+    def stable_step(self, omega: float, zeta: float = 0.0) -> float:
+        """Largest stable time step of this scheme for a mode ``(ω, ζ)``.
+
+        The one-step map of ``ẍ + 2ζω ẋ + ω² x = 0`` has spectral radius ≤ 1 at every
+        ``h`` up to this one (each scheme's ``_stable_step`` states its closed form and
+        source).
+
+        Parameters
+        ----------
+        omega
+            Undamped circular frequency of the mode (rad/s), ≥ 0.
+        zeta
+            Its damping ratio (fraction of critical), ≥ 0.
+
+        Returns
+        -------
+        float
+            The step (s); ``math.inf`` when every step is stable (an unconditionally
+            stable scheme, or ``ω = 0``), 0.0 when none is.
+
+        Raises
+        ------
+        ConfigError
+            For a negative or non-finite ``omega`` or ``zeta``.
+        """
+        if not isinstance(omega, int | float) or not (math.isfinite(omega) and omega >= 0.0):
+            raise ConfigError("omega_max", omega, "a circular frequency >= 0 in rad/s")
+        if not isinstance(zeta, int | float) or not (math.isfinite(zeta) and zeta >= 0.0):
+            raise ConfigError("damping_ratio_max", zeta, "a damping ratio >= 0")
+        return self._stable_step(float(omega), float(zeta))
+
+    @abstractmethod
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """:meth:`stable_step` of valid ``omega`` and ``zeta``."""
+
     @abstractmethod
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Return ``(Φ, g0, g1, Ψ)`` for ``self.structure`` and ``self.dt``."""

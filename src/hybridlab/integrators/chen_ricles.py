@@ -27,6 +27,8 @@ identical to the three-term recurrence
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
@@ -61,6 +63,12 @@ class ChenRicles(StructureIntegrator):
 
     name = "cr"
 
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """Unconditionally stable for a linear structure (``math.inf``): the eigenvalues of
+        its map are those of the constant-average-acceleration rule (Chen & Ricles 2008,
+        §"Stability analysis")."""
+        return math.inf
+
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         s = self.structure
         m, c, k, h = s.mass, s.damping, s.stiffness, self.dt
@@ -76,6 +84,12 @@ class CentralDifference(StructureIntegrator):
     """The central difference method (module docstring), device force held."""
 
     name = "central-difference"
+
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """``ωh ≤ 2`` (Chopra, *Dynamics of Structures*, §5.3: ``Δt/T_n < 1/π``),
+        independent of ζ for this form, whose damping term is
+        ``c (x_{k+1} − x_{k−1})/(2h)``."""
+        return math.inf if omega == 0.0 else 2.0 / omega
 
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         s = self.structure

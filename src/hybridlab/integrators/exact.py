@@ -17,6 +17,8 @@ the piecewise-linear interpolation of the samples, second-order against a smooth
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg
 
@@ -48,6 +50,16 @@ class ExactDiscretization(StructureIntegrator):
             raise ConfigError("ground_hold", ground_hold, "'zoh' or 'foh'")
         self.ground_hold = ground_hold
         super().__init__(structure, dt)
+
+    @property
+    def label(self) -> str:
+        """``exact (zoh)`` or ``exact (foh)``."""
+        return f"exact ({self.ground_hold})"
+
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """``Φ = e^{Ah}``: ``|e^{λh}| ≤ 1`` for a mode with ``Re λ ≤ 0`` at any ``h``
+        (``math.inf``)."""
+        return math.inf
 
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         a, b_ground, b_dev = self.structure.state_matrices()

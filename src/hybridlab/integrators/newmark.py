@@ -54,6 +54,25 @@ class Newmark(StructureIntegrator):
         self.gamma = float(gamma)
         super().__init__(structure, dt)
 
+    @property
+    def label(self) -> str:
+        """``newmark (β = …, γ = …)``."""
+        return f"newmark (β = {self.beta:g}, γ = {self.gamma:g})"
+
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """Unconditionally stable for ``2β ≥ γ ≥ 1/2`` (``math.inf``; the default average
+        acceleration β = 1/4, γ = 1/2); for ``γ ≥ 1/2`` and ``2β < γ``
+        ``ωh ≤ Ω_crit = [ζ(γ − ½) + √(γ/2 − β + ζ²(γ − ½)²)] / (γ/2 − β)`` (Hughes, *The
+        Finite Element Method*, §9.1; undamped ``1/√(γ/2 − β)``, √12 ≈ 3.464 for linear
+        acceleration β = 1/6); ``γ < 1/2`` amplifies at any step (0.0)."""
+        b, g = self.beta, self.gamma
+        if g < 0.5:
+            return 0.0
+        if 2.0 * b >= g or omega == 0.0:
+            return math.inf
+        d = 0.5 * g - b
+        return (zeta * (g - 0.5) + math.sqrt(d + (zeta * (g - 0.5)) ** 2)) / d / omega
+
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         s = self.structure
         m, c, k = s.mass, s.damping, s.stiffness

@@ -24,12 +24,65 @@ motion known only at the samples.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
-from numpy.typing import NDArray
+import scipy.optimize
+from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
+
+RK4_UNDAMPED_LIMIT = 2.0 * math.sqrt(2.0)
+"""``ω h`` at which classical RK4 becomes unstable for an undamped mode: ``2√2 ≈ 2.828``."""
+
+
+def _rk4_growth(r: NDArray[np.float64] | float, theta: float) -> NDArray[np.float64] | float:
+    """``|R(r e^{iθ})|² − 1`` with the RK4 stability function ``R(z) = Σ_{k≤4} z^k/k!``."""
+    z = r * np.exp(1j * theta)
+    rz = 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))
+    return np.abs(rz) ** 2 - 1.0
+
+
+def _rk4_ray_radius(theta: float) -> float:
+    """Largest ``r`` with ``|R(ρ e^{iθ})| ≤ 1`` for all ``ρ ≤ r``, for ``π/2 ≤ θ ≤ π``.
+
+    ``θ = π/2`` (undamped) gives ``2√2`` exactly, ``θ = π`` (real axis) ``2.7853``. The
+    region holds every ``|z| ≤ 0.5`` of the closed left half-plane, so the first exit is
+    searched on a grid from 0.5 to 4 (outside ``|z| = 4`` RK4 is unstable) and refined with
+    Brent's method.
+    """
+    if theta <= 0.5 * math.pi:
+        return RK4_UNDAMPED_LIMIT
+    theta = min(theta, math.pi)
+    grid = np.linspace(0.5, 4.0, 3501)
+    growth = _rk4_growth(grid, theta)
+    first = int(np.argmax(growth > 0.0))
+    return float(
+        scipy.optimize.brentq(
+            lambda r: float(_rk4_growth(r, theta)), grid[first - 1], grid[first], xtol=1e-15
+        )
+    )
+
+
+def rk4_stable_step(eigenvalues: ArrayLike) -> float:
+    """Largest RK4 step (s) for the continuous eigenvalues ``λ_i`` of ``ż = A z`` (1/s).
+
+    RK4 applied to ``ż = A z`` gives ``Φ = R(A h)``, whose eigenvalues are ``R(λ_i h)``; the
+    step is stable while every ``|R(λ_i h)| ≤ 1``, i.e. ``h ≤ r*(arg λ_i)/|λ_i|``
+    (:func:`_rk4_ray_radius`). Rigid-body (``λ ≈ 0``) and growing (``Re λ > 0``) modes set
+    no limit: no time step makes the latter decay. ``math.inf`` when nothing limits.
+    """
+    lam = np.asarray(eigenvalues, dtype=np.complex128).reshape(-1)
+    size = np.abs(lam)
+    scale = float(size.max()) if size.size else 0.0
+    limit = math.inf
+    for value, magnitude in zip(lam, size, strict=True):
+        if value.imag < 0.0 or magnitude <= 1e-9 * scale or value.real > 1e-8 * magnitude:
+            continue  # conjugates give the same limit; rigid-body and growing modes none
+        theta = math.atan2(abs(value.imag), value.real)
+        limit = min(limit, _rk4_ray_radius(theta) / float(magnitude))
+    return limit
 
 
 class RK4(StructureIntegrator):
@@ -44,6 +97,23 @@ class RK4(StructureIntegrator):
     """
 
     name = "rk4"
+
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """``h ≤ r*(θ)/ω`` with ``r*(θ)`` the radius of the RK4 stability region
+        ``|1 + z + z²/2 + z³/6 + z⁴/24| ≤ 1`` along the ray of ``z = λh``,
+        ``λ = ω(−ζ + i√(1−ζ²))`` (real ``λ = −ω(ζ + √(ζ²−1))`` for ``ζ ≥ 1``). Undamped:
+        ``|R(iωh)|² = 1 − (ωh)⁶/72 + (ωh)⁸/576``, so ``ωh ≤ 2√2`` exactly; light damping
+        widens it slightly (``ζ = 0.02``: 2.87), the real axis gives 2.785 (Hairer &
+        Wanner, *Solving Ordinary Differential Equations II*, §IV.2)."""
+        if omega == 0.0:
+            return math.inf
+        if zeta == 0.0:
+            return RK4_UNDAMPED_LIMIT / omega
+        if zeta < 1.0:
+            lam = omega * complex(-zeta, math.sqrt(1.0 - zeta * zeta))
+        else:
+            lam = complex(-omega * (zeta + math.sqrt(zeta * zeta - 1.0)), 0.0)
+        return rk4_stable_step([lam])
 
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         a, b_ground, b_dev = self.structure.state_matrices()
