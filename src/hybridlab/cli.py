@@ -23,11 +23,11 @@ mistake on the command line (an unwritable ``-o``) is reported at once.
 from __future__ import annotations
 
 import argparse
-import functools
 import importlib
 import os
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from hybridlab import __version__
 from hybridlab.commands import EXTENSIONS
@@ -67,8 +67,12 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
-_SUB_PARSER = functools.partial(argparse.ArgumentParser, formatter_class=HelpFormatter)
-"""Every sub-parser shows the defaults (:class:`HelpFormatter`)."""
+class _SubParser(argparse.ArgumentParser):
+    """Every sub-parser shows the defaults (:class:`HelpFormatter`)."""
+
+    def __init__(self, **options: Any) -> None:
+        options.setdefault("formatter_class", HelpFormatter)
+        super().__init__(**options)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -79,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"hybridlab {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_SUB_PARSER)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_SubParser)
 
     for name in EXTENSIONS:
         importlib.import_module(name).register(sub)

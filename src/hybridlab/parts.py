@@ -259,18 +259,18 @@ class Family:
             digest = hashlib.sha256(Path(file).read_bytes()).hexdigest()
             lines.append(f"# {file} sha256 {digest}")
         lines += ["from numba import njit", "", *imports]
-        for slot in self.slots:
+        for declared in self.slots:
             lines += ["", "", "@njit(cache=True)"]
-            lines.append(f"def {self.name}_{slot.name}(kind, {slot.arguments}):")
+            lines.append(f"def {self.name}_{declared.name}(kind, {declared.arguments}):")
             for code, name in enumerate(names):
-                if slot.name not in self.kinds[name].kernels:
+                if declared.name not in self.kinds[name].kernels:
                     continue
-                call = f"{slot.name}_{code}({slot.arguments})"
+                call = f"{declared.name}_{code}({declared.arguments})"
                 lines.append(f"    if kind == {code}:  # {name}")
-                lines.append(f"        return {call}" if slot.default else f"        {call}")
-                if slot.default is None:
+                lines.append(f"        return {call}" if declared.default else f"        {call}")
+                if declared.default is None:
                     lines.append("        return")
-            lines.append(f"    return {slot.default}" if slot.default else "    return")
+            lines.append(f"    return {declared.default}" if declared.default else "    return")
         return "\n".join(lines) + "\n"
 
     def generate(self, family_module: str) -> ModuleType:

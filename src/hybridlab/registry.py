@@ -106,7 +106,9 @@ def part(
     return register
 
 
-def method(name: str, tables: tuple[str, ...]) -> Callable[[Callable], Callable]:
+def method(
+    name: str, tables: tuple[str, ...]
+) -> Callable[[Callable[[Context], Any]], Callable[[Context], Any]]:
     """Register ``build(context)`` as test method ``name`` reading ``tables``."""
 
     def register(build: Callable[[Context], Any]) -> Callable[[Context], Any]:
@@ -184,7 +186,7 @@ class Context:
     config: Mapping[str, Any]
     base_dir: Path
     member: int = 0
-    shared: dict[tuple, tuple[Any, dict]] = field(default_factory=dict)
+    shared: dict[tuple[Any, ...], tuple[Any, dict[str, Any]]] = field(default_factory=dict)
     batch_lists: dict[str, int] = field(default_factory=dict)
     """Key → length of every batch list met so far."""
     resolved: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -266,7 +268,9 @@ class Context:
             raise ConfigError(name, value, f"a [{name}] table")
         return value
 
-    def values(self, name: str, fields: Mapping[str, Field], required: bool = False) -> dict:
+    def values(
+        self, name: str, fields: Mapping[str, Field], required: bool = False
+    ) -> dict[str, Any]:
         """Parse the untyped table ``[name]`` against ``fields``; records it as resolved."""
         v = self.read(self.table(name, required), name, fields)
         self.resolved[name] = v
@@ -329,7 +333,9 @@ def _has_list(value: Any) -> bool:
     return False
 
 
-def read_limits(ctx: Context, kinds: Mapping[str, str], presets: Mapping[str, dict]) -> dict:
+def read_limits(
+    ctx: Context, kinds: Mapping[str, str], presets: Mapping[str, dict[str, float]]
+) -> dict[str, Any]:
     """``[limits]``: a preset of the transfer system and/or single limits (SI).
 
     Returns ``{name: value}`` of the limits given and ``"ramp_time"`` (s, default 0.2 s):

@@ -16,7 +16,7 @@ from typing import Any
 from numba.core import event
 
 
-class CompileNotice(event.Listener):
+class CompileNotice(event.Listener):  # type: ignore[misc]  # numba is not followed: Any
     """A transient rich status line, up while a top-level compilation runs.
 
     Parameters

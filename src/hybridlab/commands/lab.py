@@ -257,7 +257,7 @@ def served_secret(args: argparse.Namespace) -> bytes | None:
             file=sys.stderr,
             flush=True,
         )
-        return args.secret.encode()
+        return str(args.secret).encode()
     return None
 
 

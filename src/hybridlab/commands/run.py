@@ -294,9 +294,10 @@ def _print_run_summary(args: argparse.Namespace, test: Any, result: Result, out:
 
 def _print_limit_use(result: Result) -> None:
     """The peaks of the limited channels as a share of their limits (largest member)."""
-    use = result.attributes.get("limit_use") or {}
+    recorded = result.attributes.get("limit_use")
+    use: dict[str, Any] = recorded if isinstance(recorded, dict) else {}
     parts = []
-    for name, u in use.items():  # type: ignore[union-attr]
+    for name, u in use.items():
         share = [p / lim for p, lim in zip(u["peak"], u["limit"], strict=True) if p is not None]
         if not share:
             continue
@@ -310,7 +311,7 @@ def _print_limit_use(result: Result) -> None:
         print("  peaks against limits: " + ", ".join(parts))
     fit = result.attributes.get("capacity")
     if fit:
-        print(f"  capacity (estimated before the run): {fit['text']}")  # type: ignore[index]
+        print(f"  capacity (estimated before the run): {fit['text']}")
 
 
 def _check_capacity(args: argparse.Namespace, test: Any) -> dict[str, object]:

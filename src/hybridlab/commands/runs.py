@@ -219,7 +219,6 @@ def plane_points(
     HybridlabError
         When a run has no base-isolation indices, or the runs' members differ in number.
     """
-    from types import SimpleNamespace
 
     from hybridlab.report.damper import PlanePoint, excitation_label
 
@@ -241,8 +240,11 @@ def plane_points(
         members = len(x)
         name = Path(entry["test_file"] or entry["result_path"]).stem
         points.append(PlanePoint(f"{name} (#{entry['id']})", np.array(x), np.array(a)))
-    first = SimpleNamespace(config=entries[0]["config"] or "", batch=members)
-    titles = [excitation_label(first, b).lstrip(" —") or "run" for b in range(members or 0)]
+    config = entries[0]["config"] or ""
+    titles = [
+        excitation_label(config, members or 0, b).lstrip(" —") or "run"
+        for b in range(members or 0)
+    ]
     return points, titles
 
 

@@ -98,7 +98,8 @@ def plane_points(paths: list[str], plane: str) -> tuple[list[Any], list[str]]:
     from hybridlab.engine.result import Result
     from hybridlab.report.damper import PlanePoint, excitation_label
 
-    points, titles = [], []
+    points: list[PlanePoint] = []
+    titles: list[str] = []
     for path in paths:
         result = Result.load(path)
         try:
@@ -107,7 +108,8 @@ def plane_points(paths: list[str], plane: str) -> tuple[list[Any], list[str]]:
             raise HybridlabError(f"{path}: not a base-isolation result ({err})") from None
         if not titles:
             titles = [
-                excitation_label(result, b).lstrip(" —") or "run" for b in range(result.batch)
+                excitation_label(result.config, result.batch, b).lstrip(" —") or "run"
+                for b in range(result.batch)
             ]
         elif result.batch != len(titles):
             raise HybridlabError(

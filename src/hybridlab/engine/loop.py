@@ -340,8 +340,8 @@ def _result(
     stop = np.where(status[:, ST_STOP] < 0, done, status[:, ST_STOP]).astype(int)
     n_rec = -(-stop // run.every)
     kept = int(n_rec.max()) if n_rec.size else 0
-    for b in np.flatnonzero(n_rec < kept):
-        run.rec[:, b, n_rec[b] :] = np.nan
+    for short in np.flatnonzero(n_rec < kept):
+        run.rec[:, short, n_rec[short] :] = np.nan
     events: list[Event] = []
     batch = method.batch
     for b in range(batch):

@@ -47,6 +47,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from types import FrameType
 from typing import Any, Protocol
 
 import numpy as np
@@ -231,8 +232,9 @@ def run_realtime(
     n = method.n_steps if n_steps is None else n_steps
     check_realtime_arguments(method, n, overrun, max_overruns, affinity, realtime_priority)
     shared = None
-    if stream_to is not None:
-        check_space(Path(stream_to), recording_size(method, record_every))
+    stream = Path(stream_to) if stream_to is not None else None
+    if stream is not None:
+        check_space(stream, recording_size(method, record_every))
         shared = SharedBuffers()
     try:
         run = prepare_run(method, record_every, allocate=shared)
@@ -245,18 +247,18 @@ def run_realtime(
      status) = run.arrays  # fmt: skip
     begin, end = run.loop.begin_tick, run.loop.end_tick
     writer = None
-    if shared is not None:  # started first: its start-up overlaps the compilation
+    if shared is not None and stream is not None:  # started first: it overlaps the compilation
         channels = [(c.name, c.unit) for c in run.names]
         writer = StreamWriter(
-            Path(stream_to), shared, channels, method.dt * record_every, record_every,
+            stream, shared, channels, method.dt * record_every, record_every,
             config, method.name, dict(method.attributes),
         )  # fmt: skip
     remote = method.side if linked(method.side) else None
     # a streamed run keeps its tick timing in shared memory, monitored or not: the loop
     # writes the same memory whether the monitor reads it or not
     timing_arrays = np.zeros if shared is None else shared
-    if not paced and hasattr(remote, "pace"):  # a controller's link: wait up to its watchdog
-        remote.pace(False)
+    if not paced and remote is not None and hasattr(remote, "pace"):  # a controller's link:
+        remote.pace(False)  # wait up to its watchdog
     ramps_on_loss = remote is not None and remote.ramps_on_loss
     try:
         lateness = timing_arrays((n,))
@@ -326,7 +328,9 @@ def run_realtime(
                 lost_in_a_row = 0
             else:  # a lost (or refused) frame: the last measurement is held
                 lost_in_a_row += 1
-                if lost_in_a_row >= remote.max_lost or remote.refused is not None:
+                if remote is not None and (
+                    lost_in_a_row >= remote.max_lost or remote.refused is not None
+                ):
                     if ramps_on_loss:  # a controller: the safe stop, sent on the wire
                         _ask_stop(status, k, STOP_LINK)
                     else:  # a served lab ramps on its own watchdog
@@ -387,7 +391,7 @@ def run_realtime(
         extra |= counts | percentiles("round_trip", link["round_trip"][:ticks])
         series |= {name: values[:ticks] for name, values in link.items()}
     result = _result(method, run, wall, config, None, timing=extra, tick_timing=series)
-    if hasattr(remote, "record"):
+    if remote is not None and hasattr(remote, "record"):
         result.attributes |= remote.record()
     _add_notes(result, notes, ticks * method.dt)
     if shared is not None:  # the signals are views of shared memory: keep copies
@@ -563,12 +567,16 @@ def wait_until(deadline: int, spin: int) -> int:
     return now
 
 
-def _catch_stop_signals(flag: list[int]) -> dict[int, object]:
+_Handler = Callable[[int, FrameType | None], Any] | int | None
+"""A signal's handler as :func:`signal.signal` takes and returns it."""
+
+
+def _catch_stop_signals(flag: list[int]) -> dict[int, _Handler]:
     """SIGINT and SIGTERM set ``flag`` instead of raising mid-tick (main thread only)."""
     if threading.current_thread() is not threading.main_thread():
         return {}
 
-    def ask(signum: int, frame: object) -> None:
+    def ask(signum: int, frame: FrameType | None) -> None:
         flag.append(signum)
 
     return {sig: signal.signal(sig, ask) for sig in (signal.SIGINT, signal.SIGTERM)}

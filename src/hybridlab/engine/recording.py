@@ -154,7 +154,7 @@ class SharedBuffers:
 def _attach(name: str, shape: tuple[int, ...]) -> tuple[SharedMemory, np.ndarray]:
     block = SharedMemory(name=name)
     # the creating process owns the block: this one must not remove it when it exits
-    resource_tracker.unregister(block._name, "shared_memory")
+    resource_tracker.unregister(block._name, "shared_memory")  # type: ignore[attr-defined]
     return block, np.ndarray(shape, dtype=np.float64, buffer=block.buf)
 
 

@@ -43,6 +43,7 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -175,7 +176,8 @@ class Result:
     method: str = ""
     events: list[Event] = field(default_factory=list)
     timing: dict[str, float] = field(default_factory=dict)
-    attributes: dict[str, object] = field(default_factory=dict)
+    attributes: dict[str, Any] = field(default_factory=dict)
+    """HDF5 attributes of the run: numbers, strings, arrays, JSON tables."""
     vectors: dict[str, VectorSpec] = field(default_factory=dict)
     tick_timing: dict[str, np.ndarray] = field(default_factory=dict)
     """Per-tick timing of a real-time run (s), ``(ticks,)`` each: ``lateness`` of the tick's

@@ -53,6 +53,7 @@ def _remote(v: dict[str, Any], ctx: Context) -> Any:
     deadline = ctx.dt if v["deadline"] is None else v["deadline"]
     if v["secret_env"] and v["secret_file"]:
         raise ConfigError("lab.secret_file", v["secret_file"], "no file when secret_env is set")
+    secret: bytes | None
     if v["secret_file"]:
         path = Path(v["secret_file"]).expanduser()
         secret = secret_from_file(path if path.is_absolute() else ctx.base_dir / path)

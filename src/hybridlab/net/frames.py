@@ -147,8 +147,8 @@ def pack(
 def parse(data: bytes, secret: bytes | None = None) -> Frame:
     """Decode and check one frame; :class:`FrameError` when it must be dropped
     (:func:`unpack_from`)."""
-    *head, raw = unpack_from(data, len(data), secret)
-    return Frame(*head, np.array(raw, dtype=np.float64))
+    kind, session, seq, step, nonce, timestamp, raw = unpack_from(data, len(data), secret)
+    return Frame(kind, session, seq, step, nonce, timestamp, np.array(raw, dtype=np.float64))
 
 
 Head = tuple[int, int, int, int, int, int, tuple[float, ...]]

@@ -637,7 +637,7 @@ class TargetEmulator:
     ) -> tuple[list[np.ndarray], bool]:
         """The whole vectors waiting (without blocking) and whether the client has gone; a
         datagram of another size, or from another address than the client's, is dropped."""
-        messages = []
+        messages: list[np.ndarray] = []
         while select.select([link], [], [], 0.0)[0]:
             try:
                 data, source = link.recvfrom(1 << 16)

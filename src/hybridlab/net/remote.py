@@ -218,10 +218,10 @@ class RemoteLab(LinkedSide):
             answer = self._receive(-1, time.perf_counter_ns() + round(CONNECT_TIMEOUT * 1e9))
             if answer is None:
                 continue
-            kind, _, values = answer
-            if kind == REFUSED and len(values) == 4:
+            kind, _, answered = answer
+            if kind == REFUSED and len(answered) == 4:
                 self.close()
-                why, *theirs = values
+                why, *theirs = answered
                 if why == BUSY:
                     raise HybridlabError(
                         f"{where}: it is serving another test (a live session); try again "
@@ -232,9 +232,9 @@ class RemoteLab(LinkedSide):
                     f"dt = {theirs[2] * 1e3:g} ms; this test has {hello[0]} commands, "
                     f"{hello[1]} channels at dt = {self.dt * 1e3:g} ms"
                 )
-            if kind == READY and len(values) == 2 * n_ch:
-                measured[:] = values[:n_ch]
-                truth[:] = values[n_ch:]
+            if kind == READY and len(answered) == 2 * n_ch:
+                measured[:] = answered[:n_ch]
+                truth[:] = answered[n_ch:]
                 self.live = True
                 return
         self.close()
@@ -302,6 +302,7 @@ class RemoteLab(LinkedSide):
     def _send(self, kind: int, step: int, values: Any) -> int:
         assert self.sock is not None
         now = time.perf_counter_ns()
+        data: bytes | memoryview
         if kind == COMMAND:  # every tick: the frame built in place
             self._command.values[:] = values
             data = self._command.seal(kind, self.session, self.seq, step, self.nonce, now,
@@ -413,7 +414,7 @@ def secret_from_file(path: str | Path, key: str = "lab.secret_file") -> bytes:
 def resolve(host: str, key: str) -> str:
     """The IPv4 address of ``host``; :class:`ConfigError` naming ``key`` when it has none."""
     try:
-        return socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_DGRAM)[0][4][0]
+        return str(socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_DGRAM)[0][4][0])
     except (OSError, UnicodeError) as err:
         reason = getattr(err, "strerror", None) or str(err)
         raise ConfigError(key, host, f"a host name or address that resolves ({reason})") from None

@@ -176,7 +176,7 @@ class UdpFramesLab(LinkedSide):
         self.refused: str | None = None
         self.refused_at = 0
         self.held: np.ndarray | None = None
-        self.last_beat: int | None = None
+        self.last_beat: float | None = None
 
     @property
     def title(self) -> str:

@@ -105,22 +105,23 @@ def isolation_hysteresis_figure(result: Result, b: int = 0) -> Figure:
     fig, axes = _two_panels()
     axes[0].plot(x, f, lw=0.8)
     axes[1].plot(v, f, lw=0.8, color="C1")
-    fig.suptitle(f"Damper hysteresis{excitation_label(result, b)}")
+    fig.suptitle(f"Damper hysteresis{excitation_label(result.config, result.batch, b)}")
     return fig
 
 
-def excitation_label(result: Result, b: int) -> str:
-    """`` — <record> ×<scale>`` of member ``b`` from the ``[excitation]`` table (``"
-    (member b)"`` without a record, empty for a single member without one)."""
+def excitation_label(config: str, batch: int, b: int) -> str:
+    """`` — <record> ×<scale>`` of member ``b`` of ``batch`` from the ``[excitation]``
+    table of the test file ``config`` (``" (member b)"`` without a record, empty for a
+    single member without one)."""
     try:
-        table = tomllib.loads(result.config).get("excitation", {})
+        table = tomllib.loads(config).get("excitation", {})
     except tomllib.TOMLDecodeError:
         return ""
     path, scale = table.get("path"), table.get("scale", 1.0)
     path = path[b] if isinstance(path, list) else path
     scale = scale[b] if isinstance(scale, list) else scale
     if not path:
-        return f" (member {b})" if result.batch > 1 else ""
+        return f" (member {b})" if batch > 1 else ""
     name = str(path).replace("\\", "/").rsplit("/", 1)[-1].rsplit(".", 1)[0]
     return f" — {name} ×{float(scale):g}"
 
@@ -148,7 +149,7 @@ def isolation_histories_figure(result: Result, b: int = 0, twin: Result | None =
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time [s]")
     what = "RTHS against its twin" if twin is not None else "Base-isolation response"
-    fig.suptitle(f"{what}{excitation_label(result, b)}")
+    fig.suptitle(f"{what}{excitation_label(result.config, result.batch, b)}")
     return fig
 
 
