@@ -50,7 +50,7 @@ G_STANDARD = 9.80665
 def _build_registry() -> pint.UnitRegistry:
     # pint's default definitions load without redefinitions; "ignore" only lets the two
     # deliberate overrides below replace pint's meaning of "gal" and "ton" silently.
-    ureg = pint.UnitRegistry(on_redefinition="ignore")
+    ureg: pint.UnitRegistry = pint.UnitRegistry(on_redefinition="ignore")
     ureg.define("kine = centimeter / second")
     ureg.define("@alias galileo = gal")  # not the US gallon
     ureg.define("@alias metric_ton = ton")  # not the short ton

@@ -173,7 +173,7 @@ class Playback:
         self.side = side
         self.drive = channel_index(side.command_channels, drive)
         unit = side.command_channels[self.drive].unit
-        self.output_channels = (Channel("check_drive", unit),)
+        self.output_channels: tuple[Channel, ...] = (Channel("check_drive", unit),)
         self.excitation = np.ascontiguousarray(np.atleast_2d(np.asarray(signal, dtype=float)))
         self.n_steps = self.excitation.shape[1]
         self.dt = dt

@@ -180,7 +180,6 @@ class CompiledMethod(Protocol):
     """What the executor needs of a test method (see :mod:`hybridlab.methods`)."""
 
     name: str
-    title: str
     batch: int
     dt: float
     n_steps: int
@@ -191,6 +190,9 @@ class CompiledMethod(Protocol):
     ramp_time: float
     attributes: dict[str, object]
     side: PhysicalSide
+
+    @property
+    def title(self) -> str: ...
 
     def compiled(self) -> tuple[np.ndarray, int]: ...
 

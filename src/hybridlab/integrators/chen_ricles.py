@@ -34,7 +34,9 @@ import numpy as np
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
 
 
-def _stacked(integrator: StructureIntegrator) -> tuple[FloatArray, ...]:
+def _stacked(
+    integrator: StructureIntegrator,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Linear maps of ``u = [x0; v0; ag0; ag1; f_dev]`` onto ``x0``, ``v0``, ``p0``, ``p1``."""
     s = integrator.structure
     n, n_dev = s.n_dof, s.n_devices
@@ -53,7 +55,9 @@ def _stacked(integrator: StructureIntegrator) -> tuple[FloatArray, ...]:
     return x0, v0, p0, p1
 
 
-def _split(x1: FloatArray, v1: FloatArray, n: int) -> tuple[FloatArray, ...]:
+def _split(
+    x1: FloatArray, v1: FloatArray, n: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     z1 = np.concatenate([x1, v1], axis=0)
     return z1[:, : 2 * n], z1[:, 2 * n].copy(), z1[:, 2 * n + 1].copy(), z1[:, 2 * n + 2 :]
 
@@ -98,4 +102,4 @@ class CentralDifference(StructureIntegrator):
         a0 = np.linalg.solve(m, p0 - c @ v0 - k @ x0)
         x1 = x0 + h * v0 + 0.5 * h * h * a0
         v1 = np.linalg.solve(m + 0.5 * h * c, m @ (x1 - x0) / h + 0.5 * h * (p1 - k @ x1))
-        return _split(x1, v1, s.n_dof)
+        return _split(x1, v1.astype(np.float64, copy=False), s.n_dof)

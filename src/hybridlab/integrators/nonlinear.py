@@ -842,7 +842,7 @@ def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, f
 
 
 @njit(cache=True)
-def _simulate(p, s, ag, forces, x, v, energy, residual):  # type: ignore[no-untyped-def]
+def _simulate(p, s, ag, forces, x, v, energy, residual):
     n = int(p[P_N])
     nonlinear_reset(p, s, ag[0])
     for k in range(ag.size):

@@ -42,7 +42,7 @@ from hybridlab.monitor.scopes import LimitBar
 def _attach(name: str, shape: tuple[int, ...]) -> tuple[SharedMemory, np.ndarray]:
     """A read view of shared block ``name`` (the run's process owns and removes it)."""
     block = SharedMemory(name=name)
-    resource_tracker.unregister(block._name, "shared_memory")
+    resource_tracker.unregister(block._name, "shared_memory")  # type: ignore[attr-defined]
     view = np.ndarray(shape, dtype=np.float64, buffer=block.buf)
     return block, view
 
@@ -127,7 +127,8 @@ class LiveFeed:
 
     def close(self) -> None:
         """Detach from the blocks (the run's process removes them)."""
-        self.recording = self.status = self.lateness = self.compute = None  # type: ignore
+        self.recording = self.status = None  # type: ignore[assignment]
+        self.lateness = self.compute = None  # type: ignore[assignment]
         for block in self.blocks:
             block.close()
 

@@ -97,7 +97,7 @@ class RigidLinkSetup:
     def row(self) -> np.ndarray:
         """The packed parameters of :func:`setup_forward` and :func:`setup_inverse`."""
         free = [float(d in self.dofs) for d in DOF_NAMES]
-        per = []
+        per: list[float] = []
         for r, e, length in zip(self.attachments, self.directions, self.lengths, strict=True):
             per.extend((r[0], r[1], e[0], e[1], 0.0 if math.isinf(length) else length))
         return np.array([float(self.kind), float(self.n_actuators), *free, *per])

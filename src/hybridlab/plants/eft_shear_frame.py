@@ -123,6 +123,7 @@ class ShearFrameLab:
         )
         self.substeps = substeps
         self.n = n
+        self.command_channels: tuple[Channel, ...]
         if hydraulics is None:
             self.command_channels = (Channel("table_acceleration_command", "m/s^2"),)
             self.title = f"shake table with a {n}-story frame"

@@ -113,7 +113,7 @@ class VirtualLab:
         return self.plant.events(state[:, : self.plant.state_size], n_ticks)
 
     def _bank(self, channels: tuple[Channel, ...], chosen: dict[str, SensorChannel]) -> list:
-        rows = []
+        rows: list[float] = []
         for ch in channels:
             sensor = chosen.get(ch.name)
             rows.extend((1.0, *sensor.row()) if sensor else (0.0,) * _OFF)

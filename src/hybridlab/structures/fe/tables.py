@@ -131,7 +131,7 @@ def read_grillage(
     try:
         return GrillageModel(
             np.array(nodes),
-            tuple(elements),  # type: ignore[arg-type]
+            tuple(elements),
             sections,
             masses,
             tuple(values["clamped"]),
