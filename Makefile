@@ -29,6 +29,7 @@ test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures tools
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
 	$(BIN)/lint-imports --no-cache
+	$(BIN)/mypy
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile --durations=15
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples" --durations=15
 
@@ -59,6 +60,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures tools
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
 	$(BIN)/lint-imports --no-cache
+	$(BIN)/mypy
 
 format: $(STAMP)
 	$(BIN)/ruff format src tests benchmarks docs/figures tools

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from hybridlab.engine.result import Result
 from hybridlab.errors import DataFileError
 
 
@@ -80,7 +81,7 @@ def compare_signals(
     )
 
 
-def compare_results(a: object, b: object, member: int = 0) -> list[SignalComparison]:
+def compare_results(a: Result, b: Result, member: int = 0) -> list[SignalComparison]:
     """Every common signal of two :class:`~hybridlab.engine.result.Result`s, by name.
 
     Raises

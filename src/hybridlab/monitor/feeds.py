@@ -128,7 +128,7 @@ class LiveFeed:
     def close(self) -> None:
         """Detach from the blocks (the run's process removes them)."""
         self.recording = self.status = None  # type: ignore[assignment]
-        self.lateness = self.compute = None  # type: ignore[assignment]
+        self.lateness = self.compute = None
         for block in self.blocks:
             block.close()
 
