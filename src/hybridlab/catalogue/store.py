@@ -120,7 +120,9 @@ class Catalogue:
         """Write ``entry`` and its indices in one transaction; returns its id."""
         try:
             with self.engine.begin() as conn:
-                run_id = conn.execute(runs.insert().values(**entry.row())).inserted_primary_key[0]
+                key = conn.execute(runs.insert().values(**entry.row())).inserted_primary_key
+                assert key is not None  # an insert of one row has its key
+                run_id = key[0]
                 rows = [{"run_id": run_id, **row} for row in entry.index_rows()]
                 if rows:
                     conn.execute(indices.insert(), rows)

@@ -384,7 +384,7 @@ def render_report(
         except DataFileError as err:
             missing = str(err)
     reference_values = criteria.compute(reference) if reference is not None and indices else {}
-    if reference_values:
+    if reference is not None and reference_values:
         indices.update(criteria_sets.evaluate_twin(criteria, result, reference))
     provenance, user_config = _provenance_html(result, rpath, refpath, now)
     duration = (result.n_steps - 1) * result.dt if result.n_steps else 0.0
