@@ -108,7 +108,7 @@ def offsets(fields: Sequence[FieldSpec], start: int = 0) -> Any:
         if isinstance(field.size, str):
             break
         at += field.size
-    return namedtuple("Offsets", names)(*where)  # type: ignore[misc]
+    return namedtuple("Offsets", names)(*where)  # type: ignore[arg-type]
 
 
 def width(fields: Sequence[FieldSpec]) -> int:
@@ -327,27 +327,27 @@ class Family:
             lines.append(f"# {file} sha256 {digest}")
         lines += ["from numba import njit", "", *imports]
         decorator = "@njit(cache=True)" if kinds is None else '@njit(cache=True, inline="always")'
-        for slot in self.slots:
+        for declared in self.slots:
             lines += ["", "", decorator]
-            lines.append(f"def {self.name}_{slot.name}(kind, {slot.arguments}):")
+            lines.append(f"def {self.name}_{declared.name}(kind, {declared.arguments}):")
             without = []  # this run's kinds that leave the slot to its default
             for code, name in enumerate(names):
                 if name not in only:
                     continue
-                if slot.name not in self.kinds[name].kernels:
+                if declared.name not in self.kinds[name].kernels:
                     without.append(f"kind != {code}")
                     continue
-                call = f"{slot.name}_{code}({slot.arguments})"
+                call = f"{declared.name}_{code}({declared.arguments})"
                 lines.append(f"    if kind == {code}:  # {name}")
-                lines.append(f"        return {call}" if slot.default else f"        {call}")
-                if slot.default is None:
+                lines.append(f"        return {call}" if declared.default else f"        {call}")
+                if declared.default is None:
                     lines.append("        return")
             if kinds is not None:
                 lines.append(f"    if {' and '.join([f'kind != {NONE}', *without])}:")
                 lines.append(
                     f'        raise ValueError("a {self.name} kind this run did not pack")'
                 )
-            lines.append(f"    return {slot.default}" if slot.default else "    return")
+            lines.append(f"    return {declared.default}" if declared.default else "    return")
         return "\n".join(lines) + "\n"
 
     def generate(self, family_module: str) -> ModuleType:

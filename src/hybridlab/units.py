@@ -61,7 +61,9 @@ def _build_registry() -> pint.UnitRegistry:
     # pint's default definitions load without redefinitions; "ignore" only lets the two
     # deliberate overrides below replace pint's meaning of "gal" and "ton" silently.
     try:
-        ureg = pint.UnitRegistry(on_redefinition="ignore", cache_folder=cache_root() / "pint")
+        ureg: pint.UnitRegistry = pint.UnitRegistry(
+            on_redefinition="ignore", cache_folder=cache_root() / "pint"
+        )
     except (OSError, EOFError, pickle.UnpicklingError):
         ureg = pint.UnitRegistry(on_redefinition="ignore")
     ureg.define("kine = centimeter / second")

@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, channel_index
+from hybridlab.contracts import Channel, Limit, Pack, channel_index, linked
 from hybridlab.engine.executor import STOP_CAUSES
 from hybridlab.engine.result import Result
 from hybridlab.errors import ConfigError, HybridlabError
@@ -174,7 +174,7 @@ class Playback:
         self.side = side
         self.drive = channel_index(side.command_channels, drive)
         unit = side.command_channels[self.drive].unit
-        self.output_channels = (Channel("check_drive", unit),)
+        self.output_channels: tuple[Channel, ...] = (Channel("check_drive", unit),)
         self.excitation = np.ascontiguousarray(np.atleast_2d(np.asarray(signal, dtype=float)))
         self.n_steps = self.excitation.shape[1]
         self.dt = dt
@@ -215,7 +215,7 @@ def play(method: Playback) -> Result:
     from hybridlab.engine.executor import run_virtual
     from hybridlab.engine.realtime import run_realtime
 
-    if getattr(method.side, "remote", False):
+    if linked(method.side):
         return run_realtime(method)
     return run_virtual(method)
 

@@ -18,6 +18,7 @@ from contextlib import nullcontext
 import numba
 import numpy as np
 
+from hybridlab.contracts import linked
 from hybridlab.engine.loop import (
     ST_STOP,
     CompiledMethod,
@@ -90,7 +91,7 @@ def run_virtual(
         Ctrl-C before it stops the command with no result, since no sample exists yet.
     """
     n = method.n_steps if n_steps is None else n_steps
-    if stepped_in_python(method) or getattr(method.side, "remote", False):
+    if stepped_in_python(method) or linked(method.side):
         from hybridlab.engine.realtime import run_realtime
 
         return run_realtime(method, n, config=config, record_every=record_every, paced=False)

@@ -46,12 +46,12 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, Protocol
+from typing import Protocol, TypeGuard
 
 import numpy as np
 
 from hybridlab._kernel_cache import announce, loops_dir
-from hybridlab.contracts import Channel, Event, Limit, channel_index
+from hybridlab.contracts import Channel, Event, Limit, PhysicalSide, channel_index
 from hybridlab.engine.batch import Batch
 from hybridlab.engine.clock import check_clock
 from hybridlab.engine.result import Result, vector_groups
@@ -173,7 +173,6 @@ class CompiledMethod(Protocol):
     """What the executor needs of a test method (see :mod:`hybridlab.methods`)."""
 
     name: str
-    title: str
     batch: int
     dt: float
     n_steps: int
@@ -184,9 +183,22 @@ class CompiledMethod(Protocol):
     ramp_time: float
     command_outputs: tuple[str | None, ...]
     attributes: dict[str, object]
-    side: Any
+    side: PhysicalSide
+
+    @property
+    def title(self) -> str: ...
 
     def compiled(self) -> tuple[np.ndarray, int]: ...
+
+
+class SteppedInPython(CompiledMethod, Protocol):
+    """A method whose step is taken in Python (:func:`stepped_in_python`)."""
+
+    stepped_in_python: bool
+
+    def open(self) -> None: ...
+
+    def step(self, k: int, measured: np.ndarray, command: np.ndarray, out: np.ndarray) -> None: ...
 
 
 def run_loop_module(method_kernel: tuple[str, str, str], side_kernel: tuple[str, str, str]):
@@ -239,9 +251,6 @@ def run_loop(
     loop = ModuleType(module.__name__, module.__doc__)
     loop.__dict__.update(functions)
     return loop
-
-
-LAB_KERNEL = ("hybridlab.plants.virtual_lab", "lab_exchange", "lab_reset")
 
 
 @dataclass
@@ -310,7 +319,7 @@ def prepare_run(
         method.output_channels, method.command_outputs,
     )  # fmt: skip
     status = make((b, 6))
-    loop = run_loop(method.kernel, getattr(side, "kernel", LAB_KERNEL), used)
+    loop = run_loop(method.kernel, side.kernel, used)
     ag = method.excitation
     for member in range(b):
         loop.reset_member(member, mp, ms, ag, lp, ls, measured, truth, status)
@@ -323,7 +332,7 @@ def prepare_run(
     return Prepared(loop, arrays, rec, status, ls, names, record_every)
 
 
-def stepped_in_python(method: CompiledMethod) -> bool:
+def stepped_in_python(method: CompiledMethod) -> TypeGuard[SteppedInPython]:
     """Whether ``method`` takes its step in Python (e.g. an OpenSees substructure,
     :mod:`hybridlab.methods.rths_opensees`): its ``step(k, measured, command, out)``
     follows the compiled ``begin_tick`` of every tick until a stop, after its ``open()``."""
@@ -353,8 +362,8 @@ def _result(
     stop = np.where(status[:, ST_STOP] < 0, done, status[:, ST_STOP]).astype(int)
     n_rec = -(-stop // run.every)
     kept = int(n_rec.max()) if n_rec.size else 0
-    for b in np.flatnonzero(n_rec < kept):
-        run.rec[:, b, n_rec[b] :] = np.nan
+    for short in np.flatnonzero(n_rec < kept):
+        run.rec[:, short, n_rec[short] :] = np.nan
     events: list[Event] = []
     batch = method.batch
     for b in range(batch):

@@ -27,12 +27,16 @@ identical to the three-term recurrence
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
 
 
-def _stacked(integrator: StructureIntegrator) -> tuple[FloatArray, ...]:
+def _stacked(
+    integrator: StructureIntegrator,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Linear maps of ``u = [x0; v0; ag0; ag1; f_dev]`` onto ``x0``, ``v0``, ``p0``, ``p1``."""
     s = integrator.structure
     n, n_dev = s.n_dof, s.n_devices
@@ -51,7 +55,9 @@ def _stacked(integrator: StructureIntegrator) -> tuple[FloatArray, ...]:
     return x0, v0, p0, p1
 
 
-def _split(x1: FloatArray, v1: FloatArray, n: int) -> tuple[FloatArray, ...]:
+def _split(
+    x1: FloatArray, v1: FloatArray, n: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     z1 = np.concatenate([x1, v1], axis=0)
     return z1[:, : 2 * n], z1[:, 2 * n].copy(), z1[:, 2 * n + 1].copy(), z1[:, 2 * n + 2 :]
 
@@ -60,6 +66,12 @@ class ChenRicles(StructureIntegrator):
     """The CR algorithm of Chen & Ricles (2008) (module docstring), device force held."""
 
     name = "cr"
+
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """Unconditionally stable for a linear structure (``math.inf``): the eigenvalues of
+        its map are those of the constant-average-acceleration rule (Chen & Ricles 2008,
+        §"Stability analysis")."""
+        return math.inf
 
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         s = self.structure
@@ -77,6 +89,12 @@ class CentralDifference(StructureIntegrator):
 
     name = "central-difference"
 
+    def _stable_step(self, omega: float, zeta: float) -> float:
+        """``ωh ≤ 2`` (Chopra, *Dynamics of Structures*, §5.3: ``Δt/T_n < 1/π``),
+        independent of ζ for this form, whose damping term is
+        ``c (x_{k+1} − x_{k−1})/(2h)``."""
+        return math.inf if omega == 0.0 else 2.0 / omega
+
     def _discrete_maps(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         s = self.structure
         m, c, k, h = s.mass, s.damping, s.stiffness, self.dt
@@ -84,4 +102,4 @@ class CentralDifference(StructureIntegrator):
         a0 = np.linalg.solve(m, p0 - c @ v0 - k @ x0)
         x1 = x0 + h * v0 + 0.5 * h * h * a0
         v1 = np.linalg.solve(m + 0.5 * h * c, m @ (x1 - x0) / h + 0.5 * h * (p1 - k @ x1))
-        return _split(x1, v1, s.n_dof)
+        return _split(x1, v1.astype(np.float64, copy=False), s.n_dof)

@@ -21,6 +21,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
+from hybridlab.contracts import linked
 from hybridlab.errors import ConfigError
 from hybridlab.registry import Context, Field, part
 
@@ -52,6 +53,7 @@ def _remote(v: dict[str, Any], ctx: Context) -> Any:
     deadline = ctx.dt if v["deadline"] is None else v["deadline"]
     if v["secret_env"] and v["secret_file"]:
         raise ConfigError("lab.secret_file", v["secret_file"], "no file when secret_env is set")
+    secret: bytes | None
     if v["secret_file"]:
         path = Path(v["secret_file"]).expanduser()
         secret = secret_from_file(path if path.is_absolute() else ctx.base_dir / path)
@@ -152,7 +154,7 @@ def _multi_site(v: dict[str, Any], ctx: Context) -> Any:
         if "specimen" in table:
             own = dataclasses.replace(ctx, config={**ctx.config, "specimen": table["specimen"]})
             side = side.with_specimen(own.build("specimen"))
-        elif not getattr(side, "remote", False):
+        elif not linked(side):
             raise ConfigError(f"{key}.specimen", "(missing)", "the specimen of an in-process side")
         sides[name] = side
     return MultiSite(sides, ctx.dt)
