@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 
 from hybridlab.config import prepare
+from hybridlab.engine.fair_slice import ask_short_slice, restore_default_slice
 from hybridlab.engine.realtime import run_realtime, timing_summary, wait_until
 from hybridlab.net.controller_emulator import Emulated
 
@@ -63,11 +64,14 @@ SPIN = 200e-6  # s, as the executor's default
 
 
 def floor(rate: float, seconds: float) -> dict[str, float]:
-    """Lateness of a loop that does nothing but pace itself at ``rate``."""
+    """Lateness of a loop that does nothing but pace itself at ``rate``, scheduled as the
+    executor schedules its loop (without SCHED_FIFO: the fair scheduler's shortest slice,
+    :mod:`hybridlab.engine.fair_slice`)."""
     dt_ns = round(1e9 / rate)
     n = round(seconds * rate)
     lateness = np.zeros(n)
     spin_ns = round(SPIN * 1e9)
+    short = ask_short_slice()
     gc.disable()
     start = time.perf_counter_ns()
     try:
@@ -77,6 +81,8 @@ def floor(rate: float, seconds: float) -> dict[str, float]:
             lateness[k] = (now - deadline) * 1e-9
     finally:
         gc.enable()
+        if short:
+            restore_default_slice()
     return timing_summary(lateness, np.zeros(n), 1.0 / rate)
 
 

@@ -553,7 +553,11 @@ def _run_realtime(args: argparse.Namespace, test: Any) -> Any:
             f"p99 {t['round_trip_p99'] * 1e6:.1f} µs, max {t['round_trip_max'] * 1e6:.1f} µs; "
             f"{t['frames_lost']:.0f} frames lost, {t['frames_dropped']:.0f} dropped"
         )
-    for key, label in (("affinity_granted", "CPU affinity"), ("realtime_granted", "SCHED_FIFO")):
+    for key, label in (
+        ("affinity_granted", "CPU affinity"),
+        ("realtime_granted", "SCHED_FIFO"),
+        ("slice_granted", "the fair scheduler's shortest slice (100 µs)"),
+    ):
         if key in t:
             print(f"  {label}: {'granted' if t[key] else 'not granted by the OS'}")
     timing_check = getattr(m, "timing_check", None)  # a method whose design assumes dt

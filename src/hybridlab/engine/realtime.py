@@ -31,8 +31,10 @@ every sample is kept. After every stop the method is held and its commands ramp 
 being stepped, on the clock, until the ramp ends. The watchdog of a remote side
 (``communication_loss``) stops the run at once: the served lab rests on its own watchdog.
 SIGINT and SIGTERM are caught between ticks, never inside one. Garbage collection is off
-during the loop. CPU affinity and a real-time scheduling class
-are applied when asked for and when the OS grants them; the result says whether it did.
+during the loop. CPU affinity and a real-time scheduling class are applied when asked for
+and when the OS grants them; without a real-time class the loop asks the fair scheduler
+for its shortest slice, so that its wake-ups preempt (:mod:`hybridlab.engine.fair_slice`).
+The result says what was granted.
 
 The clock contract is the virtual one (DESIGN "Time and the clock"): the measurement a
 tick returns is the one sampled for the next deadline, so a real-time run of an
@@ -54,6 +56,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from hybridlab.contracts import Event, channel_index, linked
+from hybridlab.engine.fair_slice import ask_short_slice, restore_default_slice
 from hybridlab.engine.loop import (
     LIMIT_TRIP,
     ST_DONE,
@@ -105,7 +108,9 @@ GIVE_WAY = 10
 
 
 def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, float]:
-    """Apply CPU affinity and SCHED_FIFO when asked for; 1.0 where granted, 0.0 where not."""
+    """Apply CPU affinity and SCHED_FIFO when asked for, and without SCHED_FIFO the fair
+    scheduler's shortest slice (:mod:`hybridlab.engine.fair_slice`); 1.0 where granted,
+    0.0 where not."""
     granted: dict[str, float] = {}
     if affinity is not None:
         try:
@@ -119,6 +124,8 @@ def _grant(affinity: int | None, realtime_priority: int | None) -> dict[str, flo
             granted["realtime_granted"] = 1.0
         except (OSError, AttributeError, PermissionError):
             granted["realtime_granted"] = 0.0
+    if not granted.get("realtime_granted"):
+        granted["slice_granted"] = 1.0 if ask_short_slice() else 0.0
     return granted
 
 
@@ -158,6 +165,8 @@ def _give_way(pid: int) -> None:
 def _restore_scheduler(granted: dict[str, float]) -> None:
     if granted.get("realtime_granted"):
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    if granted.get("slice_granted"):
+        restore_default_slice()
 
 
 def timing_summary(lateness: np.ndarray, compute: np.ndarray, dt: float) -> dict[str, float]:
