@@ -7,9 +7,12 @@ kinds declared in it. A kind is one Python class that declares, in one place:
 
 - its TOML ``type`` name (its builder registers in the family's ``config_types.py``);
 - its parameter fields, named and with their units, in the order of the kernel's ``p``
-  (the per-member row is read from the model's attributes of those names, or from its
-  ``values`` function);
-- the size of its internal state ``s``;
+  (the per-member row is read from the model's attributes of those names, from its
+  ``values`` function, or as whole ``(B, P)`` rows from its ``rows`` function); a kind
+  whose row continues past its fields with blocks of any length (a script, a set of
+  matrices) declares ``tail=True``;
+- the size of its internal state ``s`` (a number, or a function of the model when its
+  state depends on the instance: a transfer system's delay line);
 - its kernels, one per slot (a slot it leaves out has the slot's default: a force of 0,
   no state to commit).
 
@@ -22,6 +25,13 @@ so the same declarations give the same module in every process. There is no tabl
 codes or sizes to keep: a kind is in the dispatch because it is declared, its code and
 sizes come from its declaration, and packing a model whose class is not declared fails
 when the run is assembled, naming the class.
+
+Named fields
+------------
+A kernel reads its row through the index of each field, generated from the declaration
+(:func:`layout`): ``P = layout(FIELDS)`` at module level gives ``p[P.dt]``, a compile-time
+constant in the compiled kernel, where the row has a field ``("dt", "s")``. The fields
+are written once, in the declaration, and the kernel follows their order.
 
 Parts outside the package
 -------------------------
@@ -38,6 +48,7 @@ import importlib
 import importlib.util
 import os
 import sys
+from collections import namedtuple
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,6 +80,17 @@ class Parameter:
     unit: str
 
 
+def layout(parameters: Sequence[tuple[str, str]]) -> Any:
+    """The index of each field of a parameter row, by name: ``layout(FIELDS).dt`` is the
+    place of the field ``("dt", "s")`` in ``FIELDS``, and ``.end`` the place just past the
+    fields, where the blocks of a row with a tail start (a named tuple of ints, which the
+    compiled kernels read as constants)."""
+    names = [name for name, _ in parameters]
+    if "end" in names:
+        raise PartError(f"a parameter field may not be named 'end' (the fields are {names})")
+    return namedtuple("Layout", [*names, "end"])(*range(len(names) + 1))
+
+
 @dataclass(frozen=True)
 class Slot:
     """A kernel slot of a family: the compiled signature every kind's kernel has.
@@ -91,14 +113,25 @@ class Kind:
     name: str
     model: type
     parameters: tuple[Parameter, ...]
-    state_size: int
+    state_size: int | Callable[[Any], int]
     kernels: dict[str, Any]
     values: Callable[[Any], Sequence[Any]]
+    rows: Callable[[Any, int], np.ndarray] | None = None
+    tail: bool = False
 
     @property
     def parameter_size(self) -> int:
-        """The length of the parameter row ``p``."""
+        """The length of the parameter row ``p`` (with a tail: of its declared fields)."""
         return len(self.parameters)
+
+    @property
+    def at(self) -> Any:
+        """The index of each field by name (:func:`layout`)."""
+        return layout([(p.name, p.unit) for p in self.parameters])
+
+    def size(self, model: object) -> int:
+        """The internal state length of ``model``, one of this kind."""
+        return self.state_size(model) if callable(self.state_size) else self.state_size
 
 
 def _kernel_path(kernel: Any, where: str) -> tuple[str, str]:
@@ -146,8 +179,10 @@ class Family:
         name: str,
         parameters: Sequence[tuple[str, str]],
         *,
-        state_size: int = 0,
+        state_size: int | Callable[[Any], int] = 0,
         values: Callable[[Any], Sequence[Any]] | None = None,
+        rows: Callable[[Any, int], np.ndarray] | None = None,
+        tail: bool = False,
         **kernels: Any,
     ) -> Callable[[type], type]:
         """Declare the decorated class as kind ``name`` of this family.
@@ -159,10 +194,15 @@ class Family:
         parameters
             ``(field, unit)`` of every entry of the parameter row, in the kernel's order.
         state_size
-            Length of the kind's internal state ``s``.
+            Length of the kind's internal state ``s``, or its function of the model.
         values
             The parameter row of a model (floats or ``(B,)`` arrays); by default its
             attributes named as the fields.
+        rows
+            Instead of ``values``: the ``(B, P)`` rows of a model for a batch of ``B``.
+        tail
+            The row continues past its fields with blocks of any length (located by the
+            fields, or starting at :func:`layout`'s ``end``).
         **kernels
             One compiled function per slot, by slot name.
         """
@@ -189,7 +229,9 @@ class Family:
                 raise PartError(f"{where} is declared twice ({self.kinds[name].model.__name__})")
             if model in self._by_model:
                 raise PartError(f"{model.__name__} is already {self._by_model[model].name!r}")
-            kind = Kind(self.name, name, model, fields, state_size, dict(kernels), read)
+            kind = Kind(
+                self.name, name, model, fields, state_size, dict(kernels), read, rows, tail
+            )
             self.kinds[name] = kind
             self._by_model[model] = kind
             return model
@@ -223,20 +265,30 @@ class Family:
     def pack(self, model: object, batch: int) -> tuple[int, np.ndarray]:
         """Kind code and per-member parameter rows ``(B, P)`` of ``model``."""
         kind = self.of(model)
-        row = list(kind.values(model))
-        if len(row) != kind.parameter_size:
+        if kind.rows is not None:
+            rows = np.ascontiguousarray(kind.rows(model, batch), dtype=float)
+            width = rows.shape[1]
+        else:
+            row = list(kind.values(model))
+            width = len(row)
+            columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in row]
+            rows = np.ascontiguousarray(np.stack(columns, axis=1))
+        if width < kind.parameter_size or (width > kind.parameter_size and not kind.tail):
             raise PartError(
-                f"{self.name} {kind.name!r}: {len(row)} parameter values for the "
+                f"{self.name} {kind.name!r}: {width} parameter values for the "
                 f"{kind.parameter_size} fields {', '.join(p.name for p in kind.parameters)}"
             )
-        columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in row]
-        return self.codes[kind.name], np.ascontiguousarray(np.stack(columns, axis=1))
+        return self.codes[kind.name], rows
 
     def state_size(self, code: int) -> int:
-        """The internal state length of kind ``code`` (0 for :data:`NONE`)."""
+        """The internal state length of kind ``code`` (0 for :data:`NONE`) of a kind whose
+        size is a number (else :meth:`Kind.size` of the model)."""
         if code == NONE:
             return 0
-        return self.kinds[sorted(self.kinds)[code]].state_size
+        size = self.kinds[sorted(self.kinds)[code]].state_size
+        if callable(size):
+            raise PartError(f"{self.name} code {code}: its state size depends on the model")
+        return size
 
     def source(self) -> str:
         """The Python source of the dispatch module over the declared kinds."""

@@ -7,11 +7,14 @@ import math
 import numpy as np
 import pytest
 
+from hybridlab.parts import NONE
 from hybridlab.plants.mimo import MimoPlant, marths_plant, marths_roots, mimo_step
 from hybridlab.plants.multi_axial_config_types import trial_scales
 from hybridlab.plants.sensors import standard_normal
+from hybridlab.plants.transfer_kind import TRANSFERS
 
 DT = 1.0 / 1024
+NOTHING = np.zeros(1)  # no specimen: its parameters and state
 TWO_PI = 2 * math.pi
 P = TWO_PI * (-50 + 63j)
 
@@ -55,10 +58,10 @@ def test_the_sample_map_is_rk4_with_the_command_held() -> None:
     k4 = f(z + DT * k3)
     expected = z + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     p = plant.parameters(1)[0]
-    s = np.zeros(plant.state_size)
+    s = np.zeros(TRANSFERS.of(plant).size(plant))
     s[:8] = z
     truth = np.zeros(6)
-    mimo_step(0, p, s, u, truth)
+    mimo_step(0, p, s, NONE, NOTHING, NOTHING, u, truth)
     np.testing.assert_allclose(s[:8], expected, rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(truth[:2], plant.c @ expected, rtol=1e-12)
 
@@ -68,11 +71,11 @@ def test_both_sensors_read_the_same_noise_with_the_package_seeds() -> None:
     assert sigma == pytest.approx(1.2394e-5, rel=1e-4)
     plant = marths_plant(DT, noise=(sigma, sigma), seeds=(123, 123))
     p = plant.parameters(1)[0]
-    s = np.zeros(plant.state_size)
+    s = np.zeros(TRANSFERS.of(plant).size(plant))
     truth = np.zeros(6)
     reads = []
     for k in range(400):
-        mimo_step(k, p, s, np.zeros(2), truth)
+        mimo_step(k, p, s, NONE, NOTHING, NOTHING, np.zeros(2), truth)
         reads.append(truth[2:4].copy())
     reads = np.array(reads)
     np.testing.assert_array_equal(reads[:, 0], reads[:, 1])
@@ -80,17 +83,17 @@ def test_both_sensors_read_the_same_noise_with_the_package_seeds() -> None:
     np.testing.assert_allclose(reads[:, 0], expected, rtol=1e-15)
     other = marths_plant(DT, noise=(sigma, sigma), seeds=(123, 124))
     s[:] = 0.0
-    mimo_step(0, other.parameters(1)[0], s, np.zeros(2), truth)
+    mimo_step(0, other.parameters(1)[0], s, NONE, NOTHING, NOTHING, np.zeros(2), truth)
     assert truth[2] != truth[3]
 
 
 def test_the_command_voltage_is_the_packages_map() -> None:
     plant = marths_plant(DT)
     p = plant.parameters(1)[0]
-    s = np.zeros(plant.state_size)
+    s = np.zeros(TRANSFERS.of(plant).size(plant))
     truth = np.zeros(6)
     u = np.array([3e-3, -2e-3])  # 3 mm, −2 mm
-    mimo_step(0, p, s, u, truth)
+    mimo_step(0, p, s, NONE, NOTHING, NOTHING, u, truth)
     expected = [3.0 / 1.053 / 7.4921 - 0.0092 / 7.4921, -2.0 / 1.055 / 7.3907 + 0.0059 / 7.3907]
     np.testing.assert_allclose(truth[4:6], expected, rtol=1e-13)
 
@@ -98,10 +101,10 @@ def test_the_command_voltage_is_the_packages_map() -> None:
 def test_ideal_actuators_follow_the_command_one_sample_late() -> None:
     plant = MimoPlant(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), DT, d=np.eye(3))
     p = plant.parameters(1)[0]
-    s = np.zeros(plant.state_size)
+    s = np.zeros(TRANSFERS.of(plant).size(plant))
     truth = np.zeros(9)
     u = np.array([1.0, -2.0, 3.0])
-    mimo_step(0, p, s, u, truth)
+    mimo_step(0, p, s, NONE, NOTHING, NOTHING, u, truth)
     np.testing.assert_array_equal(truth[:3], u)
 
 

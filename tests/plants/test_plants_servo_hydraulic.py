@@ -15,6 +15,7 @@ from hybridlab.plants.servo_hydraulic import (
     ServoHydraulicActuator,
     servo_hydraulic_step,
 )
+from hybridlab.plants.transfer_kind import TRANSFERS
 
 DT = 1 / 4096
 KE, ME = 1.19e6, 29.13
@@ -27,7 +28,7 @@ def drive(
 ) -> np.ndarray:
     """Piston displacement and force at the end of each sample of the command ``u``."""
     p = plant.parameters(1)[0]
-    s = np.zeros(plant.state_size)
+    s = np.zeros(TRANSFERS.of(plant).size(plant))
     truth = np.zeros(3)
     out = np.empty((u.size, 3))
     command = np.zeros(1)

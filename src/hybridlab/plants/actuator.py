@@ -18,6 +18,8 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
+from hybridlab.parts import layout
+from hybridlab.plants.transfer_kind import transfer
 
 ACTUATOR_TRUTH: tuple[Channel, ...] = (
     Channel("actuator_displacement", "m"),
@@ -25,7 +27,27 @@ ACTUATOR_TRUTH: tuple[Channel, ...] = (
     Channel("specimen_force", "N"),
 )
 
+IDEAL_ACTUATOR_FIELDS = (("dt", "s"),)
+"""The row of :func:`ideal_actuator_step`."""
+P = layout(IDEAL_ACTUATOR_FIELDS)
 
+
+@njit(cache=True)
+def ideal_actuator_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Impose ``x_{k+1} = u_k`` on the specimen and read its force (module docstring)."""
+    dt = p[P.dt]
+    x = command[0]
+    v = (x - s[0]) / dt
+    s[0] = x
+    truth[0], truth[1] = x, v
+    truth[2] = specimen_force(kind, sp, ss, x, v, 0.0)
+    specimen_commit(kind, sp, ss, x, v, 0.0, dt)
+
+
+@transfer("ideal_actuator", IDEAL_ACTUATOR_FIELDS, state_size=1, step=ideal_actuator_step)
 class IdealActuator:
     """Displacement-controlled actuator that follows its command exactly.
 
@@ -48,7 +70,6 @@ class IdealActuator:
         self.dt = dt
         self.command_channels = (Channel("actuator_displacement_command", "m"),)
         self.truth_channels = ACTUATOR_TRUTH
-        self.state_size = 1
 
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """Trip limits: ``actuator_stroke`` (m) and ``actuator_force`` (N)."""
@@ -65,18 +86,3 @@ class IdealActuator:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """An ideal actuator reports nothing."""
         return []
-
-
-@njit(cache=True)
-def ideal_actuator_step(
-    p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """Impose ``x_{k+1} = u_k`` on the specimen and read its force (module docstring)."""
-    dt = p[0]
-    x = command[0]
-    v = (x - s[0]) / dt
-    s[0] = x
-    truth[0], truth[1] = x, v
-    truth[2] = specimen_force(kind, sp, ss, x, v, 0.0)
-    specimen_commit(kind, sp, ss, x, v, 0.0, dt)

@@ -21,9 +21,44 @@ from numba import njit
 from hybridlab.contracts import Event, Limit
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
 from hybridlab.plants.actuator import ACTUATOR_TRUTH, IdealActuator
+from hybridlab.plants.transfer_kind import transfer
+
+DELAYED_ACTUATOR_FIELDS = (("dt", "s"), ("delay_samples", "1"))
+"""The row of :func:`delayed_actuator_step`."""
+P = layout(DELAYED_ACTUATOR_FIELDS)
 
 
+@njit(cache=True)
+def delayed_actuator_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k``: store ``u_k`` in the ring ``s[2:]``, impose ``u_{k−n}`` (zero before the
+    first command). State ``[x, unused, ring of n + 1 commands]``."""
+    dt, n = p[P.dt], int(p[P.delay_samples])
+    ring = s[2 : 3 + n]
+    ring[k % (n + 1)] = command[0]
+    x = ring[(k + 1) % (n + 1)] if k >= n else 0.0
+    v = (x - s[0]) / dt
+    s[0] = x
+    truth[0], truth[1] = x, v
+    truth[2] = specimen_force(kind, sp, ss, x, v, 0.0)
+    specimen_commit(kind, sp, ss, x, v, 0.0, dt)
+
+
+def _state_size(actuator: DelayedActuator) -> int:
+    """``[x, unused, ring of n + 1 commands]`` for the longest delay ``n`` of the batch."""
+    return 2 + int(actuator.delay_samples.max()) + 1
+
+
+@transfer(
+    "delayed_actuator",
+    DELAYED_ACTUATOR_FIELDS,
+    state_size=_state_size,
+    step=delayed_actuator_step,
+)
 class DelayedActuator:
     """Actuator imposing its command ``delay_samples`` samples late (module docstring).
 
@@ -48,7 +83,6 @@ class DelayedActuator:
             raise ConfigError("delay_samples", delay_samples, "whole samples, 0 or more")
         self.dt = dt
         self.delay_samples = n
-        self.state_size = 2 + int(n.max()) + 1
 
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """The ideal actuator's ``actuator_stroke`` and ``actuator_force`` limits."""
@@ -62,21 +96,3 @@ class DelayedActuator:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Nothing to report."""
         return []
-
-
-@njit(cache=True)
-def delayed_actuator_step(
-    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """Tick ``k``: store ``u_k`` in the ring ``s[2:]``, impose ``u_{k−n}`` (zero before the
-    first command). State ``[x, unused, ring of n + 1 commands]``."""
-    dt, n = p[0], int(p[1])
-    ring = s[2 : 3 + n]
-    ring[k % (n + 1)] = command[0]
-    x = ring[(k + 1) % (n + 1)] if k >= n else 0.0
-    v = (x - s[0]) / dt
-    s[0] = x
-    truth[0], truth[1] = x, v
-    truth[2] = specimen_force(kind, sp, ss, x, v, 0.0)
-    specimen_commit(kind, sp, ss, x, v, 0.0, dt)

@@ -36,23 +36,26 @@ from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.frame import PARAMETER_SIZE as STORY_SIZE
 from hybridlab.devices.frame import Frame, frame_commit, frame_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
 from hybridlab.plants.force_actuator import (
-    H_A,
-    H_BETA,
-    H_CL,
-    H_GLC,
-    H_GP,
-    H_KS,
-    H_VT,
-    H_WV,
-    H_ZV,
     ForceActuator,
+    H,
     ServoHydraulics,
     valve_flow,
 )
+from hybridlab.plants.transfer_kind import transfer
 
 PER_FLOOR = 6
-(S_MODE, S_DT, S_NSUB, S_N, S_WT, S_ZT, S_HYD, S_MASS, S_MEST, S_STORY) = range(10)
+SHEAR_FRAME_FIELDS = (
+    ("mode", "1"), ("dt", "s"), ("substeps", "1"), ("floors", "1"), ("omega", "rad/s"),
+    ("damping_ratio", "1"), ("hydraulics_at", "1"), ("masses_at", "1"),
+    ("mass_estimates_at", "1"), ("stories_at", "1"),
+)  # fmt: skip
+"""The row of :func:`shear_frame_step`: the mode (1: the table, 0: the actuators), the
+sample, the floors, the table's ``ω_t`` and ``ζ_t``, where each block starts, then the
+blocks: the actuator's row (:data:`~hybridlab.plants.force_actuator.H`), the masses, their
+estimates and the stories' rows."""
+S = layout(SHEAR_FRAME_FIELDS)
 MAX_FLOORS = 20
 
 
@@ -71,6 +74,125 @@ def floor_channels(n: int) -> tuple[Channel, ...]:
     return (*out, Channel("table_acceleration", "m/s^2"))
 
 
+@njit(cache=True)
+def _story_force(p: np.ndarray, s: np.ndarray, y: np.ndarray, i: int, n: int) -> float:
+    """``S_i`` at the drift of story ``i`` (0-based) with its committed state."""
+    x0 = y[i - 1] if i > 0 else 0.0
+    v0 = y[n + i - 1] if i > 0 else 0.0
+    ps = p[int(p[S.stories_at]) + i * STORY_SIZE :]
+    ss = s[5 * n + 2 + 2 * i :]
+    return frame_force(ps, ss, y[i] - x0, y[n + i] - v0)
+
+
+@njit(cache=True)
+def _rates(p: np.ndarray, s: np.ndarray, y: np.ndarray, dy: np.ndarray, cmd: np.ndarray) -> None:
+    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v (n each), a_t, ȧ_t]``."""
+    n = int(p[S.floors])
+    ph = p[int(p[S.hydraulics_at]) :]
+    table = p[S.mode] > 0.0
+    at = y[5 * n]
+    below = _story_force(p, s, y, 0, n)
+    for i in range(n):
+        above = _story_force(p, s, y, i + 1, n) if i + 1 < n else 0.0
+        m = p[int(p[S.masses_at]) + i]
+        if table:
+            force = -m * at
+            dy[2 * n + i] = 0.0
+            dy[3 * n + i] = 0.0
+            dy[4 * n + i] = 0.0
+        else:
+            a, pl, xv = ph[H.area], y[2 * n + i], y[3 * n + i]
+            q = valve_flow(ph, min(max(xv, -1.0), 1.0), pl)
+            dy[2 * n + i] = (
+                4.0
+                * ph[H.bulk_modulus]
+                / ph[H.oil_volume]
+                * (q - a * y[n + i] - ph[H.leakage] * pl)
+            )
+            volts = ph[H.p_gain] * (cmd[i] - ph[H.load_cell_gain] * a * pl)
+            wv, zv = ph[H.valve_omega], ph[H.valve_damping]
+            dy[3 * n + i] = y[4 * n + i]
+            dy[4 * n + i] = (
+                wv * wv * (ph[H.valve_gain] * volts - xv) - 2.0 * zv * wv * y[4 * n + i]
+            )
+            force = a * pl
+        dy[i] = y[n + i]
+        dy[n + i] = (force - below + above) / m
+        below = above
+    if table:
+        wt, zt = p[S.omega], p[S.damping_ratio]
+        dy[5 * n] = y[5 * n + 1]
+        dy[5 * n + 1] = wt * wt * (cmd[0] - at) - 2.0 * zt * wt * y[5 * n + 1]
+    else:
+        dy[5 * n] = 0.0
+        dy[5 * n + 1] = 0.0
+
+
+@njit(cache=True)
+def shear_frame_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the frame and its actuators or table (module docstring)."""
+    n = int(p[S.floors])
+    size = 5 * n + 2
+    y = s[:size]
+    base = size + 2 * n
+    k1, k2 = s[base : base + size], s[base + size : base + 2 * size]
+    k3, k4 = s[base + 2 * size : base + 3 * size], s[base + 3 * size : base + 4 * size]
+    tmp = s[base + 4 * size : base + 5 * size]
+    h = p[S.dt] / int(p[S.substeps])
+    for _ in range(int(p[S.substeps])):
+        _rates(p, s, y, k1, command)
+        for j in range(size):
+            tmp[j] = y[j] + 0.5 * h * k1[j]
+        _rates(p, s, tmp, k2, command)
+        for j in range(size):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        _rates(p, s, tmp, k3, command)
+        for j in range(size):
+            tmp[j] = y[j] + h * k3[j]
+        _rates(p, s, tmp, k4, command)
+        for j in range(size):
+            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        for i in range(n):  # the spools stop at ±100 %
+            if y[3 * n + i] > 1.0 or y[3 * n + i] < -1.0:
+                y[3 * n + i] = min(max(y[3 * n + i], -1.0), 1.0)
+                y[4 * n + i] = 0.0
+        for i in range(n):
+            x0 = y[i - 1] if i > 0 else 0.0
+            frame_commit(p[int(p[S.stories_at]) + i * STORY_SIZE :], s[size + 2 * i :], y[i] - x0)
+    _rates(p, s, y, k1, command)
+    a = p[int(p[S.hydraulics_at]) + H.area]
+    for i in range(n):
+        r = PER_FLOOR * i
+        truth[r] = y[i]
+        truth[r + 1] = y[n + i]
+        truth[r + 2] = k1[n + i]
+        if p[S.mode] > 0.0:
+            truth[r + 3] = -p[int(p[S.mass_estimates_at]) + i] * y[5 * n]
+            truth[r + 4] = 0.0
+        else:
+            truth[r + 3] = a * y[2 * n + i]
+            truth[r + 4] = y[3 * n + i]
+        truth[r + 5] = _story_force(p, s, y, i, n)
+    truth[PER_FLOOR * n] = y[5 * n]
+
+
+def _state_size(lab: ShearFrameLab) -> int:
+    """``y = [x, ẋ, P_L, x_v, ẋ_v (n each), a_t, ȧ_t]``, the stories' states (2 each) and
+    the RK4 scratch (5 × the size of ``y``)."""
+    size = 5 * lab.n + 2
+    return size + 2 * lab.n + 5 * size
+
+
+@transfer(
+    "shear_frame",
+    SHEAR_FRAME_FIELDS,
+    state_size=_state_size,
+    step=shear_frame_step,
+    tail=True,
+)
 class ShearFrameLab:
     """The frame of the module docstring with its actuators or its table.
 
@@ -132,8 +254,6 @@ class ShearFrameLab:
             )
             self.title = f"{n} servo-hydraulic actuators in force control on a {n}-story frame"
         self.truth_channels = floor_channels(n)
-        size = 5 * n + 2
-        self.state_size = size + 2 * n + 5 * size
 
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """Trip limit ``floor_drift`` (m) on every floor's displacement."""
@@ -150,14 +270,14 @@ class ShearFrameLab:
         n = self.n
         hyd = ForceActuator(self.hydraulics or ServoHydraulics(), self.dt, 1.0).parameters(1)[0]
         ft, zt = self.table or (1.0, 1.0)
-        head = np.zeros(S_STORY + 1)
-        head[S_MODE] = 0.0 if self.hydraulics is not None else 1.0
-        head[S_DT], head[S_NSUB], head[S_N] = self.dt, self.substeps, n
-        head[S_WT], head[S_ZT] = 2 * np.pi * ft, zt
-        head[S_HYD] = len(head)
-        head[S_MASS] = head[S_HYD] + hyd.size
-        head[S_MEST] = head[S_MASS] + n
-        head[S_STORY] = head[S_MEST] + n
+        head = np.zeros(S.end)
+        head[S.mode] = 0.0 if self.hydraulics is not None else 1.0
+        head[S.dt], head[S.substeps], head[S.floors] = self.dt, self.substeps, n
+        head[S.omega], head[S.damping_ratio] = 2 * np.pi * ft, zt
+        head[S.hydraulics_at] = len(head)
+        head[S.masses_at] = head[S.hydraulics_at] + hyd.size
+        head[S.mass_estimates_at] = head[S.masses_at] + n
+        head[S.stories_at] = head[S.mass_estimates_at] + n
         stories = np.concatenate([s.parameters() for s in self.stories])
         row = np.concatenate([head, hyd, self.masses, self.mass_estimates, stories])
         return np.tile(row, (batch, 1))
@@ -165,101 +285,3 @@ class ShearFrameLab:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Nothing to report."""
         return []
-
-
-@njit(cache=True)
-def _story_force(p: np.ndarray, s: np.ndarray, y: np.ndarray, i: int, n: int) -> float:
-    """``S_i`` at the drift of story ``i`` (0-based) with its committed state."""
-    x0 = y[i - 1] if i > 0 else 0.0
-    v0 = y[n + i - 1] if i > 0 else 0.0
-    ps = p[int(p[S_STORY]) + i * STORY_SIZE :]
-    ss = s[5 * n + 2 + 2 * i :]
-    return frame_force(ps, ss, y[i] - x0, y[n + i] - v0)
-
-
-@njit(cache=True)
-def _rates(p: np.ndarray, s: np.ndarray, y: np.ndarray, dy: np.ndarray, cmd: np.ndarray) -> None:
-    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v (n each), a_t, ȧ_t]``."""
-    n = int(p[S_N])
-    ph = p[int(p[S_HYD]) :]
-    table = p[S_MODE] > 0.0
-    at = y[5 * n]
-    below = _story_force(p, s, y, 0, n)
-    for i in range(n):
-        above = _story_force(p, s, y, i + 1, n) if i + 1 < n else 0.0
-        m = p[int(p[S_MASS]) + i]
-        if table:
-            force = -m * at
-            dy[2 * n + i] = 0.0
-            dy[3 * n + i] = 0.0
-            dy[4 * n + i] = 0.0
-        else:
-            a, pl, xv = ph[H_A], y[2 * n + i], y[3 * n + i]
-            q = valve_flow(ph, min(max(xv, -1.0), 1.0), pl)
-            dy[2 * n + i] = 4.0 * ph[H_BETA] / ph[H_VT] * (q - a * y[n + i] - ph[H_CL] * pl)
-            volts = ph[H_GP] * (cmd[i] - ph[H_GLC] * a * pl)
-            wv, zv = ph[H_WV], ph[H_ZV]
-            dy[3 * n + i] = y[4 * n + i]
-            dy[4 * n + i] = wv * wv * (ph[H_KS] * volts - xv) - 2.0 * zv * wv * y[4 * n + i]
-            force = a * pl
-        dy[i] = y[n + i]
-        dy[n + i] = (force - below + above) / m
-        below = above
-    if table:
-        wt, zt = p[S_WT], p[S_ZT]
-        dy[5 * n] = y[5 * n + 1]
-        dy[5 * n + 1] = wt * wt * (cmd[0] - at) - 2.0 * zt * wt * y[5 * n + 1]
-    else:
-        dy[5 * n] = 0.0
-        dy[5 * n + 1] = 0.0
-
-
-@njit(cache=True)
-def shear_frame_step(
-    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """One sample of the frame and its actuators or table (module docstring)."""
-    n = int(p[S_N])
-    size = 5 * n + 2
-    y = s[:size]
-    base = size + 2 * n
-    k1, k2 = s[base : base + size], s[base + size : base + 2 * size]
-    k3, k4 = s[base + 2 * size : base + 3 * size], s[base + 3 * size : base + 4 * size]
-    tmp = s[base + 4 * size : base + 5 * size]
-    h = p[S_DT] / int(p[S_NSUB])
-    for _ in range(int(p[S_NSUB])):
-        _rates(p, s, y, k1, command)
-        for j in range(size):
-            tmp[j] = y[j] + 0.5 * h * k1[j]
-        _rates(p, s, tmp, k2, command)
-        for j in range(size):
-            tmp[j] = y[j] + 0.5 * h * k2[j]
-        _rates(p, s, tmp, k3, command)
-        for j in range(size):
-            tmp[j] = y[j] + h * k3[j]
-        _rates(p, s, tmp, k4, command)
-        for j in range(size):
-            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-        for i in range(n):  # the spools stop at ±100 %
-            if y[3 * n + i] > 1.0 or y[3 * n + i] < -1.0:
-                y[3 * n + i] = min(max(y[3 * n + i], -1.0), 1.0)
-                y[4 * n + i] = 0.0
-        for i in range(n):
-            x0 = y[i - 1] if i > 0 else 0.0
-            frame_commit(p[int(p[S_STORY]) + i * STORY_SIZE :], s[size + 2 * i :], y[i] - x0)
-    _rates(p, s, y, k1, command)
-    a = p[int(p[S_HYD]) + H_A]
-    for i in range(n):
-        r = PER_FLOOR * i
-        truth[r] = y[i]
-        truth[r + 1] = y[n + i]
-        truth[r + 2] = k1[n + i]
-        if p[S_MODE] > 0.0:
-            truth[r + 3] = -p[int(p[S_MEST]) + i] * y[5 * n]
-            truth[r + 4] = 0.0
-        else:
-            truth[r + 3] = a * y[2 * n + i]
-            truth[r + 4] = y[3 * n + i]
-        truth[r + 5] = _story_force(p, s, y, i, n)
-    truth[PER_FLOOR * n] = y[5 * n]

@@ -32,6 +32,8 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
+from hybridlab.plants.transfer_kind import transfer
 
 TABLE_TRUTH: tuple[Channel, ...] = (
     Channel("frame_displacement", "m"),
@@ -41,9 +43,59 @@ TABLE_TRUTH: tuple[Channel, ...] = (
     Channel("effective_force", "N"),
     Channel("base_shear", "N"),
 )
-(T_DT, T_NSUB, T_MASS, T_MEST, T_WT, T_ZT) = range(6)
+EFT_TABLE_FIELDS = (
+    ("dt", "s"), ("substeps", "1"), ("mass", "kg"), ("mass_estimate", "kg"),
+    ("omega", "rad/s"), ("damping_ratio", "1"),
+)  # fmt: skip
+"""The row of :func:`eft_table_step`: the sample, ``m``, ``m_est``, ``ω_t`` and ``ζ_t``."""
+T = layout(EFT_TABLE_FIELDS)
 
 
+@njit(cache=True)
+def _rates(p: np.ndarray, y: np.ndarray, a_cmd: float, kind: int,
+           sp: np.ndarray, ss: np.ndarray) -> tuple[float, float, float, float]:  # fmt: skip
+    x, v, at, adt = y[0], y[1], y[2], y[3]
+    acc = -at - specimen_force(kind, sp, ss, x, v, 0.0) / p[T.mass]
+    wt, zt = p[T.omega], p[T.damping_ratio]
+    return v, acc, adt, wt * wt * (a_cmd - at) - 2.0 * zt * wt * adt
+
+
+@njit(cache=True)
+def eft_table_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the table and the frame (module docstring); ``s = [x, ẋ, a_t, ȧ_t]``."""
+    n = int(p[T.substeps])
+    h = p[T.dt] / n
+    a_cmd = command[0]
+    y = s[:4]
+    for _ in range(n):
+        x0, v0, a0, d0 = y[0], y[1], y[2], y[3]
+        r1 = _rates(p, y, a_cmd, kind, sp, ss)
+        y[0], y[1], y[2], y[3] = (x0 + 0.5 * h * r1[0], v0 + 0.5 * h * r1[1],
+                                  a0 + 0.5 * h * r1[2], d0 + 0.5 * h * r1[3])  # fmt: skip
+        r2 = _rates(p, y, a_cmd, kind, sp, ss)
+        y[0], y[1], y[2], y[3] = (x0 + 0.5 * h * r2[0], v0 + 0.5 * h * r2[1],
+                                  a0 + 0.5 * h * r2[2], d0 + 0.5 * h * r2[3])  # fmt: skip
+        r3 = _rates(p, y, a_cmd, kind, sp, ss)
+        y[0], y[1], y[2], y[3] = x0 + h * r3[0], v0 + h * r3[1], a0 + h * r3[2], d0 + h * r3[3]
+        r4 = _rates(p, y, a_cmd, kind, sp, ss)
+        y[0] = x0 + h / 6.0 * (r1[0] + 2.0 * r2[0] + 2.0 * r3[0] + r4[0])
+        y[1] = v0 + h / 6.0 * (r1[1] + 2.0 * r2[1] + 2.0 * r3[1] + r4[1])
+        y[2] = a0 + h / 6.0 * (r1[2] + 2.0 * r2[2] + 2.0 * r3[2] + r4[2])
+        y[3] = d0 + h / 6.0 * (r1[3] + 2.0 * r2[3] + 2.0 * r3[3] + r4[3])
+        specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
+    shear = specimen_force(kind, sp, ss, y[0], y[1], 0.0)
+    truth[0] = y[0]
+    truth[1] = y[1]
+    truth[2] = -y[2] - shear / p[T.mass]
+    truth[3] = y[2]
+    truth[4] = -p[T.mass_estimate] * y[2]
+    truth[5] = shear
+
+
+@transfer("eft_table", EFT_TABLE_FIELDS, state_size=4, step=eft_table_step)
 class EFTShakeTable:
     """The frame on a shake table with second-order acceleration tracking.
 
@@ -88,7 +140,6 @@ class EFTShakeTable:
         self.substeps = substeps
         self.command_channels = (Channel("table_acceleration_command", "m/s^2"),)
         self.truth_channels = TABLE_TRUTH
-        self.state_size = 4  # x, ẋ, a_t, ȧ_t
         self.title = f"shake table ({frequency:g} Hz, ζ = {damping_ratio:g}) with the frame"
 
     def limits(self, given: dict[str, float]) -> list[Limit]:
@@ -112,47 +163,3 @@ class EFTShakeTable:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Nothing to report."""
         return []
-
-
-@njit(cache=True)
-def _rates(p: np.ndarray, y: np.ndarray, a_cmd: float, kind: int,
-           sp: np.ndarray, ss: np.ndarray) -> tuple[float, float, float, float]:  # fmt: skip
-    x, v, at, adt = y[0], y[1], y[2], y[3]
-    acc = -at - specimen_force(kind, sp, ss, x, v, 0.0) / p[T_MASS]
-    wt, zt = p[T_WT], p[T_ZT]
-    return v, acc, adt, wt * wt * (a_cmd - at) - 2.0 * zt * wt * adt
-
-
-@njit(cache=True)
-def eft_table_step(
-    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """One sample of the table and the frame (module docstring); ``s = [x, ẋ, a_t, ȧ_t]``."""
-    n = int(p[T_NSUB])
-    h = p[T_DT] / n
-    a_cmd = command[0]
-    y = s[:4]
-    for _ in range(n):
-        x0, v0, a0, d0 = y[0], y[1], y[2], y[3]
-        r1 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0], y[1], y[2], y[3] = (x0 + 0.5 * h * r1[0], v0 + 0.5 * h * r1[1],
-                                  a0 + 0.5 * h * r1[2], d0 + 0.5 * h * r1[3])  # fmt: skip
-        r2 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0], y[1], y[2], y[3] = (x0 + 0.5 * h * r2[0], v0 + 0.5 * h * r2[1],
-                                  a0 + 0.5 * h * r2[2], d0 + 0.5 * h * r2[3])  # fmt: skip
-        r3 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0], y[1], y[2], y[3] = x0 + h * r3[0], v0 + h * r3[1], a0 + h * r3[2], d0 + h * r3[3]
-        r4 = _rates(p, y, a_cmd, kind, sp, ss)
-        y[0] = x0 + h / 6.0 * (r1[0] + 2.0 * r2[0] + 2.0 * r3[0] + r4[0])
-        y[1] = v0 + h / 6.0 * (r1[1] + 2.0 * r2[1] + 2.0 * r3[1] + r4[1])
-        y[2] = a0 + h / 6.0 * (r1[2] + 2.0 * r2[2] + 2.0 * r3[2] + r4[2])
-        y[3] = d0 + h / 6.0 * (r1[3] + 2.0 * r2[3] + 2.0 * r3[3] + r4[3])
-        specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
-    shear = specimen_force(kind, sp, ss, y[0], y[1], 0.0)
-    truth[0] = y[0]
-    truth[1] = y[1]
-    truth[2] = -y[2] - shear / p[T_MASS]
-    truth[3] = y[2]
-    truth[4] = -p[T_MEST] * y[2]
-    truth[5] = shear

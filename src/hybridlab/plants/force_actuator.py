@@ -52,7 +52,9 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
 from hybridlab.plants.sensors import standard_normal
+from hybridlab.plants.transfer_kind import transfer
 
 PSI = 6894.757293168
 """One psi (Pa)."""
@@ -195,10 +197,18 @@ class ServoHydraulics:
 
 
 MODES = {"force": 0, "stroke": 1, "blocked": 2}
-(H_MODE, H_DT, H_NSUB, H_A, H_PS, H_QNL, H_KS, H_WV, H_ZV, H_GP, H_GD) = range(11)
-(H_BETA, H_VT, H_CL, H_GLC, H_GX, H_MASS, H_SIGMA, H_SEED) = range(11, 19)
-H_CURVE = 19
-PARAMETER_SIZE = H_CURVE + 21
+FORCE_ACTUATOR_FIELDS = (
+    ("mode", "1"), ("dt", "s"), ("substeps", "1"), ("area", "m^2"),
+    ("supply_pressure", "Pa"), ("no_load_flow", "m^3/s"), ("valve_gain", "1/V"),
+    ("valve_omega", "rad/s"), ("valve_damping", "1"), ("p_gain", "V/V"), ("d_gain", "s"),
+    ("bulk_modulus", "Pa"), ("oil_volume", "m^3"), ("leakage", "m^3/(s·Pa)"),
+    ("load_cell_gain", "V/N"), ("stroke_gain", "V/m"), ("mass", "kg"),
+    ("flow_scatter", "1"), ("scatter_seed", "1"),
+)  # fmt: skip
+"""The row of :func:`force_actuator_step`: the mode (:data:`MODES`), the sample, the
+servo-system's parameters, then the 21 points of the flow curve ``Q₀/Q_nl``."""
+H = layout(FORCE_ACTUATOR_FIELDS)
+PARAMETER_SIZE = H.end + SPOOL_POINTS.size
 STATE_SIZE = 5  # x, ẋ, P_L, x_v, ẋ_v
 SCRATCH_SIZE = 25  # the RK4 stages, kept in the state so that a tick allocates nothing
 
@@ -213,6 +223,112 @@ ACTUATOR_TRUTH: tuple[Channel, ...] = (
 )
 
 
+@njit(cache=True)
+def no_load_flow(p: np.ndarray, xv: float) -> float:
+    """``Q₀(x_v)`` (m³/s): linear interpolation of the 21-point curve, ``|x_v| ≤ 1``."""
+    u = min(max(xv, -1.0), 1.0)
+    pos = (u + 1.0) * 10.0
+    i = min(int(pos), 19)
+    w = pos - i
+    c = H.end + i
+    return p[H.no_load_flow] * (p[c] * (1.0 - w) + p[c + 1] * w)
+
+
+@njit(cache=True)
+def valve_flow(p: np.ndarray, xv: float, pl: float) -> float:
+    """``Q_L = Q₀(x_v) √(1 − sgn(x_v) P_L / P_s)`` (m³/s), 003 Eq. (5); no flow against a
+    load pressure above the supply."""
+    if xv == 0.0:
+        return 0.0
+    sgn = 1.0 if xv > 0.0 else -1.0
+    return no_load_flow(p, xv) * math.sqrt(max(0.0, 1.0 - sgn * pl / p[H.supply_pressure]))
+
+
+@njit(cache=True)
+def _derivatives(
+    p: np.ndarray, y: np.ndarray, dy: np.ndarray, volts: float, scatter: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray,
+) -> None:  # fmt: skip
+    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v]`` with the command ``volts`` held."""
+    mode = int(p[H.mode])
+    a, wv, zv = p[H.area], p[H.valve_omega], p[H.valve_damping]
+    xv = min(max(y[3], -1.0), 1.0)
+    q = valve_flow(p, xv, y[2]) * scatter
+    de = 0.0
+    if mode == 0:
+        pdot = 4.0 * p[H.bulk_modulus] / p[H.oil_volume] * (q - a * y[1] - p[H.leakage] * y[2])
+        e = volts - p[H.load_cell_gain] * a * y[2]
+        de = -p[H.load_cell_gain] * a * pdot
+        dy[0] = y[1]
+        dy[1] = (a * y[2] - specimen_force(kind, sp, ss, y[0], y[1], 0.0)) / p[H.mass]
+        dy[2] = pdot
+    elif mode == 1:
+        e = volts - p[H.stroke_gain] * y[0]
+        dy[0] = q / a
+        dy[1] = 0.0
+        dy[2] = 0.0
+    else:
+        e = volts
+        dy[0] = 0.0
+        dy[1] = 0.0
+        dy[2] = 0.0
+    v = p[H.p_gain] * e + p[H.d_gain] * de
+    dy[3] = y[4]
+    dy[4] = wv * wv * (p[H.valve_gain] * v - y[3]) - 2.0 * zv * wv * y[4]
+
+
+@njit(cache=True)
+def force_actuator_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the actuator (and the frame) under the held command voltage.
+
+    ``s = [x, ẋ, P_L, x_v, ẋ_v, scratch…]``; ``truth`` gets :data:`ACTUATOR_TRUTH` at the end.
+    """
+    n = int(p[H.substeps])
+    h = p[H.dt] / n
+    volts = command[0]
+    scatter = 1.0
+    if p[H.flow_scatter] > 0.0:
+        scatter = 1.0 + p[H.flow_scatter] * standard_normal(int(p[H.scatter_seed]), k)
+    y = s[:STATE_SIZE]
+    k1, k2, k3, k4, tmp = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]  # scratch
+    for _ in range(n):
+        _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            tmp[i] = y[i] + 0.5 * h * k1[i]
+        _derivatives(p, tmp, k2, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            tmp[i] = y[i] + 0.5 * h * k2[i]
+        _derivatives(p, tmp, k3, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            tmp[i] = y[i] + h * k3[i]
+        _derivatives(p, tmp, k4, volts, scatter, kind, sp, ss)
+        for i in range(5):
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if y[3] > 1.0 or y[3] < -1.0:  # the spool stops at ±100 %
+            y[3] = min(max(y[3], -1.0), 1.0)
+            y[4] = 0.0
+        if int(p[H.mode]) == 0:
+            specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
+    _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
+    truth[0] = y[0]
+    truth[1] = y[1] if int(p[H.mode]) == 0 else k1[0]
+    truth[2] = k1[1]
+    truth[3] = p[H.area] * y[2]
+    truth[4] = y[3]
+    truth[5] = y[2]
+    truth[6] = volts
+
+
+@transfer(
+    "force_actuator",
+    FORCE_ACTUATOR_FIELDS,
+    state_size=STATE_SIZE + SCRATCH_SIZE,
+    step=force_actuator_step,
+    tail=True,
+)
 class ForceActuator:
     """The servo-hydraulic actuator as a transfer system (module docstring).
 
@@ -251,7 +367,6 @@ class ForceActuator:
         command = "force_command" if mode == "force" else "stroke_command"
         self.command_channels = (Channel(f"{command}_voltage", "V"),)
         self.truth_channels = ACTUATOR_TRUTH
-        self.state_size = STATE_SIZE + SCRATCH_SIZE
         self.title = {
             "force": "servo-hydraulic actuator in force control on the frame (EFT)",
             "stroke": "servo-hydraulic actuator in stroke control, detached",
@@ -270,114 +385,15 @@ class ForceActuator:
         """The packed parameter vector of :func:`force_actuator_step`, per member."""
         h = self.hydraulics
         row = np.zeros(PARAMETER_SIZE)
-        row[:H_CURVE] = (
+        row[:H.end] = (
             MODES[self.mode], self.dt, h.substeps, h.piston_area, h.supply_pressure,
             h.no_load_flow, h.valve_gain, 2 * np.pi * h.valve_frequency, h.valve_damping,
             h.p_gain, h.d_gain, h.bulk_modulus, h.oil_volume, h.leakage, h.load_cell_gain,
             10.0 / h.stroke_full_scale, self.mass, h.flow_scatter, h.scatter_seed,
         )  # fmt: skip
-        row[H_CURVE:] = h.flow_curve
+        row[H.end :] = h.flow_curve
         return np.tile(row, (batch, 1))
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Nothing to report after a run."""
         return []
-
-
-@njit(cache=True)
-def no_load_flow(p: np.ndarray, xv: float) -> float:
-    """``Q₀(x_v)`` (m³/s): linear interpolation of the 21-point curve, ``|x_v| ≤ 1``."""
-    u = min(max(xv, -1.0), 1.0)
-    pos = (u + 1.0) * 10.0
-    i = min(int(pos), 19)
-    w = pos - i
-    c = H_CURVE + i
-    return p[H_QNL] * (p[c] * (1.0 - w) + p[c + 1] * w)
-
-
-@njit(cache=True)
-def valve_flow(p: np.ndarray, xv: float, pl: float) -> float:
-    """``Q_L = Q₀(x_v) √(1 − sgn(x_v) P_L / P_s)`` (m³/s), 003 Eq. (5); no flow against a
-    load pressure above the supply."""
-    if xv == 0.0:
-        return 0.0
-    sgn = 1.0 if xv > 0.0 else -1.0
-    return no_load_flow(p, xv) * math.sqrt(max(0.0, 1.0 - sgn * pl / p[H_PS]))
-
-
-@njit(cache=True)
-def _derivatives(
-    p: np.ndarray, y: np.ndarray, dy: np.ndarray, volts: float, scatter: float,
-    kind: int, sp: np.ndarray, ss: np.ndarray,
-) -> None:  # fmt: skip
-    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v]`` with the command ``volts`` held."""
-    mode = int(p[H_MODE])
-    a, wv, zv = p[H_A], p[H_WV], p[H_ZV]
-    xv = min(max(y[3], -1.0), 1.0)
-    q = valve_flow(p, xv, y[2]) * scatter
-    de = 0.0
-    if mode == 0:
-        pdot = 4.0 * p[H_BETA] / p[H_VT] * (q - a * y[1] - p[H_CL] * y[2])
-        e = volts - p[H_GLC] * a * y[2]
-        de = -p[H_GLC] * a * pdot
-        dy[0] = y[1]
-        dy[1] = (a * y[2] - specimen_force(kind, sp, ss, y[0], y[1], 0.0)) / p[H_MASS]
-        dy[2] = pdot
-    elif mode == 1:
-        e = volts - p[H_GX] * y[0]
-        dy[0] = q / a
-        dy[1] = 0.0
-        dy[2] = 0.0
-    else:
-        e = volts
-        dy[0] = 0.0
-        dy[1] = 0.0
-        dy[2] = 0.0
-    v = p[H_GP] * e + p[H_GD] * de
-    dy[3] = y[4]
-    dy[4] = wv * wv * (p[H_KS] * v - y[3]) - 2.0 * zv * wv * y[4]
-
-
-@njit(cache=True)
-def force_actuator_step(
-    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """One sample of the actuator (and the frame) under the held command voltage.
-
-    ``s = [x, ẋ, P_L, x_v, ẋ_v, scratch…]``; ``truth`` gets :data:`ACTUATOR_TRUTH` at the end.
-    """
-    n = int(p[H_NSUB])
-    h = p[H_DT] / n
-    volts = command[0]
-    scatter = 1.0
-    if p[H_SIGMA] > 0.0:
-        scatter = 1.0 + p[H_SIGMA] * standard_normal(int(p[H_SEED]), k)
-    y = s[:STATE_SIZE]
-    k1, k2, k3, k4, tmp = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]  # scratch
-    for _ in range(n):
-        _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + 0.5 * h * k1[i]
-        _derivatives(p, tmp, k2, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + 0.5 * h * k2[i]
-        _derivatives(p, tmp, k3, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + h * k3[i]
-        _derivatives(p, tmp, k4, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        if y[3] > 1.0 or y[3] < -1.0:  # the spool stops at ±100 %
-            y[3] = min(max(y[3], -1.0), 1.0)
-            y[4] = 0.0
-        if int(p[H_MODE]) == 0:
-            specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
-    _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
-    truth[0] = y[0]
-    truth[1] = y[1] if int(p[H_MODE]) == 0 else k1[0]
-    truth[2] = k1[1]
-    truth[3] = p[H_A] * y[2]
-    truth[4] = y[3]
-    truth[5] = y[2]
-    truth[6] = volts

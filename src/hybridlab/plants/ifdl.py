@@ -62,7 +62,9 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
 from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
+from hybridlab.plants.transfer_kind import transfer
 
 
 @dataclass(frozen=True)
@@ -136,12 +138,21 @@ IFDL_TRUTH: tuple[Channel, ...] = (
 """What the rig's state is at each sample, in this slot order."""
 
 # parameter layout of the rig kernel
-(R_DT, R_MS, R_CS, R_KS, R_ME, R_SHAKER, R_MOTOR, R_DELAY, R_WHOLE, R_FRAC, R_LEN, R_NS) = range(
-    12
-)
-R_WASHOUT = 12  # ω_w (rad/s) of the stroke-centring loop, 0 for none
-R_CENTRING = 13  # its filter C(s) sampled with ZOH: A (2×2), B (2), C (2), D (9 values)
-R_MATRICES = 22
+IFDL_RIG_FIELDS = (
+    ("dt", "s"), ("slab_mass", "kg"), ("slab_damping", "N·s/m"), ("slab_stiffness", "N/m"),
+    ("shaker_mass", "kg"), ("shaker_drive", "1"), ("motor_force", "N"), ("delay", "s"),
+    ("delay_whole", "1"), ("delay_fraction", "1"), ("delay_length", "1"),
+    ("shaker_states", "1"), ("washout", "rad/s"),
+    ("centring_a11", "1"), ("centring_a12", "1"), ("centring_a21", "1"), ("centring_a22", "1"),
+    ("centring_b1", "1"), ("centring_b2", "1"), ("centring_c1", "1/s^2"),
+    ("centring_c2", "1/s^2"), ("centring_d", "1/s^2"),
+)  # fmt: skip
+"""The row of :func:`ifdl_rig_step`: the sample, the slab, the shaker's mass, its drive
+(1: the velocity-mode shaker, 0: an ideal force), the motor-force limit (``inf``: none),
+the force delay (s, then its whole samples, fraction and delay-line length), the shaker's
+state size, the washout's ``ω_w`` (0: none) and its centring filter ``C(s)`` sampled with
+ZOH (``z⁺ = A z + B x_e``, ``c = C z + D x_e``, ``z`` in m), then the shaker's own row."""
+R = layout(IFDL_RIG_FIELDS)
 # state layout: rig state, saturation counters, delay head; the shaker's state; delay line
 (X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, D_HEAD) = range(11)
 BEFORE = 11  # the rig state at the start of the sample (8 values), to redo a saturated one
@@ -149,6 +160,151 @@ W_LAG = 19  # the two states of the centring filter
 RIG_STATE = 21
 
 
+@njit(cache=True)
+def _slab_rhs(
+    x: float, v: float, mass: float, load: float, c_s: float, k_s: float, f_d: float
+) -> float:
+    return (load - c_s * v - k_s * x - f_d) / mass
+
+
+@njit(cache=True)
+def _advance_slab(
+    p: np.ndarray, s: np.ndarray, mass: float, load: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
+) -> float:  # fmt: skip
+    """RK4 over one sample of ``mass ẍ_s + c_s ẋ_s + k_s x_s + f_D = load``, load held
+    (Eq. 3.3a, or its shaker-driven form); returns the end-of-sample slab acceleration."""
+    h, c_s, k_s = p[R.dt], p[R.slab_damping], p[R.slab_stiffness]
+    x, v = s[X_S], s[V_S]
+    k1x = v
+    k1v = _slab_rhs(x, v, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x, v, current))
+    x2, v2 = x + (0.5 * h) * k1x, v + (0.5 * h) * k1v
+    k2x = v2
+    k2v = _slab_rhs(x2, v2, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x2, v2, current))
+    x3, v3 = x + (0.5 * h) * k2x, v + (0.5 * h) * k2v
+    k3x = v3
+    k3v = _slab_rhs(x3, v3, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x3, v3, current))
+    x4, v4 = x + h * k3x, v + h * k3v
+    k4x = v4
+    k4v = _slab_rhs(x4, v4, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x4, v4, current))
+    x = x + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+    v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    s[X_S], s[V_S] = x, v
+    s[F_D] = specimen_force(kind, sp, ss, x, v, current)
+    s[A_S] = _slab_rhs(x, v, mass, load, c_s, k_s, s[F_D])
+    return s[A_S]
+
+
+@njit(cache=True)
+def _step_force(
+    p: np.ndarray, s: np.ndarray, force: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
+) -> None:  # fmt: skip
+    """One sample with the motor force ``f`` (N) held: slab by Eq. (3.3a); shaker relative
+    motion from Eq. (3.3b), ``ẍ_e = f/m_e − ẍ_s``, integrated exactly over the sample:
+    ``Δẋ_e = f h/m_e − Δẋ_s``, ``Δx_e = ẋ_e0 h + f h²/(2 m_e) − (Δx_s − ẋ_s0 h)``."""
+    h, m_e = p[R.dt], p[R.shaker_mass]
+    x_s0, v_s0, v_e0 = s[X_S], s[V_S], s[V_E]
+    a_s = _advance_slab(p, s, p[R.slab_mass], -force, kind, sp, ss, current)
+    s[X_E] = s[X_E] + v_e0 * h + force * h**2 / (2.0 * m_e) - (s[X_S] - x_s0 - v_s0 * h)
+    s[V_E] = v_e0 + force * h / m_e - (s[V_S] - v_s0)
+    s[A_E] = force / m_e - a_s
+    s[F_M] = force
+
+
+@njit(cache=True)
+def _step_shaker_acceleration(
+    p: np.ndarray, s: np.ndarray, a_e: float, v_e: float, x_e: float,
+    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
+) -> None:  # fmt: skip
+    """One sample with the shaker's mean relative acceleration ``ā_e`` held: the slab obeys
+    ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ā_e``; ``f = m_e (ẍ_s + ā_e)``."""
+    m_e = p[R.shaker_mass]
+    a_s = _advance_slab(p, s, p[R.slab_mass] + m_e, -m_e * a_e, kind, sp, ss, current)
+    s[X_E], s[V_E], s[A_E] = x_e, v_e, a_e
+    s[F_M] = m_e * (a_s + a_e)
+
+
+@njit(cache=True)
+def _delayed(p: np.ndarray, s: np.ndarray, value: float) -> float:
+    """``f(t_k − δt)`` by linear interpolation in a delay line; zero before it fills."""
+    if p[R.delay] == 0.0:
+        return value
+    whole, frac, length = int(p[R.delay_whole]), p[R.delay_fraction], int(p[R.delay_length])
+    base = RIG_STATE + int(p[R.shaker_states])
+    head = int(s[D_HEAD])
+    s[base + head] = value
+    i0 = (head - whole) % length
+    i1 = (head - whole - 1) % length
+    s[D_HEAD] = (head + 1) % length
+    return (1.0 - frac) * s[base + i0] + frac * s[base + i1]
+
+
+@njit(cache=True)
+def _centring_force(p: np.ndarray, s: np.ndarray) -> float:
+    """Centring force ``m_e C(s) x_e`` of the washout (module docstring) for the sample
+    ahead, from ``x_e`` at its start (N); ``C`` sampled with ZOH (:func:`centring_filter`).
+    Zero without a washout."""
+    if p[R.washout] == 0.0:
+        return 0.0
+    x_e = s[X_E]
+    z0, z1 = s[W_LAG], s[W_LAG + 1]
+    c = p[R.centring_c1] * z0 + p[R.centring_c2] * z1 + p[R.centring_d] * x_e
+    s[W_LAG] = p[R.centring_a11] * z0 + p[R.centring_a12] * z1 + p[R.centring_b1] * x_e
+    s[W_LAG + 1] = p[R.centring_a21] * z0 + p[R.centring_a22] * z1 + p[R.centring_b2] * x_e
+    return p[R.shaker_mass] * c
+
+
+@njit(cache=True)
+def ifdl_rig_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Tick ``k`` of the rig: apply ``command = [drive, current]`` over one sample and
+    write the rig's state at the end of it into ``truth`` (:data:`IFDL_TRUTH` order).
+
+    Ideal drive: the (delayed) motor force, less the centring force of the washout on the
+    shaker's relative displacement at the start of the sample, is held. Shaker drive: the
+    servo voltage is held; Eq. (4.7) discretised with ZOH gives the shaker's velocity
+    ``v_{k+1}``, its mean relative acceleration ``ā_e = (v_{k+1} − v_k)/dt`` drives the
+    slab; when the motor force that takes exceeds the saturation, the sample is redone with
+    the force clipped.
+    """
+    current = command[1]
+    if p[R.shaker_drive] == 0.0:
+        centring = _centring_force(p, s)
+        _step_force(p, s, _delayed(p, s, command[0]) - centring, kind, sp, ss, current)
+    else:
+        u = command[0]
+        shaker = s[RIG_STATE : RIG_STATE + int(p[R.shaker_states])]
+        shaker_step(p[R.end :], shaker, u)
+        a_e = shaker[2]  # the servo's mean relative acceleration over the sample
+        before = s[BEFORE : BEFORE + 8]
+        before[:] = s[:8]
+        v_e = before[V_E] + a_e * p[R.dt]
+        x_e = before[X_E] + 0.5 * p[R.dt] * (before[V_E] + v_e)
+        _step_shaker_acceleration(p, s, a_e, v_e, x_e, kind, sp, ss, current)
+        limit = p[R.motor_force]
+        if abs(s[F_M]) > limit:  # the motor cannot give that force: saturate it
+            free = s[F_M]
+            s[:8] = before
+            _step_force(p, s, min(max(free, -limit), limit), kind, sp, ss, current)
+            if s[SAT_TICKS] == 0.0:
+                s[SAT_FIRST] = k
+            s[SAT_TICKS] += 1.0
+        truth[8] = u
+    specimen_commit(kind, sp, ss, s[X_S], s[V_S], current, p[R.dt])
+    truth[0], truth[1], truth[2] = s[X_S], s[V_S], s[A_S]
+    truth[3], truth[4], truth[5] = s[F_D], current, s[F_M]
+    truth[6], truth[7] = s[V_E], s[X_E]
+
+
+def _state_size(rig: IFDLRig) -> int:
+    """The rig's own state, the shaker's and the force's delay line."""
+    return RIG_STATE + rig._shaker_state + rig._delay_length
+
+
+@transfer("ifdl_rig", IFDL_RIG_FIELDS, state_size=_state_size, step=ifdl_rig_step, tail=True)
 class IFDLRig:
     """Slab + shaker mass (+ the specimen between slab and wall), a transfer system.
 
@@ -231,7 +387,6 @@ class IFDLRig:
         self._delay = (samples, math.floor(samples), samples - math.floor(samples))
         self._delay_length = math.floor(samples) + 2
         self._shaker_state = 0 if shaker is None else shaker.state_size
-        self.state_size = RIG_STATE + self._shaker_state + self._delay_length
 
     @property
     def title(self) -> str:
@@ -257,20 +412,24 @@ class IFDLRig:
         return named_limits(known, given)
 
     def parameters(self, batch: int) -> np.ndarray:
-        """The rig's parameter vector (common to all members), see ``R_*``."""
+        """The rig's parameter vector (common to all members), :data:`IFDL_RIG_FIELDS`."""
         s = self.slab
-        head = np.zeros(R_MATRICES)
-        head[R_DT] = self.dt
-        head[R_MS], head[R_CS], head[R_KS] = s.mass, s.damping, s.stiffness
-        head[R_ME] = self.shaker_mass
-        head[R_SHAKER] = 0.0 if self.shaker is None else 1.0
-        head[R_MOTOR] = math.inf if self.motor_force is None else self.motor_force
-        head[R_DELAY], head[R_WHOLE], head[R_FRAC] = self._delay
-        head[R_LEN] = self._delay_length
-        head[R_NS] = self._shaker_state
-        head[R_WASHOUT] = 2.0 * math.pi * self.washout
+        head = np.zeros(R.end)
+        head[R.dt] = self.dt
+        head[R.slab_mass], head[R.slab_damping], head[R.slab_stiffness] = (
+            s.mass,
+            s.damping,
+            s.stiffness,
+        )
+        head[R.shaker_mass] = self.shaker_mass
+        head[R.shaker_drive] = 0.0 if self.shaker is None else 1.0
+        head[R.motor_force] = math.inf if self.motor_force is None else self.motor_force
+        head[R.delay], head[R.delay_whole], head[R.delay_fraction] = self._delay
+        head[R.delay_length] = self._delay_length
+        head[R.shaker_states] = self._shaker_state
+        head[R.washout] = 2.0 * math.pi * self.washout
         if self.washout:
-            head[R_CENTRING:R_MATRICES] = centring_filter(self.washout, self.dt)
+            head[R.centring_a11 : R.end] = centring_filter(self.washout, self.dt)
         row = head if self.shaker is None else np.concatenate((head, self.shaker.parameters()))
         return np.broadcast_to(row, (batch, row.size)).copy()
 
@@ -314,142 +473,3 @@ def centring_filter(washout: float, dt: float) -> np.ndarray:
     a, b, c, d = scipy.signal.tf2ss([4.0 * w**3, w**4], [1.0, 4.0 * w, 6.0 * w**2])
     ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), dt, method="zoh")
     return np.concatenate((ad.ravel(), bd.ravel(), cd.ravel(), np.ravel(dd)))
-
-
-@njit(cache=True)
-def _slab_rhs(
-    x: float, v: float, mass: float, load: float, c_s: float, k_s: float, f_d: float
-) -> float:
-    return (load - c_s * v - k_s * x - f_d) / mass
-
-
-@njit(cache=True)
-def _advance_slab(
-    p: np.ndarray, s: np.ndarray, mass: float, load: float,
-    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
-) -> float:  # fmt: skip
-    """RK4 over one sample of ``mass ẍ_s + c_s ẋ_s + k_s x_s + f_D = load``, load held
-    (Eq. 3.3a, or its shaker-driven form); returns the end-of-sample slab acceleration."""
-    h, c_s, k_s = p[R_DT], p[R_CS], p[R_KS]
-    x, v = s[X_S], s[V_S]
-    k1x = v
-    k1v = _slab_rhs(x, v, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x, v, current))
-    x2, v2 = x + (0.5 * h) * k1x, v + (0.5 * h) * k1v
-    k2x = v2
-    k2v = _slab_rhs(x2, v2, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x2, v2, current))
-    x3, v3 = x + (0.5 * h) * k2x, v + (0.5 * h) * k2v
-    k3x = v3
-    k3v = _slab_rhs(x3, v3, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x3, v3, current))
-    x4, v4 = x + h * k3x, v + h * k3v
-    k4x = v4
-    k4v = _slab_rhs(x4, v4, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x4, v4, current))
-    x = x + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-    v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-    s[X_S], s[V_S] = x, v
-    s[F_D] = specimen_force(kind, sp, ss, x, v, current)
-    s[A_S] = _slab_rhs(x, v, mass, load, c_s, k_s, s[F_D])
-    return s[A_S]
-
-
-@njit(cache=True)
-def _step_force(
-    p: np.ndarray, s: np.ndarray, force: float,
-    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
-) -> None:  # fmt: skip
-    """One sample with the motor force ``f`` (N) held: slab by Eq. (3.3a); shaker relative
-    motion from Eq. (3.3b), ``ẍ_e = f/m_e − ẍ_s``, integrated exactly over the sample:
-    ``Δẋ_e = f h/m_e − Δẋ_s``, ``Δx_e = ẋ_e0 h + f h²/(2 m_e) − (Δx_s − ẋ_s0 h)``."""
-    h, m_e = p[R_DT], p[R_ME]
-    x_s0, v_s0, v_e0 = s[X_S], s[V_S], s[V_E]
-    a_s = _advance_slab(p, s, p[R_MS], -force, kind, sp, ss, current)
-    s[X_E] = s[X_E] + v_e0 * h + force * h**2 / (2.0 * m_e) - (s[X_S] - x_s0 - v_s0 * h)
-    s[V_E] = v_e0 + force * h / m_e - (s[V_S] - v_s0)
-    s[A_E] = force / m_e - a_s
-    s[F_M] = force
-
-
-@njit(cache=True)
-def _step_shaker_acceleration(
-    p: np.ndarray, s: np.ndarray, a_e: float, v_e: float, x_e: float,
-    kind: int, sp: np.ndarray, ss: np.ndarray, current: float,
-) -> None:  # fmt: skip
-    """One sample with the shaker's mean relative acceleration ``ā_e`` held: the slab obeys
-    ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ā_e``; ``f = m_e (ẍ_s + ā_e)``."""
-    m_e = p[R_ME]
-    a_s = _advance_slab(p, s, p[R_MS] + m_e, -m_e * a_e, kind, sp, ss, current)
-    s[X_E], s[V_E], s[A_E] = x_e, v_e, a_e
-    s[F_M] = m_e * (a_s + a_e)
-
-
-@njit(cache=True)
-def _delayed(p: np.ndarray, s: np.ndarray, value: float) -> float:
-    """``f(t_k − δt)`` by linear interpolation in a delay line; zero before it fills."""
-    if p[R_DELAY] == 0.0:
-        return value
-    whole, frac, length = int(p[R_WHOLE]), p[R_FRAC], int(p[R_LEN])
-    base = RIG_STATE + int(p[R_NS])
-    head = int(s[D_HEAD])
-    s[base + head] = value
-    i0 = (head - whole) % length
-    i1 = (head - whole - 1) % length
-    s[D_HEAD] = (head + 1) % length
-    return (1.0 - frac) * s[base + i0] + frac * s[base + i1]
-
-
-@njit(cache=True)
-def _centring_force(p: np.ndarray, s: np.ndarray) -> float:
-    """Centring force ``m_e C(s) x_e`` of the washout (module docstring) for the sample
-    ahead, from ``x_e`` at its start (N); ``C`` sampled with ZOH (:func:`centring_filter`).
-    Zero without a washout."""
-    if p[R_WASHOUT] == 0.0:
-        return 0.0
-    a, x_e = p[R_CENTRING:], s[X_E]
-    z0, z1 = s[W_LAG], s[W_LAG + 1]
-    c = a[6] * z0 + a[7] * z1 + a[8] * x_e
-    s[W_LAG] = a[0] * z0 + a[1] * z1 + a[4] * x_e
-    s[W_LAG + 1] = a[2] * z0 + a[3] * z1 + a[5] * x_e
-    return p[R_ME] * c
-
-
-@njit(cache=True)
-def ifdl_rig_step(
-    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """Tick ``k`` of the rig: apply ``command = [drive, current]`` over one sample and
-    write the rig's state at the end of it into ``truth`` (:data:`IFDL_TRUTH` order).
-
-    Ideal drive: the (delayed) motor force, less the centring force of the washout on the
-    shaker's relative displacement at the start of the sample, is held. Shaker drive: the
-    servo voltage is held; Eq. (4.7) discretised with ZOH gives the shaker's velocity
-    ``v_{k+1}``, its mean relative acceleration ``ā_e = (v_{k+1} − v_k)/dt`` drives the
-    slab; when the motor force that takes exceeds the saturation, the sample is redone with
-    the force clipped.
-    """
-    current = command[1]
-    if p[R_SHAKER] == 0.0:
-        centring = _centring_force(p, s)
-        _step_force(p, s, _delayed(p, s, command[0]) - centring, kind, sp, ss, current)
-    else:
-        u = command[0]
-        shaker = s[RIG_STATE : RIG_STATE + int(p[R_NS])]
-        shaker_step(p[R_MATRICES:], shaker, u)
-        a_e = shaker[2]  # the servo's mean relative acceleration over the sample
-        before = s[BEFORE : BEFORE + 8]
-        before[:] = s[:8]
-        v_e = before[V_E] + a_e * p[R_DT]
-        x_e = before[X_E] + 0.5 * p[R_DT] * (before[V_E] + v_e)
-        _step_shaker_acceleration(p, s, a_e, v_e, x_e, kind, sp, ss, current)
-        limit = p[R_MOTOR]
-        if abs(s[F_M]) > limit:  # the motor cannot give that force: saturate it
-            free = s[F_M]
-            s[:8] = before
-            _step_force(p, s, min(max(free, -limit), limit), kind, sp, ss, current)
-            if s[SAT_TICKS] == 0.0:
-                s[SAT_FIRST] = k
-            s[SAT_TICKS] += 1.0
-        truth[8] = u
-    specimen_commit(kind, sp, ss, s[X_S], s[V_S], current, p[R_DT])
-    truth[0], truth[1], truth[2] = s[X_S], s[V_S], s[A_S]
-    truth[3], truth[4], truth[5] = s[F_D], current, s[F_M]
-    truth[6], truth[7] = s[V_E], s[X_E]

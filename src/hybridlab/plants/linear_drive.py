@@ -72,6 +72,8 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, Pack, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
+from hybridlab.plants.transfer_kind import transfer
 
 OUTPUTS = (
     "cylinder_displacement",
@@ -566,8 +568,13 @@ when ``rigid=False``."""
 
 # ------------------------------------------------------------------ the compiled transfer system
 
-_FIELDS = ("n", "dt", "phi", "gamma_v", "gamma_w", "c")
-(P_N, P_DT, P_PHI, P_GV, P_GW, P_C) = range(6)
+LINEAR_DRIVE_FIELDS = (
+    ("n", "1"), ("dt", "s"), ("phi", "1"), ("gamma_v", "1"), ("gamma_w", "1"), ("c", "1"),
+)  # fmt: skip
+"""The header of :func:`linear_drive_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+states ``n``, the sample, then where the blocks ``Φ``, ``Γ_v``, ``Γ_w`` and ``C`` of
+:class:`DiscretePlant` start."""
+P = layout(LINEAR_DRIVE_FIELDS)
 
 LINEAR_DRIVE_TRUTH: tuple[Channel, ...] = (
     Channel("cylinder_displacement", "m"),
@@ -579,72 +586,9 @@ LINEAR_DRIVE_TRUTH: tuple[Channel, ...] = (
 )
 
 
-class LinearDriveRig:
-    """The discrete plant of :class:`LinearDrivePlant` as the transfer system of a virtual lab.
-
-    Command: the velocity command ``v_c`` (m/s), held over the sample. Truth (and, without
-    sensors, measurement) at the end of the sample: the cylinder's displacement and
-    velocity, its mean acceleration over the sample, the filtered feedback force ``F_f``
-    (the controller's input), the fluid force ``F_w`` of the specimen and the load-cell
-    force ``F_k = F_w + F_i``.
-
-    Parameters
-    ----------
-    plant
-        The continuous plant.
-    dt
-        Sample time (s) of the loop.
-    """
-
-    limit_kinds: ClassVar[dict[str, str]] = {
-        "drive_stroke": "length",
-        "drive_velocity": "velocity",
-    }
-    limit_presets: ClassVar[dict[str, dict[str, float]]] = {}
-    controller_default: dict | None = None
-
-    def __init__(self, plant: LinearDrivePlant, dt: float) -> None:
-        self.plant = plant
-        self.dt = dt
-        self.sampled = plant.discrete(dt)
-        self.command_channels = (Channel("velocity_command", "m/s"),)
-        self.truth_channels = LINEAR_DRIVE_TRUTH
-        self.state_size = 2 * self.sampled.n_states
-
-    @property
-    def title(self) -> str:
-        """What the transfer system is."""
-        kind = "rigid" if self.plant.rig.rigid else "flexible"
-        return f"linear drive with a {kind} rig"
-
-    def limits(self, given: dict[str, float]) -> list[Limit]:
-        """Trip limits: ``drive_stroke`` (m) and ``drive_velocity`` (m/s)."""
-        known = {
-            "drive_stroke": ("cylinder_displacement", "mm", 1e3),
-            "drive_velocity": ("cylinder_velocity", "mm/s", 1e3),
-        }
-        return named_limits(known, given)
-
-    def parameters(self, batch: int) -> np.ndarray:
-        """Packed ``[n, dt, Φ, Γ_v, Γ_w, C]`` for every member."""
-        d = self.sampled
-        pack = Pack(_FIELDS, batch)
-        pack.add("n", d.n_states)
-        pack.add("dt", self.dt)
-        pack.add("phi", d.phi, d.phi.shape)
-        pack.add("gamma_v", d.gamma_v, d.gamma_v.shape)
-        pack.add("gamma_w", d.gamma_w, d.gamma_w.shape)
-        pack.add("c", d.c, d.c.shape)
-        return pack.array()
-
-    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
-        """The drive reports nothing."""
-        return []
-
-
 @njit(cache=True)
 def linear_drive_step(
-    p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
     command: np.ndarray, truth: np.ndarray,
 ) -> None:  # fmt: skip
     """One sample of :class:`LinearDriveRig` (see :class:`DiscretePlant`).
@@ -657,9 +601,9 @@ def linear_drive_step(
     with that ``ā`` and their mean held into the force filter — a midpoint rule, without
     the half-sample lag of holding the end value. State: ``[x (n), scratch (n)]``.
     """
-    n = int(p[P_N])
-    dt = p[P_DT]
-    phi, gv, gw, c = int(p[P_PHI]), int(p[P_GV]), int(p[P_GW]), int(p[P_C])
+    n = int(p[P.n])
+    dt = p[P.dt]
+    phi, gv, gw, c = int(p[P.phi]), int(p[P.gamma_v]), int(p[P.gamma_w]), int(p[P.c])
     v = command[0]
     x = s[:n]
     xn = s[n : 2 * n]
@@ -692,3 +636,77 @@ def linear_drive_step(
         fi += p[c + 4 * n + j] * x[j]
     truth[0], truth[1], truth[2] = y, yd, a_mean
     truth[3], truth[4], truth[5] = ff, f_end, f_end + fi
+
+
+def _state_size(rig: LinearDriveRig) -> int:
+    """``[x (n), scratch (n)]``."""
+    return 2 * rig.sampled.n_states
+
+
+@transfer(
+    "linear_drive",
+    LINEAR_DRIVE_FIELDS,
+    state_size=_state_size,
+    step=linear_drive_step,
+    tail=True,
+)
+class LinearDriveRig:
+    """The discrete plant of :class:`LinearDrivePlant` as the transfer system of a virtual lab.
+
+    Command: the velocity command ``v_c`` (m/s), held over the sample. Truth (and, without
+    sensors, measurement) at the end of the sample: the cylinder's displacement and
+    velocity, its mean acceleration over the sample, the filtered feedback force ``F_f``
+    (the controller's input), the fluid force ``F_w`` of the specimen and the load-cell
+    force ``F_k = F_w + F_i``.
+
+    Parameters
+    ----------
+    plant
+        The continuous plant.
+    dt
+        Sample time (s) of the loop.
+    """
+
+    limit_kinds: ClassVar[dict[str, str]] = {
+        "drive_stroke": "length",
+        "drive_velocity": "velocity",
+    }
+    limit_presets: ClassVar[dict[str, dict[str, float]]] = {}
+    controller_default: dict | None = None
+
+    def __init__(self, plant: LinearDrivePlant, dt: float) -> None:
+        self.plant = plant
+        self.dt = dt
+        self.sampled = plant.discrete(dt)
+        self.command_channels = (Channel("velocity_command", "m/s"),)
+        self.truth_channels = LINEAR_DRIVE_TRUTH
+
+    @property
+    def title(self) -> str:
+        """What the transfer system is."""
+        kind = "rigid" if self.plant.rig.rigid else "flexible"
+        return f"linear drive with a {kind} rig"
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """Trip limits: ``drive_stroke`` (m) and ``drive_velocity`` (m/s)."""
+        known = {
+            "drive_stroke": ("cylinder_displacement", "mm", 1e3),
+            "drive_velocity": ("cylinder_velocity", "mm/s", 1e3),
+        }
+        return named_limits(known, given)
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """Packed ``[n, dt, Φ, Γ_v, Γ_w, C]`` for every member."""
+        d = self.sampled
+        pack = Pack(tuple(name for name, _ in LINEAR_DRIVE_FIELDS), batch)
+        pack.add("n", d.n_states)
+        pack.add("dt", self.dt)
+        pack.add("phi", d.phi, d.phi.shape)
+        pack.add("gamma_v", d.gamma_v, d.gamma_v.shape)
+        pack.add("gamma_w", d.gamma_w, d.gamma_w.shape)
+        pack.add("c", d.c, d.c.shape)
+        return pack.array()
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """The drive reports nothing."""
+        return []

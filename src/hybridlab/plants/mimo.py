@@ -34,7 +34,9 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
 from hybridlab.plants.sensors import standard_normal
+from hybridlab.plants.transfer_kind import transfer
 
 TWO_PI = 2.0 * math.pi
 MARTHS_PAIR = TWO_PI * (-50.0 + 63.0j)
@@ -77,6 +79,59 @@ def _numerator_row(zeros: Sequence[complex], gain: float, n: int) -> np.ndarray:
     return np.concatenate((np.zeros(n - num.size), num))
 
 
+MIMO_FIELDS = (("channels", "1"), ("states", "1"))
+"""The row of :func:`mimo_step`: ``n`` channels, ``n_z`` states, then the block
+``[Φ, Γ, C, D, σ, seeds, V/m, V offset]``, each matrix row by row."""
+P = layout(MIMO_FIELDS)
+
+
+@njit(cache=True)
+def mimo_step(
+    k: int, p: np.ndarray, s: np.ndarray, specimen: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the plant (module docstring): ``z⁺ = Φ z + Γ u``, ``y = C z⁺ + D u``, the
+    sensor readings ``y_i + σ_i N_i(k + 1)`` and the drive voltages of ``u``; the plant
+    holds its specimen in its matrices, so ``specimen`` is not loaded."""
+    n, nz = int(p[P.channels]), int(p[P.states])
+    phi = P.end
+    gam = phi + nz * nz
+    cc = gam + nz * n
+    dd = cc + n * nz
+    sig = dd + n * n
+    seeds = sig + n
+    vpm = seeds + n
+    voff = vpm + n
+    z = s[:nz]
+    zc = s[nz : 2 * nz]
+    zc[:] = z
+    for i in range(nz):
+        total = 0.0
+        for j in range(nz):
+            total += p[phi + i * nz + j] * zc[j]
+        for j in range(n):
+            total += p[gam + i * n + j] * command[j]
+        z[i] = total
+    for i in range(n):
+        y = 0.0
+        for j in range(nz):
+            y += p[cc + i * nz + j] * z[j]
+        for j in range(n):
+            y += p[dd + i * n + j] * command[j]
+        truth[i] = y
+        noise = p[sig + i]
+        truth[n + i] = y + (
+            noise * standard_normal(int(p[seeds + i]), k + 1) if noise > 0 else 0.0
+        )
+        truth[2 * n + i] = command[i] * p[vpm + i] + p[voff + i]
+
+
+def _state_size(plant: MimoPlant) -> int:
+    """``z`` and its copy of the previous sample (at least one value)."""
+    return max(2 * plant.a.shape[0], 1)
+
+
+@transfer("mimo", MIMO_FIELDS, state_size=_state_size, step=mimo_step, tail=True)
 class MimoPlant:
     """The state-space plant of the module docstring.
 
@@ -150,7 +205,6 @@ class MimoPlant:
             *(Channel(f"measured_displacement_{i + 1}", "m") for i in range(n)),
             *(Channel(f"command_voltage_{i + 1}", "V") for i in range(n)),
         )
-        self.state_size = max(2 * nz, 1)
         h = dt
         ha = h * self.a
         eye = np.eye(nz)
@@ -212,43 +266,6 @@ class MimoPlant:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """The plant reports nothing."""
         return []
-
-
-@njit(cache=True)
-def mimo_step(k: int, p: np.ndarray, s: np.ndarray, command: np.ndarray, truth: np.ndarray):
-    """One sample of the plant (module docstring): ``z⁺ = Φ z + Γ u``, ``y = C z⁺ + D u``, the
-    sensor readings ``y_i + σ_i N_i(k + 1)`` and the drive voltages of ``u``."""
-    n, nz = int(p[0]), int(p[1])
-    phi = 2
-    gam = phi + nz * nz
-    cc = gam + nz * n
-    dd = cc + n * nz
-    sig = dd + n * n
-    seeds = sig + n
-    vpm = seeds + n
-    voff = vpm + n
-    z = s[:nz]
-    zc = s[nz : 2 * nz]
-    zc[:] = z
-    for i in range(nz):
-        total = 0.0
-        for j in range(nz):
-            total += p[phi + i * nz + j] * zc[j]
-        for j in range(n):
-            total += p[gam + i * n + j] * command[j]
-        z[i] = total
-    for i in range(n):
-        y = 0.0
-        for j in range(nz):
-            y += p[cc + i * nz + j] * z[j]
-        for j in range(n):
-            y += p[dd + i * n + j] * command[j]
-        truth[i] = y
-        noise = p[sig + i]
-        truth[n + i] = y + (
-            noise * standard_normal(int(p[seeds + i]), k + 1) if noise > 0 else 0.0
-        )
-        truth[2 * n + i] = command[i] * p[vpm + i] + p[voff + i]
 
 
 def marths_roots(scales: Sequence[float] = (1.0,) * 9) -> dict[str, tuple]:

@@ -13,8 +13,28 @@ import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.parts import layout
+from hybridlab.plants.transfer_kind import transfer
+
+SCRIPTED_FIELDS = (("rows", "1"), ("channels", "1"))
+"""The row of :func:`scripted_step`: the script's shape, then its ``rows × channels``
+values (SI) row by row."""
+P = layout(SCRIPTED_FIELDS)
 
 
+@njit(cache=True)
+def scripted_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """Row ``k`` of the script (the last row once it runs out); the command is ignored."""
+    rows, n = int(p[P.rows]), int(p[P.channels])
+    r = min(k, rows - 1)
+    for i in range(n):
+        truth[i] = p[P.end + r * n + i]
+
+
+@transfer("scripted", SCRIPTED_FIELDS, state_size=0, step=scripted_step, tail=True)
 class ScriptedSide:
     """Transfer system whose measurements are a table ``(N, n)``, one row per tick.
 
@@ -43,7 +63,6 @@ class ScriptedSide:
         self.script = table
         self.truth_channels = channels
         self.command_channels = commands
-        self.state_size = 0
 
     def limits(self, given: dict[str, float]) -> list[Limit]:
         """A script has no limits."""
@@ -57,12 +76,3 @@ class ScriptedSide:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """A script reports nothing."""
         return []
-
-
-@njit(cache=True)
-def scripted_step(k: int, p: np.ndarray, truth: np.ndarray) -> None:
-    """Row ``k`` of the script (the last row once it runs out)."""
-    rows, n = int(p[0]), int(p[1])
-    r = min(k, rows - 1)
-    for i in range(n):
-        truth[i] = p[2 + r * n + i]

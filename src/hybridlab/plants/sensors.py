@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
 
 IFDL_SENSOR_SENSITIVITY: dict[str, float] = {
     # force transducer LUK-A-100KNSA1 + amplifier DA-16A: 100 kN rated ↔ 5 V (Tables 2.2–2.3)
@@ -82,8 +83,12 @@ class SensorChannel:
         return (self.sensitivity, self.noise_rms, self.full_scale, float(self.bits))
 
 
-SENSOR_FIELDS = 4
-"""Parameters of one channel for :func:`sensor_read`: sensitivity, noise, range, bits."""
+SENSOR_FIELDS = (
+    ("sensitivity", "V/unit"), ("noise_rms", "unit"), ("full_scale", "V"), ("bits", "1"),
+)  # fmt: skip
+"""The row of one channel for :func:`sensor_read` (:meth:`SensorChannel.row`); ``unit`` is
+the measured quantity's SI unit."""
+Q = layout(SENSOR_FIELDS)
 
 
 @njit(cache=True)
@@ -113,14 +118,15 @@ def standard_normal(seed: int, counter: int) -> float:
 @njit(cache=True)
 def sensor_read(p: np.ndarray, value: float, seed: int, counter: int) -> float:
     """What the DSP reads of ``value`` (SI in, SI out), the three stages of the module
-    docstring; ``p = [sensitivity (V/unit), noise_rms (unit), full_scale (V), bits]``.
+    docstring; ``p`` the row :data:`SENSOR_FIELDS`.
 
     The noise is draw ``counter`` of the normal sequence ``seed`` (:func:`standard_normal`).
     """
-    if p[1] > 0.0:
-        value = value + p[1] * standard_normal(seed, counter)
-    volts = min(max(value * p[0], -p[2]), p[2])
-    if p[3] > 0.0:
-        lsb = 2.0 * p[2] / 2.0 ** p[3]
+    gain, full_scale, bits = p[Q.sensitivity], p[Q.full_scale], p[Q.bits]
+    if p[Q.noise_rms] > 0.0:
+        value = value + p[Q.noise_rms] * standard_normal(seed, counter)
+    volts = min(max(value * gain, -full_scale), full_scale)
+    if bits > 0.0:
+        lsb = 2.0 * full_scale / 2.0**bits
         volts = lsb * np.round(volts / lsb)
-    return volts / p[0]
+    return volts / gain

@@ -52,6 +52,8 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
+from hybridlab.plants.transfer_kind import transfer
 
 SERVO_TRUTH: tuple[Channel, ...] = (
     Channel("actuator_displacement", "m"),
@@ -72,6 +74,44 @@ def _positive(name: str, value: float | np.ndarray) -> None:
         raise ConfigError(name, value, "a positive value")
 
 
+_SAMPLE = (("dt", "s"), ("substeps", "1"))
+LINEAR_FIELDS = (
+    *_SAMPLE,
+    ("a1_beta0", "N/(m·s^3)"), ("a2", "N/m"), ("a3", "1/s"), ("beta1", "1/s"),
+    ("beta2", "1/s^2"), ("gain", "1"), ("moving_mass", "kg"),
+)  # fmt: skip
+"""The row of the linear form: the sample, then its parameters in declaration order."""
+NONLINEAR_FIELDS = (
+    *_SAMPLE,
+    ("kp", "V/m"), ("valve_gain", "m/V"), ("valve_frequency", "rad/s"),
+    ("valve_damping", "1"), ("flow_gain", "m^2/s"), ("supply_pressure", "Pa"),
+    ("area", "m^2"), ("bulk_modulus", "Pa"), ("volume", "m^3"),
+    ("leakage", "m^3/(s·Pa)"), ("gain", "1"), ("moving_mass", "kg"),
+)  # fmt: skip
+"""The row of the nonlinear form."""
+S, L, N = layout(_SAMPLE), layout(LINEAR_FIELDS), layout(NONLINEAR_FIELDS)
+STATE_SIZE = 30
+"""``[q or x_v, its rate, f or P_L, x, ẋ]`` and the RK4 scratch (25 values)."""
+
+
+@njit(cache=True)
+def servo_linear_step(
+    k: int, p: np.ndarray, s: np.ndarray, specimen: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the linear form (:func:`servo_hydraulic_step`)."""
+    servo_hydraulic_step(0, p, s, specimen, sp, ss, command, truth)
+
+
+@njit(cache=True)
+def servo_nonlinear_step(
+    k: int, p: np.ndarray, s: np.ndarray, specimen: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the nonlinear form (:func:`servo_hydraulic_step`)."""
+    servo_hydraulic_step(1, p, s, specimen, sp, ss, command, truth)
+
+
 class _Actuator:
     """What both forms share: channels, limits, the packed parameters."""
 
@@ -86,8 +126,6 @@ class _Actuator:
     controller_default: dict | None = None
     command_channels = (Channel("actuator_displacement_command", "m"),)
     truth_channels = SERVO_TRUTH
-    state_size = 30
-    """``[q or x_v, its rate, f or P_L, x, ẋ]`` and the RK4 scratch (25 values)."""
     _skip: ClassVar[tuple[str, ...]] = ("dt", "substeps")
 
     dt: float
@@ -113,6 +151,7 @@ class _Actuator:
         return []
 
 
+@transfer("servo_hydraulic", LINEAR_FIELDS, state_size=STATE_SIZE, step=servo_linear_step)
 @dataclass
 class ServoHydraulicActuator(_Actuator):
     """The linear benchmark actuator (module docstring), SI units throughout.
@@ -168,6 +207,12 @@ class ServoHydraulicActuator(_Actuator):
         return np.array([float(self.gain) * float(self.a1_beta0)]), den
 
 
+@transfer(
+    "servo_hydraulic_nonlinear",
+    NONLINEAR_FIELDS,
+    state_size=STATE_SIZE,
+    step=servo_nonlinear_step,
+)
 @dataclass
 class NonlinearServoHydraulicActuator(_Actuator):
     """The nonlinear actuator (module docstring), SI units throughout. The defaults are
@@ -282,14 +327,16 @@ def _derivative(
     x, v = z[3], z[4]
     fs = specimen_force(specimen, sp, ss, x, v, 0.0)
     if kind == 0:
-        a1b0, a2, a3, b1, b2, g, me = p[2], p[3], p[4], p[5], p[6], p[7], p[8]
+        a1b0, a2, a3 = p[L.a1_beta0], p[L.a2], p[L.a3]
+        b1, b2, g, me = p[L.beta1], p[L.beta2], p[L.gain], p[L.moving_mass]
         dz[0] = z[1]
         dz[1] = a1b0 * (g * u - x) - b1 * z[1] - b2 * z[0]
         dz[2] = z[0] - a2 * v - a3 * z[2]
         force = z[2]
     else:
-        kp, ks, wv, zv, kv, ps = p[2], p[3], p[4], p[5], p[6], p[7]
-        area, be, vt, cl, g, me = p[8], p[9], p[10], p[11], p[12], p[13]
+        kp, ks, wv, zv = p[N.kp], p[N.valve_gain], p[N.valve_frequency], p[N.valve_damping]
+        kv, ps, area, be = p[N.flow_gain], p[N.supply_pressure], p[N.area], p[N.bulk_modulus]
+        vt, cl, g, me = p[N.volume], p[N.leakage], p[N.gain], p[N.moving_mass]
         dz[0] = z[1]
         dz[1] = wv * wv * (ks * kp * (g * u - x) - z[0]) - 2.0 * zv * wv * z[1]
         pl = z[2]
@@ -310,8 +357,8 @@ def servo_hydraulic_step(
     """One sample of the actuator form ``kind`` (0 linear, 1 nonlinear) with the command
     held: ``substeps`` RK4 steps of the module docstring's equations; then the specimen's
     internal state is committed and ``truth = [x, ẋ, f]`` written."""
-    n_sub = int(p[1])
-    h = p[0] / n_sub
+    n_sub = int(p[S.substeps])
+    h = p[S.dt] / n_sub
     u = command[0]
     k1, k2, k3, k4, z = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]
     for _ in range(n_sub):
@@ -327,6 +374,6 @@ def servo_hydraulic_step(
         _derivative(kind, p, z, u, specimen, sp, ss, k4)
         for i in range(5):
             s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    force = s[2] if kind == 0 else p[8] * s[2]
-    specimen_commit(specimen, sp, ss, s[3], s[4], 0.0, p[0])
+    force = s[2] if kind == 0 else p[N.area] * s[2]
+    specimen_commit(specimen, sp, ss, s[3], s[4], 0.0, p[S.dt])
     truth[0], truth[1], truth[2] = s[3], s[4], force

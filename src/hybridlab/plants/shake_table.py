@@ -29,6 +29,8 @@ from scipy.linalg import expm
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout
+from hybridlab.plants.transfer_kind import transfer
 
 SHAKE_TABLE_COMMANDS = (
     Channel("table_displacement_command", "m"),
@@ -42,7 +44,49 @@ SHAKE_TABLE_TRUTH = (
     Channel("damper_current", "A"),
 )
 
+SHAKE_TABLE_FIELDS = (
+    ("ideal", "1"),
+    ("a11", "1"), ("a12", "s"), ("a21", "1/s"), ("a22", "1"),
+    ("b1", "1"), ("b2", "1/s"),
+    ("delay_samples", "1"),
+    ("dt", "s"),
+)  # fmt: skip
+"""The row of :func:`shake_table_step`: ideal (1) or not (0), the ZOH map
+``[x, ẋ]⁺ = A_d [x, ẋ] + B_d u`` row by row, the delay in whole samples and the sample time."""
+P = layout(SHAKE_TABLE_FIELDS)
 
+
+@njit(cache=True)
+def shake_table_step(
+    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
+    command: np.ndarray, truth: np.ndarray,
+) -> None:  # fmt: skip
+    """One sample of the table and the damper it strokes (module docstring)."""
+    current = command[2]
+    if p[P.ideal] > 0.0:
+        x, v = command[0], command[1]
+    else:
+        nd = int(p[P.delay_samples])
+        u = command[0]
+        if nd > 0:
+            slot = 2 + k % nd
+            u = s[slot]
+            s[slot] = command[0]
+        x = p[P.a11] * s[0] + p[P.a12] * s[1] + p[P.b1] * u
+        v = p[P.a21] * s[0] + p[P.a22] * s[1] + p[P.b2] * u
+    s[0], s[1] = x, v
+    truth[0], truth[1] = x, v
+    truth[2] = specimen_force(kind, sp, ss, x, v, current)
+    truth[3] = current
+    specimen_commit(kind, sp, ss, x, v, current, p[P.dt])
+
+
+def _state_size(table: ShakeTable) -> int:
+    """``[x, ẋ]`` and the delay line (at least one slot)."""
+    return 2 + max(table.delay_samples, 1)
+
+
+@transfer("shake_table", SHAKE_TABLE_FIELDS, state_size=_state_size, step=shake_table_step)
 class ShakeTable:
     """Second-order shake table with a pure delay (module docstring).
 
@@ -83,7 +127,6 @@ class ShakeTable:
         self.ideal = ideal
         self.command_channels = SHAKE_TABLE_COMMANDS
         self.truth_channels = SHAKE_TABLE_TRUTH
-        self.state_size = 2 + max(self.delay_samples, 1)
         w = 2 * np.pi * frequency
         a = np.array([[0.0, 1.0], [-(w**2), -2 * damping_ratio * w]])
         aug = np.zeros((3, 3))
@@ -117,28 +160,3 @@ class ShakeTable:
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """The table model reports nothing."""
         return []
-
-
-@njit(cache=True)
-def shake_table_step(
-    k: int, p: np.ndarray, s: np.ndarray, kind: int, sp: np.ndarray, ss: np.ndarray,
-    command: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """One sample of the table and the damper it strokes (module docstring)."""
-    current = command[2]
-    if p[0] > 0.0:
-        x, v = command[0], command[1]
-    else:
-        nd = int(p[7])
-        u = command[0]
-        if nd > 0:
-            slot = 2 + k % nd
-            u = s[slot]
-            s[slot] = command[0]
-        x = p[1] * s[0] + p[2] * s[1] + p[5] * u
-        v = p[3] * s[0] + p[4] * s[1] + p[6] * u
-    s[0], s[1] = x, v
-    truth[0], truth[1] = x, v
-    truth[2] = specimen_force(kind, sp, ss, x, v, current)
-    truth[3] = current
-    specimen_commit(kind, sp, ss, x, v, current, p[8])

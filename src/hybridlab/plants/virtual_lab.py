@@ -25,13 +25,16 @@ down to ``rest`` at ``ramp = 0``. The ramp is the drive signal after the D/A con
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, Pack
 from hybridlab.devices.specimen import SPECIMENS, specimen_part
 from hybridlab.plants.sensors import SENSOR_FIELDS, SensorChannel, sensor_read
-from hybridlab.plants.transfer import TRANSFER_KINDS, TransferSystem, transfer_step
+from hybridlab.plants.transfer import transfer_part, transfer_step
+from hybridlab.plants.transfer_kind import TRANSFERS
 
 FIELDS = (
     "plant_kind",
@@ -48,7 +51,7 @@ FIELDS = (
 )
 (L_PLANT_KIND, L_SPEC_KIND, L_NCMD, L_NCH, L_SEED, L_SPEC_STATE) = range(6)
 (L_PLANT, L_SPEC, L_SENSORS, L_DAC, L_REST) = range(6, 11)
-_OFF = SENSOR_FIELDS + 1  # one flag + the sensor's parameters per channel
+_OFF = len(SENSOR_FIELDS) + 1  # one flag + the sensor's parameters per channel
 
 
 class VirtualLab:
@@ -71,7 +74,7 @@ class VirtualLab:
 
     def __init__(
         self,
-        plant: TransferSystem,
+        plant: Any,
         specimen: object | None = None,
         sensors: dict[str, SensorChannel] | None = None,
         dac: dict[str, SensorChannel] | None = None,
@@ -106,7 +109,7 @@ class VirtualLab:
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Events of the transfer system after a run, from the final states ``(B, S)``."""
-        return self.plant.events(state[:, : self.plant.state_size], n_ticks)
+        return self.plant.events(state[:, : TRANSFERS.of(self.plant).size(self.plant)], n_ticks)
 
     def _bank(self, channels: tuple[Channel, ...], chosen: dict[str, SensorChannel]) -> list:
         rows = []
@@ -118,20 +121,21 @@ class VirtualLab:
     def compiled(self, batch: int) -> tuple[np.ndarray, int]:
         """The packed parameters ``(B, P)`` and the state size of :func:`lab_exchange`."""
         pack = Pack(FIELDS, batch)
+        plant_kind, plant_p, plant_size = transfer_part(self.plant, batch)
         spec_kind, spec_p = specimen_part(self.specimen, batch)
         spec_size = SPECIMENS.state_size(spec_kind)
-        pack.add("plant_kind", TRANSFER_KINDS[type(self.plant)])
+        pack.add("plant_kind", plant_kind)
         pack.add("specimen_kind", spec_kind)
         pack.add("n_commands", len(self.command_channels))
         pack.add("n_channels", len(self.truth_channels))
         pack.add("seed", self.seed)
-        pack.add("specimen_state", self.plant.state_size)
-        pack.add_block("plant", self.plant.parameters(batch))
+        pack.add("specimen_state", plant_size)
+        pack.add_block("plant", plant_p)
         pack.add_block("specimen", spec_p)
         pack.add_block("sensors", np.array(self._bank(self.truth_channels, self.sensors)))
         pack.add_block("dac", np.array(self._bank(self.command_channels, self.dac)))
         pack.add_block("rest", np.array([c.rest for c in self.command_channels] or [0.0]))
-        state = self.plant.state_size + spec_size + 2 * len(self.command_channels) + 1
+        state = plant_size + spec_size + 2 * len(self.command_channels) + 1
         return pack.array(), state
 
 
@@ -150,9 +154,9 @@ def _measure(p: np.ndarray, k: int, measurement: np.ndarray, truth: np.ndarray) 
     n = int(p[L_NCH])
     seed = int(p[L_SEED])
     for i in range(n):
-        row = bank + i * 5
+        row = bank + i * _OFF
         if p[row] > 0.0:
-            measurement[i] = sensor_read(p[row + 1 : row + 5], truth[i], seed, (k + 1) * n + i)
+            measurement[i] = sensor_read(p[row + 1 : row + _OFF], truth[i], seed, (k + 1) * n + i)
         else:
             measurement[i] = truth[i]
 
@@ -184,10 +188,10 @@ def lab_exchange(
     else:
         dac = int(p[L_DAC])
         for i in range(n_cmd):
-            row = dac + i * 5
+            row = dac + i * _OFF
             applied[i] = command[i]
             if p[row] > 0.0:  # a D/A converter adds no noise
-                applied[i] = sensor_read(p[row + 1 : row + 5], command[i], 0, 0)
+                applied[i] = sensor_read(p[row + 1 : row + _OFF], command[i], 0, 0)
     transfer_step(
         int(p[L_PLANT_KIND]), k, p[int(p[L_PLANT]) :], s[:spec_state],
         int(p[L_SPEC_KIND]), p[int(p[L_SPEC]) :], s[spec_state:tail],

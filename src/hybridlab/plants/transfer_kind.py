@@ -1,0 +1,64 @@
+"""The transfer-system family: its kernel slot, and the decorator a transfer system
+declares itself with.
+
+A transfer system (DESIGN "PhysicalSide") applies the D/A-converted command over one
+sample, loads the specimen and writes its true state at the end of the sample into
+``truth`` (DESIGN "Time and the clock"). Its one kernel, with parameters ``p`` and
+internal state ``s`` of one batch member:
+
+- ``step(k, p, s, specimen, sp, ss, command, truth)``: tick ``k``; ``specimen`` is the
+  specimen's kind code with its parameters ``sp`` and state ``ss``, which the kernel
+  loads through ``specimen_force``/``specimen_commit`` (:mod:`hybridlab.devices.specimen`).
+
+A class declares itself with :func:`transfer` (:mod:`hybridlab.parts`): its TOML-facing
+name, its parameter fields with units (read as whole rows from its
+``parameters(batch)``), its state size and its ``step`` kernel; the dispatch over every
+declared kind is generated in :mod:`hybridlab.plants.transfer`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from hybridlab.parts import Family, Slot
+
+TRANSFERS = Family(
+    "transfer",
+    (Slot("step", "k, p, s, specimen, sp, ss, command, truth", None),),
+)
+"""The declared transfer-system kinds."""
+
+
+def _rows(model: Any, batch: int) -> np.ndarray:
+    """A transfer system's ``(B, P)`` rows: its ``parameters(batch)``."""
+    return np.asarray(model.parameters(batch))
+
+
+def transfer(
+    name: str,
+    parameters: Sequence[tuple[str, str]],
+    *,
+    state_size: int | Callable[[Any], int],
+    step: Any,
+    tail: bool = False,
+) -> Callable[[type], type]:
+    """Declare a class as the transfer-system kind ``name``.
+
+    Parameters
+    ----------
+    name
+        The kind's name.
+    parameters
+        ``(field, unit)`` of the row ``parameters(batch)`` gives, in the kernel's order;
+        with ``tail`` the last field is the start of a block of any length.
+    state_size
+        Length of the internal state ``s``, or its function of the instance.
+    step
+        The compiled ``step`` kernel (module docstring).
+    """
+    return TRANSFERS.declare(
+        name, parameters, state_size=state_size, rows=_rows, tail=tail, step=step
+    )
