@@ -36,13 +36,16 @@ are written once, in the declaration, and the kernel follows their order.
 Parts outside the package
 -------------------------
 ``HYBRIDLAB_PARTS`` lists modules (dotted names, or paths of ``.py`` files), separated by
-``os.pathsep``, that declare parts of their own; the family imports them before it
-generates its dispatch. A declaration after the dispatch exists is refused, naming the
-kind: the compiled code that calls the dispatch could not reach it.
+``os.pathsep``, that declare parts of their own; each family imports those that import
+its family module just before it generates its dispatch (:func:`load_plugins`), so that a
+transfer system outside the package may import the specimen dispatch. A declaration
+after the dispatch exists is refused, naming the kind: the compiled code that calls the
+dispatch could not reach it.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import importlib
 import importlib.util
@@ -165,11 +168,16 @@ class Family:
         The family (``"specimen"``), as the TOML table and the messages name it.
     slots
         Its kernel slots; the first is the one every kind must declare.
+    module
+        The module that defines the family and its decorator (``__name__`` there): the
+        parts outside the package that import it are imported by this family
+        (:func:`load_plugins`).
     """
 
-    def __init__(self, name: str, slots: tuple[Slot, ...]) -> None:
+    def __init__(self, name: str, slots: tuple[Slot, ...], module: str) -> None:
         self.name = name
         self.slots = slots
+        self.module = module
         self.kinds: dict[str, Kind] = {}
         self._by_model: dict[type, Kind] = {}
         self._module: ModuleType | None = None
@@ -331,7 +339,7 @@ class Family:
         digest in the kernel cache's stamps (:func:`register_generated`)."""
         if self._module is not None:
             return self._module
-        load_plugins()
+        load_plugins(self.module)
         source = self.source()
         digest = hashlib.sha256(source.encode()).hexdigest()
         name = f"hybridlab_{self.name}_dispatch_{digest[:12]}"
@@ -352,24 +360,65 @@ class Family:
         return module
 
 
-def load_plugins() -> list[ModuleType]:
-    """Import every module named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path
-    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``)."""
+def _plugin_source(entry: str) -> tuple[str, Path | None]:
+    """The module name a plugin entry is imported under, and its file."""
+    if entry.endswith(".py"):
+        path = Path(entry).resolve()
+        if not path.is_file():
+            raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
+        return f"hybridlab_part_{path.stem}", path
+    try:
+        spec = importlib.util.find_spec(entry)
+    except ImportError as err:
+        raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} ({err})") from None
+    if spec is None:
+        raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} (no such module)")
+    origin = spec.origin
+    return entry, Path(origin) if origin and origin.endswith(".py") else None
+
+
+def _imports(path: Path | None) -> set[str]:
+    """The modules a file imports (``import a.b``, ``from a.b import c``)."""
+    if path is None:
+        return set()
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return names
+
+
+def load_plugins(family_module: str | None = None) -> list[ModuleType]:
+    """Import the modules named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path of
+    a ``.py`` file, imported under the name ``hybridlab_part_<stem>``) that import
+    ``family_module`` (the module whose decorator declares a family's kinds); every one
+    with ``None``.
+
+    Each family imports its own parts just before it generates its dispatch, so that a
+    part may import the dispatch of a family generated before its own (a transfer system
+    loads the specimen through ``specimen_force``).
+    """
     loaded = []
     for entry in filter(None, os.environ.get(PLUGINS_VARIABLE, "").split(os.pathsep)):
-        if entry.endswith(".py"):
-            path = Path(entry).resolve()
-            name = f"hybridlab_part_{path.stem}"
-            if name in sys.modules:
-                loaded.append(sys.modules[name])
-                continue
-            if not path.is_file():
-                raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
+        name, path = _plugin_source(entry)
+        if family_module is not None and family_module not in _imports(path):
+            continue
+        if name in sys.modules:
+            loaded.append(sys.modules[name])
+            continue
+        if path is not None and entry.endswith(".py"):
             spec = importlib.util.spec_from_file_location(name, path)
             assert spec is not None and spec.loader is not None
             module = importlib.util.module_from_spec(spec)
             sys.modules[name] = module
-            spec.loader.exec_module(module)
+            try:
+                spec.loader.exec_module(module)
+            except BaseException:
+                del sys.modules[name]
+                raise
         else:
             try:
                 module = importlib.import_module(entry)

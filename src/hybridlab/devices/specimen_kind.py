@@ -23,6 +23,7 @@ SPECIMENS = Family(
         Slot("force", "p, s, x, v, current", "0.0"),
         Slot("commit", "p, s, x, v, current, dt", None),
     ),
+    __name__,
 )
 """The declared specimen kinds."""
 

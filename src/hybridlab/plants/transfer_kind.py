@@ -19,17 +19,45 @@ declared kind is generated in :mod:`hybridlab.plants.transfer`.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
+from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.parts import Family, Slot
 
 TRANSFERS = Family(
     "transfer",
     (Slot("step", "k, p, s, specimen, sp, ss, command, truth", None),),
+    __name__,
 )
 """The declared transfer-system kinds."""
+
+
+class TransferSystem(Protocol):
+    """What a virtual lab asks of the model of a transfer system beside its declaration:
+    its channels, title, limits and events, and its packed rows."""
+
+    @property
+    def command_channels(self) -> tuple[Channel, ...]:
+        """The commands it takes, in slot order."""
+
+    @property
+    def truth_channels(self) -> tuple[Channel, ...]:
+        """Its state at the end of each sample, in slot order."""
+
+    @property
+    def title(self) -> str:
+        """What it is, in a few words."""
+
+    def limits(self, given: dict[str, float]) -> list[Limit]:
+        """Its trip limits from ``{name: value}``."""
+
+    def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
+        """What it reports after a run, from its final states ``(B, S)``."""
+
+    def parameters(self, batch: int) -> np.ndarray:
+        """The ``(B, P)`` rows of its declared fields (and tail)."""
 
 
 def _rows(model: Any, batch: int) -> np.ndarray:

@@ -25,8 +25,6 @@ down to ``rest`` at ``ramp = 0``. The ramp is the drive signal after the D/A con
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numba import njit
 
@@ -34,7 +32,7 @@ from hybridlab.contracts import Channel, Event, Limit, Pack
 from hybridlab.devices.specimen import SPECIMENS, specimen_part
 from hybridlab.plants.sensors import SENSOR_FIELDS, SensorChannel, sensor_read
 from hybridlab.plants.transfer import transfer_part, transfer_step
-from hybridlab.plants.transfer_kind import TRANSFERS
+from hybridlab.plants.transfer_kind import TRANSFERS, TransferSystem
 
 FIELDS = (
     "plant_kind",
@@ -74,7 +72,7 @@ class VirtualLab:
 
     def __init__(
         self,
-        plant: Any,
+        plant: TransferSystem,
         specimen: object | None = None,
         sensors: dict[str, SensorChannel] | None = None,
         dac: dict[str, SensorChannel] | None = None,
