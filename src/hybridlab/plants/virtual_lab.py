@@ -30,25 +30,22 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, Pack
 from hybridlab.devices.specimen import SPECIMENS, specimen_part
+from hybridlab.parts import layout
 from hybridlab.plants.sensors import SENSOR_FIELDS, SensorChannel, sensor_read
 from hybridlab.plants.transfer import transfer_part, transfer_step
 from hybridlab.plants.transfer_kind import TRANSFERS, TransferSystem
 
-FIELDS = (
-    "plant_kind",
-    "specimen_kind",
-    "n_commands",
-    "n_channels",
-    "seed",
-    "specimen_state",
-    "plant",
-    "specimen",
-    "sensors",
-    "dac",
-    "rest",
-)
-(L_PLANT_KIND, L_SPEC_KIND, L_NCMD, L_NCH, L_SEED, L_SPEC_STATE) = range(6)
-(L_PLANT, L_SPEC, L_SENSORS, L_DAC, L_REST) = range(6, 11)
+LAB_FIELDS = (
+    ("plant_kind", "1"), ("specimen_kind", "1"), ("n_commands", "1"), ("n_channels", "1"),
+    ("seed", "1"), ("specimen_state", "1"), ("plant", "1"), ("specimen", "1"),
+    ("sensors", "1"), ("dac", "1"), ("rest", "1"),
+)  # fmt: skip
+"""The header of :func:`lab_exchange`'s row (:class:`~hybridlab.contracts.Pack`): the
+transfer system's and the specimen's kind codes, the numbers of commands and channels,
+the noise seed, where the specimen's state starts, then where each block starts: the
+transfer system's row, the specimen's, the sensor bank, the D/A bank and the commands'
+rest values."""
+L = layout(LAB_FIELDS)
 _OFF = len(SENSOR_FIELDS) + 1  # one flag + the sensor's parameters per channel
 
 
@@ -118,7 +115,7 @@ class VirtualLab:
 
     def compiled(self, batch: int) -> tuple[np.ndarray, int]:
         """The packed parameters ``(B, P)`` and the state size of :func:`lab_exchange`."""
-        pack = Pack(FIELDS, batch)
+        pack = Pack(tuple(name for name, _ in LAB_FIELDS), batch)
         plant_kind, plant_p, plant_size = transfer_part(self.plant, batch)
         spec_kind, spec_p = specimen_part(self.specimen, batch)
         spec_size = SPECIMENS.state_size(spec_kind)
@@ -148,9 +145,9 @@ def lab_reset(p: np.ndarray, s: np.ndarray, measurement: np.ndarray, truth: np.n
 @njit(cache=True)
 def _measure(p: np.ndarray, k: int, measurement: np.ndarray, truth: np.ndarray) -> None:
     """Sensor readings of tick ``k`` (``k = −1``: at rest, before the first tick)."""
-    bank = int(p[L_SENSORS])
-    n = int(p[L_NCH])
-    seed = int(p[L_SEED])
+    bank = int(p[L.sensors])
+    n = int(p[L.n_channels])
+    seed = int(p[L.seed])
     for i in range(n):
         row = bank + i * _OFF
         if p[row] > 0.0:
@@ -171,8 +168,8 @@ def lab_exchange(
     ramp ``rest + ramp (held − rest)`` of the command it applied last before the stop,
     instead of ``command``.
     """
-    n_cmd = int(p[L_NCMD])
-    spec_state = int(p[L_SPEC_STATE])
+    n_cmd = int(p[L.n_commands])
+    spec_state = int(p[L.specimen_state])
     tail = s.size - 2 * n_cmd - 1
     held = s[tail : tail + n_cmd]
     applied = s[s.size - n_cmd :]
@@ -180,19 +177,19 @@ def lab_exchange(
         if s[tail + n_cmd] == 0.0:  # the first tick of the stop: latch the drive
             held[:] = applied
             s[tail + n_cmd] = 1.0
-        rest = p[int(p[L_REST]) :]
+        rest = p[int(p[L.rest]) :]
         for i in range(n_cmd):
             applied[i] = rest[i] + ramp * (held[i] - rest[i])
     else:
-        dac = int(p[L_DAC])
+        dac = int(p[L.dac])
         for i in range(n_cmd):
             row = dac + i * _OFF
             applied[i] = command[i]
             if p[row] > 0.0:  # a D/A converter adds no noise
                 applied[i] = sensor_read(p[row + 1 : row + _OFF], command[i], 0, 0)
     transfer_step(
-        int(p[L_PLANT_KIND]), k, p[int(p[L_PLANT]) :], s[:spec_state],
-        int(p[L_SPEC_KIND]), p[int(p[L_SPEC]) :], s[spec_state:tail],
+        int(p[L.plant_kind]), k, p[int(p[L.plant]) :], s[:spec_state],
+        int(p[L.specimen_kind]), p[int(p[L.specimen]) :], s[spec_state:tail],
         applied, truth,
     )  # fmt: skip
     _measure(p, k, measurement, truth)
