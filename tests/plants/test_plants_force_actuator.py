@@ -20,6 +20,7 @@ from hybridlab.plants.force_actuator import (
     reference_flow_curve,
     valve_flow,
 )
+from hybridlab.plants.transfer_kind import TRANSFERS
 
 H = ServoHydraulics()
 
@@ -61,7 +62,7 @@ def test_flow_curve_shape_and_interpolation():
 
 def _run(plant: ForceActuator, frame: Frame | None, volts: float, n: int) -> np.ndarray:
     p = plant.parameters(1)[0]
-    s = np.zeros(plant.state_size)
+    s = np.zeros(TRANSFERS.of(plant).size(plant))
     kind, sp = (-1, np.zeros(1)) if frame is None else specimen_part(frame, 1)
     ss = np.zeros(2)
     truth = np.zeros(7)
