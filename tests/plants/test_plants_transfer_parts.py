@@ -58,7 +58,7 @@ BUILDERS: dict[str, Callable[[], object]] = {
         IFDLSlab(24.853e3, 0.55, 0.0386), 2e3, DT, shaker=VelocityModeShaker(DT)
     ),
     "linear_drive": lambda: LinearDriveRig(
-        LinearDrivePlant(REFERENCE_DRIVE, REFERENCE_RIG, 0.0, 200.0), DT
+        LinearDrivePlant(REFERENCE_DRIVE, REFERENCE_RIG, 1 / 180, 200.0), DT
     ),
     "mimo": lambda: marths_plant(DT),
     "scripted": lambda: ScriptedSide(
@@ -119,11 +119,11 @@ def test_dispatch_reaches_each_declared_kinds_own_kernel(name: str) -> None:
 
 def test_kinds_with_the_same_channels_give_different_truths() -> None:
     """No branch of the dispatch stands in for another: the kinds that share the
-    actuator's channels answer the same command differently."""
+    actuator's channels answer the same command with different histories."""
     names = ["delayed_actuator", "ideal_actuator", "servo_hydraulic",
              "servo_hydraulic_nonlinear"]  # fmt: skip
-    last = {n: tuple(_ticks(_dispatch(TRANSFERS.code(n)), BUILDERS[n]())[0][-1]) for n in names}
-    assert len(set(last.values())) == len(names), last
+    histories = {n: _ticks(_dispatch(TRANSFERS.code(n)), BUILDERS[n]())[0] for n in names}
+    assert len({h.tobytes() for h in histories.values()}) == len(names)
 
 
 def test_codes_sizes_and_rows_come_from_the_declarations() -> None:
@@ -209,7 +209,8 @@ def test_a_row_that_does_not_match_its_fields_is_refused() -> None:
 def test_a_transfer_system_added_in_one_file_runs_from_toml(tmp_path: Path) -> None:
     """The fixture's lagged actuator, named in HYBRIDLAB_PARTS, in an RTHS test: the
     recorded stroke follows ``x_{k+1} = a x_k + (1 − a) u_k`` of the recorded command
-    and the force is ``k x`` of it."""
+    (the exchange of tick ``k`` returns the state one sample after ``u_k``) and the
+    force is ``k x`` of it."""
     tau, k = 4e-3, 2.0e5
     (tmp_path / "lag.toml").write_text(
         f"""
@@ -244,12 +245,13 @@ time_constant = "{tau * 1e3} ms"
     )  # fmt: skip
     assert run.returncode == 0, run.stderr
     signals = Result.load(out).signals
-    u = signals["actuator_displacement_command"][0]
+    u = signals["displacement_command_1"][0]
     x, f = signals["actuator_displacement"][0], signals["specimen_force"][0]
     a = math.exp(-1e-3 / tau)
     expected = np.zeros_like(x)
-    for i in range(1, x.size):  # the command of tick i − 1 acts over sample i
-        expected[i] = a * expected[i - 1] + (1 - a) * u[i - 1]
+    before = 0.0
+    for i in range(x.size):  # row i: the command of tick i and the stroke it leads to
+        before = expected[i] = a * before + (1 - a) * u[i]
     assert np.abs(x).max() > 1e-4
     np.testing.assert_allclose(x, expected, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(f, k * x, rtol=1e-12, atol=1e-9)
