@@ -255,4 +255,4 @@ time_constant = "{tau * 1e3} ms"
     assert np.abs(x).max() > 1e-4
     np.testing.assert_allclose(x, expected, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(f, k * x, rtol=1e-12, atol=1e-9)
-    assert np.abs(x - u).max() > 0.05 * np.abs(u).max()  # the lag shows
+    assert np.abs(x - u).max() > 0.02 * np.abs(u).max()  # the lag shows (ω τ = 0.05)
