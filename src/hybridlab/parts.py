@@ -8,11 +8,12 @@ kinds declared in it. A kind is one Python class that declares, in one place:
 - its TOML ``type`` name (its builder registers in the family's ``config_types.py``);
 - its parameter fields, named and with their units, in the order of the kernel's ``p``
   (the per-member row is read from the model's attributes of those names, from its
-  ``values`` function, or as whole ``(B, P)`` rows from its ``rows`` function); a kind
-  whose row continues past its fields with blocks of any length (a script, a set of
-  matrices) declares ``tail=True``;
-- the size of its internal state ``s`` (a number, or a function of the model when its
-  state depends on the instance: a transfer system's delay line);
+  ``values`` function, or as whole ``(B, P)`` rows from its ``rows`` function); a kernel
+  reads them by name through :func:`offsets`. A field may hold several values (its
+  ``size``); the last field's length may be set by the model (a script, a set of
+  matrices: its ``size`` is a string saying what it depends on);
+- the size of its internal state ``s`` (a number, or a function of the model where the
+  model sets it: a transfer system's delay line, a compensator's history length);
 - its kernels, one per slot (a slot it leaves out has the slot's default: a force of 0,
   no state to commit).
 
@@ -29,18 +30,22 @@ when the run is assembled, naming the class.
 Named fields
 ------------
 A kernel reads its row through the index of each field, generated from the declaration
-(:func:`layout`): ``P = layout(FIELDS)`` at module level gives ``p[P.dt]``, a compile-time
-constant in the compiled kernel, where the row has a field ``("dt", "s")``. The fields
-are written once, in the declaration, and the kernel follows their order.
+(:func:`offsets`): ``P = offsets(FIELDS)`` at module level gives ``p[P.dt]``, a
+compile-time constant in the compiled kernel, where the row has a field ``("dt", "s")``.
+The fields are written once, in the declaration, and the kernel follows their order; a
+block whose length the model sets (a script, a set of matrices) is the last field, and
+``P.script`` is where it starts.
 
 Parts outside the package
 -------------------------
 ``HYBRIDLAB_PARTS`` lists modules (dotted names, or paths of ``.py`` files), separated by
-``os.pathsep``, that declare parts of their own; each family imports those that import
-its family module just before it generates its dispatch (:func:`load_plugins`), so that a
-transfer system outside the package may import the specimen dispatch. A declaration
-after the dispatch exists is refused, naming the kind: the compiled code that calls the
-dispatch could not reach it.
+``os.pathsep``, that declare parts of their own; a family imports those that import its
+family module (the module of its decorator, as ``hybridlab.plants.transfer_kind``) just
+before it generates its dispatch (:func:`load_plugins`). So a transfer system outside the
+package may import the specimen dispatch (generated before the transfer family's), and a
+compensator's module, which imports ``hybridlab.control``, is imported only once the
+control package can be. A declaration after the dispatch exists is refused, naming the
+kind: the compiled code that calls the dispatch could not reach it.
 """
 
 from __future__ import annotations
@@ -52,16 +57,26 @@ import importlib.util
 import os
 import sys
 from collections import namedtuple
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
+from itertools import takewhile
 from pathlib import Path
-from types import ModuleType
+from types import FunctionType, ModuleType
 from typing import Any
 
 import numba
 import numpy as np
+from numba.core.caching import NullCache
+from numba.core.dispatcher import Dispatcher
 
-from hybridlab._kernel_cache import PACKAGE, loops_dir, register_generated
+from hybridlab._kernel_cache import (
+    PACKAGE,
+    VARIANT,
+    global_names,
+    loops_dir,
+    register_generated,
+)
 from hybridlab.errors import HybridlabError
 
 NONE = -1
@@ -77,21 +92,45 @@ class PartError(HybridlabError):
 
 @dataclass(frozen=True)
 class Parameter:
-    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none)."""
+    """One named field of a kind's parameter row ``p``, with its unit (``"1"``: none) and
+    its length (an ``int``, or a ``str`` saying what a length set by the model depends on,
+    as ``"n_f + 1"``)."""
 
     name: str
     unit: str
+    size: int | str = 1
 
 
-def layout(parameters: Sequence[tuple[str, str]]) -> Any:
-    """The index of each field of a parameter row, by name: ``layout(FIELDS).dt`` is the
-    place of the field ``("dt", "s")`` in ``FIELDS``, and ``.end`` the place just past the
-    fields, where the blocks of a row with a tail start (a named tuple of ints, which the
-    compiled kernels read as constants)."""
-    names = [name for name, _ in parameters]
-    if "end" in names:
-        raise PartError(f"a parameter field may not be named 'end' (the fields are {names})")
-    return namedtuple("Layout", [*names, "end"])(*range(len(names) + 1))
+FieldSpec = tuple[str, str] | tuple[str, str, int | str]
+"""A field as declared: ``(name, unit)`` or ``(name, unit, size)``."""
+
+
+def offsets(fields: Sequence[FieldSpec], start: int = 0) -> Any:
+    """The index of every field of ``fields`` in a row that holds them from ``start`` on,
+    as a named tuple a compiled kernel reads as constants (``p[F.stiffness]``).
+
+    A field after one whose length the model sets has no fixed index and is left out;
+    the kernel finds it from the lengths it reads.
+    """
+    names: list[str] = []
+    where: list[int] = []
+    at = start
+    for spec in fields:
+        field = Parameter(*spec)
+        names.append(field.name)
+        where.append(at)
+        if isinstance(field.size, str):
+            break
+        at += field.size
+    return namedtuple("Offsets", names)(*where)  # type: ignore[misc]
+
+
+def width(fields: Sequence[FieldSpec]) -> int:
+    """The number of values of ``fields``, each of a fixed length."""
+    sizes = [Parameter(*spec).size for spec in fields]
+    if not all(isinstance(size, int) for size in sizes):
+        raise PartError("a field's length is set by its model: no fixed width")
+    return sum(int(size) for size in sizes)
 
 
 @dataclass(frozen=True)
@@ -120,20 +159,14 @@ class Kind:
     kernels: dict[str, Any]
     values: Callable[[Any], Sequence[Any]]
     rows: Callable[[Any, int], np.ndarray] | None = None
-    tail: bool = False
 
     @property
     def parameter_size(self) -> int:
-        """The length of the parameter row ``p`` (with a tail: of its declared fields)."""
+        """The number of fields of the parameter row ``p``."""
         return len(self.parameters)
 
-    @property
-    def at(self) -> Any:
-        """The index of each field by name (:func:`layout`)."""
-        return layout([(p.name, p.unit) for p in self.parameters])
-
-    def size(self, model: object) -> int:
-        """The internal state length of ``model``, one of this kind."""
+    def state_of(self, model: object) -> int:
+        """The internal state length of ``model``, a model of this kind."""
         return self.state_size(model) if callable(self.state_size) else self.state_size
 
 
@@ -185,12 +218,11 @@ class Family:
     def declare(
         self,
         name: str,
-        parameters: Sequence[tuple[str, str]],
+        parameters: Sequence[FieldSpec],
         *,
         state_size: int | Callable[[Any], int] = 0,
         values: Callable[[Any], Sequence[Any]] | None = None,
         rows: Callable[[Any, int], np.ndarray] | None = None,
-        tail: bool = False,
         **kernels: Any,
     ) -> Callable[[type], type]:
         """Declare the decorated class as kind ``name`` of this family.
@@ -200,17 +232,16 @@ class Family:
         name
             The kind's TOML ``type``.
         parameters
-            ``(field, unit)`` of every entry of the parameter row, in the kernel's order.
+            ``(field, unit)`` or ``(field, unit, size)`` of every field of the parameter
+            row, in the kernel's order.
         state_size
-            Length of the kind's internal state ``s``, or its function of the model.
+            Length of the kind's internal state ``s``, or the function of a model that
+            gives it.
         values
             The parameter row of a model (floats or ``(B,)`` arrays); by default its
             attributes named as the fields.
         rows
             Instead of ``values``: the ``(B, P)`` rows of a model for a batch of ``B``.
-        tail
-            The row continues past its fields with blocks of any length (located by the
-            fields, or starting at :func:`layout`'s ``end``).
         **kernels
             One compiled function per slot, by slot name.
         """
@@ -223,7 +254,7 @@ class Family:
             raise PartError(f"{where}: declares no {self.slots[0].name!r} kernel")
         for kernel_name, kernel in kernels.items():
             _kernel_path(kernel, f"{where} {kernel_name}")
-        fields = tuple(Parameter(field, unit) for field, unit in parameters)
+        fields = tuple(Parameter(*spec) for spec in parameters)
         read = values or _attributes(tuple(p.name for p in fields))
 
         def register(model: type) -> type:
@@ -237,9 +268,7 @@ class Family:
                 raise PartError(f"{where} is declared twice ({self.kinds[name].model.__name__})")
             if model in self._by_model:
                 raise PartError(f"{model.__name__} is already {self._by_model[model].name!r}")
-            kind = Kind(
-                self.name, name, model, fields, state_size, dict(kernels), read, rows, tail
-            )
+            kind = Kind(self.name, name, model, fields, state_size, dict(kernels), read, rows)
             self.kinds[name] = kind
             self._by_model[model] = kind
             return model
@@ -268,6 +297,8 @@ class Family:
                 f"{type(model).__name__} is not a declared {self.name} part (declare it with "
                 f"its family's declare(); the declared kinds are {self._names()})"
             )
+        for used in _PACKING:
+            used.setdefault(self, set()).add(kind.name)
         return kind
 
     def pack(self, model: object, batch: int) -> tuple[int, np.ndarray]:
@@ -281,33 +312,43 @@ class Family:
             width = len(row)
             columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in row]
             rows = np.ascontiguousarray(np.stack(columns, axis=1))
-        if width < kind.parameter_size or (width > kind.parameter_size and not kind.tail):
+        sizes = [field.size for field in kind.parameters]
+        fixed = sum(int(s) for s in takewhile(lambda s: isinstance(s, int), sizes))
+        closed = all(isinstance(s, int) for s in sizes)  # no field of the model's length
+        if width < fixed or (closed and width > fixed):
             raise PartError(
                 f"{self.name} {kind.name!r}: {width} parameter values for the "
-                f"{kind.parameter_size} fields {', '.join(p.name for p in kind.parameters)}"
+                f"{'' if closed else 'at least '}{fixed} values of the fields "
+                f"{', '.join(p.name for p in kind.parameters)}"
             )
         return self.codes[kind.name], rows
 
     def state_size(self, code: int) -> int:
         """The internal state length of kind ``code`` (0 for :data:`NONE`) of a kind whose
-        size is a number (else :meth:`Kind.size` of the model)."""
+        size is a number (else :meth:`Kind.state_of` of the model)."""
         if code == NONE:
             return 0
-        size = self.kinds[sorted(self.kinds)[code]].state_size
-        if callable(size):
-            raise PartError(f"{self.name} code {code}: its state size depends on the model")
-        return size
+        kind = self.kinds[sorted(self.kinds)[code]]
+        if callable(kind.state_size):
+            raise PartError(f"{self.name} {kind.name!r}: its state size is set by its model")
+        return kind.state_size
 
-    def source(self) -> str:
-        """The Python source of the dispatch module over the declared kinds."""
+    def source(self, kinds: Collection[str] | None = None) -> str:
+        """The Python source of the dispatch module over the declared kinds, or over only
+        ``kinds`` (a run's own dispatch, :func:`specialise`: the codes stay those of every
+        declared kind, any other kind but :data:`NONE` raises, and its functions are
+        inlined into their callers)."""
+        names = sorted(self.kinds)
+        only = set(names) if kinds is None else set(kinds)
         lines = [
             f'"""Dispatch over the {self.name} kinds; generated by hybridlab.parts."""',
             "",
         ]
         outside: set[str] = set()
         imports: list[str] = []
-        names = sorted(self.kinds)
         for code, name in enumerate(names):
+            if name not in only:
+                continue
             kind = self.kinds[name]
             for slot, kernel in sorted(kind.kernels.items()):
                 module, function = _kernel_path(kernel, f"{self.name} {name!r} {slot}")
@@ -319,17 +360,27 @@ class Family:
             digest = hashlib.sha256(Path(file).read_bytes()).hexdigest()
             lines.append(f"# {file} sha256 {digest}")
         lines += ["from numba import njit", "", *imports]
+        decorator = "@njit(cache=True)" if kinds is None else '@njit(cache=True, inline="always")'
         for slot in self.slots:
-            lines += ["", "", "@njit(cache=True)"]
+            lines += ["", "", decorator]
             lines.append(f"def {self.name}_{slot.name}(kind, {slot.arguments}):")
+            without = []  # this run's kinds that leave the slot to its default
             for code, name in enumerate(names):
+                if name not in only:
+                    continue
                 if slot.name not in self.kinds[name].kernels:
+                    without.append(f"kind != {code}")
                     continue
                 call = f"{slot.name}_{code}({slot.arguments})"
                 lines.append(f"    if kind == {code}:  # {name}")
                 lines.append(f"        return {call}" if slot.default else f"        {call}")
                 if slot.default is None:
                     lines.append("        return")
+            if kinds is not None:
+                lines.append(f"    if {' and '.join([f'kind != {NONE}', *without])}:")
+                lines.append(
+                    f'        raise ValueError("a {self.name} kind this run did not pack")'
+                )
             lines.append(f"    return {slot.default}" if slot.default else "    return")
         return "\n".join(lines) + "\n"
 
@@ -341,23 +392,138 @@ class Family:
             return self._module
         load_plugins(self.module)
         source = self.source()
-        digest = hashlib.sha256(source.encode()).hexdigest()
-        name = f"hybridlab_{self.name}_dispatch_{digest[:12]}"
-        folder = loops_dir()
-        folder.mkdir(parents=True, exist_ok=True)
-        path = folder / f"{name}.py"
-        if not path.exists() or path.read_text() != source:
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(source)
-            tmp.replace(path)
-        spec = importlib.util.spec_from_file_location(name, path)
-        assert spec is not None and spec.loader is not None
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-        register_generated(family_module, digest)
-        self._module = module
-        return module
+        self._module = _generated_module(f"hybridlab_{self.name}_dispatch", source)
+        register_generated(family_module, hashlib.sha256(source.encode()).hexdigest())
+        return self._module
+
+    def dispatch(self, kinds: Collection[str]) -> tuple[str, dict[Any, Any]]:
+        """The module name of the dispatch over only ``kinds`` (generated and imported on
+        first use), and each of the family's dispatch functions → its counterpart there
+        (empty when ``kinds`` are all the declared kinds)."""
+        if self._module is None:
+            raise PartError(f"the {self.name} dispatch is not generated yet")
+        if set(kinds) >= set(self.kinds):
+            return "", {}
+        module = _generated_module(f"hybridlab_{self.name}_dispatch", self.source(kinds))
+        functions = [f"{self.name}_{slot.name}" for slot in self.slots]
+        return module.__name__, {getattr(self._module, f): getattr(module, f) for f in functions}
+
+
+def _generated_module(prefix: str, source: str) -> ModuleType:
+    """The module of generated ``source``, written beside the compiled kernels as
+    ``<prefix>_<digest>.py`` (:func:`~hybridlab._kernel_cache.loops_dir`) and imported."""
+    name = f"{prefix}_{hashlib.sha256(source.encode()).hexdigest()[:12]}"
+    if name in sys.modules:
+        return sys.modules[name]
+    folder = loops_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.py"
+    if not path.exists() or path.read_text() != source:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(source)
+        tmp.replace(path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+_PACKING: list[dict[Family, set[str]]] = []
+"""The open :func:`packing` records."""
+
+
+@contextmanager
+def packing() -> Iterator[dict[Family, set[str]]]:
+    """Record, while open, every kind a family finds a model to be (:meth:`Family.of`,
+    which :meth:`Family.pack` calls): family → the names of the kinds a run packs."""
+    used: dict[Family, set[str]] = {}
+    _PACKING.append(used)
+    try:
+        yield used
+    finally:
+        _PACKING.remove(used)
+
+
+_SPECIALISED: dict[tuple[Any, str], Any] = {}
+"""(compiled function, variant) → its copy calling the variant's dispatch."""
+
+
+def specialise(functions: dict[str, Any], used: dict[Family, set[str]]) -> dict[str, Any]:
+    """``functions`` (name → compiled function) calling only the kinds a run uses.
+
+    Every compiled function that calls a family's dispatch, directly or through others,
+    carries every declared kind of that family into its machine code: LLVM compiles and
+    optimises them all at each level of the calls. Here each family of ``used`` gets its
+    dispatch over only the kinds the run packed (:meth:`Family.dispatch`), and each
+    function on a path from ``functions`` to a family's dispatch is copied — the same
+    code with the dispatch replaced in its globals — and compiled as a *variant*: its
+    entries in the kernel cache are kept apart by the digest of the dispatch modules it
+    uses (:data:`hybridlab._kernel_cache.VARIANT`). A function that reaches no dispatch
+    is returned as it is. A kind the run did not pack raises in the variant's dispatch.
+
+    Parameters
+    ----------
+    functions
+        The run's entry points (the generated run loop's functions).
+    used
+        Family → kind names, from :func:`packing`.
+
+    Returns
+    -------
+    dict
+        The same names → the variants (or the functions themselves).
+    """
+    if numba.config.DISABLE_JIT:
+        return dict(functions)
+    modules: list[str] = []
+    replaced: dict[Any, Any] = {}
+    for family in sorted(used, key=lambda f: f.name):
+        name, swaps = family.dispatch(used[family])
+        if swaps:
+            modules.append(name)
+            replaced.update(swaps)
+    if not replaced:
+        return dict(functions)
+    variant = hashlib.sha256(" ".join(modules).encode()).hexdigest()[:12]
+    seen: dict[Any, Any] = {}
+
+    def visit(original: Any) -> Any:
+        if original in seen:
+            return seen[original]
+        # a family's dispatch becomes the run's, whose kernels may call another family's
+        # dispatch in turn (a transfer system loads the specimen)
+        function = replaced.get(original, original)
+        seen[original] = function  # a cycle of calls keeps the function itself
+        py_func = function.py_func
+        rebound = {}
+        for ref in global_names(py_func.__code__):
+            value = py_func.__globals__.get(ref)
+            if isinstance(value, Dispatcher):
+                found = visit(value)
+                if found is not value:
+                    rebound[ref] = found
+        if not rebound:
+            return function
+        key = (function, variant)
+        if key not in _SPECIALISED:
+            scope = {**py_func.__globals__, **rebound}
+            copy = FunctionType(
+                py_func.__code__, scope, py_func.__name__, py_func.__defaults__,
+                py_func.__closure__,
+            )  # fmt: skip
+            copy.__qualname__ = py_func.__qualname__
+            copy.__kwdefaults__ = py_func.__kwdefaults__
+            setattr(copy, VARIANT, variant)
+            compiled = numba.jit(**function.targetoptions)(copy)
+            if not isinstance(function._cache, NullCache):
+                compiled.enable_caching()
+            _SPECIALISED[key] = compiled
+        seen[original] = _SPECIALISED[key]
+        return seen[original]
+
+    return {name: visit(function) for name, function in functions.items()}
 
 
 def _plugin_source(entry: str) -> tuple[str, Path | None]:

@@ -58,7 +58,7 @@ def test_the_sample_map_is_rk4_with_the_command_held() -> None:
     k4 = f(z + DT * k3)
     expected = z + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     p = plant.parameters(1)[0]
-    s = np.zeros(TRANSFERS.of(plant).size(plant))
+    s = np.zeros(TRANSFERS.of(plant).state_of(plant))
     s[:8] = z
     truth = np.zeros(6)
     mimo_step(0, p, s, NONE, NOTHING, NOTHING, u, truth)
@@ -71,7 +71,7 @@ def test_both_sensors_read_the_same_noise_with_the_package_seeds() -> None:
     assert sigma == pytest.approx(1.2394e-5, rel=1e-4)
     plant = marths_plant(DT, noise=(sigma, sigma), seeds=(123, 123))
     p = plant.parameters(1)[0]
-    s = np.zeros(TRANSFERS.of(plant).size(plant))
+    s = np.zeros(TRANSFERS.of(plant).state_of(plant))
     truth = np.zeros(6)
     reads = []
     for k in range(400):
@@ -90,7 +90,7 @@ def test_both_sensors_read_the_same_noise_with_the_package_seeds() -> None:
 def test_the_command_voltage_is_the_packages_map() -> None:
     plant = marths_plant(DT)
     p = plant.parameters(1)[0]
-    s = np.zeros(TRANSFERS.of(plant).size(plant))
+    s = np.zeros(TRANSFERS.of(plant).state_of(plant))
     truth = np.zeros(6)
     u = np.array([3e-3, -2e-3])  # 3 mm, −2 mm
     mimo_step(0, p, s, NONE, NOTHING, NOTHING, u, truth)
@@ -101,7 +101,7 @@ def test_the_command_voltage_is_the_packages_map() -> None:
 def test_ideal_actuators_follow_the_command_one_sample_late() -> None:
     plant = MimoPlant(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), DT, d=np.eye(3))
     p = plant.parameters(1)[0]
-    s = np.zeros(TRANSFERS.of(plant).size(plant))
+    s = np.zeros(TRANSFERS.of(plant).state_of(plant))
     truth = np.zeros(9)
     u = np.array([1.0, -2.0, 3.0])
     mimo_step(0, p, s, NONE, NOTHING, NOTHING, u, truth)

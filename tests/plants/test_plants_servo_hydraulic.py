@@ -28,7 +28,7 @@ def drive(
 ) -> np.ndarray:
     """Piston displacement and force at the end of each sample of the command ``u``."""
     p = plant.parameters(1)[0]
-    s = np.zeros(TRANSFERS.of(plant).size(plant))
+    s = np.zeros(TRANSFERS.of(plant).state_of(plant))
     truth = np.zeros(3)
     out = np.empty((u.size, 3))
     command = np.zeros(1)

@@ -10,6 +10,7 @@ import subprocess
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -20,7 +21,7 @@ from hybridlab.contracts import Channel
 from hybridlab.devices.frame import Frame
 from hybridlab.devices.specimen import SPECIMENS
 from hybridlab.engine.result import Result
-from hybridlab.parts import PLUGINS_VARIABLE, Family, PartError, layout
+from hybridlab.parts import PLUGINS_VARIABLE, Family, PartError, offsets
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.delayed_actuator import DelayedActuator
 from hybridlab.plants.eft_shear_frame import ShearFrameLab
@@ -126,36 +127,41 @@ def test_kinds_with_the_same_channels_give_different_truths() -> None:
     assert len({h.tobytes() for h in histories.values()}) == len(names)
 
 
+def _at(model: object) -> Any:
+    """The index of each declared field of ``model``'s kind."""
+    return offsets([(f.name, f.unit, f.size) for f in TRANSFERS.of(model).parameters])
+
+
 def test_codes_sizes_and_rows_come_from_the_declarations() -> None:
     """Codes are the sorted names; every field has a unit; a packed row has exactly the
-    declared fields (more with a tail); the state the lab allocates is the declared size."""
+    declared fields (more when its last field's length is set by the model); the state the
+    lab allocates is the declared size."""
     assert list(TRANSFERS.codes) == sorted(TRANSFERS.kinds)
     for name, build in BUILDERS.items():
         model = build()
         kind = TRANSFERS.of(model)
         assert all(f.unit for f in kind.parameters), name
-        assert list(kind.at._fields) == [f.name for f in kind.parameters] + ["end"]
+        at = _at(model)
+        assert list(at._fields) == [f.name for f in kind.parameters]
+        open_ended = isinstance(kind.parameters[-1].size, str)
+        fixed = at[-1] if open_ended else at[-1] + kind.parameters[-1].size
         code, rows, size = transfer_part(model, 3)
         assert code == TRANSFERS.code(name)
         assert rows.shape[0] == 3
-        assert (
-            rows.shape[1] >= kind.parameter_size
-            if kind.tail
-            else rows.shape[1] == (kind.parameter_size)
-        ), name
-        assert size == kind.size(model)
+        assert rows.shape[1] >= fixed if open_ended else rows.shape[1] == fixed, name
+        assert size == kind.state_of(model)
 
 
 def test_the_named_fields_are_the_values_the_model_packs() -> None:
     """Read by name, the rows hold the model's own values."""
     servo = ServoHydraulicActuator(dt=DT, a3=2.5, moving_mass=31.0, substeps=3)
-    at = TRANSFERS.of(servo).at
+    at = _at(servo)
     row = transfer_part(servo, 1)[1][0]
     assert (row[at.dt], row[at.substeps], row[at.a3], row[at.moving_mass]) == (
         DT, 3.0, 2.5, 31.0,
     )  # fmt: skip
     table = ShakeTable(DT, frequency=15.0, damping_ratio=0.6, delay=5 * DT)
-    at = TRANSFERS.of(table).at
+    at = _at(table)
     row = transfer_part(table, 1)[1][0]
     w = 2 * math.pi * 15.0
     assert (row[at.ideal], row[at.delay_samples], row[at.dt]) == (0.0, 5.0, DT)
@@ -164,7 +170,7 @@ def test_the_named_fields_are_the_values_the_model_packs() -> None:
         exact.ravel(), rel=1e-12
     )
     sensor = SensorChannel(2.0, 0.1, 5.0, 14)
-    assert dict(zip(layout(SENSOR_FIELDS)._fields, sensor.row(), strict=False)) == {
+    assert dict(zip(offsets(SENSOR_FIELDS)._fields, sensor.row(), strict=False)) == {
         "sensitivity": 2.0, "noise_rms": 0.1, "full_scale": 5.0, "bits": 14.0,
     }  # fmt: skip
 
@@ -201,7 +207,9 @@ def test_a_row_that_does_not_match_its_fields_is_refused() -> None:
     class Short:
         """Packs two values for its one field."""
 
-    with pytest.raises(PartError, match=r"^probe 'short': 2 parameter values for the 1 fields dt"):
+    with pytest.raises(
+        PartError, match=r"^probe 'short': 2 parameter values for the 1 values of the fields dt"
+    ):
         family.pack(Short(), 1)
 
 

@@ -374,6 +374,10 @@ def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> 
     )
     if args.monitor is not None and not args.realtime:
         raise HybridlabError("--monitor: the live monitor watches a --realtime run")
+    if args.realtime or args.emulate:
+        from hybridlab.engine.realtime import check_realtime_options
+
+        check_realtime_options(args.overrun, args.max_overruns, args.cpu, args.rt_priority)
     run = {k: v for k, v in (("dt", args.dt), ("duration", args.duration)) if v is not None}
     from hybridlab.config import load_test
 
@@ -402,7 +406,15 @@ def _cmd_run(args: argparse.Namespace, overrides: dict[str, dict[str, Any]]) -> 
             if progress is not None:
                 progress.start()
             result = run_virtual(
-                m, n, config=test.config_text, progress=progress, record_every=test.record_every
+                m,
+                n,
+                config=test.config_text,
+                progress=progress,
+                record_every=test.record_every,
+                ready=lambda: print(
+                    f"  virtual clock: {n:,} ticks of {m.dt * 1e3:g} ms, as fast as the CPU goes",
+                    flush=True,
+                ),
             )
         finally:
             if progress is not None:

@@ -18,7 +18,7 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
 
 ACTUATOR_TRUTH: tuple[Channel, ...] = (
@@ -29,7 +29,7 @@ ACTUATOR_TRUTH: tuple[Channel, ...] = (
 
 IDEAL_ACTUATOR_FIELDS = (("dt", "s"),)
 """The row of :func:`ideal_actuator_step`."""
-P = layout(IDEAL_ACTUATOR_FIELDS)
+P = offsets(IDEAL_ACTUATOR_FIELDS)
 
 
 @njit(cache=True)

@@ -21,13 +21,13 @@ from numba import njit
 from hybridlab.contracts import Event, Limit
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.actuator import ACTUATOR_TRUTH, IdealActuator
 from hybridlab.plants.transfer_kind import transfer
 
 DELAYED_ACTUATOR_FIELDS = (("dt", "s"), ("delay_samples", "1"))
 """The row of :func:`delayed_actuator_step`."""
-P = layout(DELAYED_ACTUATOR_FIELDS)
+P = offsets(DELAYED_ACTUATOR_FIELDS)
 
 
 @njit(cache=True)

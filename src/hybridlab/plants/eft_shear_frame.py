@@ -36,7 +36,8 @@ from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.frame import PARAMETER_SIZE as STORY_SIZE
 from hybridlab.devices.frame import Frame, frame_commit, frame_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
+from hybridlab.parts import offsets
 from hybridlab.plants.force_actuator import (
     ForceActuator,
     H,
@@ -50,12 +51,13 @@ SHEAR_FRAME_FIELDS = (
     ("mode", "1"), ("dt", "s"), ("substeps", "1"), ("floors", "1"), ("omega", "rad/s"),
     ("damping_ratio", "1"), ("hydraulics_at", "1"), ("masses_at", "1"),
     ("mass_estimates_at", "1"), ("stories_at", "1"),
+    ("blocks", "1", "hydraulics, masses, mass estimates, stories"),
 )  # fmt: skip
 """The row of :func:`shear_frame_step`: the mode (1: the table, 0: the actuators), the
 sample, the floors, the table's ``ω_t`` and ``ζ_t``, where each block starts, then the
 blocks: the actuator's row (:data:`~hybridlab.plants.force_actuator.H`), the masses, their
 estimates and the stories' rows."""
-S = layout(SHEAR_FRAME_FIELDS)
+S = offsets(SHEAR_FRAME_FIELDS)
 MAX_FLOORS = 20
 
 
@@ -144,17 +146,13 @@ def shear_frame_step(
     h = p[S.dt] / int(p[S.substeps])
     for _ in range(int(p[S.substeps])):
         _rates(p, s, y, k1, command)
-        for j in range(size):
-            tmp[j] = y[j] + 0.5 * h * k1[j]
+        rk4_points(y, k1, 0, h, tmp)
         _rates(p, s, tmp, k2, command)
-        for j in range(size):
-            tmp[j] = y[j] + 0.5 * h * k2[j]
+        rk4_points(y, k2, 1, h, tmp)
         _rates(p, s, tmp, k3, command)
-        for j in range(size):
-            tmp[j] = y[j] + h * k3[j]
+        rk4_points(y, k3, 2, h, tmp)
         _rates(p, s, tmp, k4, command)
-        for j in range(size):
-            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        rk4_advance(y, k1, k2, k3, k4, h)
         for i in range(n):  # the spools stop at ±100 %
             if y[3 * n + i] > 1.0 or y[3 * n + i] < -1.0:
                 y[3 * n + i] = min(max(y[3 * n + i], -1.0), 1.0)
@@ -191,7 +189,6 @@ def _state_size(lab: ShearFrameLab) -> int:
     SHEAR_FRAME_FIELDS,
     state_size=_state_size,
     step=shear_frame_step,
-    tail=True,
 )
 class ShearFrameLab:
     """The frame of the module docstring with its actuators or its table.
@@ -270,7 +267,7 @@ class ShearFrameLab:
         n = self.n
         hyd = ForceActuator(self.hydraulics or ServoHydraulics(), self.dt, 1.0).parameters(1)[0]
         ft, zt = self.table or (1.0, 1.0)
-        head = np.zeros(S.end)
+        head = np.zeros(S.blocks)
         head[S.mode] = 0.0 if self.hydraulics is not None else 1.0
         head[S.dt], head[S.substeps], head[S.floors] = self.dt, self.substeps, n
         head[S.omega], head[S.damping_ratio] = 2 * np.pi * ft, zt

@@ -52,7 +52,8 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
+from hybridlab.parts import offsets, width
 from hybridlab.plants.sensors import standard_normal
 from hybridlab.plants.transfer_kind import transfer
 
@@ -203,12 +204,12 @@ FORCE_ACTUATOR_FIELDS = (
     ("valve_omega", "rad/s"), ("valve_damping", "1"), ("p_gain", "V/V"), ("d_gain", "s"),
     ("bulk_modulus", "Pa"), ("oil_volume", "m^3"), ("leakage", "m^3/(s·Pa)"),
     ("load_cell_gain", "V/N"), ("stroke_gain", "V/m"), ("mass", "kg"),
-    ("flow_scatter", "1"), ("scatter_seed", "1"),
+    ("flow_scatter", "1"), ("scatter_seed", "1"), ("flow_curve", "1", SPOOL_POINTS.size),
 )  # fmt: skip
 """The row of :func:`force_actuator_step`: the mode (:data:`MODES`), the sample, the
 servo-system's parameters, then the 21 points of the flow curve ``Q₀/Q_nl``."""
-H = layout(FORCE_ACTUATOR_FIELDS)
-PARAMETER_SIZE = H.end + SPOOL_POINTS.size
+H = offsets(FORCE_ACTUATOR_FIELDS)
+PARAMETER_SIZE = width(FORCE_ACTUATOR_FIELDS)
 STATE_SIZE = 5  # x, ẋ, P_L, x_v, ẋ_v
 SCRATCH_SIZE = 25  # the RK4 stages, kept in the state so that a tick allocates nothing
 
@@ -230,7 +231,7 @@ def no_load_flow(p: np.ndarray, xv: float) -> float:
     pos = (u + 1.0) * 10.0
     i = min(int(pos), 19)
     w = pos - i
-    c = H.end + i
+    c = H.flow_curve + i
     return p[H.no_load_flow] * (p[c] * (1.0 - w) + p[c + 1] * w)
 
 
@@ -296,17 +297,13 @@ def force_actuator_step(
     k1, k2, k3, k4, tmp = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]  # scratch
     for _ in range(n):
         _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + 0.5 * h * k1[i]
+        rk4_points(y, k1, 0, h, tmp)
         _derivatives(p, tmp, k2, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + 0.5 * h * k2[i]
+        rk4_points(y, k2, 1, h, tmp)
         _derivatives(p, tmp, k3, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            tmp[i] = y[i] + h * k3[i]
+        rk4_points(y, k3, 2, h, tmp)
         _derivatives(p, tmp, k4, volts, scatter, kind, sp, ss)
-        for i in range(5):
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        rk4_advance(y, k1, k2, k3, k4, h)
         if y[3] > 1.0 or y[3] < -1.0:  # the spool stops at ±100 %
             y[3] = min(max(y[3], -1.0), 1.0)
             y[4] = 0.0
@@ -327,7 +324,6 @@ def force_actuator_step(
     FORCE_ACTUATOR_FIELDS,
     state_size=STATE_SIZE + SCRATCH_SIZE,
     step=force_actuator_step,
-    tail=True,
 )
 class ForceActuator:
     """The servo-hydraulic actuator as a transfer system (module docstring).
@@ -385,13 +381,13 @@ class ForceActuator:
         """The packed parameter vector of :func:`force_actuator_step`, per member."""
         h = self.hydraulics
         row = np.zeros(PARAMETER_SIZE)
-        row[:H.end] = (
+        row[: H.flow_curve] = (
             MODES[self.mode], self.dt, h.substeps, h.piston_area, h.supply_pressure,
             h.no_load_flow, h.valve_gain, 2 * np.pi * h.valve_frequency, h.valve_damping,
             h.p_gain, h.d_gain, h.bulk_modulus, h.oil_volume, h.leakage, h.load_cell_gain,
             10.0 / h.stroke_full_scale, self.mass, h.flow_scatter, h.scatter_seed,
         )  # fmt: skip
-        row[H.end :] = h.flow_curve
+        row[H.flow_curve :] = h.flow_curve
         return np.tile(row, (batch, 1))
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:

@@ -62,7 +62,9 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.integrators.linear_map import linear_map
+from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
+from hybridlab.parts import offsets
 from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
 from hybridlab.plants.transfer_kind import transfer
 
@@ -145,19 +147,20 @@ IFDL_RIG_FIELDS = (
     ("shaker_states", "1"), ("washout", "rad/s"),
     ("centring_a11", "1"), ("centring_a12", "1"), ("centring_a21", "1"), ("centring_a22", "1"),
     ("centring_b1", "1"), ("centring_b2", "1"), ("centring_c1", "1/s^2"),
-    ("centring_c2", "1/s^2"), ("centring_d", "1/s^2"),
+    ("centring_c2", "1/s^2"), ("centring_d", "1/s^2"), ("shaker_row", "1", "its shaker's"),
 )  # fmt: skip
 """The row of :func:`ifdl_rig_step`: the sample, the slab, the shaker's mass, its drive
 (1: the velocity-mode shaker, 0: an ideal force), the motor-force limit (``inf``: none),
 the force delay (s, then its whole samples, fraction and delay-line length), the shaker's
 state size, the washout's ``ω_w`` (0: none) and its centring filter ``C(s)`` sampled with
 ZOH (``z⁺ = A z + B x_e``, ``c = C z + D x_e``, ``z`` in m), then the shaker's own row."""
-R = layout(IFDL_RIG_FIELDS)
+R = offsets(IFDL_RIG_FIELDS)
 # state layout: rig state, saturation counters, delay head; the shaker's state; delay line
 (X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, D_HEAD) = range(11)
 BEFORE = 11  # the rig state at the start of the sample (8 values), to redo a saturated one
 W_LAG = 19  # the two states of the centring filter
-RIG_STATE = 21
+W_NEXT = 21  # and their next values
+RIG_STATE = 23
 
 
 @njit(cache=True)
@@ -178,17 +181,17 @@ def _advance_slab(
     x, v = s[X_S], s[V_S]
     k1x = v
     k1v = _slab_rhs(x, v, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x, v, current))
-    x2, v2 = x + (0.5 * h) * k1x, v + (0.5 * h) * k1v
+    x2, v2 = rk4_point(x, k1x, 0, h), rk4_point(v, k1v, 0, h)
     k2x = v2
     k2v = _slab_rhs(x2, v2, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x2, v2, current))
-    x3, v3 = x + (0.5 * h) * k2x, v + (0.5 * h) * k2v
+    x3, v3 = rk4_point(x, k2x, 1, h), rk4_point(v, k2v, 1, h)
     k3x = v3
     k3v = _slab_rhs(x3, v3, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x3, v3, current))
-    x4, v4 = x + h * k3x, v + h * k3v
+    x4, v4 = rk4_point(x, k3x, 2, h), rk4_point(v, k3v, 2, h)
     k4x = v4
     k4v = _slab_rhs(x4, v4, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x4, v4, current))
-    x = x + (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-    v = v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    x = rk4_sum(x, k1x, k2x, k3x, k4x, h)
+    v = rk4_sum(v, k1v, k2v, k3v, k4v, h)
     s[X_S], s[V_S] = x, v
     s[F_D] = specimen_force(kind, sp, ss, x, v, current)
     s[A_S] = _slab_rhs(x, v, mass, load, c_s, k_s, s[F_D])
@@ -248,10 +251,11 @@ def _centring_force(p: np.ndarray, s: np.ndarray) -> float:
     if p[R.washout] == 0.0:
         return 0.0
     x_e = s[X_E]
-    z0, z1 = s[W_LAG], s[W_LAG + 1]
-    c = p[R.centring_c1] * z0 + p[R.centring_c2] * z1 + p[R.centring_d] * x_e
-    s[W_LAG] = p[R.centring_a11] * z0 + p[R.centring_a12] * z1 + p[R.centring_b1] * x_e
-    s[W_LAG + 1] = p[R.centring_a21] * z0 + p[R.centring_a22] * z1 + p[R.centring_b2] * x_e
+    c = p[R.centring_c1] * s[W_LAG] + p[R.centring_c2] * s[W_LAG + 1] + p[R.centring_d] * x_e
+    lag, ahead = s[W_LAG : W_LAG + 2], s[W_NEXT : W_NEXT + 2]
+    a, b = p[R.centring_a11 : R.centring_b1], p[R.centring_b1 : R.centring_c1]
+    linear_map(a, b, lag, s[X_E : X_E + 1], ahead)
+    lag[:] = ahead
     return p[R.shaker_mass] * c
 
 
@@ -277,7 +281,7 @@ def ifdl_rig_step(
     else:
         u = command[0]
         shaker = s[RIG_STATE : RIG_STATE + int(p[R.shaker_states])]
-        shaker_step(p[R.end :], shaker, u)
+        shaker_step(p[R.shaker_row :], shaker, u)
         a_e = shaker[2]  # the servo's mean relative acceleration over the sample
         before = s[BEFORE : BEFORE + 8]
         before[:] = s[:8]
@@ -304,7 +308,7 @@ def _state_size(rig: IFDLRig) -> int:
     return RIG_STATE + rig._shaker_state + rig._delay_length
 
 
-@transfer("ifdl_rig", IFDL_RIG_FIELDS, state_size=_state_size, step=ifdl_rig_step, tail=True)
+@transfer("ifdl_rig", IFDL_RIG_FIELDS, state_size=_state_size, step=ifdl_rig_step)
 class IFDLRig:
     """Slab + shaker mass (+ the specimen between slab and wall), a transfer system.
 
@@ -414,7 +418,7 @@ class IFDLRig:
     def parameters(self, batch: int) -> np.ndarray:
         """The rig's parameter vector (common to all members), :data:`IFDL_RIG_FIELDS`."""
         s = self.slab
-        head = np.zeros(R.end)
+        head = np.zeros(R.shaker_row)
         head[R.dt] = self.dt
         head[R.slab_mass], head[R.slab_damping], head[R.slab_stiffness] = (
             s.mass,
@@ -429,7 +433,7 @@ class IFDLRig:
         head[R.shaker_states] = self._shaker_state
         head[R.washout] = 2.0 * math.pi * self.washout
         if self.washout:
-            head[R.centring_a11 : R.end] = centring_filter(self.washout, self.dt)
+            head[R.centring_a11 : R.shaker_row] = centring_filter(self.washout, self.dt)
         row = head if self.shaker is None else np.concatenate((head, self.shaker.parameters()))
         return np.broadcast_to(row, (batch, row.size)).copy()
 

@@ -72,7 +72,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, Pack, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
 
 OUTPUTS = (
@@ -570,11 +570,12 @@ when ``rigid=False``."""
 
 LINEAR_DRIVE_FIELDS = (
     ("n", "1"), ("dt", "s"), ("phi", "1"), ("gamma_v", "1"), ("gamma_w", "1"), ("c", "1"),
+    ("blocks", "1", "Φ, Γ_v, Γ_w, C"),
 )  # fmt: skip
 """The header of :func:`linear_drive_step`'s row (:class:`~hybridlab.contracts.Pack`): the
 states ``n``, the sample, then where the blocks ``Φ``, ``Γ_v``, ``Γ_w`` and ``C`` of
 :class:`DiscretePlant` start."""
-P = layout(LINEAR_DRIVE_FIELDS)
+P = offsets(LINEAR_DRIVE_FIELDS)
 
 LINEAR_DRIVE_TRUTH: tuple[Channel, ...] = (
     Channel("cylinder_displacement", "m"),
@@ -648,7 +649,6 @@ def _state_size(rig: LinearDriveRig) -> int:
     LINEAR_DRIVE_FIELDS,
     state_size=_state_size,
     step=linear_drive_step,
-    tail=True,
 )
 class LinearDriveRig:
     """The discrete plant of :class:`LinearDrivePlant` as the transfer system of a virtual lab.
@@ -698,7 +698,8 @@ class LinearDriveRig:
     def parameters(self, batch: int) -> np.ndarray:
         """Packed ``[n, dt, Φ, Γ_v, Γ_w, C]`` for every member."""
         d = self.sampled
-        pack = Pack(tuple(name for name, _ in LINEAR_DRIVE_FIELDS), batch)
+        header = LINEAR_DRIVE_FIELDS[:-1]  # every field but the blocks the header locates
+        pack = Pack(tuple(spec[0] for spec in header), batch)
         pack.add("n", d.n_states)
         pack.add("dt", self.dt)
         pack.add("phi", d.phi, d.phi.shape)

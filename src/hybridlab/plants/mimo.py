@@ -34,7 +34,8 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.integrators.linear_map import linear_map
+from hybridlab.parts import offsets
 from hybridlab.plants.sensors import standard_normal
 from hybridlab.plants.transfer_kind import transfer
 
@@ -79,10 +80,14 @@ def _numerator_row(zeros: Sequence[complex], gain: float, n: int) -> np.ndarray:
     return np.concatenate((np.zeros(n - num.size), num))
 
 
-MIMO_FIELDS = (("channels", "1"), ("states", "1"))
+MIMO_FIELDS = (
+    ("channels", "1"),
+    ("states", "1"),
+    ("blocks", "1", "Φ, Γ, C, D, noise, seeds, volts per unit, offsets"),
+)
 """The row of :func:`mimo_step`: ``n`` channels, ``n_z`` states, then the block
 ``[Φ, Γ, C, D, σ, seeds, V/m, V offset]``, each matrix row by row."""
-P = layout(MIMO_FIELDS)
+P = offsets(MIMO_FIELDS)
 
 
 @njit(cache=True)
@@ -94,7 +99,7 @@ def mimo_step(
     sensor readings ``y_i + σ_i N_i(k + 1)`` and the drive voltages of ``u``; the plant
     holds its specimen in its matrices, so ``specimen`` is not loaded."""
     n, nz = int(p[P.channels]), int(p[P.states])
-    phi = P.end
+    phi = P.blocks
     gam = phi + nz * nz
     cc = gam + nz * n
     dd = cc + n * nz
@@ -105,13 +110,7 @@ def mimo_step(
     z = s[:nz]
     zc = s[nz : 2 * nz]
     zc[:] = z
-    for i in range(nz):
-        total = 0.0
-        for j in range(nz):
-            total += p[phi + i * nz + j] * zc[j]
-        for j in range(n):
-            total += p[gam + i * n + j] * command[j]
-        z[i] = total
+    linear_map(p[phi:gam], p[gam:cc], zc, command, z)
     for i in range(n):
         y = 0.0
         for j in range(nz):
@@ -131,7 +130,7 @@ def _state_size(plant: MimoPlant) -> int:
     return max(2 * plant.a.shape[0], 1)
 
 
-@transfer("mimo", MIMO_FIELDS, state_size=_state_size, step=mimo_step, tail=True)
+@transfer("mimo", MIMO_FIELDS, state_size=_state_size, step=mimo_step)
 class MimoPlant:
     """The state-space plant of the module docstring.
 

@@ -13,13 +13,13 @@ import numpy as np
 from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
 
-SCRIPTED_FIELDS = (("rows", "1"), ("channels", "1"))
+SCRIPTED_FIELDS = (("rows", "1"), ("channels", "1"), ("script", "1", "rows × channels"))
 """The row of :func:`scripted_step`: the script's shape, then its ``rows × channels``
 values (SI) row by row."""
-P = layout(SCRIPTED_FIELDS)
+P = offsets(SCRIPTED_FIELDS)
 
 
 @njit(cache=True)
@@ -31,10 +31,10 @@ def scripted_step(
     rows, n = int(p[P.rows]), int(p[P.channels])
     r = min(k, rows - 1)
     for i in range(n):
-        truth[i] = p[P.end + r * n + i]
+        truth[i] = p[P.script + r * n + i]
 
 
-@transfer("scripted", SCRIPTED_FIELDS, state_size=0, step=scripted_step, tail=True)
+@transfer("scripted", SCRIPTED_FIELDS, state_size=0, step=scripted_step)
 class ScriptedSide:
     """Transfer system whose measurements are a table ``(N, n)``, one row per tick.
 

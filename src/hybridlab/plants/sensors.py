@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 
 IFDL_SENSOR_SENSITIVITY: dict[str, float] = {
     # force transducer LUK-A-100KNSA1 + amplifier DA-16A: 100 kN rated ↔ 5 V (Tables 2.2–2.3)
@@ -88,7 +88,7 @@ SENSOR_FIELDS = (
 )  # fmt: skip
 """The row of one channel for :func:`sensor_read` (:meth:`SensorChannel.row`); ``unit`` is
 the measured quantity's SI unit."""
-Q = layout(SENSOR_FIELDS)
+Q = offsets(SENSOR_FIELDS)
 
 
 @njit(cache=True)

@@ -29,7 +29,7 @@ from scipy.linalg import expm
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
 
 SHAKE_TABLE_COMMANDS = (
@@ -53,7 +53,7 @@ SHAKE_TABLE_FIELDS = (
 )  # fmt: skip
 """The row of :func:`shake_table_step`: ideal (1) or not (0), the ZOH map
 ``[x, ẋ]⁺ = A_d [x, ẋ] + B_d u`` row by row, the delay in whole samples and the sample time."""
-P = layout(SHAKE_TABLE_FIELDS)
+P = offsets(SHAKE_TABLE_FIELDS)
 
 
 @njit(cache=True)

@@ -43,4 +43,4 @@ def transfer_part(model: object, batch: int) -> tuple[int, np.ndarray, int]:
         When the model's class is not a declared transfer-system kind, naming it.
     """
     code, rows = TRANSFERS.pack(model, batch)
-    return code, rows, TRANSFERS.of(model).size(model)
+    return code, rows, TRANSFERS.of(model).state_of(model)

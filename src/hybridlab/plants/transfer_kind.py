@@ -24,7 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from hybridlab.contracts import Channel, Event, Limit
-from hybridlab.parts import Family, Slot
+from hybridlab.parts import Family, FieldSpec, Slot
 
 TRANSFERS = Family(
     "transfer",
@@ -57,7 +57,7 @@ class TransferSystem(Protocol):
         """What it reports after a run, from its final states ``(B, S)``."""
 
     def parameters(self, batch: int) -> np.ndarray:
-        """The ``(B, P)`` rows of its declared fields (and tail)."""
+        """The ``(B, P)`` rows of its declared fields."""
 
 
 def _rows(model: Any, batch: int) -> np.ndarray:
@@ -67,11 +67,10 @@ def _rows(model: Any, batch: int) -> np.ndarray:
 
 def transfer(
     name: str,
-    parameters: Sequence[tuple[str, str]],
+    parameters: Sequence[FieldSpec],
     *,
     state_size: int | Callable[[Any], int],
     step: Any,
-    tail: bool = False,
 ) -> Callable[[type], type]:
     """Declare a class as the transfer-system kind ``name``.
 
@@ -80,13 +79,12 @@ def transfer(
     name
         The kind's name.
     parameters
-        ``(field, unit)`` of the row ``parameters(batch)`` gives, in the kernel's order;
-        with ``tail`` the last field is the start of a block of any length.
+        ``(field, unit)`` or ``(field, unit, size)`` of the row ``parameters(batch)``
+        gives, in the kernel's order; the last field's size may be set by the model (a
+        string saying what it depends on: the block of a script, of matrices).
     state_size
         Length of the internal state ``s``, or its function of the instance.
     step
         The compiled ``step`` kernel (module docstring).
     """
-    return TRANSFERS.declare(
-        name, parameters, state_size=state_size, rows=_rows, tail=tail, step=step
-    )
+    return TRANSFERS.declare(name, parameters, state_size=state_size, rows=_rows, step=step)

@@ -30,7 +30,7 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit, Pack
 from hybridlab.devices.specimen import SPECIMENS, specimen_part
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.sensors import SENSOR_FIELDS, SensorChannel, sensor_read
 from hybridlab.plants.transfer import transfer_part, transfer_step
 from hybridlab.plants.transfer_kind import TRANSFERS, TransferSystem
@@ -45,7 +45,7 @@ transfer system's and the specimen's kind codes, the numbers of commands and cha
 the noise seed, where the specimen's state starts, then where each block starts: the
 transfer system's row, the specimen's, the sensor bank, the D/A bank and the commands'
 rest values."""
-L = layout(LAB_FIELDS)
+L = offsets(LAB_FIELDS)
 _OFF = len(SENSOR_FIELDS) + 1  # one flag + the sensor's parameters per channel
 
 
@@ -104,7 +104,9 @@ class VirtualLab:
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Events of the transfer system after a run, from the final states ``(B, S)``."""
-        return self.plant.events(state[:, : TRANSFERS.of(self.plant).size(self.plant)], n_ticks)
+        return self.plant.events(
+            state[:, : TRANSFERS.of(self.plant).state_of(self.plant)], n_ticks
+        )
 
     def _bank(self, channels: tuple[Channel, ...], chosen: dict[str, SensorChannel]) -> list:
         rows = []

@@ -20,14 +20,14 @@ from numba import njit
 
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.parts import layout
+from hybridlab.parts import offsets
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.transfer_kind import transfer
 from hybridlab.registry import Context, Field, part
 
 LAGGED_FIELDS = (("dt", "s"), ("pole", "1"))
 """The kernel's row: the sample time and ``a = exp(−dt/τ)``."""
-P = layout(LAGGED_FIELDS)
+P = offsets(LAGGED_FIELDS)
 
 
 @njit(cache=True)
