@@ -23,6 +23,8 @@ from hybridlab.devices.specimen import (
 from hybridlab.devices.specimen_kind import SPECIMENS
 from hybridlab.parts import NONE, packing, specialise
 from hybridlab.plants.actuator import IdealActuator
+from hybridlab.plants.transfer import transfer_step
+from hybridlab.plants.transfer_kind import TRANSFERS
 from hybridlab.plants.virtual_lab import VirtualLab
 
 
@@ -93,6 +95,29 @@ def test_specialise_copies_only_the_functions_on_the_way_to_the_dispatch() -> No
     with pytest.raises(ValueError, match="did not pack"):
         outer(SPECIMENS.code("kelvin_voigt"), p, 0.01)
     assert specialise({"outer": _outer}, used)["outer"] is outer  # made once per variant
+
+
+def test_a_run_narrows_the_transfer_dispatch_and_the_specimen_dispatch_beneath_it() -> None:
+    """The lab's exchange reaches neither full dispatch: its transfer dispatch has only the
+    ideal actuator (``x = u``, ``f = k x`` of the spring through the specimen dispatch
+    its kernel calls, itself narrowed to the spring) and refuses the shake table."""
+    import hybridlab.plants.virtual_lab as module
+
+    with packing() as used:
+        VirtualLab(IdealActuator(1e-3), LinearSpring(5.0e4)).compiled(1)
+    assert used[TRANSFERS] == {"ideal_actuator"}
+    lab = specialise({"lab": module.lab_exchange}, used)["lab"]
+    reached = reachable([lab])
+    assert transfer_step not in reached and specimen_force not in reached
+    step = lab.py_func.__globals__["transfer_step"]
+    assert step is not transfer_step
+    p, s, truth = np.array([1e-3]), np.zeros(1), np.zeros(3)
+    spring = SPECIMENS.code("linear_spring")
+    step(TRANSFERS.code("ideal_actuator"), 0, p, s, spring, np.array([5.0e4]), s[:0],
+         np.array([0.02]), truth)  # fmt: skip
+    assert list(truth) == [0.02, 0.02 / 1e-3, 5.0e4 * 0.02]
+    with pytest.raises(ValueError, match="did not pack"):
+        step(TRANSFERS.code("shake_table"), 0, p, s, spring, p, s[:0], p, truth)
 
 
 def test_a_variant_has_its_own_cache_name_and_stamp() -> None:
