@@ -27,7 +27,7 @@ from hybridlab.control.compensation import BENCHMARK_LEAD
 from hybridlab.engine.clock import check_clock, clocked_parts
 from hybridlab.engine.loop import prepare_run
 from hybridlab.parts import PLUGINS_VARIABLE, PartError
-from hybridlab.plants.ifdl import R_DT
+from hybridlab.plants.ifdl import R
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -72,7 +72,7 @@ def test_ifdl_lab_parts_follow_run_dt(dt: float) -> None:
     np.testing.assert_allclose(num[0], shaker.output_scale * ref_num[0], rtol=1e-9, atol=1e-12)
 
     # the rig's own sub-stepping reads dt from its row
-    assert member.side.plant.parameters(1)[0, R_DT] == dt
+    assert member.side.plant.parameters(1)[0, R.dt] == dt
 
     # the band-pass of 000 Eq. (4.10): −3 dB at 0.2 Hz and 40 Hz at fs = 1/dt
     compensator = member.compensator
