@@ -7,10 +7,13 @@ kinds declared in it. A kind is one Python class that declares, in one place:
 
 - its TOML ``type`` name (its builder registers in the family's ``config_types.py``);
 - its parameter fields, named and with their units, in the order of the kernel's ``p``
-  (the per-member row is read from the model's attributes of those names, or from its
-  ``values`` function); a kernel reads them by name through :func:`offsets`;
+  (the per-member row is read from the model's attributes of those names, from its
+  ``values`` function, or as whole ``(B, P)`` rows from its ``rows`` function); a kernel
+  reads them by name through :func:`offsets`. A field may hold several values (its
+  ``size``); the last field's length may be set by the model (a script, a set of
+  matrices: its ``size`` is a string saying what it depends on);
 - the size of its internal state ``s`` (a number, or a function of the model where the
-  model sets it, as a compensator's history length);
+  model sets it: a transfer system's delay line, a compensator's history length);
 - its kernels, one per slot (a slot it leaves out has the slot's default: a force of 0,
   no state to commit).
 
@@ -24,15 +27,25 @@ codes or sizes to keep: a kind is in the dispatch because it is declared, its co
 sizes come from its declaration, and packing a model whose class is not declared fails
 when the run is assembled, naming the class.
 
+Named fields
+------------
+A kernel reads its row through the index of each field, generated from the declaration
+(:func:`offsets`): ``P = offsets(FIELDS)`` at module level gives ``p[P.dt]``, a
+compile-time constant in the compiled kernel, where the row has a field ``("dt", "s")``.
+The fields are written once, in the declaration, and the kernel follows their order; a
+block whose length the model sets (a script, a set of matrices) is the last field, and
+``P.script`` is where it starts.
+
 Parts outside the package
 -------------------------
 ``HYBRIDLAB_PARTS`` lists modules (dotted names, or paths of ``.py`` files), separated by
-``os.pathsep``, that declare parts of their own; the family imports them before it
-generates its dispatch: the first family that generates and whose package the module
-imports from (a compensator's module, which imports ``hybridlab.control``, waits for the
-compensators: while the specimens generate theirs, the control package cannot be imported
-yet). A declaration after the dispatch exists is refused, naming the kind: the compiled code
-that calls the dispatch could not reach it.
+``os.pathsep``, that declare parts of their own; a family imports those that import its
+family module (the module of its decorator, as ``hybridlab.plants.transfer_kind``) just
+before it generates its dispatch (:func:`load_plugins`). So a transfer system outside the
+package may import the specimen dispatch (generated before the transfer family's), and a
+compensator's module, which imports ``hybridlab.control``, is imported only once the
+control package can be. A declaration after the dispatch exists is refused, naming the
+kind: the compiled code that calls the dispatch could not reach it.
 """
 
 from __future__ import annotations
@@ -47,6 +60,7 @@ from collections import namedtuple
 from collections.abc import Callable, Collection, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from itertools import takewhile
 from pathlib import Path
 from types import FunctionType, ModuleType
 from typing import Any
@@ -144,6 +158,7 @@ class Kind:
     state_size: int | Callable[[Any], int]
     kernels: dict[str, Any]
     values: Callable[[Any], Sequence[Any]]
+    rows: Callable[[Any, int], np.ndarray] | None = None
 
     @property
     def parameter_size(self) -> int:
@@ -186,11 +201,16 @@ class Family:
         The family (``"specimen"``), as the TOML table and the messages name it.
     slots
         Its kernel slots; the first is the one every kind must declare.
+    module
+        The module that defines the family and its decorator (``__name__`` there): the
+        parts outside the package that import it are imported by this family
+        (:func:`load_plugins`).
     """
 
-    def __init__(self, name: str, slots: tuple[Slot, ...]) -> None:
+    def __init__(self, name: str, slots: tuple[Slot, ...], module: str) -> None:
         self.name = name
         self.slots = slots
+        self.module = module
         self.kinds: dict[str, Kind] = {}
         self._by_model: dict[type, Kind] = {}
         self._module: ModuleType | None = None
@@ -202,6 +222,7 @@ class Family:
         *,
         state_size: int | Callable[[Any], int] = 0,
         values: Callable[[Any], Sequence[Any]] | None = None,
+        rows: Callable[[Any, int], np.ndarray] | None = None,
         **kernels: Any,
     ) -> Callable[[type], type]:
         """Declare the decorated class as kind ``name`` of this family.
@@ -219,6 +240,8 @@ class Family:
         values
             The parameter row of a model (floats or ``(B,)`` arrays); by default its
             attributes named as the fields.
+        rows
+            Instead of ``values``: the ``(B, P)`` rows of a model for a batch of ``B``.
         **kernels
             One compiled function per slot, by slot name.
         """
@@ -245,7 +268,7 @@ class Family:
                 raise PartError(f"{where} is declared twice ({self.kinds[name].model.__name__})")
             if model in self._by_model:
                 raise PartError(f"{model.__name__} is already {self._by_model[model].name!r}")
-            kind = Kind(self.name, name, model, fields, state_size, dict(kernels), read)
+            kind = Kind(self.name, name, model, fields, state_size, dict(kernels), read, rows)
             self.kinds[name] = kind
             self._by_model[model] = kind
             return model
@@ -281,17 +304,28 @@ class Family:
     def pack(self, model: object, batch: int) -> tuple[int, np.ndarray]:
         """Kind code and per-member parameter rows ``(B, P)`` of ``model``."""
         kind = self.of(model)
-        row = list(kind.values(model))
-        if len(row) != kind.parameter_size:
+        if kind.rows is not None:
+            rows = np.ascontiguousarray(kind.rows(model, batch), dtype=float)
+            width = rows.shape[1]
+        else:
+            row = list(kind.values(model))
+            width = len(row)
+            columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in row]
+            rows = np.ascontiguousarray(np.stack(columns, axis=1))
+        sizes = [field.size for field in kind.parameters]
+        fixed = sum(int(s) for s in takewhile(lambda s: isinstance(s, int), sizes))
+        closed = all(isinstance(s, int) for s in sizes)  # no field of the model's length
+        if width < fixed or (closed and width > fixed):
             raise PartError(
-                f"{self.name} {kind.name!r}: {len(row)} parameter values for the "
-                f"{kind.parameter_size} fields {', '.join(p.name for p in kind.parameters)}"
+                f"{self.name} {kind.name!r}: {width} parameter values for the "
+                f"{'' if closed else 'at least '}{fixed} values of the fields "
+                f"{', '.join(p.name for p in kind.parameters)}"
             )
-        columns = [np.broadcast_to(np.asarray(v, dtype=float), (batch,)) for v in row]
-        return self.codes[kind.name], np.ascontiguousarray(np.stack(columns, axis=1))
+        return self.codes[kind.name], rows
 
     def state_size(self, code: int) -> int:
-        """The internal state length of kind ``code`` (0 for :data:`NONE`)."""
+        """The internal state length of kind ``code`` (0 for :data:`NONE`) of a kind whose
+        size is a number (else :meth:`Kind.state_of` of the model)."""
         if code == NONE:
             return 0
         kind = self.kinds[sorted(self.kinds)[code]]
@@ -356,7 +390,7 @@ class Family:
         digest in the kernel cache's stamps (:func:`register_generated`)."""
         if self._module is not None:
             return self._module
-        load_plugins(_package_of(family_module))
+        load_plugins(self.module)
         source = self.source()
         self._module = _generated_module(f"hybridlab_{self.name}_dispatch", source)
         register_generated(family_module, hashlib.sha256(source.encode()).hexdigest())
@@ -455,12 +489,13 @@ def specialise(functions: dict[str, Any], used: dict[Family, set[str]]) -> dict[
     variant = hashlib.sha256(" ".join(modules).encode()).hexdigest()[:12]
     seen: dict[Any, Any] = {}
 
-    def visit(function: Any) -> Any:
-        if function in replaced:
-            return replaced[function]
-        if function in seen:
-            return seen[function]
-        seen[function] = function  # a cycle of calls keeps the function itself
+    def visit(original: Any) -> Any:
+        if original in seen:
+            return seen[original]
+        # a family's dispatch becomes the run's, whose kernels may call another family's
+        # dispatch in turn (a transfer system loads the specimen)
+        function = replaced.get(original, original)
+        seen[original] = function  # a cycle of calls keeps the function itself
         py_func = function.py_func
         rebound = {}
         for ref in global_names(py_func.__code__):
@@ -485,61 +520,75 @@ def specialise(functions: dict[str, Any], used: dict[Family, set[str]]) -> dict[
             if not isinstance(function._cache, NullCache):
                 compiled.enable_caching()
             _SPECIALISED[key] = compiled
-        seen[function] = _SPECIALISED[key]
-        return seen[function]
+        seen[original] = _SPECIALISED[key]
+        return seen[original]
 
     return {name: visit(function) for name, function in functions.items()}
 
 
-def load_plugins(package: str | None = None) -> list[ModuleType]:
-    """Import every module named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path
-    of a ``.py`` file, imported under the name ``hybridlab_part_<stem>``) that imports from
-    ``package`` (a dotted package name; ``None``: every module)."""
+def _plugin_source(entry: str) -> tuple[str, Path | None]:
+    """The module name a plugin entry is imported under, and its file."""
+    if entry.endswith(".py"):
+        path = Path(entry).resolve()
+        if not path.is_file():
+            raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
+        return f"hybridlab_part_{path.stem}", path
+    try:
+        spec = importlib.util.find_spec(entry)
+    except ImportError as err:
+        raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} ({err})") from None
+    if spec is None:
+        raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} (no such module)")
+    origin = spec.origin
+    return entry, Path(origin) if origin and origin.endswith(".py") else None
+
+
+def _imports(path: Path | None) -> set[str]:
+    """The modules a file imports (``import a.b``, ``from a.b import c``)."""
+    if path is None:
+        return set()
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return names
+
+
+def load_plugins(family_module: str | None = None) -> list[ModuleType]:
+    """Import the modules named in :data:`PLUGINS_VARIABLE` (a dotted name, or the path of
+    a ``.py`` file, imported under the name ``hybridlab_part_<stem>``) that import
+    ``family_module`` (the module whose decorator declares a family's kinds); every one
+    with ``None``.
+
+    Each family imports its own parts just before it generates its dispatch, so that a
+    part may import the dispatch of a family generated before its own (a transfer system
+    loads the specimen through ``specimen_force``).
+    """
     loaded = []
     for entry in filter(None, os.environ.get(PLUGINS_VARIABLE, "").split(os.pathsep)):
-        if entry.endswith(".py"):
-            path = Path(entry).resolve()
-            name = f"hybridlab_part_{path.stem}"
-            if name in sys.modules:
-                loaded.append(sys.modules[name])
-                continue
-            if not path.is_file():
-                raise PartError(f"{PLUGINS_VARIABLE}: no file {entry!r}")
-            if not _imports_from(path, package):
-                continue
+        name, path = _plugin_source(entry)
+        if family_module is not None and family_module not in _imports(path):
+            continue
+        if name in sys.modules:
+            loaded.append(sys.modules[name])
+            continue
+        if path is not None and entry.endswith(".py"):
             spec = importlib.util.spec_from_file_location(name, path)
             assert spec is not None and spec.loader is not None
             module = importlib.util.module_from_spec(spec)
             sys.modules[name] = module
-            spec.loader.exec_module(module)
+            try:
+                spec.loader.exec_module(module)
+            except BaseException:
+                del sys.modules[name]
+                raise
         else:
             try:
-                found = importlib.util.find_spec(entry)
-                if found is None:
-                    raise ImportError(f"no module named {entry!r}")
-                if found.origin and not _imports_from(Path(found.origin), package):
-                    continue
                 module = importlib.import_module(entry)
             except ImportError as err:
                 raise PartError(f"{PLUGINS_VARIABLE}: cannot import {entry!r} ({err})") from None
         loaded.append(module)
     return loaded
-
-
-def _package_of(module_file: str) -> str:
-    """The dotted package of a module file of the package (``hybridlab.control``)."""
-    parts = Path(module_file).resolve().relative_to(PACKAGE.parent).with_suffix("").parts
-    return ".".join(parts[:-1])
-
-
-def _imports_from(path: Path, package: str | None) -> bool:
-    """Whether the module at ``path`` imports from ``package`` (always, for ``None``)."""
-    if package is None:
-        return True
-    names: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_bytes())):
-        if isinstance(node, ast.ImportFrom) and node.module and not node.level:
-            names.add(node.module)
-        elif isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names)
-    return any(n == package or n.startswith(package + ".") for n in names)

@@ -39,6 +39,7 @@ COMPENSATORS = Family(
         Slot("feedforward", "p, s, d, v, a, xm", "0.0"),
         Slot("record", "p, s, y", None),
     ),
+    __name__,
 )
 """The declared compensator kinds."""
 

@@ -32,7 +32,7 @@ import numpy as np
 from hybridlab.control.mr_inverse import GAVIN_INVERSE
 from hybridlab.parts import Family, FieldSpec, PartError, Slot, offsets, width
 
-LAWS = Family("control_law", (Slot("current", "q, s, k, x, v, ag, f", "(0.0, 0.0)"),))
+LAWS = Family("control_law", (Slot("current", "q, s, k, x, v, ag, f", "(0.0, 0.0)"),), __name__)
 """The declared control-law kinds."""
 
 HEAD: tuple[FieldSpec, ...] = (
