@@ -36,8 +36,13 @@ one core (``taskset -c 1``), FIFO 50        SSE, 3 + 3          0.1 / 0.1 µs   
 one core (``taskset -c 1``)                 SSE, 3 + 3          9160 / 8725 µs       0.95
 ==========================================  ==================  ===================  =====
 
-Without a real-time class the p99 is set by the other jobs on the loop's core, with or
-without the monitor; with SCHED_FIFO 99 % of the ticks start within a clock reading of
+Quiet (load average 0.5–2.2), the loop asking for the fair scheduler's shortest slice
+(:mod:`hybridlab.engine.fair_slice`), no real-time class: ``--cpu 1``, SSE, 4 + 4 blocks:
+0.2 / 0.2 µs, ratio 1.00; Chromium, 3 + 3: 0.2 / 0.2 µs, ratio 1.00 (before the short
+slice, SSE 4 + 4: 701 / 1521 µs, 2.17).
+
+Under load, without a real-time class the p99 is set by the other jobs on the loop's
+core, with or without the monitor; with SCHED_FIFO 99 % of the ticks start within a clock reading of
 their deadline, with or without it. The monitor and an SSE page use about 3 % of a core
 while the clock runs.
 """
