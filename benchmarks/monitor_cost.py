@@ -42,8 +42,8 @@ Quiet (load average 0.5–2.2), the loop asking for the fair scheduler's shortes
 slice, SSE 4 + 4: 701 / 1521 µs, 2.17).
 
 Under load, without a real-time class the p99 is set by the other jobs on the loop's
-core, with or without the monitor; with SCHED_FIFO 99 % of the ticks start within a clock reading of
-their deadline, with or without it. The monitor and an SSE page use about 3 % of a core
+core, with or without the monitor; with SCHED_FIFO 99 % of the ticks start within a clock
+reading of their deadline, with or without it. The monitor and an SSE page use about 3 % of a core
 while the clock runs.
 """
 
