@@ -551,27 +551,6 @@ def da_convert(value: float, full_range: float, step: float) -> float:
     return min(max(v, -full_range), full_range)
 
 
-@njit(cache=True)
-def _solve3(r: np.ndarray, b: np.ndarray, out: np.ndarray) -> bool:
-    """Solve the symmetric 3×3 system ``R a = b`` (``r`` = upper triangle, row-wise) by
-    Cramer's rule; ``False`` when it is singular to working precision."""
-    r00, r01, r02, r11, r12, r22 = r[0], r[1], r[2], r[3], r[4], r[5]
-    c00 = r11 * r22 - r12 * r12
-    c01 = r02 * r12 - r01 * r22
-    c02 = r01 * r12 - r02 * r11
-    det = r00 * c00 + r01 * c01 + r02 * c02
-    scale = r00 * r11 * r22
-    if not (scale > 0.0) or abs(det) <= 1e-12 * scale:
-        return False
-    c11 = r00 * r22 - r02 * r02
-    c12 = r01 * r02 - r00 * r12
-    c22 = r00 * r11 - r01 * r01
-    out[0] = (c00 * b[0] + c01 * b[1] + c02 * b[2]) / det
-    out[1] = (c01 * b[0] + c11 * b[1] + c12 * b[2]) / det
-    out[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
-    return True
-
-
 _dispatch = COMPENSATORS.generate(__file__)
 compensator_feedforward = _dispatch.compensator_feedforward
 compensator_record = _dispatch.compensator_record
