@@ -374,7 +374,7 @@ def section_single(ideal: Any, first_run: float, cache_entries: int, base: float
     warm = ideal.n_steps / rate
     print(
         f"   first run in this process: {first_run:.2f} s ({state}) = {first_run / warm:.0f}× "
-        f"a warm run; first B = 8 run (the parallel loop): {first_batch:.2f} s"
+        f"a warm run; first B = 8 run (members on threads): {first_batch:.2f} s"
     )
     with tempfile.TemporaryDirectory(prefix="hybridlab-cold-") as folder:
         env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}

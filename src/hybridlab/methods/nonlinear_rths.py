@@ -33,6 +33,7 @@ from hybridlab.integrators.nonlinear import (
     nonlinear_reset,
 )
 from hybridlab.methods.rths_interface import (
+    delayed_forces,
     interface_command_outputs,
     interface_indices,
     interface_outputs,
@@ -184,15 +185,7 @@ def nonlinear_rths_step(
     f_dev = s[:n_dev]
     forces, disp = int(p[P_FORCES]), int(p[P_DISP])
     delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
-    for j in range(n_dev):
-        f_now = measured[int(p[forces + j])]
-        if delay == 0:
-            f_dev[j] = f_now
-            continue
-        f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
-        for i in range(delay - 1, 0, -1):
-            s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
-        s[h0 + j] = f_now
+    delayed_forces(measured, p, forces, s, h0, delay, f_dev)
     if k > 0:
         nonlinear_advance(ps, ss, ag[k - 1], ag[k], f_dev)
     pc = p[int(p[P_COMP]) :]

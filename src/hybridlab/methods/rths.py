@@ -86,6 +86,7 @@ from hybridlab.integrators.substructure import (
 )
 from hybridlab.methods import nonlinear_rths
 from hybridlab.methods.rths_interface import (
+    delayed_forces,
     interface_command_outputs,
     interface_indices,
     interface_outputs,
@@ -279,15 +280,7 @@ def rths_step(
     forces, disp = int(p[P_FORCES]), int(p[P_DISP])
     n_ref = int(p[P_NREF])
     delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
-    for j in range(n_dev):  # step 1: the forces of t_{k−n}, each in its own slot
-        f_now = measured[int(p[forces + j])]  # read at t_k
-        if delay == 0:
-            f_dev[j] = f_now
-            continue
-        f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
-        for i in range(delay - 1, 0, -1):
-            s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
-        s[h0 + j] = f_now
+    delayed_forces(measured, p, forces, s, h0, delay, f_dev)  # step 1: the forces of t_{k−n}
     if k > 0:  # step 2
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
         if n_ref > 0:

@@ -14,6 +14,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+from numba import njit
+
 from hybridlab.contracts import Channel, PhysicalSide, channel_index
 from hybridlab.control.compensation import Compensator
 from hybridlab.errors import ConfigError
@@ -89,3 +92,27 @@ def interface_command_outputs(n_devices: int) -> tuple[str | None, ...]:
     """The output recording each device's command: ``displacement_command_j``, which
     follows the ramp of a safe stop (:mod:`hybridlab.engine.safe_stop`)."""
     return tuple(f"displacement_command_{j + 1}" for j in range(n_devices))
+
+
+@njit(cache=True)
+def delayed_forces(
+    measured: np.ndarray, p: np.ndarray, forces: int, s: np.ndarray, h0: int, delay: int,
+    f_dev: np.ndarray,
+) -> None:  # fmt: skip
+    """The coupling delay of the interface: ``f_dev[j]`` ← the force of device ``j``
+    measured ``delay`` ticks ago (N), the measurement of this tick pushed into its history.
+
+    ``measured[p[forces + j]]`` is device ``j``'s force read at ``t_k``; ``s[h0 :]`` holds
+    the forces of ``t_{k−1} … t_{k−n}``, ``n = delay``, one row of ``f_dev.size`` per
+    tick, newest first. With ``delay = 0`` the force is this tick's.
+    """
+    n_dev = f_dev.size
+    for j in range(n_dev):
+        f_now = measured[int(p[forces + j])]
+        if delay == 0:
+            f_dev[j] = f_now
+            continue
+        f_dev[j] = s[h0 + (delay - 1) * n_dev + j]
+        for i in range(delay - 1, 0, -1):
+            s[h0 + i * n_dev + j] = s[h0 + (i - 1) * n_dev + j]
+        s[h0 + j] = f_now
