@@ -513,7 +513,11 @@ def specialise(functions: dict[str, Any], used: dict[Family, set[str]]) -> dict[
                 py_func.__code__, scope, py_func.__name__, py_func.__defaults__,
                 py_func.__closure__,
             )  # fmt: skip
-            copy.__qualname__ = py_func.__qualname__
+            # numba names a function's machine code after its module, qualified name and
+            # a per-process counter, and the JIT links calls by that name, taking any two
+            # codes of one name to be the same: two variants compiled in different
+            # processes (and both found in the cache by a later one) must not share it
+            copy.__qualname__ = f"{py_func.__qualname__}__v{variant}"
             copy.__kwdefaults__ = py_func.__kwdefaults__
             setattr(copy, VARIANT, variant)
             compiled = numba.jit(**function.targetoptions)(copy)

@@ -165,3 +165,50 @@ def test_the_compile_count_is_the_kernels_the_cache_lacks(tmp_path: Path) -> Non
         assert out.returncode == 0, out.stderr
         counts.append(json.loads(out.stdout))
     assert counts == [3, 0]
+
+
+VARIANTS = """
+import json, re, sys
+import numpy as np
+import hybridlab.plants.virtual_lab as module
+from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
+from hybridlab.parts import packing, specialise
+from hybridlab.plants.actuator import IdealActuator
+found = {}
+for name in sys.argv[1:]:
+    specimen = LinearSpring(5.0e4) if name == "spring" else KelvinVoigt(5.0e4, 300.0)
+    lab = module.VirtualLab(IdealActuator(1e-3), specimen)
+    with packing() as used:
+        p, size = lab.compiled(1)
+    exchange = specialise({"lab": module.lab_exchange}, used)["lab"]
+    truth = np.zeros(len(lab.truth_channels))
+    exchange(0, p[0], np.zeros(size), np.array([0.02]), truth.copy(), truth)
+    code = "".join(c.library.get_llvm_str() for c in exchange.overloads.values())
+    symbols = sorted(set(re.findall(r'define [^@]*@"?(_ZN[^"( ]*lab_exchange[^"( ]*)', code)))
+    found[name] = {"force": truth[2], "symbols": symbols}
+print(json.dumps(found))
+"""
+
+
+@pytest.mark.slow
+def test_variants_compiled_in_two_processes_keep_apart_in_a_third(tmp_path: Path) -> None:
+    """The lab's exchange narrowed to a spring (f = k x = 1000 N at 20 mm) and to a
+    Kelvin-Voigt specimen (f = k x + c v = 7000 N at 20 mm and 20 m/s), each compiled in its
+    own process on one cache: their machine code has different names, so a third process
+    that loads both from the cache runs each specimen's own force."""
+    env = dict(os.environ, HYBRIDLAB_CACHE=str(tmp_path))
+    env.pop("NUMBA_CACHE_DIR", None)
+    runs = []
+    for names in (["spring"], ["kelvin_voigt"], ["spring", "kelvin_voigt"]):
+        out = subprocess.run(
+            [sys.executable, "-c", VARIANTS, *names], env=env, capture_output=True, text=True
+        )
+        assert out.returncode == 0, out.stderr
+        runs.append(json.loads(out.stdout))
+    spring, kelvin_voigt = runs[0]["spring"], runs[1]["kelvin_voigt"]
+    assert spring["symbols"] and kelvin_voigt["symbols"]
+    assert not set(spring["symbols"]) & set(kelvin_voigt["symbols"])
+    assert runs[2]["spring"]["force"] == pytest.approx(5.0e4 * 0.02, rel=1e-12)
+    assert runs[2]["kelvin_voigt"]["force"] == pytest.approx(
+        5.0e4 * 0.02 + 300.0 * 20.0, rel=1e-12
+    )
