@@ -37,6 +37,7 @@ from hybridlab.analysis.delay_effect import (
     transfer_with_delay,
 )
 from hybridlab.analysis.feasibility import CONSTRAINTS, feasibility_sweep
+from hybridlab.analysis.shaker_tuning import tune_shaker_gains, tuning_lab
 from hybridlab.config import load_test
 from hybridlab.control import (
     PIDGains,
@@ -46,7 +47,6 @@ from hybridlab.control import (
     continuous_closed_loop_response,
     stability_report,
     tracking_response,
-    tune_shaker_gains,
 )
 from hybridlab.engine.executor import run_virtual
 from hybridlab.identify import estimate_frf
@@ -200,6 +200,7 @@ def check_tuning() -> PIDGains:
         max_evaluations=120,
         reference="raw",
         max_peak_db=6.0,
+        lab=tuning_lab(result.dt, test.method.side),
     )
     g = tuned.gains
     print(

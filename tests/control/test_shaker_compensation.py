@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from hybridlab.analysis.shaker_tuning import closed_loop_simulation
 from hybridlab.control.lti import DiscreteStateSpace
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import (
     ShakerCompensator,
     closed_loop_response,
-    closed_loop_simulation,
     closed_loop_state_space,
     continuous_closed_loop_response,
     gain_margins_db,

@@ -5,7 +5,8 @@
 000 Table 5.1 limits (:mod:`hybridlab.analysis.feasibility`); ``stability`` reports the
 compensated shaker loop of 000 Fig. 4.20 for the gain sets of Tables 5.2/5.3 (with an EFT
 test file, the EFT loop of :mod:`hybridlab.commands.eft`); ``tune FILE`` searches the shaker
-PID gains on the test's velocity command (000 §5.3, :mod:`hybridlab.control.tuning`).
+PID gains on the test's velocity command (000 §5.3, :mod:`hybridlab.analysis.shaker_tuning`:
+each candidate is a run of the executor on the test's own rig with the Eq. (4.7) shaker).
 """
 
 from __future__ import annotations
@@ -281,9 +282,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    from hybridlab.analysis.shaker_tuning import tune_shaker_gains, tuning_command, tuning_lab
     from hybridlab.config import load_test
     from hybridlab.control.pid import PIDGains
-    from hybridlab.control.tuning import tune_shaker_gains, tuning_command
 
     test = load_test(args.file)
     method = test.method
@@ -300,6 +301,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         max_evaluations=args.max_evaluations,
         reference=args.reference,
         max_peak_db=args.max_peak,
+        lab=tuning_lab(method.dt, method.side),
     )
     start = _loop_summary(PIDGains.table_5_2(), method.dt)
     best = _loop_summary(tuned.gains, method.dt)

@@ -23,7 +23,6 @@ from hybridlab.control.shaker_compensation import (
     ShakerCompensator,
     StabilityReport,
     closed_loop_response,
-    closed_loop_simulation,
     closed_loop_state_space,
     continuous_closed_loop_response,
     critical_kp,
@@ -34,7 +33,6 @@ from hybridlab.control.shaker_compensation import (
     stability_report,
     tracking_response,
 )
-from hybridlab.control.tuning import TUNABLE, TuningResult, TuningStep, tune_shaker_gains
 
 __all__ = [
     "CONTROLLER_UNITS_PER_SI",
@@ -43,15 +41,12 @@ __all__ = [
     "EQ_4_10_SOS",
     "EQ_4_10_SOS_AS_PRINTED",
     "PID",
-    "TUNABLE",
     "DiscreteStateSpace",
     "PIDGains",
     "SOSFilter",
     "ShakerCompensator",
     "StabilityReport",
     "StateSpaceMatrices",
-    "TuningResult",
-    "TuningStep",
     "chebyshev_bandpass",
     "chebyshev_bandpass_analog",
     "closed_loop_response",
@@ -66,6 +61,5 @@ __all__ = [
     "spectral_radius",
     "stability_report",
     "tracking_response",
-    "tune_shaker_gains",
     "unit_circle",
 ]

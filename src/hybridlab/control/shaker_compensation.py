@@ -34,9 +34,11 @@ Loop timing
 At tick ``k`` the compensator gets the command ``v_cmd,k`` and the measurements returned by
 the plant at tick ``k-1`` (the velocity ``v_k`` and stroke ``x_k`` at ``t_k``); it outputs
 ``u_k``; the plant holds ``u_k`` over ``[t_k, t_{k+1})`` and returns ``y_k = v_{k+1}``
-(:class:`~hybridlab.plants.shaker.VelocityModeShaker`). :func:`closed_loop_simulation` runs
-exactly this, and :func:`closed_loop_response` is the transfer function ``Y(z)/V_cmd(z)`` of
-it on ``z = exp(j w dt)``::
+(:class:`~hybridlab.plants.shaker.VelocityModeShaker`). The closed-loop shaker test runs
+exactly this (:mod:`hybridlab.methods.shaker_characterisation`, and the tuning's
+:func:`~hybridlab.analysis.shaker_tuning.closed_loop_simulation` on the executor), and
+:func:`closed_loop_response` is the transfer function ``Y(z)/V_cmd(z)`` of it on
+``z = exp(j w dt)``::
 
     K(z)   = 100 K_g1 K_g2 P(z) C(z)                       (V per m/s)
     L(z)   = K(z) H_d(z) z^-1 (1 + K_di dt/2 (z+1)/(z-1))   (loop broken at the voltage)
@@ -66,7 +68,6 @@ from hybridlab.plants.shaker import (
     EQ_4_7_NUM,
     KINE,
     VelocityModeShaker,
-    shaker_step,
 )
 
 CONTROLLER_UNITS_PER_SI: float = 1.0 / KINE
@@ -283,78 +284,6 @@ def continuous_closed_loop_response(
     return s * p * big_g / (s * (1.0 + big_g) + g["kdi"] * big_g)
 
 
-def closed_loop_simulation(
-    command: ArrayLike,
-    gains: PIDGains,
-    dt: float,
-    prefilter: Prefilter | None = None,
-    plant: VelocityModeShaker | None = None,
-) -> NDArray[np.float64]:
-    """Run :class:`ShakerCompensator` and the shaker in closed loop (see module docstring).
-
-    Parameters
-    ----------
-    command
-        Velocity command (m/s), ``(N,)`` or ``(B, N)``.
-    gains
-        Gain set; ``(B,)`` arrays run a batch of candidates on the same command.
-    dt
-        Sample interval (s).
-    prefilter
-        ``(sos, gain)`` of ``P``; default the Eq. (4.10) design at ``1/dt``.
-    plant
-        Shaker model (default :class:`~hybridlab.plants.shaker.VelocityModeShaker` at ``dt``,
-        Eq. (4.7)); it is reset here.
-
-    Returns
-    -------
-    numpy.ndarray
-        Realised velocity ``y_k = v_{k+1}`` (m/s), ``(B, N)``, from rest
-        (``y_{-1} = 0``, zero stroke).
-    """
-    cmd = np.asarray(command, dtype=float)
-    if cmd.ndim == 1:
-        cmd = cmd[None, :]
-    if cmd.ndim != 2 or not np.all(np.isfinite(cmd)):
-        raise ConfigError("command", cmd.shape, "a finite (N,) or (B, N) velocity history (m/s)")
-    batch = max(cmd.shape[0], gains.batch_size or 1)
-    if cmd.shape[0] not in (1, batch):
-        raise ConfigError("command", cmd.shape, f"{batch} rows to match the gain arrays")
-    cmd = np.broadcast_to(cmd, (batch, cmd.shape[1]))
-    comp = ShakerCompensator(gains, dt, prefilter)
-    shaker = VelocityModeShaker(dt) if plant is None else plant
-    if shaker.dt != float(dt):
-        raise ConfigError("plant.dt", shaker.dt, f"the loop sample interval {dt} s")
-    out = np.empty((batch, cmd.shape[1]))
-    _closed_loop(
-        comp.parameters(batch),
-        comp.state_size,
-        shaker.parameters(),
-        shaker.state_size,
-        np.ascontiguousarray(cmd),
-        out,
-    )
-    return out
-
-
-@njit(cache=True)
-def _closed_loop(
-    pc: NDArray[np.float64],
-    n_comp: int,
-    ps: NDArray[np.float64],
-    n_shaker: int,
-    command: NDArray[np.float64],
-    out: NDArray[np.float64],
-) -> None:
-    """Compensator and shaker kernels in closed loop, every member from rest."""
-    for b in range(command.shape[0]):
-        sc = np.zeros(n_comp)
-        ss = np.zeros(n_shaker)
-        for k in range(command.shape[1]):
-            voltage = compensator_step(pc[b], sc, command[b, k], ss[0], ss[1])
-            out[b, k] = shaker_step(ps, ss, voltage)
-
-
 def _fir_times_pid(gains: PIDGains, dt: float) -> StateSpaceMatrices:
     """``C(z) (1 - z^-1)``: the PID with its integrator pole cancelled, as a 2-tap FIR."""
     kp, ki, kd = float(gains.kp), float(gains.ki), float(gains.kd)
@@ -399,12 +328,16 @@ def closed_loop_state_space(
 
     Input the command ``v_cmd,k`` (m/s), output ``y_k = v_{k+1}`` (m/s). The state is
     ``(plant x_k, v_k, x_stroke,k, PID, post-filter, pre-filter)`` exactly as stepped by
-    :func:`closed_loop_simulation` (scalar gains only).
+    the closed-loop shaker test (module docstring, "Loop timing"; scalar gains only).
 
     Parameters
     ----------
-    gains, dt, prefilter
-        As in :func:`closed_loop_simulation`.
+    gains
+        A scalar gain set (kine, cm, V units, see module docstring).
+    dt
+        Sample interval (s).
+    prefilter
+        ``(sos, gain)`` of ``P``; default the Eq. (4.10) design at ``1/dt``.
     minimal
         Remove the two modes that never reach the voltage and sit at ``z = 1`` for every
         gain: (i) a constant offset of the PID integral, blocked by the DC zero of the

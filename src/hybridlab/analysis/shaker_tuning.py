@@ -4,12 +4,21 @@
 place of the D/A) for the velocity command of the test structure under El Centro NS and
 Kobe NS at 30 gal, and choosing the PID parameters that minimise the standard deviation of
 the difference between commanded and realised shaker relative velocity.
-:func:`tune_shaker_gains` does the same with :func:`~hybridlab.control.shaker_compensation.
-closed_loop_simulation`, subject to a minimum gain margin of the loop broken at the voltage.
+:func:`tune_shaker_gains` does the same with :func:`closed_loop_simulation`, subject to a
+minimum gain margin of the loop broken at the voltage.
+
+The simulation is a run of the executor (:func:`~hybridlab.engine.executor.run_virtual`):
+the closed-loop shaker test (:class:`~hybridlab.methods.shaker_characterisation.
+ShakerCharacterisation`, the Fig. 4.20 compensator's kernel that the IFDL test steps too)
+on the IFDL rig of the test with the Eq. (4.7) shaker drive (:func:`tuning_lab`): its slab,
+shaker mass and specimen, the command voltage exact (no D/A), the shaker's velocity and
+stroke measured exactly, no motor-force saturation. A velocity-mode shaker's motion does not
+depend on the slab it stands on, so the realised velocity is that of the compensator and
+Eq. (4.7) alone; a batch of candidate gain sets is one batch run.
 
 Search: a compass (pattern) search on the logarithms of the magnitudes of the tuned gains
 (their signs are kept). Every iteration evaluates the ``2 d`` neighbours ``x +/- h e_i``
-(plus the pattern point ``2 x - x_prev`` after a successful move) in one batched simulation;
+(plus the pattern point ``2 x - x_prev`` after a successful move) in one batched run;
 a neighbour whose loop is unstable or whose gain margin is below the minimum is rejected
 without simulation. The best improving neighbour is taken, otherwise ``h`` is halved.
 """
@@ -23,18 +32,24 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from hybridlab.contracts import PhysicalSide
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import (
     Prefilter,
+    ShakerCompensator,
     StabilityReport,
     closed_loop_response,
-    closed_loop_simulation,
     gain_margins_db,
     resolve_prefilter,
     spectral_radius,
     stability_report,
 )
+from hybridlab.engine.executor import run_virtual
 from hybridlab.errors import ConfigError, HybridlabError
+from hybridlab.methods.shaker_characterisation import ShakerCharacterisation
+from hybridlab.plants.ifdl import SHAKER_MASS_TABLE_2_7, IFDLRig, IFDLSlab
+from hybridlab.plants.shaker import VelocityModeShaker
+from hybridlab.plants.virtual_lab import VirtualLab
 
 TUNABLE = ("kg2", "kp", "ki", "kd", "kdi")
 """Names of the gains that may be tuned (``kg1`` is the polarity and stays fixed)."""
@@ -90,6 +105,97 @@ class TuningResult:
     evaluations: int
 
 
+def tuning_lab(dt: float, side: PhysicalSide | None = None) -> VirtualLab:
+    """The IFDL rig of ``side`` driven by the Eq. (4.7) shaker, as the tuning simulates it.
+
+    Parameters
+    ----------
+    dt
+        Sample interval (s), the test's.
+    side
+        The physical side of an IFDL test on the virtual rig (any drive; the side of a
+        one-member batch forwards them): its slab, shaker mass and specimen are kept. ``None``: the slab of 000 Table 4.1 and the shaker mass
+        of Table 2.7, no specimen.
+
+    Returns
+    -------
+    VirtualLab
+        The rig with :class:`~hybridlab.plants.shaker.VelocityModeShaker` at ``dt``, no
+        motor-force saturation, no sensors and no D/A: 000 §5.3's "Eq. (4.7) in place of
+        the D/A".
+
+    Raises
+    ------
+    HybridlabError
+        When ``side`` is not the virtual IFDL rig.
+    """
+    if side is None:
+        return VirtualLab(
+            IFDLRig(IFDLSlab.table_4_1(), SHAKER_MASS_TABLE_2_7, dt, VelocityModeShaker(dt))
+        )
+    plant = getattr(side, "plant", None)
+    if getattr(side, "remote", True) or not isinstance(plant, IFDLRig):
+        raise HybridlabError(
+            f"the shaker loop is simulated on the virtual IFDL rig; this test's physical side "
+            f"is {getattr(side, 'title', type(side).__name__)}"
+        )
+    rig = IFDLRig(plant.slab, plant.shaker_mass, dt, VelocityModeShaker(dt))
+    return VirtualLab(rig, getattr(side, "specimen", None))
+
+
+def closed_loop_simulation(
+    command: ArrayLike,
+    gains: PIDGains,
+    dt: float,
+    prefilter: Prefilter | None = None,
+    lab: VirtualLab | None = None,
+) -> NDArray[np.float64]:
+    """Run the compensator of Fig. 4.20 and the shaker in closed loop, from rest.
+
+    One run of the executor: the closed-loop :class:`~hybridlab.methods.
+    shaker_characterisation.ShakerCharacterisation` of ``command`` on ``lab``, one batch
+    member per gain set. At tick ``k`` the compensator gets ``v_cmd,k`` and the velocity
+    ``v_k`` and stroke ``x_k`` the rig returned at tick ``k − 1`` and gives the voltage
+    ``u_k``, which the shaker holds over ``[t_k, t_{k+1})``
+    (:mod:`hybridlab.control.shaker_compensation`, "Loop timing").
+
+    Parameters
+    ----------
+    command
+        Velocity command (m/s), ``(N,)`` or ``(B, N)``.
+    gains
+        Gain set; ``(B,)`` arrays run a batch of candidates on the same command.
+    dt
+        Sample interval (s).
+    prefilter
+        ``(sos, gain)`` of ``P``; default the Eq. (4.10) design at ``1/dt``.
+    lab
+        The rig with the shaker drive (:func:`tuning_lab`, its default at ``dt``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Realised velocity ``y_k = v_{k+1}`` (m/s), ``(B, N)``, from rest
+        (``y_{-1} = 0``, zero stroke); NaN from the tick at which a member's loop became
+        non-finite.
+    """
+    cmd = np.asarray(command, dtype=float)
+    if cmd.ndim == 1:
+        cmd = cmd[None, :]
+    if cmd.ndim != 2 or not np.all(np.isfinite(cmd)):
+        raise ConfigError("command", cmd.shape, "a finite (N,) or (B, N) velocity history (m/s)")
+    batch = max(cmd.shape[0], gains.batch_size or 1)
+    if cmd.shape[0] not in (1, batch):
+        raise ConfigError("command", cmd.shape, f"{batch} rows to match the gain arrays")
+    compensator = ShakerCompensator(gains, dt, prefilter)
+    side = tuning_lab(dt) if lab is None else lab
+    test = ShakerCharacterisation(side, cmd, dt, compensator=compensator, batch=batch)
+    realised = run_virtual(test).signals["shaker_relative_velocity"]
+    out = np.full((batch, cmd.shape[1]), np.nan)
+    out[:, : realised.shape[1]] = realised
+    return out
+
+
 def _error_std(command: NDArray[np.float64], realised: NDArray[np.float64]) -> NDArray[np.float64]:
     with np.errstate(over="ignore", invalid="ignore"):
         std = np.std(command[None, :] - realised, axis=1)
@@ -108,11 +214,12 @@ def tune_shaker_gains(
     prefilter: Prefilter | None = None,
     reference: str = "raw",
     max_peak_db: float = 6.0,
+    lab: VirtualLab | None = None,
 ) -> TuningResult:
     """Minimise the velocity tracking error of the shaker loop (000 §5.3).
 
     Objective: ``std(r_k - y_k)`` over the record, ``y_k`` the realised velocity of
-    :func:`~hybridlab.control.shaker_compensation.closed_loop_simulation` (m/s) and ``r_k``
+    :func:`closed_loop_simulation` (m/s) and ``r_k``
     the velocity the loop is asked to track: by default the command ``v_cmd`` itself, which
     is what the hybrid test needs the shaker to realise; ``reference="prefiltered"`` uses
     ``P v_cmd``, the command after the band-pass of Fig. 4.20 (DC and drift removed).
@@ -143,6 +250,8 @@ def tune_shaker_gains(
         ``"raw"`` (track ``v_cmd``) or ``"prefiltered"`` (track ``P v_cmd``).
     max_peak_db
         Largest accepted closed-loop gain ``max |H_io|`` (dB).
+    lab
+        The rig the loop is simulated on (:func:`tuning_lab`; default its own at ``dt``).
 
     Returns
     -------
@@ -190,7 +299,8 @@ def tune_shaker_gains(
         return ok[:size]
 
     x = np.log(np.abs(values))
-    initial_std = float(_error_std(target, closed_loop_simulation(cmd, start, dt, prefilter))[0])
+    first = closed_loop_simulation(cmd, start, dt, prefilter, lab)
+    initial_std = float(_error_std(target, first)[0])
     best = initial_std if feasible(start, 1)[0] else np.inf
     evaluations = 0
     step = float(initial_step)
@@ -206,7 +316,7 @@ def tune_shaker_gains(
         idx = np.nonzero(ok)[0][: max_evaluations - evaluations]
         stds = np.full(cands.shape[0], np.inf)
         if idx.size:
-            sims = closed_loop_simulation(cmd, gains_of(cands[idx]), dt, prefilter)
+            sims = closed_loop_simulation(cmd, gains_of(cands[idx]), dt, prefilter, lab)
             stds[idx] = _error_std(target, sims)
             evaluations += int(idx.size)
         j = int(np.argmin(stds))
