@@ -3,18 +3,30 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.signal
 
-from hybridlab.analysis.shaker_tuning import closed_loop_simulation, tune_shaker_gains
+from hybridlab.analysis.shaker_tuning import (
+    closed_loop_simulation,
+    tune_shaker_gains,
+    tuning_lab,
+)
+from hybridlab.config import load_test
 from hybridlab.control.filters import chebyshev_bandpass
 from hybridlab.control.pid import PIDGains
-from hybridlab.control.shaker_compensation import closed_loop_response, gain_margins_db
-from hybridlab.errors import ConfigError
+from hybridlab.control.shaker_compensation import (
+    closed_loop_response,
+    closed_loop_state_space,
+    gain_margins_db,
+)
+from hybridlab.engine.executor import run_virtual
+from hybridlab.errors import ConfigError, HybridlabError
 
 DT = 1e-3
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _command(seconds: float = 6.0) -> np.ndarray:
@@ -74,3 +86,27 @@ def test_tuning_rejects_bad_requests() -> None:
         tune_shaker_gains(command[:, None], DT)
     with pytest.raises(ConfigError):
         tune_shaker_gains(command, DT, reference="filtered")
+
+
+def test_tuning_runs_the_loop_on_the_tests_own_rig() -> None:
+    """``tune``'s lab is the test's slab, shaker mass and specimen with the Eq. (4.7) drive;
+    a run on it of the ideal test's velocity command is the loop of the state space
+    assembled from the blocks (scipy's dlsim): the rig it stands on does not enter it."""
+    test = load_test(EXAMPLES / "ifdl_sdof_sine.toml")
+    side = test.method.side
+    lab = tuning_lab(test.method.dt, side)
+    assert lab.plant.slab == side.plant.slab and lab.plant.shaker_mass == side.plant.shaker_mass
+    assert lab.specimen is side.specimen and type(lab.specimen).__name__ == "GavinMRDamper"
+    assert lab.plant.motor_force is None and not lab.sensors and not lab.dac
+    command = run_virtual(test.method).signals["shaker_velocity_command"][0]
+    realised = closed_loop_simulation(command, PIDGains.table_5_2(), DT, lab=lab)[0]
+    a, b, c, d = closed_loop_state_space(PIDGains.table_5_2(), DT)
+    _, expected, _ = scipy.signal.dlsim((a, b, c, d, DT), command)
+    np.testing.assert_allclose(realised, expected[:, 0], rtol=1e-9, atol=1e-9 * 0.05)
+    assert np.abs(realised).max() > 0.04  # the sine's command is about 5 kine
+
+
+def test_tuning_refuses_a_side_that_is_not_the_ifdl_rig() -> None:
+    test = load_test(EXAMPLES / "rths_benchmark_case1.toml")
+    with pytest.raises(HybridlabError, match="simulated on the virtual IFDL rig"):
+        tuning_lab(test.method.dt, test.method.side)

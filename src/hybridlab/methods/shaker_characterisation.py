@@ -55,7 +55,7 @@ class ShakerCharacterisation:
         "characterisation_reset",
     )
     command_outputs: tuple[str | None, ...] = ()  # the reference before compensation
-    output_channels = (Channel("shaker_velocity_command", "m/s"),)
+    output_channels: tuple[Channel, ...] = (Channel("shaker_velocity_command", "m/s"),)
     limits: list = []  # noqa: RUF012 - no trip limits in a characterisation test
     ramp_time = 0.2
 
