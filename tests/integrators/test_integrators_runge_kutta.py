@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybridlab.integrators.runge_kutta import rk4_advance, rk4_point, rk4_points, rk4_sum
+from hybridlab.runge_kutta import rk4_advance, rk4_point, rk4_points, rk4_sum
 
 
 def riccati_step(y: float, h: float) -> float:

@@ -114,8 +114,8 @@ def tuning_lab(dt: float, side: PhysicalSide | None = None) -> VirtualLab:
         Sample interval (s), the test's.
     side
         The physical side of an IFDL test on the virtual rig (any drive; the side of a
-        one-member batch forwards them): its slab, shaker mass and specimen are kept. ``None``: the slab of 000 Table 4.1 and the shaker mass
-        of Table 2.7, no specimen.
+        one-member batch forwards them): its slab, shaker mass and specimen are kept.
+        ``None``: the slab of 000 Table 4.1 and the shaker mass of Table 2.7, no specimen.
 
     Returns
     -------

@@ -42,6 +42,7 @@ from numba import njit
 
 from hybridlab.contracts import Pack
 from hybridlab.errors import ConfigError, HybridlabError
+from hybridlab.integrators.linear_map import linear_map
 from hybridlab.plants.linear_drive import (
     FF,
     OUTPUTS,
@@ -267,8 +268,9 @@ class VirtualDynamicsController:
 
     @property
     def state_size(self) -> int:
-        """States of :func:`virtual_dynamics_step`: the rest's, and ``u_{k−1}``."""
-        return self.rest_state_space()[0].shape[0] + 1
+        """State of :func:`virtual_dynamics_step`: the rest's ``x`` (``n``), ``u_{k−1}``,
+        the force held over the tick and the next ``x`` (``n``)."""
+        return 2 * self.rest_state_space()[0].shape[0] + 2
 
     def parameters(self, batch: int) -> np.ndarray:
         """Packed ``[n, A, B, C, D]`` of the rest for :func:`virtual_dynamics_step`."""
@@ -286,21 +288,17 @@ class VirtualDynamicsController:
 @njit(cache=True)
 def virtual_dynamics_step(p: np.ndarray, s: np.ndarray, force: float) -> float:
     """One tick of :class:`VirtualDynamicsController`: the velocity command (m/s) for the
-    feedback force ``force`` (N). State ``[x (n), u_{k−1}, scratch (n)]``."""
+    feedback force ``force`` (N). State ``[x (n), u_{k−1}, force, x⁺ (n)]``."""
     n = int(p[0])
     a, b, c = int(p[1]), int(p[2]), int(p[3])
     u = p[4] * force
     for j in range(n):
         u += p[c + j] * s[j]
-    scratch = s[n + 1 : 2 * n + 1]
-    for i in range(n):
-        acc = p[b + i] * force
-        row = a + i * n
-        for j in range(n):
-            acc += p[row + j] * s[j]
-        scratch[i] = acc
-    for i in range(n):
-        s[i] = scratch[i]
+    s[n + 1] = force
+    ahead = s[n + 2 : 2 * n + 2]
+    # x⁺ = B f + A x, with B as linear_map's first block: the force's term first
+    linear_map(p[b : b + n], p[a : a + n * n], s[n + 1 : n + 2], s[:n], ahead)
+    s[:n] = ahead
     v = u - s[n]
     s[n] = u
     return v

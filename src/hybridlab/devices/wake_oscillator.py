@@ -34,6 +34,7 @@ from numba import njit
 
 from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError
+from hybridlab.runge_kutta import rk4_point, rk4_sum
 
 (W_OMEGA, W_EPS, W_A_OVER_D, W_LIFT, W_DRAG, W_ADDED, W_Q0) = range(7)
 PARAMETER_SIZE = 7
@@ -61,11 +62,14 @@ def wake_commit(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float, dt: 
         s[0], s[1], s[2] = p[W_Q0], 0.0, 1.0
     q, dq = s[0], s[1]
     k1q, k1v = dq, _wake_rhs(p, q, dq, a)
-    k2q, k2v = dq + 0.5 * dt * k1v, _wake_rhs(p, q + 0.5 * dt * k1q, dq + 0.5 * dt * k1v, a)
-    k3q, k3v = dq + 0.5 * dt * k2v, _wake_rhs(p, q + 0.5 * dt * k2q, dq + 0.5 * dt * k2v, a)
-    k4q, k4v = dq + dt * k3v, _wake_rhs(p, q + dt * k3q, dq + dt * k3v, a)
-    s[0] = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-    s[1] = dq + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    q2, v2 = rk4_point(q, k1q, 0, dt), rk4_point(dq, k1v, 0, dt)
+    k2q, k2v = v2, _wake_rhs(p, q2, v2, a)
+    q3, v3 = rk4_point(q, k2q, 1, dt), rk4_point(dq, k2v, 1, dt)
+    k3q, k3v = v3, _wake_rhs(p, q3, v3, a)
+    q4, v4 = rk4_point(q, k3q, 2, dt), rk4_point(dq, k3v, 2, dt)
+    k4q, k4v = v4, _wake_rhs(p, q4, v4, a)
+    s[0] = rk4_sum(q, k1q, k2q, k3q, k4q, dt)
+    s[1] = rk4_sum(dq, k1v, k2v, k3v, k4v, dt)
 
 
 @specimen(

@@ -31,7 +31,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
-from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
+from hybridlab.runge_kutta import rk4_advance, rk4_points
 
 RK4_UNDAMPED_LIMIT = 2.0 * math.sqrt(2.0)
 """``ω h`` at which classical RK4 becomes unstable for an undamped mode: ``2√2 ≈ 2.828``."""

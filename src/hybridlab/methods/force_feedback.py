@@ -168,7 +168,7 @@ class ForceFeedbackTest:
             ctl, ctl_size = np.zeros((b, 1)), 0
         else:
             ctl = self.controller.parameters(b)
-            ctl_size = 2 * self.controller.state_size
+            ctl_size = self.controller.state_size
         a, bf, cf = software_force_filter(self.filter_frequency, self.dt)
         n = a.shape[0]
         flt = Pack(("n", "a", "b", "c"), b)

@@ -36,7 +36,6 @@ from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.frame import PARAMETER_SIZE as STORY_SIZE
 from hybridlab.devices.frame import Frame, frame_commit, frame_force
 from hybridlab.errors import ConfigError
-from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 from hybridlab.parts import offsets
 from hybridlab.plants.force_actuator import (
     ForceActuator,
@@ -45,6 +44,7 @@ from hybridlab.plants.force_actuator import (
     valve_flow,
 )
 from hybridlab.plants.transfer_kind import transfer
+from hybridlab.runge_kutta import rk4_advance, rk4_points
 
 PER_FLOOR = 6
 SHEAR_FRAME_FIELDS = (

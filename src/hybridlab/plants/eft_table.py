@@ -32,9 +32,9 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
 from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
+from hybridlab.runge_kutta import rk4_point, rk4_sum
 
 TABLE_TRUTH: tuple[Channel, ...] = (
     Channel("frame_displacement", "m"),

@@ -52,10 +52,10 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 from hybridlab.parts import offsets, width
 from hybridlab.plants.sensors import standard_normal
 from hybridlab.plants.transfer_kind import transfer
+from hybridlab.runge_kutta import rk4_advance, rk4_points
 
 PSI = 6894.757293168
 """One psi (Pa)."""

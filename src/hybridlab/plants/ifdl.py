@@ -63,10 +63,10 @@ from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.linear_map import linear_map
-from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
 from hybridlab.parts import offsets
 from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
 from hybridlab.plants.transfer_kind import transfer
+from hybridlab.runge_kutta import rk4_point, rk4_sum
 
 
 @dataclass(frozen=True)
@@ -281,7 +281,7 @@ def ifdl_rig_step(
     else:
         u = command[0]
         shaker = s[RIG_STATE : RIG_STATE + int(p[R.shaker_states])]
-        shaker_step(p[R.shaker_row :], shaker, u)
+        shaker_step(p[R.shaker_row :], shaker, command[0:1])
         a_e = shaker[2]  # the servo's mean relative acceleration over the sample
         before = s[BEFORE : BEFORE + 8]
         before[:] = s[:8]

@@ -72,6 +72,7 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, Pack, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.linear_map import linear_map
 from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
 
@@ -605,19 +606,14 @@ def linear_drive_step(
     n = int(p[P.n])
     dt = p[P.dt]
     phi, gv, gw, c = int(p[P.phi]), int(p[P.gamma_v]), int(p[P.gamma_w]), int(p[P.c])
-    v = command[0]
     x = s[:n]
     xn = s[n : 2 * n]
     y0 = yd0 = 0.0
     for j in range(n):
         y0 += p[c + j] * x[j]
         yd0 += p[c + n + j] * x[j]
-    for i in range(n):
-        acc = p[gv + i] * v
-        row = phi + i * n
-        for j in range(n):
-            acc += p[row + j] * x[j]
-        xn[i] = acc
+    # x⁺ = Γ_v v + Φ x, with Γ_v as linear_map's first block: the command's term first
+    linear_map(p[gv : gv + n], p[phi : phi + n * n], command[0:1], x, xn)
     y = yd = 0.0
     for j in range(n):
         y += p[c + j] * xn[j]

@@ -52,9 +52,9 @@ from numba import njit
 from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
-from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
 from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
+from hybridlab.runge_kutta import rk4_advance, rk4_points
 
 SERVO_TRUTH: tuple[Channel, ...] = (
     Channel("actuator_displacement", "m"),

@@ -31,6 +31,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.errors import ConfigError
+from hybridlab.integrators.linear_map import linear_map
 from hybridlab.units import unit_factor
 
 EQ_4_7_NUM: tuple[float, ...] = (-4.5632, 551.58, -53913.0, 2.5695e6, -5.7146e7)
@@ -157,7 +158,7 @@ class VelocityModeShaker:
         u = np.asarray(voltage, dtype=float)
         if u.shape != (self._s.shape[0],):
             raise ConfigError("voltage", u.shape, f"shape ({self._s.shape[0]},)")
-        return np.array([shaker_step(self._p, self._s[b], u[b]) for b in range(u.size)])
+        return np.array([shaker_step(self._p, self._s[b], u[b : b + 1]) for b in range(u.size)])
 
     def frequency_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
         """Response of the discrete map ``u_k -> v_{k+1}`` ((m/s)/V) at ``f_hz`` (Hz).
@@ -205,8 +206,10 @@ class VelocityModeShaker:
 
 
 @njit(cache=True)
-def shaker_step(p: NDArray[np.float64], s: NDArray[np.float64], u: float) -> float:
-    """One sample of the ZOH shaker (class docstring): voltage ``u`` (V) held over it.
+def shaker_step(
+    p: NDArray[np.float64], s: NDArray[np.float64], voltage: NDArray[np.float64]
+) -> float:
+    """One sample of the ZOH shaker (class docstring): ``voltage[0]`` (V) held over it.
 
     ``p = [dt, n, A, B, C, D]`` (:meth:`VelocityModeShaker.parameters`),
     ``s = [v_k, s_k, ā, x, scratch]`` updated in place; returns ``v_{k+1}`` (m/s).
@@ -217,11 +220,8 @@ def shaker_step(p: NDArray[np.float64], s: NDArray[np.float64], u: float) -> flo
     c0 = b0 + n
     x = s[3 : 3 + n]
     nxt = s[3 + n : 3 + 2 * n]
-    for i in range(n):
-        total = 0.0
-        for j in range(n):
-            total += p[a0 + i * n + j] * x[j]
-        nxt[i] = total + p[b0 + i] * u
+    linear_map(p[a0:b0], p[b0:c0], x, voltage, nxt)
+    u = voltage[0]
     v_new = p[c0 + n] * u
     for i in range(n):
         x[i] = nxt[i]

@@ -1,4 +1,5 @@
-"""Classical fourth-order Runge–Kutta stages, compiled, for the plants' nonlinear ODEs.
+"""Classical fourth-order Runge–Kutta stages, compiled, for the nonlinear ODEs of the plants
+and the specimens (the wake oscillator).
 
 One step of ``ẏ = F(y)`` (inputs held over the step) is
 
@@ -15,6 +16,9 @@ local error ``O(h⁵)``. A plant evaluates its own rates ``F``; the points at wh
 operations are those of the plain formula, in its order: ``y + (c h) k`` and
 ``y + (h/6)(k₁ + 2k₂ + 2k₃ + k₄)``. The linear structure's RK4 map is
 :class:`hybridlab.integrators.rk4.RK4`.
+
+The module imports nothing of the package and sits in its bottom layer (``docs/engine.md``,
+"Layers"), so that ``devices``, below ``integrators`` and ``plants``, may step with it too.
 """
 
 from __future__ import annotations
