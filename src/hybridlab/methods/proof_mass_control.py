@@ -13,7 +13,10 @@ compiled linear block: its first-order matrix ``A`` (closed loop, :mod:`hybridla
 output_feedback`) is discretised exactly with the hammer force held over each step (ZOH),
 ``z_{k+1} = Φ z_k + Γ f_k`` with ``Φ = e^{A dt}``; the outputs are ``y_k = Y z_k + Y_f f_k``.
 The feedback acts without the one-sample lag of a hybrid test's exchange: here the
-actuator force is part of the numerical model (the lab side only echoes it).
+actuator force is part of the numerical model (the lab side only echoes it). The block is
+not the numerical substructure's (:mod:`hybridlab.integrators.substructure`), which steps
+symmetric second-order structures: the feedback makes this loop's damping non-symmetric,
+and integrating accelerometers add first-order states (docs/decisions.md).
 
 ``[stability_map]`` gives the gain grid of ``hybridlab stability-map``; the map (largest
 real part of the closed-loop eigenvalues at every gain pair) is kept with the result.
