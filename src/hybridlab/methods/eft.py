@@ -16,7 +16,10 @@ record (:class:`~hybridlab.plants.eft_table.EFTShakeTable`); the command is ``�
 
 A test file names the frame in ``[frame]`` (003 Table 1 presets, every value
 overridable), the lab in ``[lab]`` (``eft_actuator`` with the reference set, or
-``eft_shake_table``) and, for EFT, the compensation in ``[compensation]``.
+``eft_shake_table``) and, for EFT, the compensation in ``[compensation]``
+(:mod:`hybridlab.methods.eft_compensation`). A lumped multi-story frame in
+``[shear_frame]`` instead of ``[frame]`` is the variant of
+:mod:`hybridlab.methods.eft_shear_frame`; both are built by the one entry point here.
 """
 
 from __future__ import annotations
@@ -28,15 +31,16 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Pack, channel_index
 from hybridlab.control.velocity_feedback import (
-    COMPENSATIONS,
     VelocityFeedbackCompensation,
     velocity_feedback_step,
 )
 from hybridlab.devices.frame import COLUMNS, Frame
 from hybridlab.errors import ConfigError
+from hybridlab.methods.eft_compensation import eft_reset as eft_reset  # the kernel's reset
+from hybridlab.methods.eft_compensation import read_compensation
+from hybridlab.methods.eft_shear_frame import ShearFrameTest, _build_shear
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
 from hybridlab.plants.eft_table import EFTShakeTable
-from hybridlab.plants.force_actuator import ServoHydraulics
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, excitation_samples, method, read_limits
 
@@ -123,35 +127,6 @@ def read_frame(ctx: Context) -> EFTFrame:
         friction=v["friction"] or 0.0,
     )
     return EFTFrame(v["mass"], restoring)
-
-
-_COMPENSATION = {
-    "type": Field("str", "nonlinear", choices=tuple(COMPENSATIONS)),
-    "delay": Field("time", 5e-3),
-    "alpha": Field("ratio", 0.1),
-    "epsilon": Field("ratio", 0.0),
-    "load_pressure_correction": Field("bool", True),
-    "flow_curve": Field("dimensionless", None, many=True),
-}
-
-
-def read_compensation(ctx: Context, hydraulics: ServoHydraulics) -> VelocityFeedbackCompensation:
-    """``[compensation]``: 003's by default, designed on the lab's servo-system (or on an
-    identified ``flow_curve``), with over-compensation ``epsilon``."""
-    v = ctx.values("compensation", _COMPENSATION)
-    believed = hydraulics
-    if v["flow_curve"] is not None:
-        try:
-            believed = hydraulics.with_(flow_curve=tuple(float(q) for q in v["flow_curve"]))
-        except ConfigError as err:
-            raise ConfigError("compensation.flow_curve", err.value, err.expected) from None
-    try:
-        return VelocityFeedbackCompensation(
-            believed, ctx.dt, v["type"], v["delay"], v["alpha"], v["epsilon"],
-            v["load_pressure_correction"],
-        )  # fmt: skip
-    except ConfigError as err:
-        raise ConfigError(f"compensation.{err.key}", err.value, err.expected) from None
 
 
 FIELDS = ("mode", "velocity", "spool", "force", "load_cell_gain", "mass_estimate", "comp")
@@ -254,12 +229,6 @@ class EFTTest:
 
 
 @njit(cache=True)
-def eft_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
-    """The compensation's lead at rest."""
-    s[:] = 0.0
-
-
-@njit(cache=True)
 def eft_step(
     k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
@@ -330,169 +299,3 @@ def _table(ctx: Context) -> EFTTest | ShearFrameTest:
     if ctx.table("lab").get("type") != "eft_shake_table":
         raise ConfigError("lab.type", ctx.table("lab").get("type"), "'eft_shake_table'")
     return _either(ctx)
-
-
-# ----------------------------------------------------------------- lumped multi-story frames
-
-_SHEAR_FRAME = {
-    "masses": Field("mass", many=True),
-    "stiffnesses": Field("stiffness", many=True),
-    "dampings": Field("damping", None, many=True),
-    "frictions": Field("force", None, many=True),
-    "columns": Field("str", "linear", choices=tuple(COLUMNS)),
-    "yield_displacements": Field("length", None, many=True),
-    "post_yield_ratio": Field("ratio", 0.02),
-}
-
-
-def read_shear_frame(ctx: Context) -> tuple[np.ndarray, list[Frame]]:
-    """``[shear_frame]``: floor masses and one story (stiffness, damping, friction,
-    columns) per floor, bottom up."""
-    v = ctx.values("shear_frame", _SHEAR_FRAME, required=True)
-    n = len(v["masses"])
-    for key in ("stiffnesses", "dampings", "frictions", "yield_displacements"):
-        if v[key] is not None and len(v[key]) != n:
-            raise ConfigError(f"shear_frame.{key}", list(v[key]), f"{n} values, one per story")
-    if not np.all(np.asarray(v["stiffnesses"]) > 0) or not np.all(np.asarray(v["masses"]) > 0):
-        raise ConfigError("shear_frame.masses", list(v["masses"]), "positive masses, stiffnesses")
-    stories = [
-        Frame(
-            stiffness=float(v["stiffnesses"][i]),
-            damping=0.0 if v["dampings"] is None else float(v["dampings"][i]),
-            columns=v["columns"],
-            yield_displacement=0.019
-            if v["yield_displacements"] is None
-            else float(v["yield_displacements"][i]),
-            post_yield_ratio=v["post_yield_ratio"],
-            friction=0.0 if v["frictions"] is None else float(v["frictions"][i]),
-        )
-        for i in range(n)
-    ]
-    return np.asarray(v["masses"], dtype=float), stories
-
-
-SHEAR_FIELDS = ("mode", "floors", "load_cell_gain", "mass_estimate", "comp")
-(Q_MODE, Q_N, Q_GLC, Q_MEST, Q_COMP) = range(5)
-
-
-class ShearFrameTest:
-    """EFT of a lumped multi-story frame, one actuator per floor with its own
-    compensation (``P_eff,i = −m_est,i ẍ_g``), or its shake-table twin.
-
-    Parameters
-    ----------
-    side
-        A :class:`~hybridlab.plants.eft_shear_frame.ShearFrameLab` in a virtual lab.
-    ground_acceleration
-        ``(N,)`` or ``(B, N)`` record (m/s²).
-    dt
-        Sample time (s).
-    compensation
-        The velocity-feedback compensation of every actuator (EFT only).
-    limits, ramp_time
-        Trip limits and the ramp-down time (s).
-    """
-
-    kernel = ("hybridlab.methods.eft", "shear_eft_step", "eft_reset")
-    command_outputs: tuple[str | None, ...] = ()
-    batch = 1
-
-    def __init__(
-        self,
-        side: VirtualLab,
-        ground_acceleration: np.ndarray,
-        dt: float,
-        compensation: VelocityFeedbackCompensation | None = None,
-        limits: list | None = None,
-        ramp_time: float = 0.2,
-    ) -> None:
-        plant = side.plant
-        self.side = side
-        self.table = plant.hydraulics is None
-        self.name = "shake_table_frame" if self.table else "eft"
-        self.n = plant.n
-        self.excitation = np.ascontiguousarray(np.atleast_2d(ground_acceleration))
-        self.n_steps = self.excitation.shape[1]
-        self.dt = dt
-        self.compensation = compensation
-        self.limits = list(limits or [])
-        self.ramp_time = ramp_time
-        self.integrators: list = []
-        self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            *(Channel(f"effective_force_command_{i + 1}", "N") for i in range(self.n)),
-            *(Channel(f"compensation_voltage_{i + 1}", "V") for i in range(self.n)),
-        )
-        self.summary = (("floor_displacement_1", 1e3, "mm"), (f"floor_displacement_{self.n}",
-                        1e3, "mm"))  # fmt: skip
-        self.attributes: dict[str, object] = {
-            "floors": self.n,
-            "compensation": "table" if self.table else getattr(compensation, "mode", "none"),
-        }
-        what = "shake-table test" if self.table else "effective force test"
-        self.title = f"{what} of a {self.n}-story frame; {plant.title}"
-
-    def compiled(self) -> tuple[np.ndarray, int]:
-        """Packed parameters ``(B, P)`` and state size of :func:`shear_eft_step`."""
-        plant = self.side.plant
-        pack = Pack(SHEAR_FIELDS, self.batch)
-        comp = self.compensation
-        pack.add("mode", -1.0 if self.table else (0.0 if comp is None else 1.0))
-        pack.add("floors", self.n)
-        pack.add("load_cell_gain", 0.0 if self.table else plant.hydraulics.load_cell_gain)
-        pack.add("mass_estimate", plant.mass_estimates, (self.n,))
-        block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
-        pack.add_block("comp", block)
-        return pack.array(), 2 * self.n
-
-
-@njit(cache=True)
-def shear_eft_step(
-    k: int, p: np.ndarray, s: np.ndarray, ag: np.ndarray,
-    measured: np.ndarray, command: np.ndarray, out: np.ndarray,
-) -> None:  # fmt: skip
-    """Tick ``k`` of every floor's actuator (the table: the record itself)."""
-    n = int(p[Q_N])
-    out[0] = ag[k]
-    for i in range(n):
-        peff = -p[int(p[Q_MEST]) + i] * ag[k]
-        out[1 + i] = peff
-        comp = 0.0
-        if p[Q_MODE] > 0.0:
-            r = 6 * i
-            comp = velocity_feedback_step(
-                p[int(p[Q_COMP]) :], s[2 * i : 2 * i + 2],
-                measured[r + 1], measured[r + 4], measured[r + 3],
-            )  # fmt: skip
-        out[1 + n + i] = comp
-        if p[Q_MODE] >= 0.0:
-            command[i] = p[Q_GLC] * peff + comp
-    if p[Q_MODE] < 0.0:
-        command[0] = ag[k]
-
-
-def _build_shear(ctx: Context) -> ShearFrameTest:
-    from hybridlab.plants.eft_shear_frame import ShearFrameLab
-
-    masses, stories = read_shear_frame(ctx)
-    ag = excitation_samples(ctx, ctx.build("excitation"))
-    lab = ctx.build("lab")
-    extra = ctx.values("eft", {"mass_estimate": Field("mass", None)})
-    if extra["mass_estimate"] is not None:
-        raise ConfigError("eft.mass_estimate", extra["mass_estimate"], "none with [shear_frame]")
-    if isinstance(lab, TableSetup):
-        if ctx.table("compensation", required=False):
-            raise ConfigError("compensation", "(table)", "no [compensation] on a shake table")
-        plant = ShearFrameLab(masses, stories, ctx.dt, table=(lab.frequency, lab.damping_ratio),
-                              substeps=lab.substeps)  # fmt: skip
-        comp = None
-    elif isinstance(lab, ActuatorSetup) and lab.mode == "force":
-        plant = ShearFrameLab(masses, stories, ctx.dt, hydraulics=lab.hydraulics,
-                              substeps=lab.hydraulics.substeps)  # fmt: skip
-        comp = read_compensation(ctx, lab.hydraulics)
-    else:
-        raise ConfigError("lab.type", ctx.table("lab").get("type"),
-                          "'eft_actuator' in mode 'force', or 'eft_shake_table'")  # fmt: skip
-    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
-    ramp = limits.pop("ramp_time")
-    return ShearFrameTest(VirtualLab(plant), ag, ctx.dt, comp, plant.limits(limits), ramp)
