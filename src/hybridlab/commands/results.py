@@ -237,7 +237,7 @@ def _fit_orders(text: str) -> tuple[int, int]:
 
 def cmd_frf(args: argparse.Namespace) -> int:
     from hybridlab.identify import estimate_frf, fit_transfer_function
-    from hybridlab.report.figures import (
+    from hybridlab.report.frf import (
         analytic_overlay,
         excited_band,
         parse_band,
@@ -284,7 +284,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
         n_num, n_den = _fit_orders(args.fit)
         fit = fit_transfer_function(frf, n_num, n_den, f_range=(args.fit_min, args.fit_max))
     if args.plot:
-        from hybridlab.report.figures import plot_bode
+        from hybridlab.report.frf import plot_bode
 
         plot_bode(
             frf,

@@ -21,8 +21,8 @@ from matplotlib.lines import Line2D
 from hybridlab import cli
 from hybridlab.errors import HybridlabError
 from hybridlab.identify import FRF
-from hybridlab.report import figures
-from hybridlab.report.figures import excited_band, parse_band, plot_bode, ratio_unit
+from hybridlab.report import frf
+from hybridlab.report.frf import excited_band, parse_band, plot_bode, ratio_unit
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "ifdl_compensation_frf.toml"
@@ -58,7 +58,7 @@ def _frf_figure(
         drawn.append(fig)
         return fig
 
-    monkeypatch.setattr(figures, "plot_bode", keep)
+    monkeypatch.setattr(frf, "plot_bode", keep)
     argv = ["frf", str(result), "--input", INPUT, "--output", OUTPUT, "--plot", str(png)]
     assert cli.main([*argv, *extra]) == 0
     assert len(drawn) == 1
