@@ -37,17 +37,15 @@ from hybridlab.analysis.delay_effect import (
     transfer_with_delay,
 )
 from hybridlab.analysis.feasibility import CONSTRAINTS, feasibility_sweep
-from hybridlab.config import load_test
-from hybridlab.control import (
-    PIDGains,
-    ShakerCompensator,
-    chebyshev_bandpass,
+from hybridlab.analysis.shaker_loop_response import (
     closed_loop_response,
     continuous_closed_loop_response,
-    stability_report,
     tracking_response,
-    tune_shaker_gains,
 )
+from hybridlab.analysis.shaker_loop_stability import stability_report
+from hybridlab.analysis.shaker_tuning import tune_shaker_gains
+from hybridlab.config import load_test
+from hybridlab.control import PIDGains, ShakerCompensator, chebyshev_bandpass
 from hybridlab.engine.executor import run_virtual
 from hybridlab.identify import estimate_frf
 from hybridlab.methods.shaker_characterisation import ShakerCharacterisation

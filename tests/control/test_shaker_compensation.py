@@ -8,19 +8,20 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from hybridlab.control.lti import DiscreteStateSpace
-from hybridlab.control.pid import PIDGains
-from hybridlab.control.shaker_compensation import (
-    ShakerCompensator,
+from hybridlab.analysis.shaker_loop_response import (
     closed_loop_response,
-    closed_loop_simulation,
-    closed_loop_state_space,
     continuous_closed_loop_response,
-    gain_margins_db,
     loop_transfer,
+)
+from hybridlab.analysis.shaker_loop_stability import (
+    closed_loop_state_space,
+    gain_margins_db,
     spectral_radius,
     stability_report,
 )
+from hybridlab.control.lti import DiscreteStateSpace
+from hybridlab.control.pid import PIDGains
+from hybridlab.control.shaker_compensation import ShakerCompensator, closed_loop_simulation
 
 DT = 1e-3
 T52 = PIDGains.table_5_2()

@@ -8,14 +8,12 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from hybridlab.analysis.shaker_loop_response import closed_loop_response
+from hybridlab.analysis.shaker_loop_stability import gain_margins_db
+from hybridlab.analysis.shaker_tuning import tune_shaker_gains
 from hybridlab.control.filters import chebyshev_bandpass
 from hybridlab.control.pid import PIDGains
-from hybridlab.control.shaker_compensation import (
-    closed_loop_response,
-    closed_loop_simulation,
-    gain_margins_db,
-)
-from hybridlab.control.tuning import tune_shaker_gains
+from hybridlab.control.shaker_compensation import closed_loop_simulation
 from hybridlab.errors import ConfigError
 
 DT = 1e-3

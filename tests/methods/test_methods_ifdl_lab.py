@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from hybridlab.analysis.indices import relative_errors, table_5_4_indices
+from hybridlab.analysis.shaker_loop_response import closed_loop_response
 from hybridlab.config import load_test, prepare
-from hybridlab.control import PIDGains, closed_loop_response
+from hybridlab.control import PIDGains
 from hybridlab.engine.executor import run_virtual
 from hybridlab.engine.result import Result
 from hybridlab.identify import estimate_frf, fit_transfer_function, poles_match

@@ -5,7 +5,7 @@
 000 Table 5.1 limits (:mod:`hybridlab.analysis.feasibility`); ``stability`` reports the
 compensated shaker loop of 000 Fig. 4.20 for the gain sets of Tables 5.2/5.3 (with an EFT
 test file, the EFT loop of :mod:`hybridlab.commands.eft`); ``tune FILE`` searches the shaker
-PID gains on the test's velocity command (000 §5.3, :mod:`hybridlab.control.tuning`).
+PID gains on the test's velocity command (000 §5.3, :mod:`hybridlab.analysis.shaker_tuning`).
 """
 
 from __future__ import annotations
@@ -203,7 +203,8 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
 
 
 def _loop_summary(gains: PIDGains, dt: float) -> dict[str, float | bool]:
-    from hybridlab.control import closed_loop_response, stability_report, tracking_response
+    from hybridlab.analysis.shaker_loop_response import closed_loop_response, tracking_response
+    from hybridlab.analysis.shaker_loop_stability import stability_report
 
     rep = stability_report(gains, dt)
     h = complex(closed_loop_response(np.array([1.0]), gains, dt)[0])
@@ -281,9 +282,9 @@ def cmd_stability(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    from hybridlab.analysis.shaker_tuning import tune_shaker_gains, tuning_command
     from hybridlab.config import load_test
     from hybridlab.control.pid import PIDGains
-    from hybridlab.control.tuning import tune_shaker_gains, tuning_command
 
     test = load_test(args.file)
     method = test.method

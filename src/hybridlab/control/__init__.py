@@ -1,4 +1,4 @@
-"""Discrete LTI blocks and the shaker compensation of the IFDL loading system (000 §4.4, §5.3)."""
+"""Discrete LTI blocks and the shaker compensation of the IFDL loading system (000 §4.4)."""
 
 from hybridlab.control import config_types as config_types  # registers the TOML types
 from hybridlab.control import semi_active as semi_active  # control-law TOML types
@@ -21,20 +21,9 @@ from hybridlab.control.pid import PID, PIDGains
 from hybridlab.control.shaker_compensation import (
     CONTROLLER_UNITS_PER_SI,
     ShakerCompensator,
-    StabilityReport,
-    closed_loop_response,
     closed_loop_simulation,
-    closed_loop_state_space,
-    continuous_closed_loop_response,
-    critical_kp,
-    gain_margins_db,
-    loop_transfer,
     resolve_prefilter,
-    spectral_radius,
-    stability_report,
-    tracking_response,
 )
-from hybridlab.control.tuning import TUNABLE, TuningResult, TuningStep, tune_shaker_gains
 
 __all__ = [
     "CONTROLLER_UNITS_PER_SI",
@@ -43,29 +32,15 @@ __all__ = [
     "EQ_4_10_SOS",
     "EQ_4_10_SOS_AS_PRINTED",
     "PID",
-    "TUNABLE",
     "DiscreteStateSpace",
     "PIDGains",
     "SOSFilter",
     "ShakerCompensator",
-    "StabilityReport",
     "StateSpaceMatrices",
-    "TuningResult",
-    "TuningStep",
     "chebyshev_bandpass",
     "chebyshev_bandpass_analog",
-    "closed_loop_response",
     "closed_loop_simulation",
-    "closed_loop_state_space",
-    "continuous_closed_loop_response",
-    "critical_kp",
-    "gain_margins_db",
-    "loop_transfer",
     "resolve_prefilter",
     "series",
-    "spectral_radius",
-    "stability_report",
-    "tracking_response",
-    "tune_shaker_gains",
     "unit_circle",
 ]

@@ -98,13 +98,13 @@ def analytic_overlay(
 
     For ``shaker_velocity_command`` → ``shaker_relative_velocity`` (or its measured
     signal) of a ``shaker_characterisation`` run in closed loop:
-    :func:`hybridlab.control.closed_loop_response` with the gains and pre-filter of the
-    resolved ``[controller]`` table (member ``b`` of batched gains) at the loop's
-    ``[run] dt``. ``None`` for any other result or signal pair.
+    :func:`hybridlab.analysis.shaker_loop_response.closed_loop_response` with the gains
+    and pre-filter of the resolved ``[controller]`` table (member ``b`` of batched gains)
+    at the loop's ``[run] dt``. ``None`` for any other result or signal pair.
     """
+    from hybridlab.analysis.shaker_loop_response import closed_loop_response
     from hybridlab.control.filters import EQ_4_10_GAIN, EQ_4_10_SOS
     from hybridlab.control.pid import PIDGains
-    from hybridlab.control.shaker_compensation import closed_loop_response
 
     if result.method != "shaker_characterisation" or result.attributes.get("loop") == "open":
         return None

@@ -23,16 +23,18 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from hybridlab.analysis.shaker_loop_response import closed_loop_response
+from hybridlab.analysis.shaker_loop_stability import (
+    StabilityReport,
+    gain_margins_db,
+    spectral_radius,
+    stability_report,
+)
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import (
     Prefilter,
-    StabilityReport,
-    closed_loop_response,
     closed_loop_simulation,
-    gain_margins_db,
     resolve_prefilter,
-    spectral_radius,
-    stability_report,
 )
 from hybridlab.errors import ConfigError, HybridlabError
 
@@ -75,7 +77,7 @@ class TuningResult:
     initial_error_std
         The same for the initial gain set (m/s; ``inf`` if that loop diverges).
     stability
-        :func:`~hybridlab.control.shaker_compensation.stability_report` of ``gains``.
+        :func:`~hybridlab.analysis.shaker_loop_stability.stability_report` of ``gains``.
     history
         One :class:`TuningStep` per iteration.
     evaluations
