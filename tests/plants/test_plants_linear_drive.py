@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 
-from hybridlab.control.virtual_dynamics import DesiredSystem, LoopShapingDesign
 from hybridlab.errors import ConfigError
 from hybridlab.plants.linear_drive import (
     FF,
@@ -22,7 +21,6 @@ from hybridlab.plants.linear_drive import (
 )
 
 OMEGA_F = 2 * np.pi * 33
-VOLUME = np.pi / 4 * 0.0762**2 * 0.6
 FLEXIBLE = replace(REFERENCE_RIG, rigid=False)
 
 
@@ -90,15 +88,3 @@ def test_discrete_plant_holds_the_command_and_keeps_the_total_delay() -> None:
     np.testing.assert_allclose(d[FF, 1] / c[FF, 1], 1.0, atol=2e-6)
     with pytest.raises(ConfigError, match="delay"):
         replace(p, delay=1e-4).discrete(1e-3)
-
-
-def test_flexible_rig_makes_the_eq_29_loop_unstable_and_the_check_says_so() -> None:
-    """Illustrative flexible rig at 5 % modal damping: unstable near 165–178 rad/s."""
-    for wn, zeta in ((3.0, 0.01), (5.0, 0.0), (5.0, 0.05), (7.0, 0.01)):
-        desired = DesiredSystem.from_viv(4, zeta, wn, VOLUME)
-        design = LoopShapingDesign(desired, OMEGA_F, REFERENCE_RIG.cylinder_mass)
-        check = plant(FLEXIBLE).stability_check(design.state_space())
-        assert not check.stable
-        assert all(165.0 <= f <= 178.0 for f, _ in check.unstable)
-        assert "unstable" in check.message and "rad/s" in check.message
-        assert plant().stability_check(design.state_space()).stable

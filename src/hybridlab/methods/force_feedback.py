@@ -42,6 +42,7 @@ import scipy.signal as sig
 from numba import njit
 
 from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.control.linear_drive_stability import stability_check
 from hybridlab.control.virtual_dynamics import (
     REFERENCE_ROLL_OFFS,
     DesiredSystem,
@@ -461,7 +462,7 @@ def _from_toml(ctx: Context) -> ForceFeedbackTest:
             desired = desired.with_damping_ratio(commanded)
         design = design_for(desired)
         if not plant.rig.rigid:
-            check = plant.stability_check(design.state_space())
+            check = stability_check(plant, design.state_space())
             if not check.stable:
                 raise ConfigError("lab.rigid", False, f"a stable loop; {check.message}")
         controller = VirtualDynamicsController(design, dt)
