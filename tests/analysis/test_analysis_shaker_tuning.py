@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from hybridlab.analysis.shaker_loop_response import closed_loop_response
+from hybridlab.analysis.shaker_loop_stability import closed_loop_state_space, gain_margins_db
 from hybridlab.analysis.shaker_tuning import (
     closed_loop_simulation,
     tune_shaker_gains,
@@ -17,11 +19,6 @@ from hybridlab.analysis.shaker_tuning import (
 from hybridlab.config import load_test
 from hybridlab.control.filters import chebyshev_bandpass
 from hybridlab.control.pid import PIDGains
-from hybridlab.control.shaker_compensation import (
-    closed_loop_response,
-    closed_loop_state_space,
-    gain_margins_db,
-)
 from hybridlab.engine.executor import run_virtual
 from hybridlab.errors import ConfigError, HybridlabError
 

@@ -32,17 +32,19 @@ import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from hybridlab.analysis.shaker_loop_response import closed_loop_response
+from hybridlab.analysis.shaker_loop_stability import (
+    StabilityReport,
+    gain_margins_db,
+    spectral_radius,
+    stability_report,
+)
 from hybridlab.contracts import PhysicalSide
 from hybridlab.control.pid import PIDGains
 from hybridlab.control.shaker_compensation import (
     Prefilter,
     ShakerCompensator,
-    StabilityReport,
-    closed_loop_response,
-    gain_margins_db,
     resolve_prefilter,
-    spectral_radius,
-    stability_report,
 )
 from hybridlab.engine.executor import run_virtual
 from hybridlab.errors import ConfigError, HybridlabError
@@ -90,7 +92,7 @@ class TuningResult:
     initial_error_std
         The same for the initial gain set (m/s; ``inf`` if that loop diverges).
     stability
-        :func:`~hybridlab.control.shaker_compensation.stability_report` of ``gains``.
+        :func:`~hybridlab.analysis.shaker_loop_stability.stability_report` of ``gains``.
     history
         One :class:`TuningStep` per iteration.
     evaluations

@@ -204,7 +204,8 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
 
 
 def _loop_summary(gains: PIDGains, dt: float) -> dict[str, float | bool]:
-    from hybridlab.control import closed_loop_response, stability_report, tracking_response
+    from hybridlab.analysis.shaker_loop_response import closed_loop_response, tracking_response
+    from hybridlab.analysis.shaker_loop_stability import stability_report
 
     rep = stability_report(gains, dt)
     h = complex(closed_loop_response(np.array([1.0]), gains, dt)[0])
