@@ -333,6 +333,20 @@ def _has_list(value: Any) -> bool:
     return False
 
 
+RAMP_TIME = 0.2
+"""Seconds of the safe stop's ramp when ``[limits]`` gives no ``ramp_time``."""
+
+
+def read_ramp_time(ctx: Context) -> float:
+    """``[limits] ramp_time`` alone (s, default :data:`RAMP_TIME`), for a part that must
+    know the test's ramp before the method reads its limits (:func:`read_limits`)."""
+    raw = ctx.table("limits", required=False).get("ramp_time")
+    value = RAMP_TIME if raw is None else ctx.quantity(raw, "time", "limits.ramp_time")
+    if not value >= 0:
+        raise ConfigError("limits.ramp_time", value, "a time of 0 s or more")
+    return value
+
+
 def read_limits(
     ctx: Context, kinds: Mapping[str, str], presets: Mapping[str, dict[str, float]]
 ) -> dict[str, Any]:
@@ -346,7 +360,7 @@ def read_limits(
     fields = {
         "preset": Field("str", "none", choices=("none", *presets)),
         **{name: Field(kind, None) for name, kind in kinds.items()},
-        "ramp_time": Field("time", 0.2),
+        "ramp_time": Field("time", RAMP_TIME),
         "channels": Field("table", {}),
         "rates": Field("table", {}),
     }

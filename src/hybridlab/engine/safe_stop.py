@@ -28,10 +28,18 @@ once: no method kernel sees the ramp (DESIGN "Real time, safely").
 The executor keeps one *stop vector* per batch member,
 ``[R, rest (n_cmd), output slot of each command (n_cmd, −1: none), held (n_cmd)]``; the
 held commands are latched at the first tick of the stop.
+
+Every physical side applies the same rule to what it applied last: the virtual lab in its
+kernel, a served lab from the ramp ``r_k`` the client sends it, a controller's link and an
+OpenFresco target from the executor's ramped commands (:mod:`hybridlab.net`). The pieces
+they share are here: :func:`ramp_ticks` (``R``), :func:`ramp_commands` (the blend) and
+:func:`rest_of_ramp`, the ramps that remain when a side must finish a ramp on its own (a
+session that ends before its ramp did: the same line on to 0, ``r − i/R``).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -75,9 +83,36 @@ def stop_vectors(
         if name is not None:
             slots[j] = channel_index(tuple(outputs), name)
     row = np.concatenate(
-        ([max(1, round(ramp_time / dt))], [c.rest for c in commands], slots, np.zeros(n))
+        ([ramp_ticks(ramp_time, dt)], [c.rest for c in commands], slots, np.zeros(n))
     )
     return np.tile(row, (batch, 1))
+
+
+def ramp_ticks(ramp_time: float, dt: float) -> int:
+    """``R = max(1, round(ramp_time / dt))``: the ticks of a ramp of ``ramp_time`` (s) at
+    the sample time ``dt`` (s)."""
+    return max(1, round(ramp_time / dt))
+
+
+def rest_of_ramp(ramp: float, ticks: int) -> np.ndarray:
+    """The ramps that remain after a tick at ``ramp``, on the same line to rest:
+    ``r_i = max(0, ramp − i/R)`` for ``i = 1, 2, …`` up to the first that is 0 (exactly 0).
+
+    ``ramp = 1`` (no stop under way) gives the whole ramp ``1 − i/R``, ``i = 1 … R``;
+    ``ramp = 0`` (at rest) none. ``R`` is ``ticks``.
+    """
+    n = math.ceil(ramp * ticks - 1e-9)
+    out = np.maximum(ramp - np.arange(1, n + 1) / ticks, 0.0)
+    if n:
+        out[-1] = 0.0
+    return out
+
+
+@njit(cache=True)
+def ramp_commands(r: float, held: np.ndarray, rest: np.ndarray, command: np.ndarray) -> None:
+    """``command_j = rest_j + r (held_j − rest_j)`` (module docstring), in place."""
+    for j in range(command.size):
+        command[j] = rest[j] + r * (held[j] - rest[j])
 
 
 @njit(cache=True)
@@ -97,9 +132,40 @@ def hold_method(
     n = command.size
     if k - stop_tick == 1.0:  # the first tick of the stop: latch the last commands
         stop[1 + 2 * n : 1 + 3 * n] = command
+    ramp_commands(r, stop[1 + 2 * n : 1 + 3 * n], stop[1 : 1 + n], command)
     for j in range(n):
-        rest = stop[1 + j]
-        command[j] = rest + r * (stop[1 + 2 * n + j] - rest)
         slot = int(stop[1 + n + j])
         if slot >= 0:
             out[slot] = command[j]
+
+
+class SentRamp:
+    """The safe stop of a side that sends its commands across a link to a rig with no ramp
+    of its own (a controller's raw frames, an OpenFresco target): from the first tick with
+    ``r < 1`` it sends ``rest + r (held − rest)`` (:func:`ramp_commands`), ``held`` being
+    what it sent last before the stop — what reached the rig, after any clipping.
+
+    Parameters
+    ----------
+    rest
+        The command channels' rest values, ``(n_cmd,)``, in the units sent.
+    """
+
+    def __init__(self, rest: np.ndarray) -> None:
+        self.rest = np.array(rest, dtype=float)
+        self.sent = self.rest.copy()
+        """What was sent last, per channel: the side writes it as it sends."""
+        self.held = self.rest.copy()
+        self.stopping = False
+        self._ramped = self.rest.copy()
+
+    def command(self, command: np.ndarray, ramp: float) -> np.ndarray:
+        """What to send at ramp ``ramp``: ``command`` while the test runs (``ramp = 1``),
+        the ramp of the commands held at the stop's first tick after it."""
+        if ramp >= 1.0:
+            return command
+        if not self.stopping:
+            self.held[:] = self.sent
+            self.stopping = True
+        ramp_commands(ramp, self.held, self.rest, self._ramped)
+        return self._ramped

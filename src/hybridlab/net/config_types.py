@@ -23,7 +23,7 @@ from typing import Any
 
 from hybridlab.contracts import linked
 from hybridlab.errors import ConfigError
-from hybridlab.registry import Context, Field, part
+from hybridlab.registry import Context, Field, part, read_ramp_time
 
 
 @part(
@@ -157,4 +157,4 @@ def _multi_site(v: dict[str, Any], ctx: Context) -> Any:
         elif not linked(side):
             raise ConfigError(f"{key}.specimen", "(missing)", "the specimen of an in-process side")
         sides[name] = side
-    return MultiSite(sides, ctx.dt)
+    return MultiSite(sides, ctx.dt, read_ramp_time(ctx))

@@ -7,7 +7,8 @@ All fields are in network byte order (big-endian)::
     offset  size  field
          0     4  magic      b"HLab"
          4     1  version    2
-         5     1  kind       HELLO, READY, REFUSED, COMMAND, MEASUREMENT, CHALLENGE, BYE
+         5     1  kind       HELLO, READY, REFUSED, COMMAND, MEASUREMENT, CHALLENGE, BYE,
+                             STOP
          6     2  n          number of float64 values (≤ MAX_VALUES)
          8     8  session    random 64-bit id the numerical side picks for one test
         16     8  seq        sequence number, strictly increasing in a session
@@ -28,6 +29,12 @@ timestamp, covered by the tag, lies within the HELLO window of its own wall cloc
 (``lab serve --hello-window``, 30 s): a HELLO recorded earlier than that gets no answer
 at all, not even a CHALLENGE.
 
+A tick of the safe stop is a STOP frame instead of a COMMAND: one value, the ramp ``r`` of
+the tick (:mod:`hybridlab.engine.safe_stop`, ``0 ≤ r < 1``, never rising in a session),
+answered by the MEASUREMENT of the tick like a COMMAND. The served lab then applies its
+own ramp of what it applied last, ``rest + r (held − rest)``, exactly as a lab in process
+does, and takes no COMMAND any more in that session.
+
 A frame is accepted only when its length is exactly the one its header announces and its
 tag (with a secret) verifies; :func:`parse` raises :class:`FrameError` naming the reason
 otherwise (the servers count each reason and drop the frame).
@@ -45,8 +52,8 @@ import numpy as np
 
 MAGIC = b"HLab"
 VERSION = 2
-HELLO, READY, REFUSED, COMMAND, MEASUREMENT, CHALLENGE, BYE = 1, 2, 3, 4, 5, 6, 7
-KINDS = (HELLO, READY, REFUSED, COMMAND, MEASUREMENT, CHALLENGE, BYE)
+HELLO, READY, REFUSED, COMMAND, MEASUREMENT, CHALLENGE, BYE, STOP = 1, 2, 3, 4, 5, 6, 7, 8
+KINDS = (HELLO, READY, REFUSED, COMMAND, MEASUREMENT, CHALLENGE, BYE, STOP)
 HEADER = struct.Struct("!4sBBHQQqQq")
 TAG_SIZE = 32
 MAX_VALUES = 64

@@ -17,7 +17,13 @@ its compiled kernel: a hardware-in-the-loop emulator of the lab. It answers the 
   and is answered by the ``MEASUREMENT`` of tick ``k`` (measurement, then truth: one
   sample later, DESIGN "Time and the clock"). A command outside the side's range
   (:func:`command_ranges`) is not applied: it is answered ``REFUSED`` (``OUT_OF_RANGE``,
-  the channel's index, the value, the bound) and counted ``out_of_range``.
+  the channel's index, the value, the bound) and counted ``out_of_range``;
+- ``STOP`` of tick ``k`` (one value, the ramp ``r`` of the test's safe stop) steps the side
+  over one sample with its own ramp ``rest + r (held − rest)`` of what it applied last, as
+  the lab does in process (:mod:`hybridlab.engine.safe_stop`), and is answered by the
+  ``MEASUREMENT`` of tick ``k``. A ramp outside ``[0, 1)`` or above the session's last one,
+  and a ``COMMAND`` once the stop has begun, are dropped (*malformed*): nothing but the
+  ramp moves the lab in a stop.
 
 A frame reaches the side only when it parses (:func:`~hybridlab.net.frames.parse`: size,
 layout, finite values, the HMAC tag when the server has a secret), carries the live
@@ -33,10 +39,13 @@ The server's watchdog ends a session whose client has been silent for ``watchdog
 seconds (before its first command: :data:`OPENING` at least): the client was killed, its
 link is dead, or its run ended without a BYE. A session's end — the watchdog, a BYE, a
 reading that is not finite — brings the side to rest (:meth:`LabServer._rest`): the lab
-ramps its commands from the last ones applied to their rest values over ``ramp_time``, on
-its own clock at ``dt`` (the safe stop of :mod:`hybridlab.contracts`), and holds them;
-only a new session moves the lab again. Each rest is kept in :attr:`LabServer.rests` and
-counted as ``rests``. A non-loopback address is served only with a secret.
+ramps its commands from the last ones applied to their rest values on its own clock at
+``dt``, on the line of the session's ramp — ``r_i = r − i/R`` from the last ramp ``r`` the
+client sent (1 when no stop had begun), ``R`` the ticks of ``ramp_time``
+(:func:`hybridlab.engine.safe_stop.rest_of_ramp`) — and holds them; only a new session
+moves the lab again (a session whose ramp the client took to 0 is at rest already). Each
+rest is kept in :attr:`LabServer.rests` and counted as ``rests``. A non-loopback address
+is served only with a secret.
 """
 
 from __future__ import annotations
@@ -58,6 +67,7 @@ from typing import Any
 import numpy as np
 
 from hybridlab.engine.clock import check_clock
+from hybridlab.engine.safe_stop import ramp_ticks, rest_of_ramp
 from hybridlab.errors import ConfigError, DataFileError, HybridlabError
 from hybridlab.net.frames import (
     BUSY,
@@ -72,6 +82,7 @@ from hybridlab.net.frames import (
     READY,
     REFUSED,
     REPLAYED,
+    STOP,
     Frame,
     FrameBuffer,
     FrameError,
@@ -277,7 +288,7 @@ class LabServer:
         self.dt = dt
         self.secret = secret or None
         self.watchdog = watchdog
-        self.ramp_ticks = max(1, round(ramp_time / dt))
+        self.ramp_ticks = ramp_ticks(ramp_time, dt)
         self.rests: list[dict[str, Any]] = []
         self.on_rest: Callable[[dict[str, Any]], None] | None = None
         self.p, state_size = lab.compiled(1)
@@ -316,6 +327,7 @@ class LabServer:
         self._seq_in = 0
         self._seq_out = 0
         self._step = -1
+        self._ramp = 1.0  # the session's ramp: 1 until its safe stop begins
         self.stopped = threading.Event()
         lab_reset(self.p[0], self.s[0], self.measured[0], self.truth[0])  # compile now
         lab_exchange(0, self.p[0], self.s[0].copy(), self.command[0], *self._scratch(), 0.5)
@@ -418,25 +430,27 @@ class LabServer:
         self._rest()
 
     def _rest(self) -> None:
-        """Ramp the lab's commands to rest over the ramp time and hold them there (module
-        docstring); a side whose state is not finite is reset to rest at once."""
+        """Ramp the lab's commands to rest on the line of the session's ramp and hold them
+        there (module docstring); a side whose state is not finite is reset to rest at
+        once."""
         silent_for = time.monotonic() - self._heard
         n_cmd = self.n_commands
-        applied = np.zeros((self.ramp_ticks, n_cmd))
+        ramps = rest_of_ramp(self._ramp, self.ramp_ticks)
+        applied = np.zeros((ramps.size, n_cmd))
         begun = time.perf_counter()
         finite = np.all(np.isfinite(self.s)) and np.all(np.isfinite(self.measured))
         if not (finite and np.all(np.isfinite(self.truth))):
             lab_reset(self.p[0], self.s[0], self.measured[0], self.truth[0])
         else:
-            for j in range(1, self.ramp_ticks + 1):
-                deadline = begun + (j - 1) * self.dt
+            for j, ramp in enumerate(ramps):
+                deadline = begun + j * self.dt
                 while time.perf_counter() < deadline:
                     time.sleep(min(self.dt, max(0.0, deadline - time.perf_counter())))
                 self._step += 1
-                ramp = 1.0 - j / self.ramp_ticks
                 lab_exchange(self._step, self.p[0], self.s[0], self.command[0],
                              self.measured[0], self.truth[0], ramp)  # fmt: skip
-                applied[j - 1] = self.s[0, self.s.shape[1] - n_cmd :]
+                applied[j] = self.s[0, self.s.shape[1] - n_cmd :]
+        self._ramp = 0.0
         rest = {"silent_for": silent_for, "took": time.perf_counter() - begun, "applied": applied}
         self.rests.append(rest)
         self.counters["rests"] += 1
@@ -457,8 +471,8 @@ class LabServer:
             if kind == HELLO:
                 frame = Frame(kind, session, seq, step, nonce, stamp, np.array(values))
                 return self._hello(frame, peer)
-            if kind not in (COMMAND, BYE):
-                raise FrameError(MALFORMED, "only HELLO, COMMAND and BYE frames are served")
+            if kind not in (COMMAND, STOP, BYE):
+                raise FrameError(MALFORMED, "only HELLO, COMMAND, STOP and BYE frames are served")
             if session != self._session or nonce != self._nonce or seq <= self._seq_in:
                 raise FrameError(REPLAYED, "not the live session, or an old sequence number")
             if kind == BYE:
@@ -466,12 +480,20 @@ class LabServer:
                 return None
             if step <= self._step:
                 raise FrameError(REPLAYED, f"step {step} is already done")
-            if len(values) != self.n_commands:
+            if kind == STOP:
+                if len(values) != 1 or not 0.0 <= values[0] < 1.0 or values[0] > self._ramp:
+                    raise FrameError(MALFORMED, f"a ramp {values} after {self._ramp:g}")
+            elif self._ramp < 1.0:
+                raise FrameError(MALFORMED, "a command after the safe stop began")
+            elif len(values) != self.n_commands:
                 raise FrameError(MALFORMED, f"{len(values)} commands")
         except FrameError as err:
             self.counters[err.reason] += 1
             return None
         self._seq_in, self._heard = seq, time.monotonic()
+        if kind == STOP:
+            self._ramp = values[0]
+            return self._step_lab(step, session, nonce)
         for i, (c, r) in enumerate(zip(values, self._ranges, strict=True)):
             if abs(c) > r:
                 self.counters["out_of_range"] += 1
@@ -480,8 +502,14 @@ class LabServer:
         command = self.command[0]
         for i, c in enumerate(values):
             command[i] = c
+        return self._step_lab(step, session, nonce)
+
+    def _step_lab(self, step: int, session: int, nonce: int) -> memoryview | None:
+        """Step the side over tick ``step`` with the session's ramp; its MEASUREMENT, or
+        ``None`` when a reading is not finite (the session then ends)."""
         self._step = step
-        lab_exchange(step, self.p[0], self.s[0], command, self.measured[0], self.truth[0], 1.0)
+        lab_exchange(step, self.p[0], self.s[0], self.command[0], self.measured[0],
+                     self.truth[0], self._ramp)  # fmt: skip
         self.counters["steps"] += 1
         if not np.isfinite(self._reading, out=self._finite).all():
             self.counters["non_finite_reply"] += 1
@@ -530,6 +558,7 @@ class LabServer:
         self._session, self._nonce, self._peer = frame.session, frame.nonce, peer
         self._link = self._connect(peer)
         self._seq_in, self._step, self._heard = frame.seq, -1, time.monotonic()
+        self._ramp = 1.0
         lab_reset(self.p[0], self.s[0], self.measured[0], self.truth[0])
         self.counters["sessions"] += 1
         log(f"session {frame.session:016x} opened by {_address(peer)}")

@@ -15,13 +15,16 @@ steps:
 - the limits of each side are its own (``[limits]`` keys apply to every side that
   declares them, ``channels`` bound any side's channel by its prefixed name);
 - **the safe stop is common**: a stop of the test — a limit trip on any side's channel,
-  an interrupt, an exception — hands the ramp to every side, which ramps its own commands
-  to their rest values (:mod:`hybridlab.contracts`, "The safe stop"). A remote side whose
-  link is lost stops the run at once and rests on its own watchdog; when the session ends
-  — a lost link, a refused frame, or the run's end — every in-process side that is not at
-  rest yet is ramped to rest from what it applied last over ``ramp_time``, as ``lab
-  serve`` ramps its lab when a session ends (the ramp of a virtual lab is simulated, so
-  it is not paced).
+  an interrupt, an exception — hands the ramp ``r`` to every side, which ramps its own
+  commands from what it applied last to their rest values (:mod:`hybridlab.engine.safe_stop`;
+  a served side gets it in STOP frames, :mod:`hybridlab.net.frames`), exactly as the same
+  sides in one process. A remote side whose link is lost stops the run at once and rests
+  on its own watchdog; when the session ends — a lost link, a refused frame, or the run's
+  end — every in-process side that is not at rest yet goes on down the line of the test's
+  ramp, ``r − i/R`` from the last ``r`` (1 when no stop had begun) with ``R`` the ticks of
+  the test's ``[limits] ramp_time`` (:func:`~hybridlab.engine.safe_stop.rest_of_ramp`), as
+  ``lab serve`` rests its lab when a session ends (the ramp of a virtual lab is simulated,
+  so it is not paced).
 
 It is stepped by the executor's tick-by-tick loop (a remote side), in real time
 (``hybridlab run --realtime``) or on a virtual clock (a virtual run: each tick waits for
@@ -38,11 +41,8 @@ from typing import Any
 import numpy as np
 
 from hybridlab.contracts import Channel, Event, Limit, linked
+from hybridlab.engine.safe_stop import ramp_ticks, rest_of_ramp
 from hybridlab.errors import ConfigError
-
-RAMP_TIME = 0.2
-"""Seconds of the in-process sides' ramp to rest when the session ends (as ``lab serve``'s
-default ``--ramp-time``)."""
 
 
 def _renamed(name: str, channels: tuple[Channel, ...]) -> tuple[Channel, ...]:
@@ -60,7 +60,8 @@ class MultiSite:
     dt
         The test's sample time (s).
     ramp_time
-        Seconds of the in-process sides' ramp to rest at the session's end.
+        The test's ramp time (s, ``[limits] ramp_time``): the in-process sides' rest at the
+        session's end goes on down its line.
     """
 
     remote = True
@@ -68,13 +69,13 @@ class MultiSite:
     """Compiled pieces of the generated loop: the sides are stepped here, in Python."""
     ramps_on_loss = False
 
-    def __init__(self, sides: Mapping[str, Any], dt: float, ramp_time: float = RAMP_TIME) -> None:
+    def __init__(self, sides: Mapping[str, Any], dt: float, ramp_time: float) -> None:
         if len(sides) < 2:
             raise ConfigError("lab.sides", list(sides), "two sides or more")
         self.names = list(sides)
         self.sides = list(sides.values())
         self.dt = dt
-        self.ramp_ticks = max(1, round(ramp_time / dt))
+        self.ramp_ticks = ramp_ticks(ramp_time, dt)
         for name, side in sides.items():
             if side.measurement_channels != side.truth_channels:
                 raise ConfigError(f"lab.sides.{name}", side.title, "a side measuring its channels")
@@ -209,15 +210,15 @@ class MultiSite:
 
     def close(self) -> None:
         """End every remote session (their labs rest) and ramp every in-process side that
-        is not at rest yet to rest over ``ramp_time`` (module docstring)."""
+        is not at rest yet to rest on the line of the test's ramp (module docstring)."""
         for side in self.remotes:
             side.close()
-        if self.last_ramp == 0.0 or not self.steppers:
+        ramps = rest_of_ramp(min(self.last_ramp, 1.0), self.ramp_ticks)
+        if ramps.size == 0 or not self.steppers:
             return
         width = sum(len(s.truth_channels) for s in self.sides)
         measured, truth = np.zeros(width), np.zeros(width)
         command = np.zeros(len(self.command_channels))
-        start = min(self.last_ramp, 1.0)
         for name, step, p, s, cmd, ch in zip(
             self.names,
             self.steppers,
@@ -230,8 +231,7 @@ class MultiSite:
             if step is None:
                 continue
             applied = []
-            for j in range(1, self.ramp_ticks + 1):
-                ramp = start * (1.0 - j / self.ramp_ticks)
+            for j, ramp in enumerate(ramps, start=1):
                 k = self.last_tick + j
                 step(k, p[0], s[0], command[cmd], measured[ch], truth[ch], ramp)
                 applied.append(truth[ch].copy())

@@ -69,6 +69,7 @@ from typing import Any
 import numpy as np
 
 from hybridlab.contracts import Channel, Event, Limit
+from hybridlab.engine.safe_stop import SentRamp, ramp_ticks, rest_of_ramp
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.net.lab_server import check_bind, check_port
 from hybridlab.net.remote import LinkedSide, resolve
@@ -352,9 +353,7 @@ class OpenFrescoTarget(LinkedSide):
         self.lost = np.zeros(n_ticks)
         self.dropped = 0
         self.sent_flags, self.read_flags = [], []
-        self.rest = np.array([c.rest for c in self.command_channels])
-        self.last_sent = self.rest.copy()
-        self.held: np.ndarray | None = None
+        self.ramp = SentRamp(np.array([c.rest for c in self.command_channels]))
         until = time.perf_counter_ns() + round(CONNECT_TIMEOUT * 1e9)
         try:
             self.sock.settimeout(CONNECT_TIMEOUT)
@@ -395,14 +394,12 @@ class OpenFrescoTarget(LinkedSide):
         """Send the target of tick ``k`` and read the measurement at it (``True``), or
         hold the last one when the target is not reached within the deadline.
 
-        With ``ramp < 1`` (:mod:`hybridlab.contracts` "The safe stop") the target sent is
-        ``rest + ramp (held − rest)`` of the last one sent before the stop.
+        With ``ramp < 1`` (the safe stop) the target sent is ``rest + ramp (held − rest)``
+        of the last one sent before the stop (:class:`~hybridlab.engine.safe_stop.SentRamp`),
+        the executor's own ramp: the target's predictor–corrector has no ramp of its own.
         """
-        if ramp < 1.0:
-            if self.held is None:
-                self.held = self.last_sent.copy()
-            command = self.rest + ramp * (self.held - self.rest)
-        self.last_sent[:] = command
+        command = self.ramp.command(command, ramp)
+        self.ramp.sent[:] = command
         n_ctrl = self.ctrl_offset.size
         self.send_buf[1 : 1 + n_ctrl] = command + self.ctrl_offset
         sent = time.perf_counter_ns()
@@ -494,7 +491,7 @@ class TargetEmulator:
         self.substeps, self.order = substeps, order
         self.transport = transport
         self.watchdog = watchdog
-        self.ramp_ticks = max(1, round(ramp_time / dt))
+        self.ramp_ticks = ramp_ticks(ramp_time, dt)
         self.n_ctrl = len(lab.command_channels)
         names = [c.name for c in lab.measurement_channels]
         for name in daq:
@@ -658,10 +655,11 @@ class TargetEmulator:
         return messages, False
 
     def _rest(self, k: int) -> None:
-        """Ramp the lab's commands to rest over the ramp time (the safe stop)."""
+        """Ramp the lab's commands from what it applied last to rest over the ramp time,
+        ``r_i = 1 − i/R`` (:func:`~hybridlab.engine.safe_stop.rest_of_ramp`; the target
+        learns no ramp from the FE side, whose own ramp arrives as targets)."""
         hold = np.zeros(self.n_ctrl)
-        for j in range(1, self.ramp_ticks + 1):
-            ramp = 1.0 - j / self.ramp_ticks
+        for j, ramp in enumerate(rest_of_ramp(1.0, self.ramp_ticks), start=1):
             lab_exchange(k + j, self.p[0], self.s, hold, self.measured, self.truth, ramp)
             time.sleep(self.dt)
         print(

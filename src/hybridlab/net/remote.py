@@ -51,6 +51,7 @@ from hybridlab.net.frames import (
     OUT_OF_RANGE,
     READY,
     REFUSED,
+    STOP,
     FrameBuffer,
     FrameError,
     pack,
@@ -60,7 +61,7 @@ from hybridlab.net.frames import (
 KIND_NAMES = dict(
     zip(
         KINDS,
-        ("HELLO", "READY", "REFUSED", "COMMAND", "MEASUREMENT", "CHALLENGE", "BYE"),
+        ("HELLO", "READY", "REFUSED", "COMMAND", "MEASUREMENT", "CHALLENGE", "BYE", "STOP"),
         strict=True,
     )
 )
@@ -195,11 +196,9 @@ class RemoteLab(LinkedSide):
         self.lost = np.zeros(n_ticks)
         self.dropped = 0
         self.refused, self.refused_at, self.n_refused = None, 0, 0
-        self.rest = np.array([c.rest for c in self.command_channels])
-        self.last_sent = np.zeros(len(self.command_channels))
-        self.held: np.ndarray | None = None
         n_ch = len(self.truth_channels)
         self._command = FrameBuffer(len(self.command_channels))  # built in place each tick
+        self._stop = FrameBuffer(1)  # a tick of the safe stop: its ramp
         self._received = bytearray(MAX_FRAME + 1)  # every datagram is read into it
         values = np.frombuffer(self._received, dtype=">f8", count=2 * n_ch, offset=HEADER.size)
         self._measured, self._truth = values[:n_ch], values[n_ch:]  # of a MEASUREMENT
@@ -255,18 +254,13 @@ class RemoteLab(LinkedSide):
         """Send the command of tick ``k``; the measurement of tick ``k`` into ``measured``
         and ``truth`` if it arrives within the deadline (``True``), else hold them.
 
-        With ``ramp < 1`` (a stop, :mod:`hybridlab.contracts` "The safe stop") the command
-        sent is the ramp ``rest + ramp (held − rest)`` of the last command sent before the
-        stop, whatever ``command`` holds; the lab's own watchdog ramps the same way when
-        the frames stop coming.
+        With ``ramp < 1`` (a stop, :mod:`hybridlab.engine.safe_stop`) a STOP frame carries
+        the ramp instead of the command: the served lab ramps what it applied last to rest
+        with it, as a lab in process does (:mod:`hybridlab.net.frames`); were the frames to
+        stop coming, its own rest would go on down the same line.
         """
-        if ramp < 1.0:
-            if self.held is None:
-                self.held = self.last_sent.copy()
-            command = self.rest + ramp * (self.held - self.rest)
-        self.last_sent[:] = command
         self.seq += 1
-        sent = self._send(COMMAND, k, command)
+        sent = self._send(COMMAND, k, command) if ramp >= 1.0 else self._send(STOP, k, ramp)
         answer = self._receive(k, sent + round(self.deadline * 1e9))
         if answer is None or answer[0] != MEASUREMENT:
             self.lost[k] = 1.0
@@ -303,10 +297,10 @@ class RemoteLab(LinkedSide):
         assert self.sock is not None
         now = time.perf_counter_ns()
         data: bytes | memoryview
-        if kind == COMMAND:  # every tick: the frame built in place
-            self._command.values[:] = values
-            data = self._command.seal(kind, self.session, self.seq, step, self.nonce, now,
-                                      self.secret)  # fmt: skip
+        if kind in (COMMAND, STOP):  # every tick: the frame built in place
+            frame = self._command if kind == COMMAND else self._stop
+            frame.values[:] = values
+            data = frame.seal(kind, self.session, self.seq, step, self.nonce, now, self.secret)
         else:
             stamp = time.time_ns() if kind == HELLO else now  # a keyed server checks it
             data = pack(kind, self.session, self.seq, step, self.nonce, stamp, values,

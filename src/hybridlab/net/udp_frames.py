@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from hybridlab.contracts import Channel, Event
+from hybridlab.engine.safe_stop import SentRamp
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.net.layout import (
     AT_REST,
@@ -175,7 +176,6 @@ class UdpFramesLab(LinkedSide):
              "frames_stale", "frames_foreign", "commands_clipped"), 0)  # fmt: skip
         self.refused: str | None = None
         self.refused_at = 0
-        self.held: np.ndarray | None = None
         self.last_beat: float | None = None
 
     @property
@@ -241,7 +241,7 @@ class UdpFramesLab(LinkedSide):
             ) from None
         self.sock.setblocking(False)
         self.rest = np.array([c.rest for c in self.command_channels])
-        self.last_sent = self.rest.copy()
+        self.ramp = SentRamp(self.rest)
         for _ in range(3):
             sent = self._send(self.rest, 0, AT_REST, 0)
             answer = self._receive(0, sent + round(OPEN_TIMEOUT * 1e9), measured, truth, True)
@@ -267,12 +267,10 @@ class UdpFramesLab(LinkedSide):
         when it comes within the deadline (``True``), else hold them.
 
         With ``ramp < 1`` (the safe stop) the command sent is ``rest + ramp (held − rest)``
-        of the last command sent before the stop.
+        of the commands sent last before the stop (:class:`~hybridlab.engine.safe_stop.SentRamp`):
+        the executor's own ramp, from what the layout let through.
         """
-        if ramp < 1.0:
-            if self.held is None:
-                self.held = self.last_sent.copy()
-            command = self.rest + ramp * (self.held - self.rest)
+        command = self.ramp.command(command, ramp)
         if self.refused is not None:  # refused at the first frame: only the ramp is sent
             self._send(command, (k + 1) % self.modulus, STOPPING, k & 1)
             self.lost[k] = 1.0
@@ -297,7 +295,7 @@ class UdpFramesLab(LinkedSide):
             if not low <= value <= high:
                 value = min(max(value, low), high) if value == value else float(self.rest[c])
                 self.counters["commands_clipped"] += 1
-            self.last_sent[c] = value
+            self.ramp.sent[c] = value
             raw[i] = to_raw(value)
         raw[self._seq_out] = seq
         if self._status_out >= 0:
