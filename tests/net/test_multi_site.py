@@ -98,7 +98,7 @@ def test_a_side_that_refuses_a_command_stops_the_test_and_the_other_side_rests(
 ) -> None:
     """The served lab refuses a command beyond its 1 mm stroke: the run stops at once
     (its lab rests on its own), and the in-process side is ramped from what it applied
-    last to rest over 0.2 s when the session ends."""
+    last to rest over the test's ramp time (0.1 s) when the session ends."""
     lab = tmp_path / "east.toml"
     lab.write_text(
         EAST.read_text().replace('actuator_stroke = "100 mm"', 'actuator_stroke = "1 mm"')
@@ -114,5 +114,5 @@ def test_a_side_that_refuses_a_command_stops_the_test_and_the_other_side_rests(
     assert rest["side"] == "west"
     held = result.signals["west_actuator_displacement"][0, -1]
     assert abs(held) > 1e-5
-    ramp = rest["truth"][:, 0]  # the west actuator's displacement, 200 ticks at 1 ms
-    np.testing.assert_allclose(ramp, held * (1.0 - np.arange(1, 201) / 200), atol=1e-15)
+    ramp = rest["truth"][:, 0]  # the west actuator's displacement, 100 ticks at 1 ms
+    np.testing.assert_allclose(ramp, held * (1.0 - np.arange(1, 101) / 100), atol=1e-15)
