@@ -111,7 +111,7 @@ def test_a_trip_against_lab_serve_ramps_the_shaker_as_the_lab_in_process(
     k = assert_same_stop(served, local)
     assert_ramp(local["shaker_command_voltage"], k, 50)
     # the method is held: its structure keeps the state of the trip tick
-    x = np.ravel(served["floor_displacement_1"])
+    x = np.ravel(served["structure_displacement"])
     assert np.all(x[k + 1 :] == x[k])
     # the client took the ramp to 0: the lab's own rest on the BYE has nothing left to do
     assert np.array(next_rest(proc)["applied"]).size == 0
@@ -213,21 +213,23 @@ def test_a_trip_of_a_multi_site_test_ramps_every_side_as_in_one_process(
 def test_a_ramp_cut_by_the_end_of_the_record_goes_on_down_the_same_line(
     tmp_path: Path,
 ) -> None:
-    """The record ends 40 ticks into the 100-tick ramp: when the session closes, each
-    in-process side goes on from ``1 − 40/R`` at the same slope, to exactly 0 in 60 ticks."""
-    tripped = run_virtual(load_test(multi_site_test(tmp_path, None, "1 s")).method)
-    k = trip_tick(tripped)
-    duration = f"{(k + 40) * 1e-3:.3f} s"
-    test = load_test(multi_site_test(tmp_path, None, duration)).method
+    """A ramp of 1 s (R = 1000) from the trip at 0.38 s: the record ends 620 ticks into
+    it; when the session closes, each in-process side goes on from ``1 − 620/R`` at the
+    same slope, to exactly 0 in the 380 ticks left."""
+    path = multi_site_test(tmp_path, None, "1 s")
+    path.write_text(path.read_text().replace('ramp_time = "0.1 s"', 'ramp_time = "1 s"'))
+    test = load_test(path).method
     cut = run_virtual(test)
-    assert trip_tick(cut) == k and cut.n_steps == k + 41
+    k = int(np.flatnonzero(np.abs(np.ravel(cut["west_actuator_displacement"])) > 2e-3)[0])
+    done = cut.n_steps - 1 - k
+    assert (k, done) == (380, 620)
     rests = {rest["side"]: rest["truth"] for rest in test.side.rests}
     assert set(rests) == {"west", "east"}
     for side, truth in rests.items():
         x = np.ravel(cut[f"{side}_actuator_displacement"])
-        np.testing.assert_allclose(x[k + 1 :], x[k] * (1.0 - np.arange(1, 41) / 100),
+        np.testing.assert_allclose(x[k + 1 :], x[k] * (1.0 - np.arange(1, done + 1) / 1000),
                                    rtol=0, atol=1e-15)  # fmt: skip
-        expected = x[k] * (1.0 - (40 + np.arange(1, 61)) / 100)
+        expected = x[k] * (1.0 - (done + np.arange(1, 1000 - done + 1)) / 1000)
         np.testing.assert_allclose(truth[:, 0], expected, rtol=0, atol=1e-15, err_msg=side)
         assert truth[-1, 0] == 0.0
 
