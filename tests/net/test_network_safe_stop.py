@@ -14,13 +14,11 @@ did) are checked against the closed form ``r − i/R`` of the line the ramp was 
 from __future__ import annotations
 
 import copy
-import json
-import select
-import subprocess
 import threading
 import time
 import tomllib
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -31,14 +29,14 @@ from hybridlab.config import load_test, prepare
 from hybridlab.engine.executor import EXIT_TRIP, exit_status, run_virtual
 from hybridlab.engine.realtime import run_realtime
 from hybridlab.engine.result import Result
-from hybridlab.net.controller_emulator import Emulated
+from hybridlab.net.controller_emulator import ControllerEmulator, emulated_lab
 from hybridlab.net.frames import STOP, pack
 from hybridlab.net.lab_server import LabServer, build_lab, command_ranges, read_toml
+from hybridlab.net.openfresco import TargetEmulator
 from hybridlab.net.remote import RemoteLab
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.virtual_lab import VirtualLab
 
-Server = tuple[subprocess.Popen, int]
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SHAKER_LAB = EXAMPLES / "ifdl_sdof_sine_lab.toml"  # IFDL, the shaker's 16-bit D/A, 1 ms
 SPRING_TEST = EXAMPLES / "rths_sdof_openfresco.toml"  # RTHS of a spring, 10/1024 s
@@ -77,36 +75,51 @@ def assert_ramp(command: np.ndarray, k: int, ticks: int) -> None:
     assert u[-1] == 0.0 and u.size == k + ticks + 1
 
 
-def next_rest(proc: subprocess.Popen, timeout: float = 10.0) -> dict:
-    """The next rest a ``lab serve`` process reports (its JSON line)."""
-    assert proc.stdout is not None
-    ready, _, _ = select.select([proc.stdout], [], [], timeout)
-    assert ready, "the lab did not report a rest"
-    return json.loads(proc.stdout.readline())["rest"]
+@contextmanager
+def served_in_a_thread(path: Path, ramp_time: float = 0.2) -> Iterator[LabServer]:
+    """The lab of ``path`` served in this process (a thread), over loopback UDP."""
+    config = read_toml(path, "lab")
+    lab, dt = build_lab(config, path.parent)
+    ranges = command_ranges(config, path.parent, lab)
+    server = LabServer(lab, dt, ranges, watchdog=0.3, ramp_time=ramp_time)
+    thread = threading.Thread(target=server.serve, daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.stop()
+        thread.join(timeout=5)
+
+
+def rests_of(server: LabServer, n: int = 1) -> list[dict]:
+    """The server's rests once it has made ``n`` (within 5 s: it rests on the BYE)."""
+    deadline = time.monotonic() + 5.0
+    while len(server.rests) < n and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return server.rests
 
 
 # --- lab serve -------------------------------------------------------------------------
 
 
-@pytest.mark.slow
-def test_a_trip_against_lab_serve_ramps_the_shaker_as_the_lab_in_process(
-    serve: Callable[..., Server],
-) -> None:
+def test_a_trip_against_lab_serve_ramps_the_shaker_as_the_lab_in_process() -> None:
     """The served shaker lab gets the ramp itself (STOP frames) and ramps the voltage it
     applied last, after its D/A, as the lab in process does; a ramp of the voltages sent
     as commands would be quantised by the D/A (one step is 0.3 mV)."""
-    proc, port = serve("lab", "serve", str(SHAKER_LAB), "--ramp-time", "50 ms")
     config = tomllib.loads(SHAKER_LAB.read_text())
-    config["excitation"]["duration"] = "2 s"
+    config["excitation"]["duration"] = "1 s"
     config["limits"] = {
         "preset": "table_5_1",
-        "channels": {"slab_displacement": "0.3 cm"},
+        "channels": {"slab_displacement": "0.05 cm"},
         "ramp_time": "50 ms",
     }
-    remote = copy.deepcopy(config)
-    remote["lab"] = {"type": "remote", "port": port, "deadline": "1 s", "rig": config["lab"]}
     local = run_virtual(prepare(config, EXAMPLES).method)
-    served = run_virtual(prepare(remote, EXAMPLES).method)
+    remote = copy.deepcopy(config)
+    with served_in_a_thread(SHAKER_LAB, ramp_time=0.05) as lab:
+        remote["lab"] = {"type": "remote", "port": lab.port, "deadline": "1 s",
+                         "rig": config["lab"]}  # fmt: skip
+        served = run_virtual(prepare(remote, EXAMPLES).method)
+        rests = rests_of(lab)
     assert served.timing["frames_lost"] == 0
     k = assert_same_stop(served, local)
     assert_ramp(local["shaker_command_voltage"], k, 50)
@@ -114,20 +127,15 @@ def test_a_trip_against_lab_serve_ramps_the_shaker_as_the_lab_in_process(
     x = np.ravel(served["structure_displacement"])
     assert np.all(x[k + 1 :] == x[k])
     # the client took the ramp to 0: the lab's own rest on the BYE has nothing left to do
-    assert np.array(next_rest(proc)["applied"]).size == 0
+    assert [len(rest["applied"]) for rest in rests] == [0]
+    assert lab.counters["malformed"] == 0
 
 
 @pytest.fixture
 def spring_server() -> Iterator[LabServer]:
-    """SITE's lab served in this process (a thread), ramp time 0.2 s (20 ticks)."""
-    config = read_toml(SITE, "site")
-    lab, dt = build_lab(config, SITE.parent)
-    server = LabServer(lab, dt, command_ranges(config, SITE.parent, lab), watchdog=0.3)
-    thread = threading.Thread(target=server.serve, daemon=True)
-    thread.start()
-    yield server
-    server.stop()
-    thread.join(timeout=5)
+    """SITE's lab, ramp time 0.2 s (20 ticks)."""
+    with served_in_a_thread(SITE) as server:
+        yield server
 
 
 def test_a_session_ended_in_its_ramp_rests_on_the_same_line(spring_server: LabServer) -> None:
@@ -144,10 +152,7 @@ def test_a_session_ended_in_its_ramp_rests_on_the_same_line(spring_server: LabSe
         assert client.exchange(k, np.array([0.05]), measured, truth, ramp)
         assert truth[0] == pytest.approx(0.01 * ramp, rel=1e-15)  # the ideal actuator's x
     client.close()
-    deadline = time.monotonic() + 5.0
-    while not spring_server.rests and time.monotonic() < deadline:
-        time.sleep(0.01)
-    (rest,) = spring_server.rests
+    (rest,) = rests_of(spring_server)
     expected = 0.01 * (1.0 - (2 + np.arange(1, 19)) / 20)
     np.testing.assert_allclose(rest["applied"][:, 0], expected, rtol=0, atol=1e-15)
     assert rest["applied"][-1, 0] == 0.0
@@ -197,12 +202,11 @@ def multi_site_test(tmp_path: Path, port: int | None, duration: str) -> Path:
     return path
 
 
-@pytest.mark.slow
-def test_a_trip_of_a_multi_site_test_ramps_every_side_as_in_one_process(
-    tmp_path: Path, serve: Callable[..., Server]
-) -> None:
-    _, port = serve("lab", "serve", str(EAST_LAB), "--ramp-time", "0.1 s")
-    served = run_virtual(load_test(multi_site_test(tmp_path, port, "1 s")).method)
+def test_a_trip_of_a_multi_site_test_ramps_every_side_as_in_one_process(tmp_path: Path) -> None:
+    with served_in_a_thread(EAST_LAB, ramp_time=0.1) as east:
+        served = run_virtual(load_test(multi_site_test(tmp_path, east.port, "1 s")).method)
+        rests = rests_of(east)
+    assert east.counters["malformed"] == 0 and [len(r["applied"]) for r in rests] == [0]
     local = run_virtual(load_test(multi_site_test(tmp_path, None, "1 s")).method)
     k = assert_same_stop(served, local, [n for n in local.signals if "round_trip" not in n])
     for side in ("west", "east"):
@@ -270,34 +274,50 @@ SPRING_FRAMES = {
 }  # fmt: skip
 
 
-@pytest.mark.slow
+@contextmanager
+def in_a_thread(server: ControllerEmulator | TargetEmulator) -> Iterator[int]:
+    """``server`` answering on loopback from a thread of this process; its port."""
+    thread = threading.Thread(target=server.serve, daemon=True)
+    thread.start()
+    try:
+        yield server.port
+    finally:
+        if isinstance(server, ControllerEmulator):
+            server.stopped = True
+            thread.join(timeout=5)
+            server.close()
+        else:
+            server.stop()
+            thread.join(timeout=5)
+
+
 def test_a_trip_through_a_controllers_frames_ramps_as_in_process(tmp_path: Path) -> None:
-    """``run --emulate``: the ramp is sent to the emulated controller, frame by frame."""
+    """The controller of ``run --emulate`` (``lab emulate``) gets the ramp as its commands,
+    frame by frame (status STOPPING), and its rig follows it as the rig in process."""
     rig = {"type": "actuator"}
     path = spring_test(tmp_path, {"type": "udp_frames", "rig": rig, "frames": SPRING_FRAMES,
                                   "port": 1})  # fmt: skip
     local = run_virtual(load_test(spring_test(tmp_path, rig)).method)
-    with Emulated(path) as link:
-        test = load_test(path, {"lab": link})
+    lab, layout, _, _ = emulated_lab(tomllib.loads(path.read_text()), path.parent)
+    emulator = ControllerEmulator(lab, layout)
+    with in_a_thread(emulator) as port:
+        test = load_test(path, {"lab": {"host": "127.0.0.1", "port": port, "local_port": 0}})
         framed = run_realtime(test.method, test.n_steps, paced=False)
     assert framed.timing["frames_lost"] == 0
     k = assert_same_stop(framed, local)
     assert_ramp(local["actuator_displacement"], k, 10)
     assert_ramp(framed["displacement_command_1"], k, 10)
+    assert emulator.counters["steps"] == framed.n_steps
 
 
-@pytest.mark.slow
-def test_a_trip_against_an_openfresco_target_ramps_as_in_process(
-    tmp_path: Path, serve: Callable[..., Server]
-) -> None:
+def test_a_trip_against_an_openfresco_target_ramps_as_in_process(tmp_path: Path) -> None:
     """The FE side sends the ramp as its targets; the ideal actuator of the target reaches
     each one, so what it reads at the target is the in-process lab's sample."""
-    daq = "actuator_displacement,specimen_force"
-    _, port = serve("lab", "serve", str(SPRING_LAB), "--protocol", "openfresco", "--daq", daq,
-                    "--substeps", "10")  # fmt: skip
-    config = tomllib.loads(SPRING_TEST.read_text())
-    lab = config["lab"] | {"port": port, "deadline": "0.5 s"}
-    target = run_virtual(load_test(spring_test(tmp_path, lab)).method)
+    rig, dt = build_lab(read_toml(SPRING_LAB, "lab"), SPRING_LAB.parent)
+    daq = ("actuator_displacement", "specimen_force")
+    with in_a_thread(TargetEmulator(rig, dt, daq, substeps=10)) as port:
+        lab = tomllib.loads(SPRING_TEST.read_text())["lab"] | {"port": port, "deadline": "0.5 s"}
+        target = run_virtual(load_test(spring_test(tmp_path, lab)).method)
     local = run_virtual(load_test(spring_test(tmp_path, lab["rig"])).method)
     names = ["displacement_command_1", "target_displacement_1", "floor_displacement_1",
              "actuator_displacement", "specimen_force"]  # fmt: skip
