@@ -339,9 +339,9 @@ def test_a_trip_against_a_remote_lab_sends_the_ramp(tmp_path: Path) -> None:
         proc = run_cli("run", str(path), "--realtime", "--allow-overruns", "-q", "-o", str(out))
         assert proc.returncode == 3
         assert "run stopped by a limit trip" in one_line(proc.stderr)
-        # the client sends the ramp of the command it sent last; the lab's 16-bit D/A
-        # (±10 V) converts each: the applied voltage is the closed form to one step
-        assert_ramped_to_rest(Result.load(out), "limit_trip", atol=20.0 / 2**16)
+        # the client sends the ramp (STOP frames); the lab ramps the voltage it applied
+        # last, after its D/A, as in process: the closed form to 1e-12
+        assert_ramped_to_rest(Result.load(out), "limit_trip")
     finally:
         server.send_signal(signal.SIGTERM)
         server.communicate(timeout=10)
