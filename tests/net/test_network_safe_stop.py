@@ -9,6 +9,11 @@ after the trip is compared with the run of the same test with the same rig in th
 process (to 1e-12): the same trip tick, the same ramp length and shape, the method held,
 the last command at rest. The served lab's own rests (a session that ends before its ramp
 did) are checked against the closed form ``r − i/R`` of the line the ramp was on.
+
+The servers are the classes ``lab serve``, ``lab emulate`` and ``lab serve --protocol
+openfresco`` run (:class:`LabServer`, :class:`ControllerEmulator`,
+:class:`TargetEmulator`), each answering from a thread of this process on a loopback
+socket, so that the file needs no interpreter started per server.
 """
 
 from __future__ import annotations
