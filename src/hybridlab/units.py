@@ -143,12 +143,13 @@ def _normalise(unit: str) -> str:
 def _powers(unit: pint.Unit) -> tuple[float, float]:
     """Powers of radian (in the root units) and of hertz (as written) in ``unit``."""
     _, root = _UREG.get_root_units(unit)
-    radian = dict(_UREG.Quantity(1.0, root).unit_items()).get("radian", 0.0)
+    # pint types an exponent as any number, complex included: its real part is the power
+    radian = float(dict(_UREG.Quantity(1.0, root).unit_items()).get("radian", 0.0).real)
     hertz = 0.0
     for name, power in _UREG.Quantity(1.0, unit).unit_items():
         candidates = _UREG.parse_unit_name(name)
         if candidates and candidates[0][1] == "hertz":
-            hertz += power
+            hertz += float(power.real)
     return radian, hertz
 
 

@@ -166,7 +166,7 @@ class IFDLDelayModel:
             m_a=m_a,
             c_a=2.0 * (z * h_s_) * omega_a * m_a,
             k_a=m_a * omega_a**2,
-            c_d=c_d,
+            c_d=checked_parameter("ifdl_delay.c_d", c_d, positive=False, what="damping in N*s/m"),
         )
 
     @classmethod
@@ -227,13 +227,13 @@ class IFDLDelayModel:
 
     def a_poly(self, s: ArrayLike) -> NDArray[np.complex128]:
         """``A(s) = m_a s² + c_a s + k_a`` (N/m), 000 §3.5 below Eq. (3.14)."""
-        s = np.asarray(s, dtype=complex)
-        return self.m_a * s**2 + self.c_a * s + self.k_a
+        sc = np.asarray(s, dtype=np.complex128)
+        return self.m_a * sc**2 + self.c_a * sc + self.k_a
 
     def b_poly(self, s: ArrayLike) -> NDArray[np.complex128]:
         """``B(s) = m_s s² + c_s s + k_s`` (N/m), 000 §3.5 below Eq. (3.14)."""
-        s = np.asarray(s, dtype=complex)
-        return self.m_s * s**2 + self.c_s * s + self.k_s
+        sc = np.asarray(s, dtype=np.complex128)
+        return self.m_s * sc**2 + self.c_s * sc + self.k_s
 
 
 def _power(response: str) -> int:
@@ -387,10 +387,10 @@ def ratio_first_order_normalised(
     numpy.ndarray
         Complex, dimensionless; equal to :func:`ratio_first_order` up to rounding.
     """
-    s = np.asarray(s, dtype=complex)
+    sc = np.asarray(s, dtype=np.complex128)
     w_s, h_s = model.omega_s, model.h_s
     g, al, z = model.gamma, model.alpha, model.zeta
-    cds_m = model.c_d * s / model.m_s
-    a_n = s**2 + 2.0 * h_s * z * g * w_s * s + g**2 * w_s**2
-    b_n = s**2 + 2.0 * h_s * w_s * s + w_s**2
-    return 1.0 + s * _delay(dt) * (a_n * (b_n + cds_m)) / (b_n * (a_n + cds_m / al))
+    cds_m = model.c_d * sc / model.m_s
+    a_n = sc**2 + 2.0 * h_s * z * g * w_s * sc + g**2 * w_s**2
+    b_n = sc**2 + 2.0 * h_s * w_s * sc + w_s**2
+    return 1.0 + sc * _delay(dt) * (a_n * (b_n + cds_m)) / (b_n * (a_n + cds_m / al))

@@ -101,6 +101,7 @@ class EFTLoop:
         z = self.mass * s**2 + self.damping * s + self.stiffness
         a3 = h.oil_volume / (4 * h.bulk_modulus * h.piston_area)
         g = h.load_cell_gain
+        kdc: float | np.ndarray
         if kind == "none":
             kdc = 0.0
         elif kind == "exact":

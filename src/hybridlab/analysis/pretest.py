@@ -442,7 +442,7 @@ def compensated_delay(compensator: Any) -> tuple[str, float | None, float | None
     - a compensator that closes a PI loop on the measurement compensates the loop, which
       the check does not play; the IFDL shaker's PID + band-pass likewise.
     """
-    from hybridlab.control.compensation import Compensator
+    from hybridlab.control.compensation import Adaptive, Compensator, PhaseLead
 
     if compensator is None:
         return "no compensator (0 s)", 0.0, 0.0
@@ -453,11 +453,11 @@ def compensated_delay(compensator: Any) -> tuple[str, float | None, float | None
         return f"{c.form} with a PI loop on the measurement (not judged)", None, None
     if c.form == "none":
         return "none (0 s)", 0.0, 0.0
-    if c.form == "phase_lead":
+    if isinstance(c, PhaseLead):
         a, b, cc = c.lead
         tau = a / b - 1.0 / cc
         return f"phase lead, low-frequency advance A/B - 1/C = {tau * 1e3:.3g} ms", tau, tau
-    if c.form == "adaptive":
+    if isinstance(c, Adaptive):
         lo, hi = (c.bounds or ((0, 0), (0.5 * c.start[1], 2.0 * c.start[1])))[1]
         return "adaptive, a1 within its bounds", lo * c.gain, hi * c.gain
     delay = getattr(c, "delay", 0.0)  # the rls fit has none of its own
@@ -618,14 +618,14 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
     failures: list[str] = []
     stopped = [e for e in result.events if e.kind in STOP_CAUSES]
     for e in stopped:
-        trips = (
+        tripped_at = (
             f" (the check trips at {100 * settings.fraction:g} % of each limit)"
             if e.kind == "limit_trip"
             else ""
         )
         failures.append(
             f"the identification run stopped at {e.time:.3f} s by {STOP_CAUSES[e.kind]}: "
-            f"{e.message}{trips}"
+            f"{e.message}{tripped_at}"
         )
     if not stopped and result.n_steps < playback.n_steps:
         failures.append(
@@ -662,7 +662,9 @@ def run_check(path: Path, settings: CheckSettings) -> CheckReport:
                 f"full scale {c.full_scale:g} {ch.unit}"
             )
 
-    frf, model_frf, points = None, None, []
+    frf: FRF | None = None
+    model_frf: FRF | None = None
+    points: list[FrequencyPoint] = []
     if result.n_steps == playback.n_steps and not stopped:
         ident = slice(n_rest, result.n_steps)
         twin = play(Playback(model, drive_name, rms * unit, dt, [])) if model else None

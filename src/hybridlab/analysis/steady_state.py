@@ -53,12 +53,16 @@ def _arr(key: str, value: ArrayLike, *, positive: bool, what: str) -> NDArray[np
     return np.asarray(checked_parameter(key, value, positive=positive, what=what))
 
 
-def _out(x: NDArray) -> FloatOrArray | complex:
-    """Return 0-d results as Python scalars."""
-    x = np.asarray(x)
-    if x.ndim == 0:
-        return complex(x) if np.iscomplexobj(x) else float(x)
-    return x
+def _real_out(x: ArrayLike) -> FloatOrArray:
+    """A real result; a 0-d one as a Python float."""
+    arr = np.asarray(x, dtype=np.float64)
+    return float(arr) if arr.ndim == 0 else arr
+
+
+def _complex_out(x: ArrayLike) -> complex | NDArray[np.complex128]:
+    """A complex result; a 0-d one as a Python complex."""
+    arr = np.asarray(x, dtype=np.complex128)
+    return complex(arr) if arr.ndim == 0 else arr
 
 
 def _common(
@@ -92,7 +96,7 @@ def steady_state_amplitudes(
     c_d: ArrayLike,
     a: ArrayLike,
     omega: ArrayLike,
-) -> dict[str, FloatOrArray | complex]:
+) -> dict[str, complex | NDArray[np.complex128]]:
     """Complex steady-state amplitudes at excitation frequency ``ω``: 000 Eqs. (3.30)–(3.33).
 
     With ``β = ω_s/ω``, ``γ = ω_a/ω_s``, ``α = m_a/m_s`` and
@@ -143,10 +147,10 @@ def steady_state_amplitudes(
     xe_dd = a_ * ((m_s_ / m_e_) * slab_term - 1.0 / beta**2) / d
     xe_d = beta * xe_dd / (1j * w_s)
     return {
-        "slab_displacement": _out(x_a),
-        "shaker_force": _out(f),
-        "shaker_relative_acceleration": _out(xe_dd),
-        "shaker_relative_velocity": _out(xe_d),
+        "slab_displacement": _complex_out(x_a),
+        "shaker_force": _complex_out(f),
+        "shaker_relative_acceleration": _complex_out(xe_dd),
+        "shaker_relative_velocity": _complex_out(xe_d),
     }
 
 
@@ -212,10 +216,10 @@ def resonance_maxima(
         c_tot / (g * w_s), m_s_ * (1.0 - 1.0 / g**2) + m_e_
     )
     return {
-        "slab_displacement": _out(x_a),
-        "shaker_force": _out(f),
-        "shaker_relative_acceleration": _out(xe_dd),
-        "shaker_relative_velocity": _out(xe_d),
+        "slab_displacement": _real_out(x_a),
+        "shaker_force": _real_out(f),
+        "shaker_relative_acceleration": _real_out(xe_dd),
+        "shaker_relative_velocity": _real_out(xe_d),
     }
 
 
@@ -257,7 +261,7 @@ def response_ratios(
     m_a = m_s_  # α = 1; any α cancels
     at = resonance_maxima(m_s, c_s, k_s, m_e, m_a, m_a * g**2 * w_s2, c_d, 1.0)
     base = resonance_maxima(m_s, c_s, k_s, m_e, m_a, m_a * w_s2, c_d, 1.0)
-    return {k: _out(np.asarray(at[k]) / np.asarray(base[k])) for k in RESPONSE_KEYS}
+    return {k: _real_out(np.asarray(at[k]) / np.asarray(base[k])) for k in RESPONSE_KEYS}
 
 
 @dataclass(frozen=True)

@@ -183,7 +183,8 @@ def frequency_in_water(natural_frequency: float, mass_ratio: float, added_mass: 
 
 
 def _member_values(result: Result) -> list[dict[str, float]]:
-    """Per member: the values of the resolved configuration post-processing needs (SI)."""
+    """Per member: the values of the resolved configuration post-processing needs (SI); a
+    value the configuration does not give and that has no default is absent."""
     try:
         config = tomllib.loads(result.config)
     except tomllib.TOMLDecodeError as err:
@@ -213,11 +214,11 @@ def _member_values(result: Result) -> list[dict[str, float]]:
         "dt": pick(run, "dt", "time", 1e-3),
     }
     reduced = pick(vd, "reduced_velocity", "dimensionless", None)
-    rows = [{k: v[i] for k, v in columns.items()} for i in range(b)]
+    rows = [{k: x for k, v in columns.items() if (x := v[i]) is not None} for i in range(b)]
     for row, v_rn in zip(rows, reduced, strict=True):
-        if row["natural_frequency"] is None and v_rn is not None:
+        if "natural_frequency" not in row and v_rn is not None and "towing_speed" in row:
             row["natural_frequency"] = 2 * math.pi * row["towing_speed"] / (v_rn * row["diameter"])
-    return rows  # type: ignore[return-value]
+    return rows
 
 
 def viv_coefficients(result: Result, window: float = 0.5) -> dict[str, np.ndarray]:
@@ -239,9 +240,9 @@ def viv_coefficients(result: Result, window: float = 0.5) -> dict[str, np.ndarra
         )
     y_all = result["cylinder_displacement"]
     members = _member_values(result)
-    if any(m["natural_frequency"] is None for m in members):
+    if any("natural_frequency" not in m for m in members):
         raise DataFileError("the result's configuration does not give the natural frequency")
-    fluid = members[0]["towing_speed"] is not None
+    fluid = "towing_speed" in members[0]
     keys = ("A_D", "omega", "omega_ratio", "omega_water_ratio", "V_rn", "C_lv", "C_la", "C_m",
             "C_m_frequency", "zeta_energy", "zeta_phase")  # fmt: skip
     out: dict[str, list[float]] = {k: [] for k in keys}

@@ -271,7 +271,6 @@ def cmd_frf(args: argparse.Namespace) -> int:
     h = frf.at(freqs)
     mag = 20 * np.log10(np.abs(h))
     phase = np.degrees(frf.phase_at(freqs))
-    assert frf.coherence is not None  # an estimate always has its coherence
     coh = np.interp(freqs, frf.frequency, np.atleast_2d(frf.coherence)[0])
     analytic = analytic_overlay(result, args.input, args.output, args.member)
     if analytic is not None:

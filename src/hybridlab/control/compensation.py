@@ -516,7 +516,7 @@ class Adaptive(Compensator):
     def values(self) -> list[float | list[float]]:
         """The fields of :data:`ADAPTIVE`."""
         a = self.start
-        bounds = self.bounds or tuple(sorted((0.5 * v, 2.0 * v)) for v in a)
+        bounds = self.bounds or tuple((min(0.5 * v, 2.0 * v), max(0.5 * v, 2.0 * v)) for v in a)
         wc = 2.0 * math.pi * self.filter_frequency
         zeta = math.sqrt(0.5)
         # ZOH map of ÿ = ωc²(x − y) − 2ζωc ẏ on [y, ẏ]

@@ -231,10 +231,11 @@ class DiscreteStateSpace:
         zf = z.reshape(-1)
         if n:
             lhs = zf[:, None, None] * np.eye(n) - self.A
-            rhs = np.broadcast_to(self.B, (zf.size, *self.B.shape)).astype(complex)
-            h = self.C @ np.linalg.solve(lhs, rhs) + self.D
+            rhs = np.broadcast_to(self.B, (zf.size, *self.B.shape)).astype(np.complex128)
+            solved = self.C @ np.linalg.solve(lhs, rhs) + self.D
+            h = solved.astype(np.complex128, copy=False)
         else:
-            h = np.broadcast_to(self.D, (zf.size, *self.D.shape)).astype(complex)
+            h = np.broadcast_to(self.D, (zf.size, *self.D.shape)).astype(np.complex128)
         if self.n_inputs == 1 and self.n_outputs == 1:
             return h[:, 0, 0].reshape(z.shape)
         return h.reshape(*z.shape, self.n_outputs, self.n_inputs)

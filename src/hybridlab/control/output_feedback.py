@@ -165,7 +165,8 @@ def stability_map(
         a = closed_loop_matrix(mass, damping, stiffness, b, c, grid)
     else:
         a = integrating_accelerometers(mass, damping, stiffness, b, c, grid, corner_hz)
-    values = np.linalg.eigvals(a)
+    # eigvals gives a real array when every eigenvalue is real: always complex here
+    values = np.linalg.eigvals(a).astype(np.complex128, copy=False)
     order = np.argsort(values.real, axis=-1, kind="stable")
     values = np.take_along_axis(values, order, axis=-1)
     return StabilityMap(x, y, values.reshape(y.size, x.size, -1))
@@ -221,7 +222,7 @@ def place_pair(
     if abs(np.linalg.det(system)) < 1e-12 * np.linalg.norm(system) ** 2:
         raise ConfigError("pole", pole, "a pole the two sensors can move")
     gains = np.linalg.solve(system, np.array([1.0, 0.0]))
-    values = np.linalg.eigvals(closed_loop_matrix(m, d, k, bb, cc, gains))
+    values = np.linalg.eigvals(closed_loop_matrix(m, d, k, bb, cc, gains)).astype(np.complex128)
     return PolePlacement(gains, values, bool(np.all(values.real < 0.0)))
 
 

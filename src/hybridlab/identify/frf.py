@@ -48,7 +48,7 @@ def _anchored_unwrap(phase: np.ndarray, coherence: np.ndarray) -> np.ndarray:
     return unwrapped - 2.0 * np.pi * turns
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class FRF:
     """A measured or computed frequency-response function.
 
@@ -66,11 +66,13 @@ class FRF:
 
     frequency: np.ndarray
     response: np.ndarray
-    coherence: np.ndarray | None = None
+    coherence: np.ndarray
 
-    def __post_init__(self) -> None:
-        freq = np.asarray(self.frequency, dtype=float)
-        resp = np.asarray(self.response, dtype=complex)
+    def __init__(
+        self, frequency: ArrayLike, response: ArrayLike, coherence: ArrayLike | None = None
+    ) -> None:
+        freq = np.asarray(frequency, dtype=float)
+        resp = np.asarray(response, dtype=complex)
         if freq.ndim != 1 or freq.size < 2:
             raise ConfigError("frf.frequency", freq.shape, "a 1-D array of at least 2 (Hz)")
         if np.any(np.diff(freq) <= 0.0) or not np.all(np.isfinite(freq)):
@@ -81,10 +83,10 @@ class FRF:
             raise ConfigError(
                 "frf.response", resp.shape, f"shape ({freq.size},) or (B, {freq.size})"
             )
-        if self.coherence is None:
+        if coherence is None:
             coh = np.ones(resp.shape)
         else:
-            coh = np.asarray(self.coherence, dtype=float)
+            coh = np.asarray(coherence, dtype=float)
             if coh.shape != resp.shape:
                 raise ConfigError("frf.coherence", coh.shape, f"the shape {resp.shape}")
         object.__setattr__(self, "frequency", freq)
@@ -102,7 +104,7 @@ class FRF:
         Unwrapped with :func:`numpy.unwrap` and shifted by whole turns so that the phase at
         the lowest-frequency bin with coherence >= 0.5 lies in (-pi, pi].
         """
-        return _anchored_unwrap(np.angle(self.response), np.asarray(self.coherence))
+        return _anchored_unwrap(np.angle(self.response), self.coherence)
 
     def phase_deg(self) -> np.ndarray:
         """Unwrapped phase :math:`\\angle H(f)` (degrees); see :meth:`phase_rad`."""

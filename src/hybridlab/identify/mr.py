@@ -22,14 +22,49 @@ Units: strokes in m, velocities in m/s, forces in N, currents in A, times in s.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
 from hybridlab.errors import HybridlabError
+
+
+class DamperModel(Protocol):
+    """A damper model whose force (N) depends on stroke (m), velocity (m/s), current (A)."""
+
+    def force(
+        self, x: NDArray[np.float64], v: NDArray[np.float64], current: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Force for equally long stroke, velocity and current arrays."""
+        ...
+
+
+class RecordedRun(Protocol):
+    """A run's named ``(B, N)`` signals and sample time (s), as ``engine.Result`` has them
+    (``identify`` sits below ``engine`` and cannot import it)."""
+
+    @property
+    def signals(self) -> Mapping[str, NDArray[np.float64]]:
+        """Signal name → ``(B, N)`` array (SI)."""
+        ...
+
+    @property
+    def batch(self) -> int:
+        """Batch size ``B``."""
+        ...
+
+    @property
+    def dt(self) -> float:
+        """Sample time (s)."""
+        ...
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        """The signal ``name``."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -166,7 +201,7 @@ def fit_driver_pole(
     f: ArrayLike,
     command: ArrayLike,
     dt: float,
-    model: object,
+    model: DamperModel,
     start: float = 5.0,
 ) -> float:
     """Pole ``p`` (rad/s) of the current driver from a current-step test (000 §6.5.2).
@@ -175,10 +210,10 @@ def fit_driver_pole(
     is the commanded current at each sample (A), the force at sample ``k`` is the one at the
     end of the sample the command ``k`` was held over (the transfer system's convention).
     """
-    x, v, f = (np.asarray(a, dtype=float) for a in (x, v, f))
+    xs, vs, fs = (np.asarray(a, dtype=np.float64) for a in (x, v, f))
 
     def residual(q: np.ndarray) -> np.ndarray:
-        return model.force(x, v, driven_current(command, np.exp(q[0]), dt)) - f
+        return model.force(xs, vs, driven_current(command, np.exp(q[0]), dt)) - fs
 
     sol = least_squares(residual, [np.log(start)], xtol=1e-12)
     if not sol.success:
@@ -197,7 +232,7 @@ def force_errors(f_meas: ArrayLike, f_est: ArrayLike, dt: float) -> tuple[float,
     return float(e_l1), float(e_619)
 
 
-def loading_tests_from_result(result: object) -> list[LoadingTest]:
+def loading_tests_from_result(result: RecordedRun) -> list[LoadingTest]:
     """One :class:`LoadingTest` per batch member of a ``component_test`` result: the
     measured stroke, velocity and force, and the member's (constant) commanded current."""
     needed = ("table_displacement", "table_velocity", "damper_force", "damper_current")
@@ -212,9 +247,9 @@ def loading_tests_from_result(result: object) -> list[LoadingTest]:
         cur = result["damper_current"][b]
         tests.append(
             LoadingTest(
-                np.asarray(result["table_displacement"][b], dtype=float),
-                np.asarray(result["table_velocity"][b], dtype=float),
-                np.asarray(result["damper_force"][b], dtype=float),
+                np.asarray(result["table_displacement"][b], dtype=np.float64),
+                np.asarray(result["table_velocity"][b], dtype=np.float64),
+                np.asarray(result["damper_force"][b], dtype=np.float64),
                 float(np.median(cur)),
                 result.dt,
             )

@@ -142,7 +142,6 @@ def fit_servovalve(
         Welch segment length (samples).
     """
     frf = estimate_frf(p_gain * np.asarray(command), np.asarray(spool), dt, nperseg=nperseg)
-    assert frf.coherence is not None  # an estimate always has its coherence
     keep = (frf.frequency >= band[0]) & (frf.frequency <= band[1]) & (frf.coherence > 0.9)
     if keep.sum() < 10:
         raise HybridlabError("the sweep has too few coherent frequencies in the band")

@@ -35,8 +35,9 @@ from hybridlab.control.velocity_feedback import (
 from hybridlab.devices.frame import COLUMNS, Frame
 from hybridlab.errors import ConfigError
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
+from hybridlab.plants.eft_shear_frame import ShearFrameLab
 from hybridlab.plants.eft_table import EFTShakeTable
-from hybridlab.plants.force_actuator import ServoHydraulics
+from hybridlab.plants.force_actuator import ForceActuator, ServoHydraulics
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, excitation_samples, method, read_limits
 
@@ -234,7 +235,8 @@ class EFTTest:
         """Packed parameters ``(B, P)`` and state size of :func:`eft_step`."""
         pack = Pack(FIELDS, self.batch)
         channels = self.side.measurement_channels
-        if self.table:
+        plant = self.side.plant
+        if not isinstance(plant, ForceActuator):  # the shake table
             pack.add("mode", -1.0)
             for name in ("velocity", "spool", "force"):
                 pack.add(name, 0)
@@ -246,7 +248,7 @@ class EFTTest:
             pack.add("velocity", channel_index(channels, "frame_velocity"))
             pack.add("spool", channel_index(channels, "spool_opening"))
             pack.add("force", channel_index(channels, "applied_force"))
-            pack.add("load_cell_gain", self.side.plant.hydraulics.load_cell_gain)
+            pack.add("load_cell_gain", plant.hydraulics.load_cell_gain)
             block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
             pack.add_block("comp", block)
         pack.add("mass_estimate", self.mass_estimate)
@@ -301,11 +303,10 @@ def _build(ctx: Context) -> EFTTest:
                           "'eft_actuator' in mode 'force', or 'eft_shake_table'")  # fmt: skip
     comp = read_compensation(ctx, lab.hydraulics)
     side = lab.lab(ctx.dt, frame.mass, frame.restoring)
-    plant = side.plant
-    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    limits = read_limits(ctx, ForceActuator.limit_kinds, ForceActuator.limit_presets)
     ramp = limits.pop("ramp_time")
     return EFTTest(side, ag, ctx.dt, frame, comp, extra["mass_estimate"],
-                   plant.limits(limits), ramp)  # fmt: skip
+                   side.plant.limits(limits), ramp)  # fmt: skip
 
 
 def _either(ctx: Context) -> EFTTest | ShearFrameTest:
@@ -345,7 +346,7 @@ _SHEAR_FRAME = {
 }
 
 
-def read_shear_frame(ctx: Context) -> tuple[np.ndarray, list[Frame]]:
+def read_shear_frame(ctx: Context) -> tuple[list[float], list[Frame]]:
     """``[shear_frame]``: floor masses and one story (stiffness, damping, friction,
     columns) per floor, bottom up."""
     v = ctx.values("shear_frame", _SHEAR_FRAME, required=True)
@@ -368,7 +369,7 @@ def read_shear_frame(ctx: Context) -> tuple[np.ndarray, list[Frame]]:
         )
         for i in range(n)
     ]
-    return np.asarray(v["masses"], dtype=float), stories
+    return [float(m) for m in v["masses"]], stories
 
 
 SHEAR_FIELDS = ("mode", "floors", "load_cell_gain", "mass_estimate", "comp")
@@ -381,8 +382,8 @@ class ShearFrameTest:
 
     Parameters
     ----------
-    side
-        A :class:`~hybridlab.plants.eft_shear_frame.ShearFrameLab` in a virtual lab.
+    plant
+        The frame with its actuators or its table (in a virtual lab of its own).
     ground_acceleration
         ``(N,)`` or ``(B, N)`` record (m/s²).
     dt
@@ -399,15 +400,15 @@ class ShearFrameTest:
 
     def __init__(
         self,
-        side: VirtualLab,
+        plant: ShearFrameLab,
         ground_acceleration: np.ndarray,
         dt: float,
         compensation: VelocityFeedbackCompensation | None = None,
         limits: list | None = None,
         ramp_time: float = 0.2,
     ) -> None:
-        plant = side.plant
-        self.side = side
+        self.plant = plant
+        self.side = VirtualLab(plant)
         self.table = plant.hydraulics is None
         self.name = "shake_table_frame" if self.table else "eft"
         self.n = plant.n
@@ -434,12 +435,13 @@ class ShearFrameTest:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`shear_eft_step`."""
-        plant = self.side.plant
+        plant = self.plant
         pack = Pack(SHEAR_FIELDS, self.batch)
         comp = self.compensation
         pack.add("mode", -1.0 if self.table else (0.0 if comp is None else 1.0))
         pack.add("floors", self.n)
-        pack.add("load_cell_gain", 0.0 if self.table else plant.hydraulics.load_cell_gain)
+        hydraulics = plant.hydraulics  # None on the table
+        pack.add("load_cell_gain", 0.0 if hydraulics is None else hydraulics.load_cell_gain)
         pack.add("mass_estimate", plant.mass_estimates, (self.n,))
         block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
         pack.add_block("comp", block)
@@ -472,8 +474,6 @@ def shear_eft_step(
 
 
 def _build_shear(ctx: Context) -> ShearFrameTest:
-    from hybridlab.plants.eft_shear_frame import ShearFrameLab
-
     masses, stories = read_shear_frame(ctx)
     ag = excitation_samples(ctx, ctx.build("excitation"))
     lab = ctx.build("lab")
@@ -495,4 +495,4 @@ def _build_shear(ctx: Context) -> ShearFrameTest:
                           "'eft_actuator' in mode 'force', or 'eft_shake_table'")  # fmt: skip
     limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
     ramp = limits.pop("ramp_time")
-    return ShearFrameTest(VirtualLab(plant), ag, ctx.dt, comp, plant.limits(limits), ramp)
+    return ShearFrameTest(plant, ag, ctx.dt, comp, plant.limits(limits), ramp)

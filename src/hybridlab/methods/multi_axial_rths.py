@@ -527,9 +527,9 @@ def marths_step(
     out_f = out_cmd + n_a
     for i in range(n_a):
         if c_size >= 0:
-            row = pc[i * width :]
+            pc_i = pc[i * width :]
             sc = s[c0 + i * c_size : c0 + (i + 1) * c_size]
-            last[i] = compensator_step(row, sc, target[i], 0.0, 0.0, strokes[i])
+            last[i] = compensator_step(pc_i, sc, target[i], 0.0, 0.0, strokes[i])
         else:
             last[i] = target[i]
         command[i] = last[i]

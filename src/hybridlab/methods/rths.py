@@ -345,7 +345,9 @@ def split_structure(
         mass=numerical_mass,
         damping=structure.damping - damping * g,
         stiffness=structure.stiffness - stiffness * g,
-        influence=np.linalg.solve(numerical_mass, structure.mass @ structure.influence),
+        influence=np.linalg.solve(numerical_mass, structure.mass @ structure.influence).astype(
+            np.float64, copy=False
+        ),
         devices=structure.devices,
         dof_names=structure.dof_names,
         device_names=structure.device_names,

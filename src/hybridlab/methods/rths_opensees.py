@@ -209,9 +209,9 @@ class OpenSeesRTHS:
             out[1 + 2 * n + j] = command[j]
             out[1 + 2 * n + n_dev + j] = d
         out[0] = self.excitation[0, k]
-        x, v = sub.response_state()
-        out[1 : 1 + n] = x
-        out[1 + n : 1 + 2 * n] = v
+        x_all, v_all = sub.response_state()
+        out[1 : 1 + n] = x_all
+        out[1 + n : 1 + 2 * n] = v_all
         for i, j in enumerate(sub.imposed):
             out[1 + 2 * n + 2 * n_dev + i] = sub.reaction[j]
         out[1 + 2 * n + 2 * n_dev + len(sub.imposed)] = self.interface_energy

@@ -35,6 +35,7 @@ from hybridlab.plants.servo_hydraulic import (
 )
 from hybridlab.plants.shake_table import ShakeTable
 from hybridlab.plants.shaker import VelocityModeShaker
+from hybridlab.plants.transfer_kind import TransferSystem
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, part
 
@@ -153,7 +154,7 @@ _SERVO_SENSORS = {
 }
 
 
-def _servo_lab(plant: object, v: dict[str, Any]) -> VirtualLab:
+def _servo_lab(plant: TransferSystem, v: dict[str, Any]) -> VirtualLab:
     """The actuator with the benchmark's sensors: additive noise only, no range or A/D
     (the benchmark's A/D and D/A belong to its controller)."""
     sensors = {

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numba import njit
@@ -155,7 +155,7 @@ class ServoHydraulics:
         if not 1 <= self.substeps <= 1000:
             raise ConfigError("substeps", self.substeps, "a whole number from 1 to 1000")
 
-    def with_(self, **changes: object) -> ServoHydraulics:
+    def with_(self, **changes: Any) -> ServoHydraulics:
         """A copy with some values changed."""
         return replace(self, **changes)
 

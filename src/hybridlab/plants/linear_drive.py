@@ -217,9 +217,9 @@ class Rig:
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``M, B, K`` of the rig in ``[y, y_b, y_c]`` (004 Eq. 13–17); rigid: 1×1."""
         if self.rigid:
-            m = self.table_mass + 2.0 * self.beam_mass + self.cylinder_mass
+            total = self.table_mass + 2.0 * self.beam_mass + self.cylinder_mass
             return (
-                np.array([[m]]),
+                np.array([[total]]),
                 np.array([[self.slide_damping]]),
                 np.array([[self.support_stiffness]]),
             )

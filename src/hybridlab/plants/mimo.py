@@ -54,7 +54,7 @@ def zpk_response(
     zeros: Sequence[complex], poles: Sequence[complex], gain: float, s: np.ndarray
 ) -> np.ndarray:
     """``k Π(s − z)/Π(s − p)`` at the complex frequencies ``s`` (rad/s)."""
-    num = np.ones_like(s, dtype=complex) * gain
+    num = np.ones_like(s, dtype=np.complex128) * gain
     for z in zeros:
         num = num * (s - z)
     for p in poles:
@@ -178,7 +178,12 @@ class MimoPlant:
         self.a = np.array(a, dtype=float)
         nz = self.a.shape[0] if self.a.size else 0
         self.a = self.a.reshape((nz, nz))
-        n = np.shape(b)[1] if nz else np.shape(d)[0]
+        if nz:
+            n = np.shape(b)[1]
+        elif d is not None:
+            n = np.shape(d)[0]
+        else:
+            raise ConfigError("lab.d", None, "a feedthrough D (n × n) for a plant without states")
         self.b = np.array(b, dtype=float).reshape((nz, n))
         self.c = np.array(c, dtype=float).reshape((n, nz))
         self.d = np.zeros((n, n)) if d is None else np.array(d, dtype=float)
@@ -210,8 +215,9 @@ class MimoPlant:
         powers = [eye]
         for _ in range(4):
             powers.append(powers[-1] @ ha)
-        self.phi = sum(powers[j] / math.factorial(j) for j in range(5))
-        self.gamma = h * sum(powers[j] / math.factorial(j + 1) for j in range(4)) @ self.b
+        zero = np.zeros((nz, nz))
+        self.phi = sum((powers[j] / math.factorial(j) for j in range(5)), zero)
+        self.gamma = h * sum((powers[j] / math.factorial(j + 1) for j in range(4)), zero) @ self.b
 
     def frequency_response(self, s: np.ndarray) -> np.ndarray:
         """``C (sI − A)⁻¹ B`` at ``s`` (rad/s): ``(len(s), n, n)``."""
@@ -249,7 +255,7 @@ class MimoPlant:
         """``[n, n_z, Φ, Γ, C, D, σ, seeds, V/m, V offset]`` for every member."""
         row = np.concatenate(
             (
-                [float(self.n), float(self.a.shape[0])],
+                np.array([float(self.n), float(self.a.shape[0])]),
                 self.phi.ravel(),
                 self.gamma.ravel(),
                 self.c.ravel(),

@@ -122,8 +122,8 @@ class ProofMassActuator:
         The proof mass is pushed by ``−f_g``: ``(q_prf − q_housing)/f_g =
         −1 / (k_act − ω² m_prf + iω c_act)``.
         """
-        omega = 2.0 * np.pi * np.asarray(frequencies_hz, dtype=np.float64)
-        return -1.0 / (self.stiffness - omega**2 * self.proof_mass + 1j * omega * self.damping)
+        s = 2j * np.pi * np.asarray(frequencies_hz, dtype=np.complex128)  # s = iω (rad/s)
+        return -1.0 / (self.stiffness + s**2 * self.proof_mass + s * self.damping)
 
     def coupled(self, structure: LinearStructure, dof: int | str) -> LinearStructure:
         """The open-loop structure with the actuator at ``dof`` (002 Eq. (3), consistent).

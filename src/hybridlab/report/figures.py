@@ -23,6 +23,7 @@ import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -85,7 +86,11 @@ _TRIP_MESSAGE = re.compile(
 OVERLAP = 0.01
 """Relative RMS difference below which a realised trace overlaps its target."""
 
-_LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0}
+_LEGEND: dict[str, Any] = {
+    "loc": "upper left",
+    "bbox_to_anchor": (1.01, 1.0),
+    "borderaxespad": 0.0,
+}
 _GREY = "0.75"
 _TRIP_COLOUR = "crimson"
 _DPI = 110

@@ -42,7 +42,8 @@ def stability_map_figure(
     if g1.size > 1 and g2.size > 1:
         ax.contour(g1, g2, z, levels=[0.0], colors="k", linewidths=1.2)
     if gains is not None and np.any(np.asarray(gains) != 0.0):
-        ax.plot(*gains, marker="*", ms=14, color="gold", mec="k", label="gains of the test")
+        at = np.asarray(gains, dtype=float)
+        ax.plot(at[0], at[1], marker="*", ms=14, color="gold", mec="k", label="gains of the test")
         ax.legend(loc="lower right", fontsize=8)
     fig.colorbar(image, ax=ax, label="largest real part of the poles [1/s]")
     ax.set_xlabel("g₁ (sensor 1) [N·s/m]")

@@ -47,7 +47,7 @@ def receptance(
     omega = 2.0 * np.pi * np.asarray(frequencies_hz, dtype=np.float64).ravel()
     dynamic = k[None] - omega[:, None, None] ** 2 * m[None] + 1j * omega[:, None, None] * c[None]
     rhs = np.broadcast_to(b.astype(np.complex128), (omega.size, b.size))[..., None]
-    return np.linalg.solve(dynamic, rhs)[..., 0]
+    return np.linalg.solve(dynamic, rhs)[..., 0].astype(np.complex128, copy=False)
 
 
 def inertance(

@@ -17,6 +17,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.contour import ContourSet
 from matplotlib.figure import Figure
 
 from hybridlab.errors import HybridlabError
@@ -49,6 +50,8 @@ def map_figure(table: SweepTable, x: str, y: str, z: str) -> Figure:
     xs, ys, zs = _column(table, x, "--x"), _column(table, y, "--y"), _column(table, z, "--z")
     fig, ax = plt.subplots(figsize=(7.0, 5.4))
     on_grid = table.kind == "grid" and x in table.parameters and y in table.parameters
+    filled: ContourSet
+    lines: ContourSet
     if on_grid:
         others = [p for p in table.parameters if p not in (x, y)]
         varying = [p for p in others if table.frame[p].nunique() > 1]
@@ -61,15 +64,17 @@ def map_figure(table: SweepTable, x: str, y: str, z: str) -> Figure:
         gx, gy = np.meshgrid(grid.columns.to_numpy(float), grid.index.to_numpy(float))
         values = np.ma.masked_invalid(grid.to_numpy(float))
         filled = ax.contourf(gx, gy, values, levels=16, cmap="viridis")
-        lines = ax.contour(gx, gy, values, levels=filled.levels[::3], colors="k", linewidths=0.6)
+        labelled = np.asarray(filled.levels)[::3]
+        lines = ax.contour(gx, gy, values, levels=labelled, colors="k", linewidths=0.6)
         ax.plot(gx.ravel(), gy.ravel(), ".", color="w", markersize=1.5, alpha=0.6)
     else:
         good = np.isfinite(xs) & np.isfinite(ys) & np.isfinite(zs)
         if good.sum() < 3:
             raise HybridlabError(f"--z {z}: fewer than three members with finite values")
         filled = ax.tricontourf(xs[good], ys[good], zs[good], levels=16, cmap="viridis")
+        labelled = np.asarray(filled.levels)[::3]
         lines = ax.tricontour(
-            xs[good], ys[good], zs[good], levels=filled.levels[::3], colors="k", linewidths=0.6
+            xs[good], ys[good], zs[good], levels=labelled, colors="k", linewidths=0.6
         )
     ax.clabel(lines, fontsize=7, fmt="%.3g")
     fig.colorbar(filled, ax=ax, label=table.label(z))

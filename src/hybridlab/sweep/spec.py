@@ -101,12 +101,13 @@ def _grid_axis(key: str, values: object) -> Parameter:
     where = f"sweep.grid.{key!r}"
     if not isinstance(values, list) or not values:
         raise ConfigError(where, values, "a non-empty list of values")
-    numbers = [split_quantity(v) for v in values]
-    if all(n is not None for n in numbers):
-        units = {unit for _, unit in numbers}  # type: ignore[misc]
+    split = [split_quantity(v) for v in values]
+    numbers = [n for n in split if n is not None]
+    if len(numbers) == len(split):
+        units = {unit for _, unit in numbers}
         if len(units) > 1:
             raise ConfigError(where, values, "values in one unit")
-        column = np.array([n for n, _ in numbers], dtype=float)  # type: ignore[misc]
+        column = np.array([n for n, _ in numbers], dtype=np.float64)
         return Parameter(key, units.pop(), column, list(values))
     if all(isinstance(v, str | bool) for v in values):
         return Parameter(key, "", np.array([str(v) for v in values], dtype=object), list(values))
@@ -235,12 +236,12 @@ def parse_sweep(table: object) -> SweepSpec:
     draws: list[Parameter] = []
     n_draws, seed = 0, 0
     if mc:
-        n_draws = mc.get("draws")
-        seed = mc.get("seed", 0)
-        if isinstance(n_draws, bool) or not isinstance(n_draws, int) or n_draws < 1:
-            raise ConfigError("sweep.montecarlo.draws", n_draws, "a whole number of draws ≥ 1")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ConfigError("sweep.montecarlo.seed", seed, "a whole number ≥ 0")
+        draws_given, seed_given = mc.get("draws"), mc.get("seed", 0)
+        if isinstance(draws_given, bool) or not isinstance(draws_given, int) or draws_given < 1:
+            raise ConfigError("sweep.montecarlo.draws", draws_given, "a whole number of draws ≥ 1")
+        if isinstance(seed_given, bool) or not isinstance(seed_given, int) or seed_given < 0:
+            raise ConfigError("sweep.montecarlo.seed", seed_given, "a whole number ≥ 0")
+        n_draws, seed = draws_given, seed_given
         rng = np.random.default_rng(seed)
         keys = [k for k in mc if k not in ("draws", "seed")]
         if not keys:

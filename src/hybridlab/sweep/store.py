@@ -152,7 +152,8 @@ class SweepStore:
         arrays.update({f"{_HISTORY}{k}": v for k, v in output.histories.items()})
         meta = {"units": output.units, "dt": output.dt, "member_ticks": output.member_ticks}
         arrays["meta"] = np.array(json.dumps(meta))
-        atomic_write(self.chunk_path(chunk), lambda f: np.savez(f, **arrays))
+        # savez's own keyword named, so that no array's name can be taken for it
+        atomic_write(self.chunk_path(chunk), lambda f: np.savez(f, allow_pickle=True, **arrays))
 
     def read_chunk(
         self, chunk: int

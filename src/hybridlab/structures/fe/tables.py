@@ -165,13 +165,13 @@ def linear_structure(
         reduced = guyan(k, m, kept)
         k, m = reduced.stiffness, reduced.mass
         names = tuple(names[i] for i in kept)
-    devices = None
+    devices = np.zeros((len(names), 0))  # no device: LinearStructure's own default
     if device_node:
         where = f"w{device_node}"
         if where not in names:
             raise ConfigError("device_node", device_node, "a free node of the model")
-        devices = np.zeros(len(names))
-        devices[names.index(where)] = 1.0
+        devices = np.zeros((len(names), 1))
+        devices[names.index(where), 0] = 1.0
     c = modal_damping(m, k, damping_ratio)
     # a support motion along z moves every translation rigidly and turns no node
     influence = np.array([1.0 if name.startswith("w") else 0.0 for name in names])
