@@ -122,6 +122,8 @@ def offsets(fields: Sequence[FieldSpec], start: int = 0) -> Any:
         if isinstance(field.size, str):
             break
         at += field.size
+    # a named tuple (not a dict) because numba reads its fields as compile-time constants;
+    # its fields are known only at run time, and mypy types such a tuple as having none
     return namedtuple("Offsets", names)(*where)  # type: ignore[arg-type]
 
 

@@ -120,10 +120,11 @@ def _draws(key: str, spec: object, rng: np.random.Generator, draws: int) -> Para
     if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
         raise ConfigError(where, spec, expected)
     name, args = next(iter(spec.items()))
-    pair = [split_quantity(a) for a in args] if isinstance(args, list) else []
-    if len(pair) != 2 or any(p is None for p in pair):
+    split = [split_quantity(a) for a in args] if isinstance(args, list) else []
+    pair = [q for q in split if q is not None]
+    if len(split) != 2 or len(pair) != 2:
         raise ConfigError(where, args, f"two numbers with their unit for {name}")
-    (a, unit), (b, unit_b) = pair  # type: ignore[misc]
+    (a, unit), (b, unit_b) = pair
     if name == "lognormal":
         if unit_b or not b >= 0 or not a > 0:
             raise ConfigError(where, args, "lognormal = [median > 0, σ ≥ 0 (a plain number)]")
@@ -180,8 +181,7 @@ class SweepSpec:
         """Per parameter, the entry of its column for each member."""
         grid_index = np.unravel_index(members, self.shape)
         per_axis = list(grid_index[: len(self.grid)])
-        draw = grid_index[-1] if self.draws else None
-        return per_axis + [draw] * len(self.draws)  # type: ignore[list-item]
+        return per_axis + [grid_index[-1]] * len(self.draws)
 
     def columns(self, start: int, stop: int) -> dict[str, np.ndarray]:
         """The swept values of members ``start … stop − 1``, in the users' units."""
@@ -199,9 +199,10 @@ class SweepSpec:
         out: dict[str, Any] = {p.key: p.toml[0] for p in self.grid}
         for p in self.draws:
             dist, args = next(iter(self.table["montecarlo"][p.key].items()))
-            number, unit = split_quantity(args[0])  # type: ignore[misc]
+            # both numbers with their unit (parse_sweep checked them)
+            (number, unit), (second, _) = [q for a in args if (q := split_quantity(a))]
             if dist == "uniform":
-                number = 0.5 * (number + split_quantity(args[1])[0])  # type: ignore[index]
+                number = 0.5 * (number + second)
             out[p.key] = _toml_value(number, unit)
         return out
 
