@@ -41,6 +41,7 @@ from hybridlab.methods.eft_compensation import read_compensation
 from hybridlab.methods.eft_shear_frame import ShearFrameTest, _build_shear
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
 from hybridlab.plants.eft_table import EFTShakeTable
+from hybridlab.plants.force_actuator import ForceActuator
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, excitation_samples, method, read_limits
 
@@ -209,7 +210,8 @@ class EFTTest:
         """Packed parameters ``(B, P)`` and state size of :func:`eft_step`."""
         pack = Pack(FIELDS, self.batch)
         channels = self.side.measurement_channels
-        if self.table:
+        plant = self.side.plant
+        if not isinstance(plant, ForceActuator):  # the shake table
             pack.add("mode", -1.0)
             for name in ("velocity", "spool", "force"):
                 pack.add(name, 0)
@@ -221,7 +223,7 @@ class EFTTest:
             pack.add("velocity", channel_index(channels, "frame_velocity"))
             pack.add("spool", channel_index(channels, "spool_opening"))
             pack.add("force", channel_index(channels, "applied_force"))
-            pack.add("load_cell_gain", self.side.plant.hydraulics.load_cell_gain)
+            pack.add("load_cell_gain", plant.hydraulics.load_cell_gain)
             block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
             pack.add_block("comp", block)
         pack.add("mass_estimate", self.mass_estimate)
@@ -270,11 +272,10 @@ def _build(ctx: Context) -> EFTTest:
                           "'eft_actuator' in mode 'force', or 'eft_shake_table'")  # fmt: skip
     comp = read_compensation(ctx, lab.hydraulics)
     side = lab.lab(ctx.dt, frame.mass, frame.restoring)
-    plant = side.plant
-    limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
+    limits = read_limits(ctx, ForceActuator.limit_kinds, ForceActuator.limit_presets)
     ramp = limits.pop("ramp_time")
     return EFTTest(side, ag, ctx.dt, frame, comp, extra["mass_estimate"],
-                   plant.limits(limits), ramp)  # fmt: skip
+                   side.plant.limits(limits), ramp)  # fmt: skip
 
 
 def _either(ctx: Context) -> EFTTest | ShearFrameTest:

@@ -23,6 +23,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.methods.eft_compensation import eft_reset as eft_reset  # the kernel's reset
 from hybridlab.methods.eft_compensation import read_compensation
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
+from hybridlab.plants.eft_shear_frame import ShearFrameLab
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 
@@ -37,7 +38,7 @@ _SHEAR_FRAME = {
 }
 
 
-def read_shear_frame(ctx: Context) -> tuple[np.ndarray, list[Frame]]:
+def read_shear_frame(ctx: Context) -> tuple[list[float], list[Frame]]:
     """``[shear_frame]``: floor masses and one story (stiffness, damping, friction,
     columns) per floor, bottom up."""
     v = ctx.values("shear_frame", _SHEAR_FRAME, required=True)
@@ -60,7 +61,7 @@ def read_shear_frame(ctx: Context) -> tuple[np.ndarray, list[Frame]]:
         )
         for i in range(n)
     ]
-    return np.asarray(v["masses"], dtype=float), stories
+    return [float(m) for m in v["masses"]], stories
 
 
 SHEAR_FIELDS = ("mode", "floors", "load_cell_gain", "mass_estimate", "comp")
@@ -73,8 +74,8 @@ class ShearFrameTest:
 
     Parameters
     ----------
-    side
-        A :class:`~hybridlab.plants.eft_shear_frame.ShearFrameLab` in a virtual lab.
+    plant
+        The frame with its actuators or its table (in a virtual lab of its own).
     ground_acceleration
         ``(N,)`` or ``(B, N)`` record (m/s²).
     dt
@@ -91,15 +92,15 @@ class ShearFrameTest:
 
     def __init__(
         self,
-        side: VirtualLab,
+        plant: ShearFrameLab,
         ground_acceleration: np.ndarray,
         dt: float,
         compensation: VelocityFeedbackCompensation | None = None,
         limits: list | None = None,
         ramp_time: float = 0.2,
     ) -> None:
-        plant = side.plant
-        self.side = side
+        self.plant = plant
+        self.side = VirtualLab(plant)
         self.table = plant.hydraulics is None
         self.name = "shake_table_frame" if self.table else "eft"
         self.n = plant.n
@@ -126,12 +127,13 @@ class ShearFrameTest:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`shear_eft_step`."""
-        plant = self.side.plant
+        plant = self.plant
         pack = Pack(SHEAR_FIELDS, self.batch)
         comp = self.compensation
         pack.add("mode", -1.0 if self.table else (0.0 if comp is None else 1.0))
         pack.add("floors", self.n)
-        pack.add("load_cell_gain", 0.0 if self.table else plant.hydraulics.load_cell_gain)
+        hydraulics = plant.hydraulics  # None on the table
+        pack.add("load_cell_gain", 0.0 if hydraulics is None else hydraulics.load_cell_gain)
         pack.add("mass_estimate", plant.mass_estimates, (self.n,))
         block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
         pack.add_block("comp", block)
@@ -164,8 +166,6 @@ def shear_eft_step(
 
 
 def _build_shear(ctx: Context) -> ShearFrameTest:
-    from hybridlab.plants.eft_shear_frame import ShearFrameLab
-
     masses, stories = read_shear_frame(ctx)
     ag = excitation_samples(ctx, ctx.build("excitation"))
     lab = ctx.build("lab")
@@ -187,4 +187,4 @@ def _build_shear(ctx: Context) -> ShearFrameTest:
                           "'eft_actuator' in mode 'force', or 'eft_shake_table'")  # fmt: skip
     limits = read_limits(ctx, plant.limit_kinds, plant.limit_presets)
     ramp = limits.pop("ramp_time")
-    return ShearFrameTest(VirtualLab(plant), ag, ctx.dt, comp, plant.limits(limits), ramp)
+    return ShearFrameTest(plant, ag, ctx.dt, comp, plant.limits(limits), ramp)

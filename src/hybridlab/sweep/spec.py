@@ -101,12 +101,13 @@ def _grid_axis(key: str, values: object) -> Parameter:
     where = f"sweep.grid.{key!r}"
     if not isinstance(values, list) or not values:
         raise ConfigError(where, values, "a non-empty list of values")
-    numbers = [split_quantity(v) for v in values]
-    if all(n is not None for n in numbers):
-        units = {unit for _, unit in numbers}  # type: ignore[misc]
+    split = [split_quantity(v) for v in values]
+    numbers = [n for n in split if n is not None]
+    if len(numbers) == len(split):
+        units = {unit for _, unit in numbers}
         if len(units) > 1:
             raise ConfigError(where, values, "values in one unit")
-        column = np.array([n for n, _ in numbers], dtype=float)  # type: ignore[misc]
+        column = np.array([n for n, _ in numbers], dtype=np.float64)
         return Parameter(key, units.pop(), column, list(values))
     if all(isinstance(v, str | bool) for v in values):
         return Parameter(key, "", np.array([str(v) for v in values], dtype=object), list(values))
@@ -119,10 +120,11 @@ def _draws(key: str, spec: object, rng: np.random.Generator, draws: int) -> Para
     if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in DISTRIBUTIONS:
         raise ConfigError(where, spec, expected)
     name, args = next(iter(spec.items()))
-    pair = [split_quantity(a) for a in args] if isinstance(args, list) else []
-    if len(pair) != 2 or any(p is None for p in pair):
+    split = [split_quantity(a) for a in args] if isinstance(args, list) else []
+    pair = [q for q in split if q is not None]
+    if len(split) != 2 or len(pair) != 2:
         raise ConfigError(where, args, f"two numbers with their unit for {name}")
-    (a, unit), (b, unit_b) = pair  # type: ignore[misc]
+    (a, unit), (b, unit_b) = pair
     if name == "lognormal":
         if unit_b or not b >= 0 or not a > 0:
             raise ConfigError(where, args, "lognormal = [median > 0, σ ≥ 0 (a plain number)]")
@@ -179,8 +181,7 @@ class SweepSpec:
         """Per parameter, the entry of its column for each member."""
         grid_index = np.unravel_index(members, self.shape)
         per_axis = list(grid_index[: len(self.grid)])
-        draw = grid_index[-1] if self.draws else None
-        return per_axis + [draw] * len(self.draws)  # type: ignore[list-item]
+        return per_axis + [grid_index[-1]] * len(self.draws)
 
     def columns(self, start: int, stop: int) -> dict[str, np.ndarray]:
         """The swept values of members ``start … stop − 1``, in the users' units."""
@@ -198,9 +199,10 @@ class SweepSpec:
         out: dict[str, Any] = {p.key: p.toml[0] for p in self.grid}
         for p in self.draws:
             dist, args = next(iter(self.table["montecarlo"][p.key].items()))
-            number, unit = split_quantity(args[0])  # type: ignore[misc]
+            # both numbers with their unit (parse_sweep checked them)
+            (number, unit), (second, _) = [q for a in args if (q := split_quantity(a))]
             if dist == "uniform":
-                number = 0.5 * (number + split_quantity(args[1])[0])  # type: ignore[index]
+                number = 0.5 * (number + second)
             out[p.key] = _toml_value(number, unit)
         return out
 
@@ -235,12 +237,12 @@ def parse_sweep(table: object) -> SweepSpec:
     draws: list[Parameter] = []
     n_draws, seed = 0, 0
     if mc:
-        n_draws = mc.get("draws")
-        seed = mc.get("seed", 0)
-        if isinstance(n_draws, bool) or not isinstance(n_draws, int) or n_draws < 1:
-            raise ConfigError("sweep.montecarlo.draws", n_draws, "a whole number of draws ≥ 1")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ConfigError("sweep.montecarlo.seed", seed, "a whole number ≥ 0")
+        draws_given, seed_given = mc.get("draws"), mc.get("seed", 0)
+        if isinstance(draws_given, bool) or not isinstance(draws_given, int) or draws_given < 1:
+            raise ConfigError("sweep.montecarlo.draws", draws_given, "a whole number of draws ≥ 1")
+        if isinstance(seed_given, bool) or not isinstance(seed_given, int) or seed_given < 0:
+            raise ConfigError("sweep.montecarlo.seed", seed_given, "a whole number ≥ 0")
+        n_draws, seed = draws_given, seed_given
         rng = np.random.default_rng(seed)
         keys = [k for k in mc if k not in ("draws", "seed")]
         if not keys:
