@@ -96,6 +96,25 @@ def test_a_trip_holds_the_structure_and_ramps_the_last_command_to_rest() -> None
         np.testing.assert_array_equal(stepped[name], signal, err_msg=name)
 
 
+def test_a_trip_whose_ramp_the_record_cuts_short_is_still_a_trip() -> None:
+    """A trip 2 s of ramp before the end of a 2 s record: the ramp is cut by the record's
+    end, the run still reports the limit trip at its tick (a run that tripped never reads
+    as completed), and the commands after it are the ramp so far."""
+    free = run_virtual(rths([]))
+    command = free["displacement_command_1"][0]
+    limit = 0.6 * np.abs(command).max()
+    test = rths([stroke_limit(limit)])
+    test.ramp_time = 2.0
+    result = run_virtual(test)
+    k = stop_tick(result)
+    assert 100 < k < command.size - 1
+    assert result.n_steps == command.size
+    ticks = round(2.0 / DT)
+    j = np.arange(1, command.size - k)
+    expected = command[k] * (1.0 - j / ticks)
+    np.testing.assert_allclose(result["displacement_command_1"][0, k + 1 :], expected, atol=1e-15)
+
+
 def loading_test(tmp_path: Path, frequencies: list[str], limit: float) -> Result:
     """The component test of an MR damper stroked by a sine on the numerical table (its
     displacement is its command), with a stroke-command limit and the ramp time RAMP."""

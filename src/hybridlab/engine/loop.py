@@ -369,10 +369,12 @@ def _result(
     for b in range(batch):
         member = f" (batch member {b})" if batch > 1 else ""
         reason = status[b, ST_REASON]
-        if reason == LIMIT_TRIP and status[b, ST_LIMIT] < 0:  # a stop asked for, ramped down
+        # a trip or stop is an event even when the record ended before its ramp reached rest
+        tripped = reason == LIMIT_TRIP or status[b, ST_TRIP_TICK] >= 0.0
+        if tripped and status[b, ST_LIMIT] < 0:  # a stop asked for, ramped down
             kind, why = STOPS[int(status[b, ST_LIMIT])]
             events.append(Event(status[b, ST_TRIP_TICK] * dt, kind, why + member))
-        elif reason == LIMIT_TRIP:
+        elif tripped:
             lim = member_limits(method)[b][int(status[b, ST_LIMIT])]
             value, bound = distinct_digits(
                 abs(status[b, ST_VALUE]) * lim.display_scale, lim.value * lim.display_scale
@@ -385,7 +387,7 @@ def _result(
                     f"limit {bound} {lim.display_unit}{member}",
                 )
             )
-        elif reason == NON_FINITE:
+        if reason == NON_FINITE:
             events.append(
                 Event(
                     status[b, ST_STOP] * dt,
