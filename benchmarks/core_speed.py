@@ -17,13 +17,17 @@ What is measured
    Eq. (4.6) evaluated at every stage. 10 s at 1 ms; every tick records the same 13
    values the executor records. Its ticks/s is the reference of every ratio below, and
    its response is compared with the compiled run's (same model, so they agree to
-   rounding).
+   rounding). Its ticks per CPU second (``time.thread_time``) are the reference of the
+   CPU-time ratios of sections 2 and 3.
 2. **Ideal lab, B = 1** — ``run_virtual`` on ``examples/ifdl_sdof_sine.toml``: ticks/s
    from ``timing["wall_time"]`` (after a warm-up run), the time of
    the first run in this process (kernels loaded from numba's on-disk cache, or compiled
    when it is cold) and the time of a cold first run (compilation from scratch, measured
-   in a subprocess with an empty ``HYBRIDLAB_CACHE``).
-3. **Shaker lab with sensors** — ``examples/ifdl_sdof_sine_lab.toml``, ticks/s.
+   in a subprocess with an empty ``HYBRIDLAB_CACHE``). Beside it, the compiled loop alone
+   (``run_member`` over the run) in ticks per CPU second: on a shared machine the other
+   processes take wall-clock time from both loops unevenly, CPU time much less so.
+3. **Shaker lab with sensors** — ``examples/ifdl_sdof_sine_lab.toml``, ticks/s and the
+   loop's ticks per CPU second.
 4. **Larger structures** — the JDS 8-DOF of ``examples/ifdl_jds_elcentro.toml`` (a sine
    excitation replaces the El Centro record when the record is missing) and a 100-story
    shear building built here, ticks/s.
@@ -108,6 +112,29 @@ def _rates(method: Any, repeats: int) -> list[float]:
     return rates
 
 
+def loop_cpu_rates(method: Any, repeats: int) -> list[float]:
+    """Ticks per CPU second of the compiled loop alone: ``run_member`` over the whole run
+    of member 0, timed with ``time.thread_time``. Other processes on a shared machine take
+    the wall clock from a run but little of its CPU time, so this ratio to the baseline's
+    CPU rate is the steadier one there."""
+    rates = []
+    for _ in range(repeats):
+        run = prepare_run(method)
+        start = time.thread_time()
+        run.loop.run_member(0, 0, method.n_steps, 1, *run.arrays)
+        rates.append(method.n_steps / (time.thread_time() - start))
+    return rates
+
+
+def _cpu_line(method: Any, base_cpu: float) -> str:
+    rates = loop_cpu_rates(method, 15)
+    rate = max(rates)
+    return (
+        f"   the compiled loop alone: {_fmt(rate)}ticks per CPU second ({_spread(rates)}) "
+        f"= {rate / base_cpu:.1f}× the baseline's"
+    )
+
+
 def _spread(rates: list[float]) -> str:
     return f"best of {len(rates)}; median {_fmt(statistics.median(rates))}"
 
@@ -147,8 +174,9 @@ def shear_building_config(stories: int) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- 1. baseline
 
 
-def python_baseline(ag: list[float], dt: float) -> tuple[float, list[tuple[float, ...]]]:
-    """The idealised IFDL SDOF test as a plain Python loop; returns (wall time, records).
+def python_baseline(ag: list[float], dt: float) -> tuple[float, float, list[tuple[float, ...]]]:
+    """The idealised IFDL SDOF test as a plain Python loop; returns (wall time, CPU time of
+    this thread, records), in s.
 
     Tick ``k`` as in :func:`hybridlab.methods.ifdl.ifdl_step` and the ideal rig: the
     structure is advanced ``t_{k−1} → t_k`` by RK4 with the damper force measured at tick
@@ -188,6 +216,7 @@ def python_baseline(ag: list[float], dt: float) -> tuple[float, list[tuple[float
     rows: list[tuple[float, ...]] = []
     append = rows.append
     start = time.perf_counter()
+    cpu = time.thread_time()
     for n in range(len(ag)):
         g1 = ag[n]
         if n > 0:  # structure t_{n−1} → t_n, f_d(n−1) held
@@ -232,7 +261,7 @@ def python_baseline(ag: list[float], dt: float) -> tuple[float, list[tuple[float
         v_e = v_e + f * h / m_e - (v_s - vs0)
         f_m = f
         append((g1, x, v, a, v_cmd, x_s, v_s, a_s, f_d, current, f_m, v_e, x_e))
-    return time.perf_counter() - start, rows
+    return time.perf_counter() - start, time.thread_time() - cpu, rows
 
 
 # ----------------------------------------------------------------------------- 5. one tick
@@ -326,16 +355,18 @@ def _subprocess(*args: str, env: dict[str, str] | None = None) -> dict[str, Any]
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def section_baseline(ideal: Any, compiled: Any) -> tuple[float, float]:
-    """1. The plain-Python baseline; returns (ticks/s, µs per tick)."""
+def section_baseline(ideal: Any, compiled: Any) -> tuple[float, float, float]:
+    """1. The plain-Python baseline; returns (ticks/s, µs per tick, ticks per CPU second)."""
     ag = ideal.method.excitation[0].tolist()
-    walls = []
+    walls, cpus = [], []
     rows: list[tuple[float, ...]] = []
     for _ in range(5):
-        wall, rows = python_baseline(ag, ideal.method.dt)
+        wall, cpu, rows = python_baseline(ag, ideal.method.dt)
         walls.append(wall)
+        cpus.append(cpu)
     rates = [len(ag) / w for w in walls]
     rate = max(rates)
+    cpu_rate = len(ag) / min(cpus)
     ref = np.array(rows).T
     columns = {"structure_displacement": 1, "slab_displacement": 5, "damper_force": 8}
     worst = max(
@@ -352,20 +383,24 @@ def section_baseline(ideal: Any, compiled: Any) -> tuple[float, float]:
         f"   same model as the compiled run: max |Δ|/peak = {worst:.1e} over the structure "
         "and slab displacements and the damper force"
     )
-    return rate, 1e6 / rate
+    print(f"   {_fmt(cpu_rate)}ticks per CPU second (best of 5, this thread's CPU time)")
+    return rate, 1e6 / rate, cpu_rate
 
 
-def section_single(ideal: Any, first_run: float, cache_entries: int, base: float) -> float:
+def section_single(
+    ideal: Any, first_run: float, cache_entries: int, base: float, base_cpu: float
+) -> float:
     """2. The ideal lab, B = 1; returns its ticks/s."""
     rates = _rates(ideal.method, 15)
     rate = max(rates)
     print()
     print("2. Ideal lab, B = 1 (examples/ifdl_sdof_sine.toml), run_virtual")
-    ok = rate / base >= 10 and rate >= 1e6
+    ok = rate / base >= 15 and rate >= 1.2e6
     print(
         f"   {_fmt(rate)}ticks/s ({_spread(rates)}) = {rate / base:.1f}× the baseline  "
-        f"(goal ≥ 10× and ≥ 1 M ticks/s) {_goal(ok)}"
+        f"(goal ≥ 15× and ≥ 1.2 M ticks/s) {_goal(ok)}"
     )
+    print(_cpu_line(ideal.method, base_cpu))
     eight = prepare(batch_config(8, 0.1), EXAMPLES)
     t0 = time.perf_counter()
     run_virtual(eight.method)
@@ -391,7 +426,7 @@ def section_single(ideal: Any, first_run: float, cache_entries: int, base: float
     return rate
 
 
-def section_lab(lab: Any, base: float) -> None:
+def section_lab(lab: Any, base: float, base_cpu: float) -> None:
     """3. The shaker lab with sensors."""
     run_virtual(lab.method)
     rates = _rates(lab.method, 15)
@@ -402,6 +437,7 @@ def section_lab(lab: Any, base: float) -> None:
         f"   {_fmt(rate)}ticks/s ({_spread(rates)}) = {rate / base:.1f}× the baseline  "
         f"(goal ≥ 4×) {_goal(rate / base >= 4)}"
     )
+    print(_cpu_line(lab.method, base_cpu))
 
 
 def section_structures(base: float) -> None:
@@ -487,8 +523,8 @@ def section_batch(base: float) -> None:
     big = BATCHES[-1]
     scaling = rates_of[big] / (cpus * rates_of[1])
     print(
-        f"   B = {big} rate / ({cpus} CPUs × B = 1 rate) = {scaling:.2f}  (goal ≥ 0.7) "
-        f"{_goal(scaling >= 0.7)}"
+        f"   B = {big} rate / ({cpus} CPUs × B = 1 rate) = {scaling:.2f}  (goal ≥ 0.9) "
+        f"{_goal(scaling >= 0.9)}"
     )
     base_mem = _subprocess("--member-run", "0")
     if "error" in base_mem:
@@ -534,10 +570,10 @@ def main() -> None:
     t0 = time.perf_counter()
     compiled = run_virtual(ideal.method)  # the warm-up run: kernels loaded or compiled
     first_run = time.perf_counter() - t0
-    base, base_tick_us = section_baseline(ideal, compiled)
-    section_single(ideal, first_run, cache_entries, base)
+    base, base_tick_us, base_cpu = section_baseline(ideal, compiled)
+    section_single(ideal, first_run, cache_entries, base, base_cpu)
     lab = load_test(SHAKER_LAB)
-    section_lab(lab, base)
+    section_lab(lab, base, base_cpu)
     section_structures(base)
     section_tick(ideal, lab, base_tick_us)
     section_batch(base)

@@ -285,7 +285,8 @@ def ifdl_step(
     command[1] = p[P_CURRENT]
     out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
     floors = int(p[P_FLOORS])
-    dof_velocities(ps, ss, out[5 : 5 + floors])
+    if floors > 0:  # an MDOF structure (a call costs reference counts even when empty)
+        dof_velocities(ps, ss, out[5 : 5 + floors])
     if ps[P_ENERGY] > 0.0:
         substructure_energies(ps, ss, out[5 + floors : 5 + floors + len(ENERGIES)])
 
