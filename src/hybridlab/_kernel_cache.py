@@ -340,11 +340,13 @@ def reachable(functions: Iterable[Any]) -> list[Any]:
 
 def uncached(functions: Iterable[Any]) -> int:
     """How many of the package's compiled functions that ``functions`` reach have no
-    fresh entry in the kernel cache: the kernels a first call will compile."""
+    fresh entry in the kernel cache: the kernels a first call will compile (a function
+    inlined into its callers, ``inline="always"``, is never compiled on its own)."""
     count = 0
     for function in reachable(functions):
         cache = function._cache
-        if isinstance(cache, NullCache) or function.overloads:
+        inlined = function.targetoptions.get("inline", "never") != "never"
+        if isinstance(cache, NullCache) or function.overloads or inlined:
             continue
         if not cache._cache_file._load_index():  # absent, or stale
             count += 1
