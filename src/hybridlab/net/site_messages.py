@@ -68,11 +68,12 @@ START, END, PROGRESS, KIND, SENT, ERRNO = range(6)
 """``cursor``: the unread bytes of the buffer, ``wire[START:END]``; 1 when a byte came
 during the call; the answer not sent whole and the bytes of it sent; the ``errno`` of a
 failed call."""
-SIZE, N, I_TIME, HAS_TIME, DAQ, REMOTE, QUICK_ACK, I_DISP, I_VEL, I_FORCE = range(10)
+SIZE, N, I_TIME, HAS_TIME, DAQ = range(5)
+REMOTE, QUICK_ACK, I_DISP, I_VEL, I_FORCE = range(DAQ + 5, DAQ + 10)
 SHAPE_SIZE = I_FORCE + 1
 """``shape``: bytes per message; ``n`` basic DOFs; where the trial's time is and whether
-it is sent; the five sizes of getDaq (``DAQ … DAQ + 4``), so that ``REMOTE = DAQ + 5``;
-1 for a remote lab; the ``TCP_QUICKACK`` option (0: none); the lab's channels read back."""
+it is sent; the five sizes of getDaq (``DAQ … DAQ + 4``); 1 for a remote lab; the
+``TCP_QUICKACK`` option (0: none); the lab's channels read back."""
 D, TIME, STEP, STROKE, STIFFNESS = range(5)
 """``state``: the trial's ``d = aᵀu`` (m) and time (s), the steps committed; the stroke
 (m) and, for a remote lab, the tangent (N/m)."""

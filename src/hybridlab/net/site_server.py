@@ -37,6 +37,10 @@ actuator displacement ``d = aᵀu`` is not finite or outside the lab's command r
 one that stops reading its answers end the connection, never the server. One element is
 served at a time, in its own thread: another one that connects meanwhile is told so in
 one line of text and disconnected, and the server stops within a second of SIGTERM.
+
+Once an element's size header is read, its messages are read, acted on and answered by one
+compiled loop (:mod:`hybridlab.net.site_messages`), which comes back here only for a
+timeout, a remote lab's trial, an answer the socket did not take whole and the end.
 """
 
 from __future__ import annotations
