@@ -127,22 +127,26 @@ def test_every_answer_follows_the_setup_from_the_committed_state(
 
 
 def test_a_stop_ends_a_connection_that_keeps_asking(server: SiteServer) -> None:
+    """The element never falls silent, so only the loop's own look at the stop flag (before
+    each receive and each send) can end the connection: the request after the stop is not
+    answered."""
     header = SIZES.pack(1, 0, 0, 0, 0, 1, 0, 0, 1, 0, DATA_SIZE)
     answers = 0
     with socket.create_connection(("127.0.0.1", server.port), timeout=5) as conn:
         conn.sendall(header + message(3, 0.001))
         assert ask(conn, 10)[0] == pytest.approx(K * 0.001, rel=1e-12)
-        stopping = threading.Timer(0.2, server.stopped.set)
-        stopping.start()
-        began = time.monotonic()
-        try:
-            while True:  # never silent: only the loop's own look at the flag can end it
+        while True:
+            if answers == 100:
+                server.stopped.set()
+                began = time.monotonic()
+            try:
                 conn.sendall(message(14))
-                if len(conn.recv(8 * DATA_SIZE, socket.MSG_WAITALL)) < 8 * DATA_SIZE:
-                    break
-                answers += 1
-        except ConnectionResetError:
-            pass
+                got = conn.recv(8 * DATA_SIZE, socket.MSG_WAITALL)
+            except ConnectionResetError:
+                break
+            if len(got) < 8 * DATA_SIZE:
+                break
+            answers += 1
         took = time.monotonic() - began
+    assert answers == 100 and took < 1.0
     assert server.counters["stopped"] == 1
-    assert answers > 0 and took < 1.0

@@ -275,7 +275,7 @@ def _answer(
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def serve_messages(
     fd: int, wire: np.ndarray, floats: np.ndarray, cursor: np.ndarray, shape: np.ndarray,
     state: np.ndarray, p: np.ndarray, committed: np.ndarray, at_rest: np.ndarray,
@@ -284,6 +284,9 @@ def serve_messages(
     stop: np.ndarray, counts: np.ndarray,
 ) -> int:  # fmt: skip
     """Serve the connection ``fd`` until Python must act (module docstring); the code.
+    It runs without the interpreter's lock: the server's other threads go on meanwhile
+    (its accept loop tells a second element the site is busy, its signal handler sets
+    ``stop``).
 
     ``wire`` is the receive buffer (bytes; ``floats`` the same memory as ``float64``),
     ``replies`` the preallocated answers, one row of ``dataSize`` numbers per action, and
