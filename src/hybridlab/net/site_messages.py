@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import socket
 import threading
-from typing import Protocol
+from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
 from llvmlite import ir
@@ -96,17 +97,19 @@ _MSG_NOSIGNAL = 0x4000
 """``send`` flag: a closed peer is an ``EPIPE``, never a ``SIGPIPE``."""
 _IPPROTO_TCP = 6
 
+Codegen = Callable[[Any, ir.IRBuilder, Any, Any], ir.Value]
+"""An intrinsic's code generator: context, builder, signature, arguments → the value."""
 _I32 = ir.IntType(32)
 _I64 = ir.IntType(64)
 _BYTES = ir.IntType(8).as_pointer()
 
 
 @intrinsic
-def _recv(typingctx, fd, address, length):  # type: ignore[no-untyped-def]
+def _recv(typingctx: Any, fd: Any, address: Any, length: Any) -> tuple[Any, Codegen]:
     """``recv(fd, address, length, 0)``: the C library's, on the bytes at ``address``."""
     sig = types.int64(types.int64, types.uintp, types.int64)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> ir.Value:
         fnty = ir.FunctionType(_I64, [_I32, _BYTES, _I64, _I32])
         fn = cgutils.get_or_insert_function(builder.module, fnty, "recv")
         sock, where, n = args
@@ -118,11 +121,11 @@ def _recv(typingctx, fd, address, length):  # type: ignore[no-untyped-def]
 
 
 @intrinsic
-def _send(typingctx, fd, address, length):  # type: ignore[no-untyped-def]
+def _send(typingctx: Any, fd: Any, address: Any, length: Any) -> tuple[Any, Codegen]:
     """``send(fd, address, length, MSG_NOSIGNAL)``: the C library's."""
     sig = types.int64(types.int64, types.uintp, types.int64)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> ir.Value:
         fnty = ir.FunctionType(_I64, [_I32, _BYTES, _I64, _I32])
         fn = cgutils.get_or_insert_function(builder.module, fnty, "send")
         sock, where, n = args
@@ -135,11 +138,11 @@ def _send(typingctx, fd, address, length):  # type: ignore[no-untyped-def]
 
 
 @intrinsic
-def _set_tcp_option(typingctx, fd, option):  # type: ignore[no-untyped-def]
+def _set_tcp_option(typingctx: Any, fd: Any, option: Any) -> tuple[Any, Codegen]:
     """``setsockopt(fd, IPPROTO_TCP, option, &1, 4)``: a TCP option switched on."""
     sig = types.int64(types.int64, types.int64)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> ir.Value:
         fnty = ir.FunctionType(_I32, [_I32, _I32, _I32, _BYTES, _I32])
         fn = cgutils.get_or_insert_function(builder.module, fnty, "setsockopt")
         sock, name = args
@@ -160,11 +163,11 @@ def _set_tcp_option(typingctx, fd, option):  # type: ignore[no-untyped-def]
 
 
 @intrinsic
-def _errno(typingctx):  # type: ignore[no-untyped-def]
+def _errno(typingctx: Any) -> tuple[Any, Codegen]:
     """The calling thread's ``errno`` (glibc's ``__errno_location``)."""
     sig = types.int64()
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> ir.Value:
         fn = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(_I32.as_pointer(), []), "__errno_location"
         )

@@ -446,7 +446,7 @@ class SiteServer:
             waited = 0.0
         return got
 
-    def _write(self, conn: socket.socket, data: bytes) -> None:
+    def _write(self, conn: socket.socket, data: bytes | memoryview) -> None:
         """Send ``data``; :class:`SiteError` ``timeout`` when the element has not read it
         within :data:`SEND_TIMEOUT`, ``stopped`` when the server stops meanwhile."""
         if self.stopped.is_set():
