@@ -30,8 +30,7 @@ test: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
 	$(BIN)/lint-imports --no-cache
 	$(BIN)/mypy
-	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone and not linked" -n 2 --dist loadfile --durations=15
-	MPLBACKEND=Agg $(BIN)/pytest -q -m "linked and not examples" -n 2 --dist loadfile --durations=10
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile --durations=15
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples" --durations=15
 
 # every example in full, within its rig's limits or tripping as it documents (about 20 min)

@@ -12,11 +12,9 @@ The records are not part of the repository: they live in the records folder of
 Without the folder every such test skips, naming the folder; with it every one runs.
 
 **Tests that keep time.** The tests of the files in :data:`ALONE` pace runs on the wall
-clock, drive a browser, or measure a delay through a link; they get the ``alone`` marker.
-The tests of the files in :data:`LINKED` serve or connect sockets with deadlines (a
-watchdog, a timeout) but measure no time; they get the ``linked`` marker. `make test` runs
-every other test on both cores (pytest-xdist, a file per worker), then the linked ones two
-files at a time with nothing else beside them, then the alone ones one at a time, so that
+clock, serve or connect sockets with deadlines, drive a browser, or measure a delay through
+a link; they get the ``alone`` marker. `make test` runs every other test on both cores
+(pytest-xdist, a file per worker) and then these one at a time on a quiet machine, so that
 no test's timing depends on another test running beside it.
 """
 
@@ -46,18 +44,11 @@ ALONE = frozenset(
         "engine/test_engine_recording_live.py",
         "engine/test_engine_timing_verdict.py",
         "engine/test_faults.py",
+        "methods/test_rths_opensees.py",
+        "methods/test_rths_opensees_imposed.py",
         "monitor/test_monitor_beside_the_loop.py",
         "monitor/test_monitor_browser.py",
         "monitor/test_monitor_scopes.py",
-        "net/test_udp_frames.py",
-        "report/test_report_html_browser.py",
-    }
-)
-"""Test files (relative to ``tests/``) that run alone: the module docstring."""
-LINKED = frozenset(
-    {
-        "methods/test_rths_opensees.py",
-        "methods/test_rths_opensees_imposed.py",
         "net/test_attacks.py",
         "net/test_multi_site.py",
         "net/test_net_cli.py",
@@ -68,10 +59,12 @@ LINKED = frozenset(
         "net/test_net_opensees.py",
         "net/test_net_opensees_recipe.py",
         "net/test_net_security.py",
+        "net/test_udp_frames.py",
+        "report/test_report_html_browser.py",
         "sweep/test_sweep_dask.py",
     }
 )
-"""Test files (relative to ``tests/``) that keep socket deadlines: the module docstring."""
+"""Test files (relative to ``tests/``) that run alone: the module docstring."""
 RECORD_EXAMPLES = frozenset(
     example.name for users in records_used(EXAMPLES.glob("*.toml")).values() for example in users
 )
@@ -83,10 +76,8 @@ def pytest_configure(config: pytest.Config) -> None:
         "markers", "records: reads ground-motion records; skipped when their folder is absent"
     )
     config.addinivalue_line(
-        "markers", "alone: keeps time (pacing, a browser, a delay through a link); run alone"
-    )
-    config.addinivalue_line(
-        "markers", "linked: keeps socket deadlines; run beside another linked file only"
+        "markers",
+        "alone: keeps time (pacing, sockets, a browser, a delay through a link); run alone",
     )
 
 
@@ -100,11 +91,8 @@ def _names_a_record_example(value: object) -> bool:
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     here = Path(__file__).resolve().parent
     for item in items:
-        path = item.path.resolve().relative_to(here).as_posix()
-        if path in ALONE:
+        if item.path.resolve().relative_to(here).as_posix() in ALONE:
             item.add_marker(pytest.mark.alone)
-        elif path in LINKED:
-            item.add_marker(pytest.mark.linked)
         params = getattr(getattr(item, "callspec", None), "params", {})
         if "records_dir" in getattr(item, "fixturenames", ()) or any(
             _names_a_record_example(v) for v in params.values()
