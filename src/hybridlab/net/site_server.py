@@ -37,11 +37,15 @@ actuator displacement ``d = aᵀu`` is not finite or outside the lab's command r
 one that stops reading its answers end the connection, never the server. One element is
 served at a time, in its own thread: another one that connects meanwhile is told so in
 one line of text and disconnected, and the server stops within a second of SIGTERM.
+
+Once an element's size header is read, its messages are read, acted on and answered by one
+compiled loop (:mod:`hybridlab.net.site_messages`), which comes back here only for a
+timeout, a remote lab's trial, an answer the socket did not take whole and the end.
 """
 
 from __future__ import annotations
 
-import math
+import os
 import socket
 import struct
 import sys
@@ -52,32 +56,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from hybridlab.contracts import channel_index
 from hybridlab.errors import ConfigError, HybridlabError
+from hybridlab.net import site_messages
 from hybridlab.net.lab_server import build_side, check_bind, check_port, command_ranges
 from hybridlab.net.remote import RemoteLab
-from hybridlab.plants.virtual_lab import VirtualLab, lab_exchange, lab_reset
+from hybridlab.net.site_messages import STEP, TIME, D, StopFlag, Wire
+from hybridlab.plants.virtual_lab import VirtualLab, lab_reset
 from hybridlab.registry import Context, Field
 
-(OPEN, SETUP, SET_TRIAL, EXECUTE, COMMIT, GET_DAQ, GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE,
- GET_TIME, GET_INITIAL_STIFF, GET_TANGENT_STIFF, GET_DAMP, GET_MASS) = range(1, 16)  # fmt: skip
-SHUTDOWN, DIE = 98, 99
 SIZES = struct.Struct("<11i")
-UNANSWERED = (OPEN, SETUP, SET_TRIAL, EXECUTE, COMMIT)
-ACTIONS = {float(kind): kind for kind in (*range(OPEN, GET_MASS + 1), SHUTDOWN, DIE)}
-"""The action codes of the protocol, by the number that carries them."""
-ZERO_ANSWERS = bytes(kind in (GET_DAMP, GET_MASS) for kind in range(GET_MASS + 1))
-"""1 for the requests answered with zeros whatever the trial (getDamp, getMass)."""
-READ_AHEAD = 8
-"""Messages one read may take at once (the element writes unanswered ones ahead)."""
-QUICK_ACK = getattr(socket, "TCP_QUICKACK", None)
-"""Linux: acknowledge at once. The element writes an unanswered message (setTrialResponse,
-commitState) and then a request; if its socket delays small writes (Nagle) until the first
-one is acknowledged, a delayed acknowledgement here would hold every step for tens of
-milliseconds. Setting the option sends an acknowledgement that is due at once, so the site
-sets it after each unanswered message (an answer carries its own acknowledgement)."""
 MAX_DATA_SIZE = 1 << 16
 """The largest ``dataSize`` accepted (float64 per message)."""
 
@@ -117,6 +106,9 @@ class SiteError(Exception):
 class Site:
     """One virtual lab behind OpenFresco's ``OneActuator`` setup (module docstring).
 
+    Its trials, commits and tangents are made by the compiled message loop
+    (:func:`~hybridlab.net.site_messages.serve_messages`) on the arrays kept here.
+
     Parameters
     ----------
     lab
@@ -128,6 +120,8 @@ class Site:
         the connection.
     """
 
+    remote = False
+
     def __init__(
         self, lab: VirtualLab, displacement: str, velocity: str, force: str, stroke: float
     ) -> None:
@@ -138,80 +132,36 @@ class Site:
         self.i_vel = channel_index(names, velocity)
         self.i_force = channel_index(names, force)
         self.p, size = lab.compiled(1)
-        self.p0 = self.p[0]
-        self.scratch = np.zeros(size)
         n_ch = len(lab.truth_channels)
-        self.command = np.zeros(len(lab.command_channels))
         self.measured, self.truth = np.zeros(n_ch), np.zeros(n_ch)
+        self.sample = np.zeros(n_ch)
+        self.state = np.array([0.0, 0.0, 0.0, stroke, np.nan])  # site_messages.D … STIFFNESS
         self.committed = np.zeros(size)
+        self.at_rest = np.zeros(size)
         self.trial = np.zeros(size)
-        self.reset()  # compile (or load) the site's kernels before an element comes
-        self.set_trial(0.0, 0.0)
-        self.tangent(initial=True)
+        self.scratch = np.zeros(size)
+        self.command = np.zeros(len(lab.command_channels))
         self.reset()
+
+    @property
+    def step(self) -> int:
+        """Steps committed in this session."""
+        return int(self.state[STEP])
+
+    @property
+    def lab_arrays(self) -> tuple[np.ndarray, ...]:
+        """The lab's parameters, its committed state, at rest, trial and scratch states and
+        the command, for :func:`~hybridlab.net.site_messages.serve_messages`."""
+        return self.p[0], self.committed, self.at_rest, self.trial, self.scratch, self.command
 
     def reset(self) -> None:
         """The lab at rest, nothing committed."""
         self.committed[:] = 0.0
-        lab_reset(self.p0, self.committed, self.measured, self.truth)
-        self.at_rest = self.committed.copy()
+        lab_reset(self.p[0], self.committed, self.measured, self.truth)
+        self.at_rest[:] = self.committed
         self.trial[:] = self.committed
-        self.step = 0
-        self.d = 0.0
-        self.time = 0.0
-        self.sample = self.measured.copy()
-
-    def set_trial(self, d: float, time: float) -> None:
-        """Apply trial displacement ``d`` (m) from the last committed state."""
-        site_trial(
-            self.step, self.p0, self.committed, self.trial, self.command, d, self.sample,
-            self.truth,
-        )  # fmt: skip
-        self.d, self.time = d, time
-
-    def commit(self) -> None:
-        """Keep the trial state as the new committed one."""
-        np.copyto(self.committed, self.trial)
-        self.step += 1
-
-    def tangent(self, initial: bool) -> float:
-        """``k_t`` (N/m): the central difference of the measured force (module docstring)."""
-        base = self.at_rest if initial else self.committed
-        d = 0.0 if initial else self.d
-        h = 1e-6 * max(abs(d), 1e-3)
-        return site_tangent(
-            self.step, self.p0, base, self.scratch, self.command, d, h, self.measured,
-            self.truth, self.i_force,
-        )  # fmt: skip
-
-
-@njit(cache=True)
-def site_trial(
-    k: int, p: np.ndarray, committed: np.ndarray, trial: np.ndarray, command: np.ndarray,
-    d: float, measured: np.ndarray, truth: np.ndarray,
-) -> None:  # fmt: skip
-    """Tick ``k`` of the lab from the ``committed`` state into ``trial`` with the actuator
-    at ``d`` (m); its measurement into ``measured`` (one compiled call per trial)."""
-    trial[:] = committed
-    command[0] = d
-    lab_exchange(k, p, trial, command, measured, truth)
-
-
-@njit(cache=True)
-def site_tangent(
-    k: int, p: np.ndarray, base: np.ndarray, scratch: np.ndarray, command: np.ndarray,
-    d: float, h: float, measured: np.ndarray, truth: np.ndarray, i_force: int,
-) -> float:  # fmt: skip
-    """``(f(d + h) − f(d − h)) / 2h`` (N/m): the measured force ``measured[i_force]`` one
-    tick of the lab from ``base`` with the actuator at ``d ± h`` (m) (module docstring)."""
-    scratch[:] = base
-    command[0] = d + h
-    lab_exchange(k, p, scratch, command, measured, truth)
-    up = measured[i_force]
-    scratch[:] = base
-    command[0] = d - h
-    lab_exchange(k, p, scratch, command, measured, truth)
-    return (up - measured[i_force]) / (2.0 * h)
+        self.state[[D, TIME, STEP]] = 0.0
+        self.sample[:] = self.measured
 
 
 class RemoteSite:
@@ -222,6 +172,8 @@ class RemoteSite:
     tangent is ``[setup] stiffness``. A frame lost beyond the lab's deadline ends the
     connection, and so does a trial the lab refuses (``lab_refused``: beyond its range).
     """
+
+    remote = True
 
     def __init__(
         self, lab: RemoteLab, displacement: str, velocity: str, force: str, stiffness: float
@@ -235,10 +187,15 @@ class RemoteSite:
         self.stiffness = stiffness
         n_ch = len(lab.truth_channels)
         self.measured, self.truth = np.zeros(n_ch), np.zeros(n_ch)
+        self.sample = np.zeros(n_ch)
+        self.state = np.array([0.0, 0.0, 0.0, np.inf, stiffness])
+        self.lab_arrays = (np.zeros(1),) * 6  # the loop leaves a remote lab's trials here
         self.frames = 0
-        self.step = 0
-        self.d = self.time = 0.0
-        self.sample = self.measured.copy()
+
+    @property
+    def step(self) -> int:
+        """Steps committed in this session."""
+        return int(self.state[STEP])
 
     def reset(self) -> None:
         """A new session: the served lab at rest."""
@@ -248,31 +205,24 @@ class RemoteSite:
         except HybridlabError as err:
             print(f"hybridlab site: {err}", file=sys.stderr)
             raise SiteError("lab_unreachable") from None
-        self.frames = self.step = 0
-        self.d = self.time = 0.0
-        self.sample = self.measured.copy()
+        self.frames = 0
+        self.state[[D, TIME, STEP]] = 0.0
+        self.sample[:] = self.measured
 
-    def set_trial(self, d: float, time: float) -> None:
-        """Send trial displacement ``d`` (m); its measurement becomes the sample."""
+    def set_trial(self) -> None:
+        """Send the trial displacement ``state[D]`` (m); its measurement becomes the
+        sample."""
         if self.frames >= MAX_TRIALS:
             raise SiteError("trial_limit")
-        answered = self.lab.exchange(self.frames, np.array([d]), self.measured, self.truth)
+        command = self.state[D : D + 1]
+        answered = self.lab.exchange(self.frames, command, self.measured, self.truth)
         self.frames += 1
         if self.lab.refused is not None:
             print(f"hybridlab site: {self.lab.refused}", file=sys.stderr)
             raise SiteError("lab_refused")
         if not answered:
             raise SiteError("lab_lost")
-        self.sample = self.measured.copy()
-        self.d, self.time = d, time
-
-    def commit(self) -> None:
-        """Count the step (the lab has already moved)."""
-        self.step += 1
-
-    def tangent(self, initial: bool) -> float:
-        """``[setup] stiffness`` (N/m)."""
-        return self.stiffness
+        self.sample[:] = self.measured
 
 
 def build_site(config: dict[str, Any], base_dir: Path) -> Site | RemoteSite:
@@ -343,7 +293,9 @@ class SiteServer:
         self.sock.listen(BACKLOG)
         self.sock.settimeout(TICK)
         self.port: int = self.sock.getsockname()[1]
-        self.stopped = threading.Event()
+        self.stopped = StopFlag()
+        # compile (or load) the message loop before an element comes: no socket, one call
+        Wire(site, (1, 0, 0, 0, 0), (0, 0, 0, 0, 0), 1).serve(-1, StopFlag())
         self._free = threading.Event()
         self._free.set()
         self._worker: threading.Thread | None = None
@@ -412,12 +364,13 @@ class SiteServer:
 
     def session(self, conn: socket.socket) -> None:
         """One element: the size header, then messages until 98/99 or the end of the
-        stream (:class:`SiteError` for a message that ends it early)."""
+        stream (:class:`SiteError` for a message that ends it early), served by the
+        compiled loop (:mod:`hybridlab.net.site_messages`)."""
         header = bytearray(SIZES.size)
         if not self._read_into(conn, memoryview(header), HEADER_TIMEOUT):
             return
-        if QUICK_ACK is not None:  # the header is not answered either
-            conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
+        if site_messages.QUICK_ACK_OPTION:  # the header is not answered either
+            conn.setsockopt(socket.IPPROTO_TCP, site_messages.QUICK_ACK_OPTION, 1)
         sizes = SIZES.unpack(header)
         ctrl, daq, data_size = sizes[:5], sizes[5:10], sizes[10]
         n = ctrl[0]
@@ -433,66 +386,31 @@ class SiteServer:
             raise SiteError("refused")
         site = self.site
         site.reset()
-        size = 8 * data_size
-        buffer = bytearray(READ_AHEAD * size)  # the messages read, from ``start`` to ``end``
-        view = memoryview(buffer)
-        start = end = 0
-        i_time = 1 + sum(ctrl[:3])
-        head = struct.Struct(f"<{min(i_time + 1, data_size)}d")  # the action, u, …, the time
-        # one preallocated answer per action, values first and zeros after: getDamp and
-        # getMass are zero for good (the site adds neither), the others are packed when first
-        # asked after a trial and sent as they are until the next trial or commit
-        replies = [bytearray(size) for _ in range(GET_MASS + 1)]
-        fresh = bytearray(ZERO_ANSWERS)  # 1: replies[kind] answers the trial in place
-        messages = 0
+        wire = Wire(site, ctrl, daq, data_size)
+        waited = 0.0
         try:
             while True:
-                if end - start < size:  # read on: at least the rest of a message, all there is
-                    left = end - start
-                    view[:left] = view[start:end]
-                    start, end = 0, left
-                    got = self._read_into(conn, view[left:], self.timeout, size - left, left > 0)
-                    if not got:
-                        return  # the element went away between two messages
-                    end += got
-                values = head.unpack_from(buffer, start)
-                start += size
-                messages += 1
-                kind = ACTIONS.get(values[0])
-                if kind is None:
-                    raise SiteError("unknown_action")
-                if QUICK_ACK is not None and kind in UNANSWERED:
-                    conn.setsockopt(socket.IPPROTO_TCP, QUICK_ACK, 1)
-                if kind == SET_TRIAL:
-                    u = values[1 : 1 + n]
-                    time = values[i_time] if ctrl[4] else site.time
-                    d = u[0] if n == 1 else u[1] - u[0]  # d = aᵀu, a = [1] or [−1, 1]
-                    if not all(map(math.isfinite, (*u, d, time))):
-                        raise SiteError("non_finite")
-                    if abs(d) > site.stroke:
-                        raise SiteError("out_of_range")
-                    site.set_trial(d, time)
-                    fresh[:] = ZERO_ANSWERS
-                    continue
-                if kind == COMMIT:
-                    site.commit()
-                    fresh[:] = ZERO_ANSWERS
-                    self.counters["commits"] += 1
-                    continue
-                if kind in UNANSWERED:  # open, setup, execute
-                    continue
-                if kind in (SHUTDOWN, DIE):
+                code = wire.serve(conn.fileno(), self.stopped)
+                if code == site_messages.ENDED:
                     return
-                reply = replies[kind]
-                if not fresh[kind]:
-                    numbers = self._answer(kind, n, daq)
-                    if not all(map(math.isfinite, numbers)):
-                        raise SiteError("non_finite_reply")
-                    struct.pack_into(f"<{len(numbers)}d", reply, 0, *numbers)
-                    fresh[kind] = kind != GET_INITIAL_STIFF  # the initial one is asked once
-                self._write(conn, reply)
+                if code == site_messages.WAITING:  # TICK without a byte
+                    waited = TICK if wire.progressed else waited + TICK
+                    if self.stopped.is_set():
+                        raise SiteError("stopped")
+                    if waited >= self.timeout:
+                        raise SiteError("timeout")
+                elif code == site_messages.TRIAL:
+                    assert isinstance(site, RemoteSite)
+                    site.set_trial()
+                elif code == site_messages.SHORT_SEND:
+                    self._write(conn, wire.unsent)
+                elif code == site_messages.FAILED:
+                    raise OSError(wire.errno, os.strerror(wire.errno))
+                else:
+                    raise SiteError(site_messages.REASONS[code])
         finally:
-            self.counters["messages"] += messages
+            self.counters["messages"] += wire.messages
+            self.counters["commits"] += wire.commits
 
     def _read_into(
         self,
@@ -528,7 +446,7 @@ class SiteServer:
             waited = 0.0
         return got
 
-    def _write(self, conn: socket.socket, data: bytes) -> None:
+    def _write(self, conn: socket.socket, data: bytes | memoryview) -> None:
         """Send ``data``; :class:`SiteError` ``timeout`` when the element has not read it
         within :data:`SEND_TIMEOUT`, ``stopped`` when the server stops meanwhile."""
         if self.stopped.is_set():
@@ -550,25 +468,3 @@ class SiteServer:
                 view = view[conn.send(view) :]
             except (BlockingIOError, TimeoutError):  # TICK without room
                 continue
-
-    def _answer(self, kind: int, n: int, daq: Any) -> list[float]:
-        """The values that answer request ``kind`` (6–13), in Python floats:
-        ``u = a x / aᵀa`` for a displacement or velocity ``x``, ``q = a f`` for the force,
-        ``k_t a aᵀ`` column by column for a stiffness."""
-        site = self.site
-        if kind == GET_DAQ:
-            kinds = (GET_DISP, GET_VEL, GET_ACCEL, GET_FORCE, GET_TIME)
-            parts = (self._answer(k, n, daq)[:size] for k, size in zip(kinds, daq, strict=True))
-            return [y for part in parts for y in part]
-        if kind in (GET_DISP, GET_VEL):
-            x = float(site.sample[site.i_disp if kind == GET_DISP else site.i_vel])
-            return [x] if n == 1 else [-0.5 * x, 0.5 * x]
-        if kind == GET_FORCE:
-            f = float(site.sample[site.i_force])
-            return [f] if n == 1 else [-f, f]
-        if kind == GET_ACCEL:
-            return [0.0] * n
-        if kind == GET_TIME:
-            return [site.time]
-        k = site.tangent(initial=kind == GET_INITIAL_STIFF)
-        return [k] if n == 1 else [k, -k, -k, k]
