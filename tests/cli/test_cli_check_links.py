@@ -21,6 +21,20 @@ from test_cli import EXAMPLES, ROOT
 from test_cli_check import NOMINAL, SERVO, SLOW, hybridlab
 
 
+def start(*args: str) -> tuple[subprocess.Popen[str], int]:
+    """``hybridlab ARGS --port 0`` in another process, and the loopback port it prints."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hybridlab.cli", *args, "--port", "0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )  # fmt: skip
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    found = re.findall(r"127\.0\.0\.1:(\d+)", line)
+    assert found, line + proc.stderr.read() if proc.stderr else line
+    return proc, int(found[-1])
+
+
 @pytest.fixture
 def served(tmp_path: Path) -> Iterator[dict[str, int]]:
     """``lab serve`` of the nominal and of the slow actuator, each on a free port."""
@@ -28,20 +42,8 @@ def served(tmp_path: Path) -> Iterator[dict[str, int]]:
     for name, lab in (("nominal", NOMINAL), ("slow", SLOW)):
         path = tmp_path / f"{name}.toml"
         path.write_text(SERVO.replace("LAB", lab))
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "hybridlab.cli", "lab", "serve", str(path), "--port", "0"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            cwd=ROOT,
-            env={**os.environ, "PYTHONUNBUFFERED": "1"},
-        )
+        proc, ports[name] = start("lab", "serve", str(path))
         procs.append(proc)
-        assert proc.stdout is not None
-        line = proc.stdout.readline()
-        found = re.findall(r"127\.0\.0\.1:(\d+)", line)
-        assert found, line + proc.stderr.read() if proc.stderr else line
-        ports[name] = int(found[-1])
     yield ports
     for proc in procs:
         proc.send_signal(signal.SIGINT)
@@ -90,18 +92,10 @@ def test_a_controller_of_raw_udp_frames_is_checked_as_any_side(tmp_path: Path) -
     controller in another process): it passes, and the delay it measures through the raw
     frames equals the in-process model's within 0.2 ms."""
     example = EXAMPLES / "ifdl_sdof_sine_udp.toml"
-    emulator = subprocess.Popen(
-        [sys.executable, "-m", "hybridlab.cli", "lab", "emulate", str(example), "--port", "0"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )  # fmt: skip
+    emulator, port = start("lab", "emulate", str(example))
     try:
-        assert emulator.stdout is not None
-        line = emulator.stdout.readline()
-        found = re.findall(r"127\.0\.0\.1:(\d+)", line)
-        assert found, line
         layout = (EXAMPLES / "controllers" / "ifdl_shaker.toml").as_posix()
-        text = example.read_text().replace("port = 25000", f"port = {found[-1]}")
+        text = example.read_text().replace("port = 25000", f"port = {port}")
         path = tmp_path / "udp.toml"
         path.write_text(text.replace('"controllers/ifdl_shaker.toml"', f'"{layout}"'))
         short = ["--rest-time", "1 s", "--identification-time", "4 s", "--json"]
@@ -125,20 +119,13 @@ def test_an_openfresco_target_is_checked_as_any_side(tmp_path: Path) -> None:
     sample before the target would show 1/1024 s, a step late 10/1024 s."""
     example = EXAMPLES / "rths_sdof_openfresco.toml"
     lab = EXAMPLES / "openfresco_spring_lab.toml"
-    target = subprocess.Popen(
-        [sys.executable, "-m", "hybridlab.cli", "lab", "serve", str(lab), "--port", "0",
-         "--protocol", "openfresco", "--substeps", "10",
-         "--daq", "actuator_displacement,specimen_force"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    target, port = start(
+        "lab", "serve", str(lab), "--protocol", "openfresco", "--substeps", "10",
+        "--daq", "actuator_displacement,specimen_force",
     )  # fmt: skip
     try:
-        assert target.stdout is not None
-        line = target.stdout.readline()
-        found = re.findall(r"127\.0\.0\.1:(\d+)", line)
-        assert found, line
         path = tmp_path / "openfresco.toml"
-        path.write_text(example.read_text().replace("port = 8095", f"port = {found[-1]}"))
+        path.write_text(example.read_text().replace("port = 8095", f"port = {port}"))
         short = ["--rest-time", "1 s", "--identification-time", "3 s", "--json"]
         proc = hybridlab("check", str(path), "-o", str(tmp_path / "of.h5"), *short)
     finally:
