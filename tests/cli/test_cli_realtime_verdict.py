@@ -36,10 +36,10 @@ def realtime(test: Path, out: Path, *flags: str) -> subprocess.CompletedProcess[
 def overruns_from_the_deadlines(result: Result, dt: float) -> tuple[int, float]:
     """Ticks that ended after the next deadline, and the longest such overrun (s), from the
     stored per-tick times: tick k ends at k·dt + lateness + compute, its next deadline is
-    (k + 1)·dt."""
-    k = np.arange(result.tick_timing["lateness"].size)
-    ends = k * dt + result.tick_timing["lateness"] + result.tick_timing["compute"]
-    past = ends - (k + 1) * dt
+    (k + 1)·dt, so it ended ``lateness + compute - dt`` past it (k·dt cancels; formed
+    without it, a tick that ends on its deadline to the nanosecond is not miscounted by
+    the rounding of k·dt)."""
+    past = result.tick_timing["lateness"] + result.tick_timing["compute"] - dt
     return int(np.sum(past > 0)), float(past.max())
 
 

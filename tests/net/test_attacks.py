@@ -337,18 +337,29 @@ def test_an_idle_or_deaf_element_does_not_block_the_site(serve: Callable[..., Se
     assert idle.recv(16) == b""  # the idle one is let go after its header timeout (5 s)
     idle.close()
     np.testing.assert_allclose(force_of_trial(port, 0.001)[:2], [-2.0e3, 2.0e3])
-    # an element that asks and never reads its answers is let go too
-    deaf = socket.create_connection(("127.0.0.1", port), timeout=1)
+    # an element that asks and never reads its answers is let go too. It sends whole
+    # questions only, from a thread that blocks as long as the site does not read: 200,000
+    # answers (12.8 MB) are more than the socket buffers of both ends hold (4 MB), so the
+    # site is stuck sending until its send timeout, and then the thread's send fails. (A
+    # send that gave up inside a question would leave the site waiting for the rest of it,
+    # the element-silence timeout of 60 s, not the send timeout.)
+    deaf = socket.create_connection(("127.0.0.1", port))
     deaf.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-    try:
-        deaf.sendall(GOOD_HEADER + message(3, 0.0, 0.001) + message(7) * 200_000)
-    except (TimeoutError, OSError):
-        pass  # the site has stopped reading: it is stuck sending, until its timeout
+
+    def ask_and_never_read() -> None:
+        try:
+            deaf.sendall(GOOD_HEADER + message(3, 0.0, 0.001) + message(7) * 200_000)
+        except OSError:
+            pass  # the site let the connection go
+
+    asking = threading.Thread(target=ask_and_never_read, daemon=True)
+    asking.start()
     for _ in range(60):  # busy until the site's send timeout (5 s) lets the deaf one go
         q = force_of_trial(port, 0.002)
         if q.size:
             break
         time.sleep(0.5)
+    asking.join(timeout=10)
     deaf.close()
     np.testing.assert_allclose(q[:2], [-4.0e3, 4.0e3])
     seen, log = counters(proc)
