@@ -77,6 +77,7 @@ from hybridlab._kernel_cache import (
     loops_dir,
     register_generated,
 )
+from hybridlab.contracts import Channel
 from hybridlab.errors import HybridlabError
 
 NONE = -1
@@ -131,6 +132,101 @@ def width(fields: Sequence[FieldSpec]) -> int:
     if not all(isinstance(size, int) for size in sizes):
         raise PartError("a field's length is set by its model: no fixed width")
     return sum(int(size) for size in sizes)
+
+
+def _linear(size: int | str, counts: tuple[str, ...], where: str) -> tuple[int, ...]:
+    """``size`` — a number, or a sum of numbers, counts and ``number * count`` as
+    ``"5 * floors + 2"`` — as ``(constant, coefficient of each count)``."""
+    form = [0] * (len(counts) + 1)
+    if isinstance(size, int):
+        form[0] = size
+        return tuple(form)
+    try:
+        tree: ast.expr = ast.parse(size, mode="eval").body
+    except SyntaxError:
+        tree = ast.Name("?")
+    terms: list[ast.expr] = []
+    while isinstance(tree, ast.BinOp) and isinstance(tree.op, ast.Add):
+        terms.append(tree.right)
+        tree = tree.left
+    for term in [tree, *terms]:
+        factor, name = 1, term
+        if isinstance(term, ast.BinOp) and isinstance(term.op, ast.Mult):
+            number, name = (term.left, term.right)
+            if isinstance(name, ast.Constant):
+                number, name = name, number
+            factor = number.value if isinstance(number, ast.Constant) else 0
+        if isinstance(name, ast.Constant) and isinstance(name.value, int) and factor == 1:
+            form[0] += name.value
+        elif isinstance(name, ast.Name) and name.id in counts and isinstance(factor, int):
+            form[1 + counts.index(name.id)] += factor
+        else:
+            raise PartError(
+                f"{where}: length {size!r} is not a sum of whole numbers and of the counts "
+                f"{', '.join(counts)} (each times a whole number)"
+            )
+    return tuple(form)
+
+
+def layout(fields: Sequence[FieldSpec], counts: Sequence[str]) -> Any:
+    """Where every field of ``fields`` starts in a vector whose blocks have lengths set
+    by ``counts`` (the floors, the devices), as a named tuple of linear forms a compiled
+    kernel turns into an index with :func:`slot` once the counts are known.
+
+    A field's length is a number or a sum of counts, each times a whole number, and of
+    numbers (``"floors"``, ``"5 * floors + 2"``); the start of field ``f`` is the sum of
+    the lengths before it, the form ``(c₀, c₁, …)`` of ``c₀ + c₁ n₁ + …`` for the counts
+    ``n₁, …`` in the order of ``counts``. The vector's whole length is the form of the
+    pseudo-field ``end``, appended. With the counts, :func:`starts` gives the same indices
+    in Python, and :func:`channels` the vector's named channels.
+    """
+    counts = tuple(counts)
+    names: list[str] = []
+    where: list[tuple[int, ...]] = []
+    at = (0,) * (len(counts) + 1)
+    for spec in fields:
+        field = Parameter(*spec)
+        names.append(field.name)
+        where.append(at)
+        size = _linear(field.size, counts, f"field {field.name!r}")
+        at = tuple(a + b for a, b in zip(at, size, strict=True))
+    return namedtuple("Layout", [*names, "end"])(*where, at)  # type: ignore[arg-type]
+
+
+@numba.njit(cache=True, inline="always")
+def slot(form: tuple[int, ...], counts: tuple[int, ...]) -> int:
+    """The index ``c₀ + c₁ n₁ + …`` of the linear form ``form`` of a :func:`layout` for
+    the counts ``counts = (n₁, …)``, in a compiled kernel (``out[slot(O.command, (n,
+    n_dev)) + j]``); ``form`` is a compile-time constant."""
+    at = form[0]
+    for i in range(len(counts)):
+        at += form[i + 1] * counts[i]
+    return at
+
+
+def starts(fields: Sequence[FieldSpec], **counts: int) -> Any:
+    """The start of every field of ``fields`` (:func:`layout`, and ``end``) for the
+    counts ``counts`` (``floors=3``), as a named tuple of indices."""
+    forms = layout(fields, tuple(counts))
+    n = tuple(counts.values())
+    return type(forms)(*(c[0] + sum(a * b for a, b in zip(c[1:], n, strict=True)) for c in forms))
+
+
+def channels(fields: Sequence[FieldSpec], **counts: int) -> tuple[Channel, ...]:
+    """The channels of a vector laid out by ``fields`` (:func:`layout`) for ``counts``: a
+    field of length 1 is one channel of its name and unit, a longer one is numbered
+    ``name_1, name_2, …``."""
+    from hybridlab.contracts import Channel
+
+    at = starts(fields, **counts)
+    out: list[Channel] = []
+    for spec, begin, end in zip(fields, at, at[1:], strict=False):
+        field = Parameter(*spec)
+        if field.size == 1:
+            out.append(Channel(field.name, field.unit))
+        else:
+            out += [Channel(f"{field.name}_{i + 1}", field.unit) for i in range(end - begin)]
+    return tuple(out)
 
 
 @dataclass(frozen=True)

@@ -29,51 +29,71 @@ from numba import njit
 from hybridlab.devices.fluid_dampers import shock_absorber_force, taylor_damper_force
 from hybridlab.devices.friction import REGULARISATION_VELOCITY, coulomb_force
 from hybridlab.devices.hysteretic import (
+    BILINEAR_STATE,
+    BOUC_WEN_STATE,
     bilinear_commit,
     bilinear_force,
     bouc_wen_commit,
     bouc_wen_force,
 )
 from hybridlab.devices.specimen_kind import specimen
+from hybridlab.parts import offsets, width
 
 COLUMNS = {"linear": 0, "bouc_wen": 1, "bilinear": 2}
 """Column models and their kernel codes."""
-(F_COL, F_K, F_A, F_XY, F_BWA, F_BETA, F_GAMMA, F_N, F_C) = range(9)
-(F_TC, F_TA, F_NT, F_SP, F_SN, F_SA, F_NF, F_NR, F_FR, F_VR) = range(9, 19)
-PARAMETER_SIZE = 19
-STATE_SIZE = 2
+FRAME_FIELDS = (
+    ("columns", "1"), ("stiffness", "N/m"), ("post_yield_ratio", "1"),
+    ("yield_displacement", "m"), ("bouc_wen_a", "1"), ("bouc_wen_beta", "1"),
+    ("bouc_wen_gamma", "1"), ("bouc_wen_n", "1"), ("damping", "N·s/m"),
+    ("taylor_c", "N·(s/m)^α"), ("taylor_alpha", "1"), ("taylor_count", "1"),
+    ("shock_c_positive", "N·(s/m)^α"), ("shock_c_negative", "N·(s/m)^α"),
+    ("shock_alpha", "1"), ("shock_forward", "1"), ("shock_reversed", "1"),
+    ("friction", "N"), ("regularisation_velocity", "m/s"),
+)  # fmt: skip
+"""The row of :func:`frame_force`: the columns' code (:data:`COLUMNS`) and the hysteretic
+row of :mod:`hybridlab.devices.hysteretic` from ``stiffness`` on, the viscous damping, the
+Taylor dampers, the shock absorbers and the friction (class :class:`Frame`)."""
+F = offsets(FRAME_FIELDS)
+"""Indices of the :data:`FRAME_FIELDS` in a row (``p[F.damping]``)."""
+PARAMETER_SIZE = width(FRAME_FIELDS)
+STATE_SIZE = max(width(BOUC_WEN_STATE), width(BILINEAR_STATE))
+"""The columns' hysteretic state (:mod:`hybridlab.devices.hysteretic`)."""
 
 
 @njit(cache=True)
 def _columns(p: np.ndarray, s: np.ndarray, x: float) -> float:
-    kind = int(p[F_COL])
+    kind = int(p[F.columns])
     if kind == 0:
-        return p[F_K] * x
+        return p[F.stiffness] * x
     if kind == 1:
-        return bouc_wen_force(p[F_K:], s, x)
-    return bilinear_force(p[F_K:], s, x)
+        return bouc_wen_force(p[F.stiffness :], s, x)
+    return bilinear_force(p[F.stiffness :], s, x)
 
 
 @njit(cache=True)
 def frame_force(p: np.ndarray, s: np.ndarray, x: float, v: float) -> float:
     """The frame's restoring force (N) at ``x`` (m), ``v`` (m/s); module docstring."""
-    f = _columns(p, s, x) + p[F_C] * v
-    if p[F_NT] != 0.0:
-        f += p[F_NT] * taylor_damper_force(p[F_TC], p[F_TA], v)
-    if p[F_NF] != 0.0 or p[F_NR] != 0.0:
-        f += p[F_NF] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], v)
-        f -= p[F_NR] * shock_absorber_force(p[F_SP], p[F_SN], p[F_SA], -v)
-    return f + coulomb_force(p[F_FR], p[F_VR], v)
+    f = _columns(p, s, x) + p[F.damping] * v
+    if p[F.taylor_count] != 0.0:
+        f += p[F.taylor_count] * taylor_damper_force(p[F.taylor_c], p[F.taylor_alpha], v)
+    if p[F.shock_forward] != 0.0 or p[F.shock_reversed] != 0.0:
+        f += p[F.shock_forward] * shock_absorber_force(
+            p[F.shock_c_positive], p[F.shock_c_negative], p[F.shock_alpha], v
+        )
+        f -= p[F.shock_reversed] * shock_absorber_force(
+            p[F.shock_c_positive], p[F.shock_c_negative], p[F.shock_alpha], -v
+        )
+    return f + coulomb_force(p[F.friction], p[F.regularisation_velocity], v)
 
 
 @njit(cache=True)
 def frame_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
     """Advance the columns' hysteretic state to ``x`` (linear columns: nothing)."""
-    kind = int(p[F_COL])
+    kind = int(p[F.columns])
     if kind == 1:
-        bouc_wen_commit(p[F_K:], s, x)
+        bouc_wen_commit(p[F.stiffness :], s, x)
     elif kind == 2:
-        bilinear_commit(p[F_K:], s, x)
+        bilinear_commit(p[F.stiffness :], s, x)
 
 
 @njit(cache=True)
@@ -94,20 +114,12 @@ def frame_specimen_commit(
 
 @specimen(
     "frame",
-    (
-        ("columns", "1"), ("stiffness", "N/m"), ("post_yield_ratio", "1"),
-        ("yield_displacement", "m"), ("bouc_wen_a", "1"), ("bouc_wen_beta", "1"),
-        ("bouc_wen_gamma", "1"), ("bouc_wen_n", "1"), ("damping", "N·s/m"),
-        ("taylor_c", "N·(s/m)^α"), ("taylor_alpha", "1"), ("taylor_count", "1"),
-        ("shock_c_positive", "N·(s/m)^α"), ("shock_c_negative", "N·(s/m)^α"),
-        ("shock_alpha", "1"), ("shock_forward", "1"), ("shock_reversed", "1"),
-        ("friction", "N"), ("regularisation_velocity", "m/s"),
-    ),
+    FRAME_FIELDS,
     state_size=STATE_SIZE,
     values=lambda model: model.parameters(),
     force=frame_specimen_force,
     commit=frame_specimen_commit,
-)  # fmt: skip
+)
 @dataclass(frozen=True)
 class Frame:
     """The EFT / shake-table frame's restoring force (module docstring); SI throughout.

@@ -23,16 +23,30 @@ import numpy as np
 from numba import njit
 
 from hybridlab.devices.specimen_kind import specimen
+from hybridlab.parts import offsets, width
 
 BOUC_WEN_SUBSTEPS = 8
 """Midpoint substeps of ``dz/dx`` per displacement increment."""
+
+_SPRING = (("stiffness", "N/m"), ("post_yield_ratio", "1"), ("yield_displacement", "m"))
+BOUC_WEN_FIELDS = (*_SPRING, ("a", "1"), ("beta", "1"), ("gamma", "1"), ("n", "1"))
+"""The Bouc–Wen row: ``k``, ``a``, ``x_y``, then ``A``, ``β``, ``γ``, ``n``; the
+bilinear spring's is its first three fields."""
+H = offsets(BOUC_WEN_FIELDS)
+"""Indices of the :data:`BOUC_WEN_FIELDS` in a row (``p[H.yield_displacement]``)."""
+BOUC_WEN_STATE = (("z", "1"), ("previous_x", "m"))
+"""The Bouc–Wen state: ``z`` and the displacement it was advanced to."""
+BW = offsets(BOUC_WEN_STATE)
+BILINEAR_STATE = (("previous_x", "m"), ("previous_force", "N"))
+"""The bilinear state: the last accepted displacement and force."""
+BL = offsets(BILINEAR_STATE)
 
 
 @njit(cache=True)
 def bouc_wen_force(p: np.ndarray, s: np.ndarray, x: float) -> float:
     """``a k x + (1 − a) k x_y z`` (N) with the state's ``z``, at displacement ``x`` (m)."""
-    k, a, xy = p[0], p[1], p[2]
-    return a * k * x + (1.0 - a) * k * xy * s[0]
+    k, a, xy = p[H.stiffness], p[H.post_yield_ratio], p[H.yield_displacement]
+    return a * k * x + (1.0 - a) * k * xy * s[BW.z]
 
 
 @njit(cache=True)
@@ -50,7 +64,7 @@ def _power(x: float, n: float) -> float:
 
 @njit(cache=True)
 def _bouc_wen_slope(p: np.ndarray, z: float, dx: float) -> float:
-    aa, beta, gamma, n, xy = p[3], p[4], p[5], p[6], p[2]
+    aa, beta, gamma, n, xy = p[H.a], p[H.beta], p[H.gamma], p[H.n], p[H.yield_displacement]
     sgn = 1.0 if dx * z >= 0.0 else -1.0
     return (aa - _power(abs(z), n) * (beta * sgn + gamma)) / xy
 
@@ -58,21 +72,21 @@ def _bouc_wen_slope(p: np.ndarray, z: float, dx: float) -> float:
 @njit(cache=True)
 def bouc_wen_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
     """Advance ``z`` from the state's ``x_prev`` to ``x`` (midpoint rule, substeps)."""
-    dx = (x - s[1]) / BOUC_WEN_SUBSTEPS
+    dx = (x - s[BW.previous_x]) / BOUC_WEN_SUBSTEPS
     if dx != 0.0:
-        z = s[0]
+        z = s[BW.z]
         for _ in range(BOUC_WEN_SUBSTEPS):
             zm = z + 0.5 * dx * _bouc_wen_slope(p, z, dx)
             z = z + dx * _bouc_wen_slope(p, zm, dx)
-        s[0] = z
-    s[1] = x
+        s[BW.z] = z
+    s[BW.previous_x] = x
 
 
 @njit(cache=True)
 def bilinear_force(p: np.ndarray, s: np.ndarray, x: float) -> float:
     """Force (N) of the bilinear spring at ``x`` (m) from the state ``[x_prev, F_prev]``."""
-    k, a, xy = p[0], p[1], p[2]
-    trial = s[1] + k * (x - s[0])
+    k, a, xy = p[H.stiffness], p[H.post_yield_ratio], p[H.yield_displacement]
+    trial = s[BL.previous_force] + k * (x - s[BL.previous_x])
     bound = (1.0 - a) * k * xy
     return min(max(trial, a * k * x - bound), a * k * x + bound)
 
@@ -80,8 +94,8 @@ def bilinear_force(p: np.ndarray, s: np.ndarray, x: float) -> float:
 @njit(cache=True)
 def bilinear_commit(p: np.ndarray, s: np.ndarray, x: float) -> None:
     """Accept the force at ``x`` as the new state."""
-    s[1] = bilinear_force(p, s, x)
-    s[0] = x
+    s[BL.previous_force] = bilinear_force(p, s, x)
+    s[BL.previous_x] = x
 
 
 @njit(cache=True)
@@ -116,13 +130,10 @@ def bilinear_specimen_commit(
     bilinear_commit(p, s, x)
 
 
-_SPRING = (("stiffness", "N/m"), ("post_yield_ratio", "1"), ("yield_displacement", "m"))
-
-
 @specimen(
     "bouc_wen",
-    (*_SPRING, ("a", "1"), ("beta", "1"), ("gamma", "1"), ("n", "1")),
-    state_size=2,
+    BOUC_WEN_FIELDS,
+    state_size=width(BOUC_WEN_STATE),
     values=lambda model: model.values,
     force=bouc_wen_specimen_force,
     commit=bouc_wen_specimen_commit,
@@ -142,7 +153,7 @@ class BoucWen:
         Shape parameters ``A, β, γ, n`` (defaults 1, 0.5, 0.5, 2).
     """
 
-    state_size = 2
+    state_size = width(BOUC_WEN_STATE)
 
     def __init__(
         self,
@@ -164,7 +175,7 @@ class BoucWen:
 @specimen(
     "bilinear",
     _SPRING,
-    state_size=2,
+    state_size=width(BILINEAR_STATE),
     values=lambda model: model.values,
     force=bilinear_specimen_force,
     commit=bilinear_specimen_commit,
@@ -182,7 +193,7 @@ class Bilinear:
         ``a``.
     """
 
-    state_size = 2
+    state_size = width(BILINEAR_STATE)
 
     def __init__(
         self, stiffness: float, yield_displacement: float, post_yield_ratio: float = 0.02
@@ -197,7 +208,7 @@ class Bilinear:
 def hysteresis_loop(model: BoucWen | Bilinear, x: np.ndarray) -> np.ndarray:
     """The force (N) along a displacement history ``x`` (m) from the virgin state."""
     p = model.parameters()
-    s = np.zeros(2)
+    s = np.zeros(model.state_size)
     force = bouc_wen_force if isinstance(model, BoucWen) else bilinear_force
     commit = bouc_wen_commit if isinstance(model, BoucWen) else bilinear_commit
     out = np.empty(len(x))

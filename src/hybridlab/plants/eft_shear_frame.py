@@ -34,10 +34,11 @@ from numba import njit
 
 from hybridlab.contracts import Channel, Event, Limit
 from hybridlab.devices.frame import PARAMETER_SIZE as STORY_SIZE
+from hybridlab.devices.frame import STATE_SIZE as STORY_STATE
 from hybridlab.devices.frame import Frame, frame_commit, frame_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
-from hybridlab.parts import offsets
+from hybridlab.parts import layout, offsets, slot, starts
 from hybridlab.plants.force_actuator import (
     ForceActuator,
     H,
@@ -58,7 +59,30 @@ sample, the floors, the table's ``ω_t`` and ``ζ_t``, where each block starts, 
 blocks: the actuator's row (:data:`~hybridlab.plants.force_actuator.H`), the masses, their
 estimates and the stories' rows."""
 S = offsets(SHEAR_FRAME_FIELDS)
+"""Indices of the :data:`SHEAR_FRAME_FIELDS` in the row (``p[S.floors]``)."""
 MAX_FLOORS = 20
+
+FRAME_MOTION = (
+    ("x", "m", "floors"), ("v", "m/s", "floors"), ("pressure", "Pa", "floors"),
+    ("spool", "1", "floors"), ("spool_rate", "1/s", "floors"),
+    ("table_acceleration", "m/s^2"), ("table_jerk", "m/s^3"),
+)  # fmt: skip
+"""``y``, what RK4 integrates: the floors' displacements ``x_i`` and velocities ``ẋ_i``,
+the actuators' load pressures ``P_L,i``, spool openings ``x_v,i`` and their rates (one
+value per floor each), the table's acceleration ``a_t`` and its rate."""
+Y = layout(FRAME_MOTION, ("floors",))
+"""Where the :data:`FRAME_MOTION` values start for ``(n,)``: ``y[slot(Y.v, (n,)) + i]``."""
+_MOTION = f"{Y.end[1]} * floors + {Y.end[0]}"
+SHEAR_FRAME_STATE = (
+    ("y", "SI", _MOTION), ("stories", "SI", f"{STORY_STATE} * floors"),
+    ("k1", "SI", _MOTION), ("k2", "SI", _MOTION), ("k3", "SI", _MOTION), ("k4", "SI", _MOTION),
+    ("point", "SI", _MOTION),
+)  # fmt: skip
+"""The state of :func:`shear_frame_step`: ``y`` (:data:`FRAME_MOTION`), the stories'
+states (:data:`~hybridlab.devices.frame.STATE_SIZE` each), the RK4 slopes and the point
+at which a stage evaluates them."""
+Q = layout(SHEAR_FRAME_STATE, ("floors",))
+"""Where the :data:`SHEAR_FRAME_STATE` blocks start for ``(n,)``."""
 
 
 def floor_channels(n: int) -> tuple[Channel, ...]:
@@ -79,55 +103,61 @@ def floor_channels(n: int) -> tuple[Channel, ...]:
 @njit(cache=True)
 def _story_force(p: np.ndarray, s: np.ndarray, y: np.ndarray, i: int, n: int) -> float:
     """``S_i`` at the drift of story ``i`` (0-based) with its committed state."""
-    x0 = y[i - 1] if i > 0 else 0.0
-    v0 = y[n + i - 1] if i > 0 else 0.0
+    floors = (n,)
+    x, v = slot(Y.x, floors), slot(Y.v, floors)
+    x0 = y[x + i - 1] if i > 0 else 0.0
+    v0 = y[v + i - 1] if i > 0 else 0.0
     ps = p[int(p[S.stories_at]) + i * STORY_SIZE :]
-    ss = s[5 * n + 2 + 2 * i :]
-    return frame_force(ps, ss, y[i] - x0, y[n + i] - v0)
+    ss = s[slot(Q.stories, floors) + i * STORY_STATE :]
+    return frame_force(ps, ss, y[x + i] - x0, y[v + i] - v0)
 
 
 @njit(cache=True)
 def _rates(p: np.ndarray, s: np.ndarray, y: np.ndarray, dy: np.ndarray, cmd: np.ndarray) -> None:
-    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v (n each), a_t, ȧ_t]``."""
+    """``dy/dt`` of ``y`` (:data:`FRAME_MOTION`)."""
     n = int(p[S.floors])
+    floors = (n,)
+    x, v, pressure = slot(Y.x, floors), slot(Y.v, floors), slot(Y.pressure, floors)
+    spool, spool_rate = slot(Y.spool, floors), slot(Y.spool_rate, floors)
+    table, table_rate = slot(Y.table_acceleration, floors), slot(Y.table_jerk, floors)
     ph = p[int(p[S.hydraulics_at]) :]
-    table = p[S.mode] > 0.0
-    at = y[5 * n]
+    on_table = p[S.mode] > 0.0
+    at = y[table]
     below = _story_force(p, s, y, 0, n)
     for i in range(n):
         above = _story_force(p, s, y, i + 1, n) if i + 1 < n else 0.0
         m = p[int(p[S.masses_at]) + i]
-        if table:
+        if on_table:
             force = -m * at
-            dy[2 * n + i] = 0.0
-            dy[3 * n + i] = 0.0
-            dy[4 * n + i] = 0.0
+            dy[pressure + i] = 0.0
+            dy[spool + i] = 0.0
+            dy[spool_rate + i] = 0.0
         else:
-            a, pl, xv = ph[H.area], y[2 * n + i], y[3 * n + i]
+            a, pl, xv = ph[H.area], y[pressure + i], y[spool + i]
             q = valve_flow(ph, min(max(xv, -1.0), 1.0), pl)
-            dy[2 * n + i] = (
+            dy[pressure + i] = (
                 4.0
                 * ph[H.bulk_modulus]
                 / ph[H.oil_volume]
-                * (q - a * y[n + i] - ph[H.leakage] * pl)
+                * (q - a * y[v + i] - ph[H.leakage] * pl)
             )
             volts = ph[H.p_gain] * (cmd[i] - ph[H.load_cell_gain] * a * pl)
             wv, zv = ph[H.valve_omega], ph[H.valve_damping]
-            dy[3 * n + i] = y[4 * n + i]
-            dy[4 * n + i] = (
-                wv * wv * (ph[H.valve_gain] * volts - xv) - 2.0 * zv * wv * y[4 * n + i]
+            dy[spool + i] = y[spool_rate + i]
+            dy[spool_rate + i] = (
+                wv * wv * (ph[H.valve_gain] * volts - xv) - 2.0 * zv * wv * y[spool_rate + i]
             )
             force = a * pl
-        dy[i] = y[n + i]
-        dy[n + i] = (force - below + above) / m
+        dy[x + i] = y[v + i]
+        dy[v + i] = (force - below + above) / m
         below = above
-    if table:
+    if on_table:
         wt, zt = p[S.omega], p[S.damping_ratio]
-        dy[5 * n] = y[5 * n + 1]
-        dy[5 * n + 1] = wt * wt * (cmd[0] - at) - 2.0 * zt * wt * y[5 * n + 1]
+        dy[table] = y[table_rate]
+        dy[table_rate] = wt * wt * (cmd[0] - at) - 2.0 * zt * wt * y[table_rate]
     else:
-        dy[5 * n] = 0.0
-        dy[5 * n + 1] = 0.0
+        dy[table] = 0.0
+        dy[table_rate] = 0.0
 
 
 @njit(cache=True)
@@ -137,12 +167,16 @@ def shear_frame_step(
 ) -> None:  # fmt: skip
     """One sample of the frame and its actuators or table (module docstring)."""
     n = int(p[S.floors])
-    size = 5 * n + 2
-    y = s[:size]
-    base = size + 2 * n
-    k1, k2 = s[base : base + size], s[base + size : base + 2 * size]
-    k3, k4 = s[base + 2 * size : base + 3 * size], s[base + 3 * size : base + 4 * size]
-    tmp = s[base + 4 * size : base + 5 * size]
+    floors = (n,)
+    stories = slot(Q.stories, floors)
+    y = s[slot(Q.y, floors) : stories]
+    k1 = s[slot(Q.k1, floors) : slot(Q.k2, floors)]
+    k2 = s[slot(Q.k2, floors) : slot(Q.k3, floors)]
+    k3 = s[slot(Q.k3, floors) : slot(Q.k4, floors)]
+    k4 = s[slot(Q.k4, floors) : slot(Q.point, floors)]
+    tmp = s[slot(Q.point, floors) : slot(Q.end, floors)]
+    x, v, pressure = slot(Y.x, floors), slot(Y.v, floors), slot(Y.pressure, floors)
+    spool, spool_rate = slot(Y.spool, floors), slot(Y.spool_rate, floors)
     h = p[S.dt] / int(p[S.substeps])
     for _ in range(int(p[S.substeps])):
         _rates(p, s, y, k1, command)
@@ -154,34 +188,34 @@ def shear_frame_step(
         _rates(p, s, tmp, k4, command)
         rk4_advance(y, k1, k2, k3, k4, h)
         for i in range(n):  # the spools stop at ±100 %
-            if y[3 * n + i] > 1.0 or y[3 * n + i] < -1.0:
-                y[3 * n + i] = min(max(y[3 * n + i], -1.0), 1.0)
-                y[4 * n + i] = 0.0
+            if y[spool + i] > 1.0 or y[spool + i] < -1.0:
+                y[spool + i] = min(max(y[spool + i], -1.0), 1.0)
+                y[spool_rate + i] = 0.0
         for i in range(n):
-            x0 = y[i - 1] if i > 0 else 0.0
-            frame_commit(p[int(p[S.stories_at]) + i * STORY_SIZE :], s[size + 2 * i :], y[i] - x0)
+            x0 = y[x + i - 1] if i > 0 else 0.0
+            row = p[int(p[S.stories_at]) + i * STORY_SIZE :]
+            frame_commit(row, s[stories + i * STORY_STATE :], y[x + i] - x0)
     _rates(p, s, y, k1, command)
     a = p[int(p[S.hydraulics_at]) + H.area]
+    table = y[slot(Y.table_acceleration, floors)]
     for i in range(n):
         r = PER_FLOOR * i
-        truth[r] = y[i]
-        truth[r + 1] = y[n + i]
-        truth[r + 2] = k1[n + i]
+        truth[r] = y[x + i]
+        truth[r + 1] = y[v + i]
+        truth[r + 2] = k1[v + i]
         if p[S.mode] > 0.0:
-            truth[r + 3] = -p[int(p[S.mass_estimates_at]) + i] * y[5 * n]
+            truth[r + 3] = -p[int(p[S.mass_estimates_at]) + i] * table
             truth[r + 4] = 0.0
         else:
-            truth[r + 3] = a * y[2 * n + i]
-            truth[r + 4] = y[3 * n + i]
+            truth[r + 3] = a * y[pressure + i]
+            truth[r + 4] = y[spool + i]
         truth[r + 5] = _story_force(p, s, y, i, n)
-    truth[PER_FLOOR * n] = y[5 * n]
+    truth[PER_FLOOR * n] = table
 
 
 def _state_size(lab: ShearFrameLab) -> int:
-    """``y = [x, ẋ, P_L, x_v, ẋ_v (n each), a_t, ȧ_t]``, the stories' states (2 each) and
-    the RK4 scratch (5 × the size of ``y``)."""
-    size = 5 * lab.n + 2
-    return size + 2 * lab.n + 5 * size
+    """The length of :data:`SHEAR_FRAME_STATE` for the lab's floors."""
+    return starts(SHEAR_FRAME_STATE, floors=lab.n).end
 
 
 @transfer(

@@ -64,8 +64,8 @@ from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.linear_map import linear_map
 from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
-from hybridlab.parts import offsets
-from hybridlab.plants.shaker import VelocityModeShaker, shaker_step
+from hybridlab.parts import offsets, width
+from hybridlab.plants.shaker import SHAKER_STATE, VelocityModeShaker, shaker_step
 from hybridlab.plants.transfer_kind import transfer
 
 
@@ -155,12 +155,31 @@ the force delay (s, then its whole samples, fraction and delay-line length), the
 state size, the washout's ``ω_w`` (0: none) and its centring filter ``C(s)`` sampled with
 ZOH (``z⁺ = A z + B x_e``, ``c = C z + D x_e``, ``z`` in m), then the shaker's own row."""
 R = offsets(IFDL_RIG_FIELDS)
-# state layout: rig state, saturation counters, delay head; the shaker's state; delay line
-(X_S, V_S, A_S, X_E, V_E, A_E, F_M, F_D, SAT_TICKS, SAT_FIRST, D_HEAD) = range(11)
-BEFORE = 11  # the rig state at the start of the sample (8 values), to redo a saturated one
-W_LAG = 19  # the two states of the centring filter
-W_NEXT = 21  # and their next values
-RIG_STATE = 23
+"""Indices of the :data:`IFDL_RIG_FIELDS` in the row (``p[R.slab_mass]``)."""
+
+IFDL_RIG_MOTION = (
+    ("x_s", "m"), ("v_s", "m/s"), ("a_s", "m/s^2"), ("x_e", "m"), ("v_e", "m/s"),
+    ("a_e", "m/s^2"), ("f_m", "N"), ("f_d", "N"),
+)  # fmt: skip
+"""The rig's motion at the end of a sample: the slab's ``x_s, ẋ_s, ẍ_s``, the shaker's
+relative ``x_e, ẋ_e, ẍ_e``, the motor force ``f`` and the specimen's force ``f_D``
+(module docstring)."""
+MOTION_SIZE = width(IFDL_RIG_MOTION)
+IFDL_RIG_STATE = (
+    *IFDL_RIG_MOTION,
+    ("saturated_ticks", "1"), ("first_saturated", "1"), ("delay_head", "1"),
+    ("before", "SI", MOTION_SIZE), ("centring", "m", 2), ("centring_next", "m", 2),
+    ("shaker", "SI", "its shaker's"), ("delay_line", "N", "delay_length"),
+)  # fmt: skip
+"""The state of :func:`ifdl_rig_step`: the motion (:data:`IFDL_RIG_MOTION`), the ticks the
+motor force saturated and the first of them, the delay line's head, the motion at the
+start of the sample (to redo a saturated one), the centring filter's two states ``z`` and
+their next values, then the shaker's own state and the force's delay line."""
+X = offsets(IFDL_RIG_STATE)
+"""Indices of the :data:`IFDL_RIG_STATE` values (``s[X.v_s]``); the delay line
+starts ``p[R.shaker_states]`` after ``X.shaker``."""
+SH = offsets(SHAKER_STATE)
+"""Indices of the shaker's own state values before its discrete state (``SH.acceleration``)."""
 
 
 @njit(cache=True)
@@ -178,7 +197,7 @@ def _advance_slab(
     """RK4 over one sample of ``mass ẍ_s + c_s ẋ_s + k_s x_s + f_D = load``, load held
     (Eq. 3.3a, or its shaker-driven form); returns the end-of-sample slab acceleration."""
     h, c_s, k_s = p[R.dt], p[R.slab_damping], p[R.slab_stiffness]
-    x, v = s[X_S], s[V_S]
+    x, v = s[X.x_s], s[X.v_s]
     k1x = v
     k1v = _slab_rhs(x, v, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x, v, current))
     x2, v2 = rk4_point(x, k1x, 0, h), rk4_point(v, k1v, 0, h)
@@ -192,10 +211,10 @@ def _advance_slab(
     k4v = _slab_rhs(x4, v4, mass, load, c_s, k_s, specimen_force(kind, sp, ss, x4, v4, current))
     x = rk4_sum(x, k1x, k2x, k3x, k4x, h)
     v = rk4_sum(v, k1v, k2v, k3v, k4v, h)
-    s[X_S], s[V_S] = x, v
-    s[F_D] = specimen_force(kind, sp, ss, x, v, current)
-    s[A_S] = _slab_rhs(x, v, mass, load, c_s, k_s, s[F_D])
-    return s[A_S]
+    s[X.x_s], s[X.v_s] = x, v
+    s[X.f_d] = specimen_force(kind, sp, ss, x, v, current)
+    s[X.a_s] = _slab_rhs(x, v, mass, load, c_s, k_s, s[X.f_d])
+    return s[X.a_s]
 
 
 @njit(cache=True)
@@ -207,12 +226,12 @@ def _step_force(
     motion from Eq. (3.3b), ``ẍ_e = f/m_e − ẍ_s``, integrated exactly over the sample:
     ``Δẋ_e = f h/m_e − Δẋ_s``, ``Δx_e = ẋ_e0 h + f h²/(2 m_e) − (Δx_s − ẋ_s0 h)``."""
     h, m_e = p[R.dt], p[R.shaker_mass]
-    x_s0, v_s0, v_e0 = s[X_S], s[V_S], s[V_E]
+    x_s0, v_s0, v_e0 = s[X.x_s], s[X.v_s], s[X.v_e]
     a_s = _advance_slab(p, s, p[R.slab_mass], -force, kind, sp, ss, current)
-    s[X_E] = s[X_E] + v_e0 * h + force * h**2 / (2.0 * m_e) - (s[X_S] - x_s0 - v_s0 * h)
-    s[V_E] = v_e0 + force * h / m_e - (s[V_S] - v_s0)
-    s[A_E] = force / m_e - a_s
-    s[F_M] = force
+    s[X.x_e] = s[X.x_e] + v_e0 * h + force * h**2 / (2.0 * m_e) - (s[X.x_s] - x_s0 - v_s0 * h)
+    s[X.v_e] = v_e0 + force * h / m_e - (s[X.v_s] - v_s0)
+    s[X.a_e] = force / m_e - a_s
+    s[X.f_m] = force
 
 
 @njit(cache=True)
@@ -224,8 +243,8 @@ def _step_shaker_acceleration(
     ``(m_s + m_e) ẍ_s + c_s ẋ_s + k_s x_s + f_D = −m_e ā_e``; ``f = m_e (ẍ_s + ā_e)``."""
     m_e = p[R.shaker_mass]
     a_s = _advance_slab(p, s, p[R.slab_mass] + m_e, -m_e * a_e, kind, sp, ss, current)
-    s[X_E], s[V_E], s[A_E] = x_e, v_e, a_e
-    s[F_M] = m_e * (a_s + a_e)
+    s[X.x_e], s[X.v_e], s[X.a_e] = x_e, v_e, a_e
+    s[X.f_m] = m_e * (a_s + a_e)
 
 
 @njit(cache=True)
@@ -234,12 +253,12 @@ def _delayed(p: np.ndarray, s: np.ndarray, value: float) -> float:
     if p[R.delay] == 0.0:
         return value
     whole, frac, length = int(p[R.delay_whole]), p[R.delay_fraction], int(p[R.delay_length])
-    base = RIG_STATE + int(p[R.shaker_states])
-    head = int(s[D_HEAD])
+    base = X.shaker + int(p[R.shaker_states])
+    head = int(s[X.delay_head])
     s[base + head] = value
     i0 = (head - whole) % length
     i1 = (head - whole - 1) % length
-    s[D_HEAD] = (head + 1) % length
+    s[X.delay_head] = (head + 1) % length
     return (1.0 - frac) * s[base + i0] + frac * s[base + i1]
 
 
@@ -250,11 +269,11 @@ def _centring_force(p: np.ndarray, s: np.ndarray) -> float:
     Zero without a washout."""
     if p[R.washout] == 0.0:
         return 0.0
-    x_e = s[X_E]
-    c = p[R.centring_c1] * s[W_LAG] + p[R.centring_c2] * s[W_LAG + 1] + p[R.centring_d] * x_e
-    lag, ahead = s[W_LAG : W_LAG + 2], s[W_NEXT : W_NEXT + 2]
+    x_e = s[X.x_e]
+    lag, ahead = s[X.centring : X.centring + 2], s[X.centring_next : X.centring_next + 2]
+    c = p[R.centring_c1] * lag[0] + p[R.centring_c2] * lag[1] + p[R.centring_d] * x_e
     a, b = p[R.centring_a11 : R.centring_b1], p[R.centring_b1 : R.centring_c1]
-    linear_map(a, b, lag, s[X_E : X_E + 1], ahead)
+    linear_map(a, b, lag, s[X.x_e : X.x_e + 1], ahead)
     lag[:] = ahead
     return p[R.shaker_mass] * c
 
@@ -280,32 +299,32 @@ def ifdl_rig_step(
         _step_force(p, s, _delayed(p, s, command[0]) - centring, kind, sp, ss, current)
     else:
         u = command[0]
-        shaker = s[RIG_STATE : RIG_STATE + int(p[R.shaker_states])]
+        shaker = s[X.shaker : X.shaker + int(p[R.shaker_states])]
         shaker_step(p[R.shaker_row :], shaker, u)
-        a_e = shaker[2]  # the servo's mean relative acceleration over the sample
-        before = s[BEFORE : BEFORE + 8]
-        before[:] = s[:8]
-        v_e = before[V_E] + a_e * p[R.dt]
-        x_e = before[X_E] + 0.5 * p[R.dt] * (before[V_E] + v_e)
+        a_e = shaker[SH.acceleration]  # the servo's mean relative acceleration
+        before = s[X.before : X.before + MOTION_SIZE]
+        before[:] = s[:MOTION_SIZE]
+        v_e = before[X.v_e] + a_e * p[R.dt]
+        x_e = before[X.x_e] + 0.5 * p[R.dt] * (before[X.v_e] + v_e)
         _step_shaker_acceleration(p, s, a_e, v_e, x_e, kind, sp, ss, current)
         limit = p[R.motor_force]
-        if abs(s[F_M]) > limit:  # the motor cannot give that force: saturate it
-            free = s[F_M]
-            s[:8] = before
+        if abs(s[X.f_m]) > limit:  # the motor cannot give that force: saturate it
+            free = s[X.f_m]
+            s[:MOTION_SIZE] = before
             _step_force(p, s, min(max(free, -limit), limit), kind, sp, ss, current)
-            if s[SAT_TICKS] == 0.0:
-                s[SAT_FIRST] = k
-            s[SAT_TICKS] += 1.0
+            if s[X.saturated_ticks] == 0.0:
+                s[X.first_saturated] = k
+            s[X.saturated_ticks] += 1.0
         truth[8] = u
-    specimen_commit(kind, sp, ss, s[X_S], s[V_S], current, p[R.dt])
-    truth[0], truth[1], truth[2] = s[X_S], s[V_S], s[A_S]
-    truth[3], truth[4], truth[5] = s[F_D], current, s[F_M]
-    truth[6], truth[7] = s[V_E], s[X_E]
+    specimen_commit(kind, sp, ss, s[X.x_s], s[X.v_s], current, p[R.dt])
+    truth[0], truth[1], truth[2] = s[X.x_s], s[X.v_s], s[X.a_s]
+    truth[3], truth[4], truth[5] = s[X.f_d], current, s[X.f_m]
+    truth[6], truth[7] = s[X.v_e], s[X.x_e]
 
 
 def _state_size(rig: IFDLRig) -> int:
     """The rig's own state, the shaker's and the force's delay line."""
-    return RIG_STATE + rig._shaker_state + rig._delay_length
+    return X.shaker + rig._shaker_state + rig._delay_length
 
 
 @transfer("ifdl_rig", IFDL_RIG_FIELDS, state_size=_state_size, step=ifdl_rig_step)
@@ -439,11 +458,11 @@ class IFDLRig:
 
     def events(self, state: np.ndarray, n_ticks: int) -> list[Event]:
         """Motor-force saturation of the shaker drive, from the final states ``(B, S)``."""
-        ticks = state[:, SAT_TICKS]
+        ticks = state[:, X.saturated_ticks]
         if self.motor_force is None or not np.any(ticks > 0):
             return []
         dt = self.dt
-        first = float(np.min(state[ticks > 0, SAT_FIRST]))
+        first = float(np.min(state[ticks > 0, X.first_saturated]))
         worst = int(np.max(ticks))
         limit = f"{self.motor_force / 1e3:.2f} kN"
         return [

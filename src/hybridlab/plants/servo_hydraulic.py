@@ -53,7 +53,7 @@ from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
-from hybridlab.parts import offsets
+from hybridlab.parts import offsets, width
 from hybridlab.plants.transfer_kind import transfer
 
 SERVO_TRUTH: tuple[Channel, ...] = (
@@ -91,8 +91,26 @@ NONLINEAR_FIELDS = (
 )  # fmt: skip
 """The row of the nonlinear form."""
 S, L, N = offsets(_SAMPLE), offsets(LINEAR_FIELDS), offsets(NONLINEAR_FIELDS)
-STATE_SIZE = 30
-"""``[q or x_v, its rate, f or P_L, x, ẋ]`` and the RK4 scratch (25 values)."""
+"""Indices of the sample's, the linear and the nonlinear form's fields in a row."""
+MOTION = (
+    ("valve", "SI"), ("valve_rate", "SI"), ("force", "SI"),
+    ("displacement", "m"), ("velocity", "m/s"),
+)  # fmt: skip
+"""``z``, what both forms integrate: the valve's state and its rate (``q``, ``q̇`` of the
+linear form; the spool's ``x_v``, ``ẋ_v``), the force state (``f``, N; ``P_L``, Pa), the
+piston's ``x`` and ``ẋ``."""
+Z = offsets(MOTION)
+"""Indices of the :data:`MOTION` values in ``z`` (``z[Z.velocity]``)."""
+Z_SIZE = width(MOTION)
+SERVO_STATE = (
+    ("z", "SI", Z_SIZE), ("k1", "SI", Z_SIZE), ("k2", "SI", Z_SIZE), ("k3", "SI", Z_SIZE),
+    ("k4", "SI", Z_SIZE), ("point", "SI", Z_SIZE),
+)  # fmt: skip
+"""The state of both forms: ``z`` (:data:`MOTION`), then the RK4 slopes and the point at
+which a stage evaluates them."""
+Q = offsets(SERVO_STATE)
+"""Indices of the :data:`SERVO_STATE` blocks (``s[Q.k1 : Q.k2]``)."""
+STATE_SIZE = width(SERVO_STATE)
 
 
 @njit(cache=True)
@@ -324,29 +342,30 @@ def _derivative(
     kind: int, p: np.ndarray, z: np.ndarray, u: float,
     specimen: int, sp: np.ndarray, ss: np.ndarray, dz: np.ndarray,
 ) -> float:  # fmt: skip
-    """``ż`` of ``z = [valve, valve rate, force state, x, ẋ]``; returns the actuator force."""
-    x, v = z[3], z[4]
+    """``ż`` of ``z`` (:data:`MOTION`); returns the actuator force."""
+    x, v = z[Z.displacement], z[Z.velocity]
+    valve, rate = z[Z.valve], z[Z.valve_rate]
     fs = specimen_force(specimen, sp, ss, x, v, 0.0)
     if kind == 0:
         a1b0, a2, a3 = p[L.a1_beta0], p[L.a2], p[L.a3]
         b1, b2, g, me = p[L.beta1], p[L.beta2], p[L.gain], p[L.moving_mass]
-        dz[0] = z[1]
-        dz[1] = a1b0 * (g * u - x) - b1 * z[1] - b2 * z[0]
-        dz[2] = z[0] - a2 * v - a3 * z[2]
-        force = z[2]
+        dz[Z.valve] = rate
+        dz[Z.valve_rate] = a1b0 * (g * u - x) - b1 * rate - b2 * valve
+        dz[Z.force] = valve - a2 * v - a3 * z[Z.force]
+        force = z[Z.force]
     else:
         kp, ks, wv, zv = p[N.kp], p[N.valve_gain], p[N.valve_frequency], p[N.valve_damping]
         kv, ps, area, be = p[N.flow_gain], p[N.supply_pressure], p[N.area], p[N.bulk_modulus]
         vt, cl, g, me = p[N.volume], p[N.leakage], p[N.gain], p[N.moving_mass]
-        dz[0] = z[1]
-        dz[1] = wv * wv * (ks * kp * (g * u - x) - z[0]) - 2.0 * zv * wv * z[1]
-        pl = z[2]
-        ratio = 1.0 - (pl / ps if z[0] >= 0.0 else -pl / ps)
-        flow = kv * z[0] * _signed_root(ratio)
-        dz[2] = 4.0 * be / vt * (flow - area * v - cl * pl)
+        dz[Z.valve] = rate
+        dz[Z.valve_rate] = wv * wv * (ks * kp * (g * u - x) - valve) - 2.0 * zv * wv * rate
+        pl = z[Z.force]
+        ratio = 1.0 - (pl / ps if valve >= 0.0 else -pl / ps)
+        flow = kv * valve * _signed_root(ratio)
+        dz[Z.force] = 4.0 * be / vt * (flow - area * v - cl * pl)
         force = area * pl
-    dz[3] = v
-    dz[4] = (force - fs) / me
+    dz[Z.displacement] = v
+    dz[Z.velocity] = (force - fs) / me
     return force
 
 
@@ -361,16 +380,23 @@ def servo_hydraulic_step(
     n_sub = int(p[S.substeps])
     h = p[S.dt] / n_sub
     u = command[0]
-    k1, k2, k3, k4, z = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]
+    y = s[Q.z : Q.k1]
+    k1, k2, k3, k4, z = (
+        s[Q.k1 : Q.k2],
+        s[Q.k2 : Q.k3],
+        s[Q.k3 : Q.k4],
+        s[Q.k4 : Q.point],
+        s[Q.point :],
+    )
     for _ in range(n_sub):
-        _derivative(kind, p, s[:5], u, specimen, sp, ss, k1)
-        rk4_points(s, k1, 0, h, z)
+        _derivative(kind, p, y, u, specimen, sp, ss, k1)
+        rk4_points(y, k1, 0, h, z)
         _derivative(kind, p, z, u, specimen, sp, ss, k2)
-        rk4_points(s, k2, 1, h, z)
+        rk4_points(y, k2, 1, h, z)
         _derivative(kind, p, z, u, specimen, sp, ss, k3)
-        rk4_points(s, k3, 2, h, z)
+        rk4_points(y, k3, 2, h, z)
         _derivative(kind, p, z, u, specimen, sp, ss, k4)
-        rk4_advance(s, k1, k2, k3, k4, h)
-    force = s[2] if kind == 0 else p[N.area] * s[2]
-    specimen_commit(specimen, sp, ss, s[3], s[4], 0.0, p[S.dt])
-    truth[0], truth[1], truth[2] = s[3], s[4], force
+        rk4_advance(y, k1, k2, k3, k4, h)
+    force = y[Z.force] if kind == 0 else p[N.area] * y[Z.force]
+    specimen_commit(specimen, sp, ss, y[Z.displacement], y[Z.velocity], 0.0, p[S.dt])
+    truth[0], truth[1], truth[2] = y[Z.displacement], y[Z.velocity], force

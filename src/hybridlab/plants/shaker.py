@@ -31,6 +31,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout, offsets, slot
 from hybridlab.units import unit_factor
 
 EQ_4_7_NUM: tuple[float, ...] = (-4.5632, 551.58, -53913.0, 2.5695e6, -5.7146e7)
@@ -41,6 +42,25 @@ EQ_4_7_DEN: tuple[float, ...] = (1.0, 56.674, 5578.1, 1.2798e5, 3.8598e6)
 
 KINE: float = unit_factor("kine", "velocity")
 """One kine in m/s (0.01): the output unit of Eq. (4.7)."""
+
+SHAKER_FIELDS = (
+    ("dt", "s"), ("states", "1"), ("a", "1", "entries"), ("b", "V^-1", "states"),
+    ("c", "m/s", "states"), ("d", "(m/s)/V"),
+)  # fmt: skip
+"""The row of :func:`shaker_step`: the sample, the order ``n`` of the discretised transfer
+function and its ``A`` (``n × n`` entries, row-major), ``B``, ``C``, ``D``."""
+SHAKER_STATE = (
+    ("velocity", "m/s"), ("stroke", "m"), ("acceleration", "m/s^2"),
+    ("x", "1", "states"), ("next", "1", "states"),
+)  # fmt: skip
+"""The state of :func:`shaker_step`: ``v_k``, ``s_k``, the mean acceleration of the last
+sample, the discrete state ``x`` and its next value."""
+P = offsets(SHAKER_FIELDS)
+"""Indices of the fields before ``A`` (``p[P.states]``)."""
+ROW = layout(SHAKER_FIELDS, ("states", "entries"))
+"""Where the :data:`SHAKER_FIELDS` start for ``(n, n²)``: ``slot(ROW.b, (n, n * n))``."""
+S = layout(SHAKER_STATE, ("states",))
+"""Where the :data:`SHAKER_STATE` values start for ``(n,)``."""
 
 
 @functools.lru_cache(maxsize=64)
@@ -123,8 +143,8 @@ class VelocityModeShaker:
 
     @property
     def state_size(self) -> int:
-        """``[v_k, s_k, a, x (n), scratch (n)]``: the state :func:`shaker_step` advances."""
-        return 3 + 2 * self.n_states
+        """The length of :data:`SHAKER_STATE`, the state :func:`shaker_step` advances."""
+        return slot(S.end, (self.n_states,))
 
     def reset(self, batch: int) -> None:
         """Shaker at rest: zero state, velocity, stroke and acceleration for ``batch`` copies."""
@@ -136,17 +156,17 @@ class VelocityModeShaker:
     @property
     def velocity(self) -> NDArray[np.float64]:
         """Current relative velocity ``v_k`` (m/s), (B,)."""
-        return self._s[:, 0].copy()
+        return self._s[:, slot(S.velocity, (self.n_states,))].copy()
 
     @property
     def stroke(self) -> NDArray[np.float64]:
         """Current stroke ``s_k`` (m), (B,)."""
-        return self._s[:, 1].copy()
+        return self._s[:, slot(S.stroke, (self.n_states,))].copy()
 
     @property
     def acceleration(self) -> NDArray[np.float64]:
         """Mean relative acceleration over the last step (m/s^2), (B,)."""
-        return self._s[:, 2].copy()
+        return self._s[:, slot(S.acceleration, (self.n_states,))].copy()
 
     def step(self, voltage: ArrayLike) -> NDArray[np.float64]:
         """Hold ``voltage`` (V, shape (B,)) over one sample; return ``v_{k+1}`` (m/s, (B,)).
@@ -208,25 +228,27 @@ class VelocityModeShaker:
 def shaker_step(p: NDArray[np.float64], s: NDArray[np.float64], u: float) -> float:
     """One sample of the ZOH shaker (class docstring): voltage ``u`` (V) held over it.
 
-    ``p = [dt, n, A, B, C, D]`` (:meth:`VelocityModeShaker.parameters`),
-    ``s = [v_k, s_k, ā, x, scratch]`` updated in place; returns ``v_{k+1}`` (m/s).
+    ``p``: :data:`SHAKER_FIELDS` (:meth:`VelocityModeShaker.parameters`); ``s``:
+    :data:`SHAKER_STATE`, updated in place; returns ``v_{k+1}`` (m/s).
     """
-    dt = p[0]
-    n = int(p[1])
-    a0, b0 = 2, 2 + n * n
-    c0 = b0 + n
-    x = s[3 : 3 + n]
-    nxt = s[3 + n : 3 + 2 * n]
+    dt = p[P.dt]
+    n = int(p[P.states])
+    rows, states = (n, n * n), (n,)
+    a0, b0, c0, d = P.a, slot(ROW.b, rows), slot(ROW.c, rows), slot(ROW.d, rows)
+    x0 = slot(S.x, states)
+    x = s[x0 : x0 + n]
+    nxt = s[slot(S.next, states) : slot(S.end, states)]
     for i in range(n):
         total = 0.0
         for j in range(n):
             total += p[a0 + i * n + j] * x[j]
         nxt[i] = total + p[b0 + i] * u
-    v_new = p[c0 + n] * u
+    v_new = p[d] * u
     for i in range(n):
         x[i] = nxt[i]
         v_new += nxt[i] * p[c0 + i]
-    s[1] = s[1] + 0.5 * dt * (s[0] + v_new)
-    s[2] = (v_new - s[0]) / dt
-    s[0] = v_new
+    v, stroke = slot(S.velocity, states), slot(S.stroke, states)
+    s[stroke] = s[stroke] + 0.5 * dt * (s[v] + v_new)
+    s[slot(S.acceleration, states)] = (v_new - s[v]) / dt
+    s[v] = v_new
     return v_new
