@@ -26,15 +26,18 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Pack, channel_index
+from hybridlab.contracts import Pack, channel_index
 from hybridlab.control.velocity_feedback import (
     COMPENSATIONS,
     VelocityFeedbackCompensation,
     velocity_feedback_step,
 )
+from hybridlab.control.velocity_feedback import STATE_SIZE as LEAD_STATE
 from hybridlab.devices.frame import COLUMNS, Frame
 from hybridlab.errors import ConfigError
+from hybridlab.parts import channels, layout, offsets, slot
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
+from hybridlab.plants.eft_shear_frame import PER_FLOOR, T
 from hybridlab.plants.eft_table import EFTShakeTable
 from hybridlab.plants.force_actuator import ServoHydraulics
 from hybridlab.plants.virtual_lab import VirtualLab
@@ -156,6 +159,14 @@ def read_compensation(ctx: Context, hydraulics: ServoHydraulics) -> VelocityFeed
 
 FIELDS = ("mode", "velocity", "spool", "force", "load_cell_gain", "mass_estimate", "comp")
 (E_MODE, E_VEL, E_SPOOL, E_FORCE, E_GLC, E_MEST, E_COMP) = range(7)
+EFT_OUTPUTS = (
+    ("ground_acceleration", "m/s^2"), ("effective_force_command", "N"),
+    ("compensation_voltage", "V"),
+)  # fmt: skip
+"""The outputs of :func:`eft_step`: the ground acceleration, ``P_eff`` and the velocity
+feedback's compensation voltage."""
+OUT = offsets(EFT_OUTPUTS)
+"""Indices of the :data:`EFT_OUTPUTS` (``out[OUT.compensation_voltage]``)."""
 
 
 class EFTTest:
@@ -187,11 +198,7 @@ class EFTTest:
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.eft", "eft_step", "eft_reset")
     command_outputs: tuple[str | None, ...] = ()
-    output_channels = (
-        Channel("ground_acceleration", "m/s^2"),
-        Channel("effective_force_command", "N"),
-        Channel("compensation_voltage", "V"),
-    )
+    output_channels = channels(EFT_OUTPUTS)
     batch = 1
 
     def __init__(
@@ -266,10 +273,10 @@ def eft_step(
 ) -> None:  # fmt: skip
     """Tick ``k``: steps 1–4 of the module docstring (the table: the record itself)."""
     peff = -p[E_MEST] * ag[k]
-    out[0] = ag[k]
-    out[1] = peff
+    out[OUT.ground_acceleration] = ag[k]
+    out[OUT.effective_force_command] = peff
     if p[E_MODE] < 0.0:  # shake table
-        out[2] = 0.0
+        out[OUT.compensation_voltage] = 0.0
         command[0] = ag[k]
         return
     comp = 0.0
@@ -278,7 +285,7 @@ def eft_step(
             p[int(p[E_COMP]) :], s,
             measured[int(p[E_VEL])], measured[int(p[E_SPOOL])], measured[int(p[E_FORCE])],
         )  # fmt: skip
-    out[2] = comp
+    out[OUT.compensation_voltage] = comp
     command[0] = p[E_GLC] * peff + comp
 
 
@@ -373,6 +380,14 @@ def read_shear_frame(ctx: Context) -> tuple[np.ndarray, list[Frame]]:
 
 SHEAR_FIELDS = ("mode", "floors", "load_cell_gain", "mass_estimate", "comp")
 (Q_MODE, Q_N, Q_GLC, Q_MEST, Q_COMP) = range(5)
+SHEAR_EFT_OUTPUTS = (
+    ("ground_acceleration", "m/s^2"), ("effective_force_command", "N", "floors"),
+    ("compensation_voltage", "V", "floors"),
+)  # fmt: skip
+"""The outputs of :func:`shear_eft_step`: the ground acceleration, each floor's ``P_eff``
+and compensation voltage."""
+SHEAR_OUT = layout(SHEAR_EFT_OUTPUTS, ("floors",))
+"""Where the :data:`SHEAR_EFT_OUTPUTS` start for ``(n,)``."""
 
 
 class ShearFrameTest:
@@ -418,11 +433,7 @@ class ShearFrameTest:
         self.limits = list(limits or [])
         self.ramp_time = ramp_time
         self.integrators: list = []
-        self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            *(Channel(f"effective_force_command_{i + 1}", "N") for i in range(self.n)),
-            *(Channel(f"compensation_voltage_{i + 1}", "V") for i in range(self.n)),
-        )
+        self.output_channels = channels(SHEAR_EFT_OUTPUTS, floors=self.n)
         self.summary = (("floor_displacement_1", 1e3, "mm"), (f"floor_displacement_{self.n}",
                         1e3, "mm"))  # fmt: skip
         self.attributes: dict[str, object] = {
@@ -443,7 +454,7 @@ class ShearFrameTest:
         pack.add("mass_estimate", plant.mass_estimates, (self.n,))
         block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
         pack.add_block("comp", block)
-        return pack.array(), 2 * self.n
+        return pack.array(), LEAD_STATE * self.n
 
 
 @njit(cache=True)
@@ -453,18 +464,21 @@ def shear_eft_step(
 ) -> None:  # fmt: skip
     """Tick ``k`` of every floor's actuator (the table: the record itself)."""
     n = int(p[Q_N])
-    out[0] = ag[k]
+    floors = (n,)
+    out[slot(SHEAR_OUT.ground_acceleration, floors)] = ag[k]
+    forces = slot(SHEAR_OUT.effective_force_command, floors)
+    voltages = slot(SHEAR_OUT.compensation_voltage, floors)
     for i in range(n):
         peff = -p[int(p[Q_MEST]) + i] * ag[k]
-        out[1 + i] = peff
+        out[forces + i] = peff
         comp = 0.0
         if p[Q_MODE] > 0.0:
-            r = 6 * i
+            floor = measured[PER_FLOOR * i : PER_FLOOR * (i + 1)]
             comp = velocity_feedback_step(
-                p[int(p[Q_COMP]) :], s[2 * i : 2 * i + 2],
-                measured[r + 1], measured[r + 4], measured[r + 3],
+                p[int(p[Q_COMP]) :], s[LEAD_STATE * i : LEAD_STATE * (i + 1)],
+                floor[T.floor_velocity], floor[T.spool_opening], floor[T.floor_force],
             )  # fmt: skip
-        out[1 + n + i] = comp
+        out[voltages + i] = comp
         if p[Q_MODE] >= 0.0:
             command[i] = p[Q_GLC] * peff + comp
     if p[Q_MODE] < 0.0:

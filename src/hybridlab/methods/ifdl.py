@@ -38,7 +38,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.contracts import Limit, Pack, PhysicalSide, channel_index
 from hybridlab.control.shaker_compensation import ShakerCompensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators import StructureIntegrator
@@ -46,6 +46,7 @@ from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     ENERGIES,
     P_ENERGY,
+    P_NDEV,
     NumericalSubstructure,
     as_excitation,
     device_response,
@@ -54,6 +55,7 @@ from hybridlab.integrators.substructure import (
     substructure_energies,
     substructure_reset,
 )
+from hybridlab.parts import FieldSpec, channels, layout, slot
 from hybridlab.plants.ifdl import IFDLSlab
 from hybridlab.registry import (
     Context,
@@ -85,15 +87,17 @@ FIELDS = (
 S_VCMD = 0
 _HEAD = 1  # method state before the structure's block: the velocity command
 
-OUTPUTS: tuple[Channel, ...] = (
-    Channel("ground_acceleration", "m/s^2"),
-    Channel("structure_displacement", "m"),
-    Channel("structure_velocity", "m/s"),
-    Channel("structure_acceleration", "m/s^2"),
-    Channel("shaker_velocity_command", "m/s"),
-)
-"""What the method records each tick, before the floor velocities of an MDOF structure and
-the energies."""
+IFDL_OUTPUTS: tuple[FieldSpec, ...] = (
+    ("ground_acceleration", "m/s^2"), ("structure_displacement", "m"),
+    ("structure_velocity", "m/s"), ("structure_acceleration", "m/s^2"),
+    ("shaker_velocity_command", "m/s"), ("floor_velocity", "m/s", "floors"),
+    *((f"energy_{name}", "J") for name in ENERGIES),
+)  # fmt: skip
+"""What the method records each tick: the ground acceleration, the structure's response at
+the damper, the shaker's velocity command, the floor velocities of an MDOF structure (none
+of an SDOF one) and the energies (left out with ``energy = false``, the last fields)."""
+OUT = layout(IFDL_OUTPUTS, ("floors",))
+"""Where the :data:`IFDL_OUTPUTS` start for ``(n_floors,)``."""
 
 
 class IFDLTest:
@@ -169,10 +173,9 @@ class IFDLTest:
         self.ramp_time = ramp_time
         self.command_outputs: tuple[str | None, ...] = ()  # the drive is not recorded
         n = structure.n_dof
-        floors = [Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n)] if n > 1 else []
-        self.n_floors = len(floors)
-        energies = [Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())]
-        self.output_channels = OUTPUTS + tuple(floors) + tuple(energies)
+        self.n_floors = n if n > 1 else 0
+        recorded = IFDL_OUTPUTS if energy else IFDL_OUTPUTS[: -len(ENERGIES)]
+        self.output_channels = channels(recorded, floors=self.n_floors)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
             "dof_names": list(structure.dof_names),
@@ -266,7 +269,7 @@ def ifdl_step(
 ) -> None:  # fmt: skip
     """Tick ``k`` of 000 §3.3 (module docstring); ``measured`` is the exchange of ``k − 1``."""
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
-    n_dev = int(ps[1])
+    n_dev = int(ps[P_NDEV])
     f_dev = s[s.size - n_dev :]
     f_d = measured[int(p[P_FD])]
     if k > 0:
@@ -283,11 +286,18 @@ def ifdl_step(
         drive = compensator_step(pc, sc, s[S_VCMD], measured[int(p[P_VE])], measured[int(p[P_XE])])
     command[0] = drive
     command[1] = p[P_CURRENT]
-    out[0], out[1], out[2], out[3], out[4] = ag[k], x_a, v_a, a_a, s[S_VCMD]
-    floors = int(p[P_FLOORS])
-    dof_velocities(ps, ss, out[5 : 5 + floors])
+    n_floors = int(p[P_FLOORS])
+    floors = (n_floors,)
+    out[slot(OUT.ground_acceleration, floors)] = ag[k]
+    out[slot(OUT.structure_displacement, floors)] = x_a
+    out[slot(OUT.structure_velocity, floors)] = v_a
+    out[slot(OUT.structure_acceleration, floors)] = a_a
+    out[slot(OUT.shaker_velocity_command, floors)] = s[S_VCMD]
+    at = slot(OUT.floor_velocity, floors)
+    dof_velocities(ps, ss, out[at : at + n_floors])
     if ps[P_ENERGY] > 0.0:
-        substructure_energies(ps, ss, out[5 + floors : 5 + floors + len(ENERGIES)])
+        at = slot(OUT.energy_input, floors)
+        substructure_energies(ps, ss, out[at : at + len(ENERGIES)])
 
 
 @method("ifdl", ("structure", "excitation", "specimen", "lab", "controller", "sensors", "limits"))

@@ -65,7 +65,11 @@ from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_inde
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.substructure import ENERGIES
+from hybridlab.parts import slot
 from hybridlab.plants.coupler import (
+    IDENTITY,
+    C,
+    G,
     RigidLinkSetup,
     setup_forward,
     setup_inverse,
@@ -454,23 +458,23 @@ def marths_step(
     em = p[int(p[Q_EMAT]) :]
     es = s[int(p[Q_ESTATE]) :]
     fdof = p[int(p[Q_FDOF]) : int(p[Q_FDOF]) + n_f]
-    n_scr = 4 * n_a + 12
+    n_scr = slot(G.end, (n_a,))  # the setup's inverse scratch
     prev = scratch[n_scr : n_scr + n_t]
     acc = scratch[n_scr + n_t : n_scr + 2 * n_t]
     # step 1: the measured strokes → the trial estimates
     for i in range(n_a):
         strokes[i] = measured[int(p[meas + i])]
     setup_inverse(ps, strokes, pose, scratch)
-    kind = int(ps[0])
+    kind = int(ps[C.kind])
     for j in range(n_t):
         prev[j] = d_est[j]
-    if kind == 3:  # identity: the strokes are the trial DOFs
+    if kind == IDENTITY:  # the strokes are the trial DOFs
         for j in range(n_t):
             d_est[j] = strokes[j]
     else:
         col = 0
         for dof in range(3):
-            if ps[2 + dof] > 0.0:
+            if ps[C.free + dof] > 0.0:
                 d_est[col] = pose[dof]
                 col += 1
     # step 2: the interface force from backward differences (0 at k = 0)
@@ -501,13 +505,13 @@ def marths_step(
     target = scratch[:n_a]
     trial = scratch[4 * n_a : 4 * n_a + 3]
     trial[0], trial[1], trial[2] = 0.0, 0.0, 0.0
-    kind = int(ps[0])
+    kind = int(ps[C.kind])
     col = 0
     for dof in range(3):
-        if kind != 3 and ps[2 + dof] > 0.0:
+        if kind != IDENTITY and ps[C.free + dof] > 0.0:
             trial[dof] = p[tmap + col] * ns[int(p[tdof + col])]
             col += 1
-    if kind == 3:
+    if kind == IDENTITY:
         for j in range(n_t):
             target[j] = p[tmap + j] * ns[int(p[tdof + j])]
     else:

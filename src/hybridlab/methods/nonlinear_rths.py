@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide
+from hybridlab.contracts import Limit, Pack, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.nonlinear import (
@@ -33,11 +33,12 @@ from hybridlab.integrators.nonlinear import (
     nonlinear_reset,
 )
 from hybridlab.methods.rths_interface import (
+    INTERFACE_OUTPUTS,
     delayed_forces,
     interface_command_outputs,
     interface_indices,
-    interface_outputs,
 )
+from hybridlab.parts import channels, layout, slot
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 from hybridlab.structures.nonlinear import NonlinearStructure
 
@@ -48,6 +49,15 @@ FIELDS = (
 )  # fmt: skip
 (P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_DELAY, P_HIST) = range(8)
 (P_STRUCT, P_SSTATE, P_COMP, P_CSTATE) = range(8, 12)
+NONLINEAR_RTHS_OUTPUTS = (
+    *INTERFACE_OUTPUTS,
+    *((f"energy_{name}", "J") for name in ENERGIES),
+    ("newton_residual", "N"),
+)
+"""The outputs of :func:`nonlinear_rths_step`: those of every actuator RTHS, the energy
+balance of the numerical substructure and the HHT scheme's Newton residual."""
+OUT = layout(NONLINEAR_RTHS_OUTPUTS, ("floors", "devices"))
+"""Where the :data:`NONLINEAR_RTHS_OUTPUTS` start for ``(n, n_dev)``."""
 
 
 class NonlinearRTHSTest:
@@ -114,11 +124,7 @@ class NonlinearRTHSTest:
         self.limits = list(limits)
         self.ramp_time = ramp_time
         n = integrator.n
-        self.output_channels = (
-            *interface_outputs(n, n_dev),
-            *(Channel(f"energy_{name}", "J") for name in ENERGIES),
-            Channel("newton_residual", "N"),
-        )
+        self.output_channels = channels(NONLINEAR_RTHS_OUTPUTS, floors=n, devices=n_dev)
         self.command_outputs: tuple[str | None, ...] = interface_command_outputs(n_dev)
         self.integrators: list[object] = []  # its guard is the integrator's own
         self.attributes: dict[str, object] = {
@@ -181,6 +187,8 @@ def nonlinear_rths_step(
     structure…, compensator of each device…]``.
     """
     n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
+    counts = (n, n_dev)
+    target = slot(OUT.target_displacement, counts)
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
     f_dev = s[:n_dev]
     forces, disp = int(p[P_FORCES]), int(p[P_DISP])
@@ -199,16 +207,18 @@ def nonlinear_rths_step(
         else:
             s[n_dev + j] = d
         command[j] = s[n_dev + j]
-        out[1 + 2 * n + n_dev + j] = d
-    out[0] = ag[k]
+        out[target + j] = d
+    out[slot(OUT.ground_acceleration, counts)] = ag[k]
+    x, v = slot(OUT.floor_displacement, counts), slot(OUT.floor_velocity, counts)
     for i in range(n):
-        out[1 + i] = ss[i]
-        out[1 + n + i] = ss[n + i]
+        out[x + i] = ss[i]
+        out[v + i] = ss[n + i]
+    at = slot(OUT.displacement_command, counts)
     for j in range(n_dev):
-        out[1 + 2 * n + j] = command[j]
-    e0 = 1 + 2 * n + 2 * n_dev
-    energies(ps, ss, out[e0 : e0 + 7])
-    out[e0 + 7] = newton_residual(ps, ss)
+        out[at + j] = command[j]
+    at = slot(OUT.energy_input, counts)
+    energies(ps, ss, out[at : at + len(ENERGIES)])
+    out[slot(OUT.newton_residual, counts)] = newton_residual(ps, ss)
 
 
 INTEGRATOR_NAMES = {

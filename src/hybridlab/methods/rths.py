@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide
+from hybridlab.contracts import Limit, Pack, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.devices.specimen import KelvinVoigt, LinearSpring
 from hybridlab.devices.viscous import LinearViscousDamper
@@ -86,11 +86,12 @@ from hybridlab.integrators.substructure import (
 )
 from hybridlab.methods import nonlinear_rths
 from hybridlab.methods.rths_interface import (
+    INTERFACE_OUTPUTS,
     delayed_forces,
     interface_command_outputs,
     interface_indices,
-    interface_outputs,
 )
+from hybridlab.parts import channels, layout, slot
 from hybridlab.registry import (
     Context,
     Field,
@@ -120,6 +121,16 @@ FIELDS = (
 )
 (P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_NREF, P_DELAY, P_HIST) = range(9)
 (P_STRUCT, P_SSTATE, P_COMP, P_CSTATE, P_REF, P_RSTATE) = range(9, 15)
+RTHS_OUTPUTS = (
+    *INTERFACE_OUTPUTS,
+    ("reference_displacement", "m", "references"),
+    *((f"energy_{name}", "J") for name in ENERGIES),
+)
+"""The outputs of :func:`rths_step`: those of every actuator RTHS, the reference
+structure's displacements, the substructure's energies (left out with ``energy = false``,
+the last fields)."""
+OUT = layout(RTHS_OUTPUTS, ("floors", "devices", "references"))
+"""Where the :data:`RTHS_OUTPUTS` start for ``(n, n_dev, n_ref)``."""
 
 
 class RTHSTest:
@@ -205,11 +216,8 @@ class RTHSTest:
         self.ramp_time = ramp_time
         n = self.numerical.n
         n_ref = self.reference.n if self.reference else 0
-        self.output_channels = (
-            *interface_outputs(n, n_dev),
-            *(Channel(f"reference_displacement_{i + 1}", "m") for i in range(n_ref)),
-            *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
-        )
+        recorded = RTHS_OUTPUTS if energy else RTHS_OUTPUTS[: -len(ENERGIES)]
+        self.output_channels = channels(recorded, floors=n, devices=n_dev, references=n_ref)
         self.command_outputs: tuple[str | None, ...] = interface_command_outputs(n_dev)
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -279,6 +287,8 @@ def rths_step(
     f_dev = s[:n_dev]
     forces, disp = int(p[P_FORCES]), int(p[P_DISP])
     n_ref = int(p[P_NREF])
+    counts = (n, n_dev, n_ref)
+    target = slot(OUT.target_displacement, counts)
     delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
     delayed_forces(measured, p, forces, s, h0, delay, f_dev)  # step 1: the forces of t_{k−n}
     if k > 0:  # step 2
@@ -297,18 +307,21 @@ def rths_step(
         else:
             s[n_dev + j] = d
         command[j] = s[n_dev + j]
-        out[1 + 2 * n + n_dev + j] = d
-    out[0] = ag[k]
-    dof_displacements(ps, ss, out[1 : 1 + n])
-    dof_velocities(ps, ss, out[1 + n : 1 + 2 * n])
+        out[target + j] = d
+    out[slot(OUT.ground_acceleration, counts)] = ag[k]
+    x, v = slot(OUT.floor_displacement, counts), slot(OUT.floor_velocity, counts)
+    dof_displacements(ps, ss, out[x : x + n])
+    dof_velocities(ps, ss, out[v : v + n])
+    at = slot(OUT.displacement_command, counts)
     for j in range(n_dev):
-        out[1 + 2 * n + j] = command[j]
-    first = 1 + 2 * n + 2 * n_dev
+        out[at + j] = command[j]
     if n_ref > 0:
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-        ahead_displacements(pr, sr, out[first : first + n_ref])
+        at = slot(OUT.reference_displacement, counts)
+        ahead_displacements(pr, sr, out[at : at + n_ref])
     if ps[P_ENERGY] > 0.0:
-        substructure_energies(ps, ss, out[first + n_ref : first + n_ref + len(ENERGIES)])
+        at = slot(OUT.energy_input, counts)
+        substructure_energies(ps, ss, out[at : at + len(ENERGIES)])
 
 
 def linear_part(specimen: object) -> tuple[float, float]:

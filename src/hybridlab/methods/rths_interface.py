@@ -20,6 +20,7 @@ from numba import njit
 from hybridlab.contracts import Channel, PhysicalSide, channel_index
 from hybridlab.control.compensation import Compensator
 from hybridlab.errors import ConfigError
+from hybridlab.parts import FieldSpec, channels
 
 
 def interface_indices(
@@ -75,17 +76,23 @@ def interface_indices(
     return forces, displacements
 
 
+INTERFACE_OUTPUTS: tuple[FieldSpec, ...] = (
+    ("ground_acceleration", "m/s^2"),
+    ("floor_displacement", "m", "floors"),
+    ("floor_velocity", "m/s", "floors"),
+    ("displacement_command", "m", "devices"),
+    ("target_displacement", "m", "devices"),
+)
+"""The first outputs of every actuator RTHS (a :func:`~hybridlab.parts.layout` over the
+counts ``floors`` and ``devices``): the ground acceleration, the displacement and velocity
+of each floor, the command and the target of each device."""
+
+
 def interface_outputs(n_floors: int, n_devices: int) -> tuple[Channel, ...]:
-    """The first output channels of every actuator RTHS: ``ground_acceleration`` (m/s²),
+    """The channels of :data:`INTERFACE_OUTPUTS`: ``ground_acceleration`` (m/s²),
     ``floor_displacement_i`` (m) and ``floor_velocity_i`` (m/s) of the ``n_floors``
     floors, ``displacement_command_j`` and ``target_displacement_j`` (m) of each device."""
-    return (
-        Channel("ground_acceleration", "m/s^2"),
-        *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n_floors)),
-        *(Channel(f"floor_velocity_{i + 1}", "m/s") for i in range(n_floors)),
-        *(Channel(f"displacement_command_{j + 1}", "m") for j in range(n_devices)),
-        *(Channel(f"target_displacement_{j + 1}", "m") for j in range(n_devices)),
-    )
+    return channels(INTERFACE_OUTPUTS, floors=n_floors, devices=n_devices)
 
 
 def interface_command_outputs(n_devices: int) -> tuple[str | None, ...]:

@@ -53,11 +53,22 @@ from hybridlab.contracts import Channel, Limit, PhysicalSide
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.methods.rths_interface import (
+    INTERFACE_OUTPUTS,
     interface_command_outputs,
     interface_indices,
     interface_outputs,
 )
+from hybridlab.parts import starts
 from hybridlab.structures.opensees_model import OpenSeesScript, OpenSeesSubstructure
+
+OPENSEES_OUTPUTS = (
+    *INTERFACE_OUTPUTS,
+    ("model_reaction", "N", "imposed"),
+    ("energy_interface", "J"),
+)
+"""The outputs of :meth:`OpenSeesRTHS.step`: those of every actuator RTHS, the model's
+reaction at each displacement-imposed device (named by the device's number) and the
+interface work."""
 
 
 class OpenSeesRTHS:
@@ -149,6 +160,8 @@ class OpenSeesRTHS:
             *(Channel(f"model_reaction_{j + 1}", "N") for j in imposed),
             Channel("energy_interface", "J"),
         )
+        # where each of the OPENSEES_OUTPUTS starts
+        self.out = starts(OPENSEES_OUTPUTS, floors=n, devices=n_dev, imposed=len(imposed))
         self.command_outputs: tuple[str | None, ...] = interface_command_outputs(n_dev)
         self.attributes: dict[str, object] = {
             "dof_names": [f"node {node} dof {dof}" for node, dof in self.substructure.response],
@@ -197,7 +210,7 @@ class OpenSeesRTHS:
             work[imposed] = 0.5 * (self.f_previous[imposed] + self.f_dev[imposed])
             self.interface_energy += float((sub.displacements() - before) @ work)
         self.f_previous[:] = self.f_dev
-        n = len(sub.response)
+        at = self.out
         for j in range(n_dev):
             d, v, a = sub.device(j)
             if self.compensator is not None:  # steps 3–4
@@ -206,15 +219,15 @@ class OpenSeesRTHS:
                 command[j] = compensator_step(self.compensator_row, state, d, v, a, xm)
             else:
                 command[j] = d
-            out[1 + 2 * n + j] = command[j]
-            out[1 + 2 * n + n_dev + j] = d
-        out[0] = self.excitation[0, k]
+            out[at.displacement_command + j] = command[j]
+            out[at.target_displacement + j] = d
+        out[at.ground_acceleration] = self.excitation[0, k]
         x, v = sub.response_state()
-        out[1 : 1 + n] = x
-        out[1 + n : 1 + 2 * n] = v
+        out[at.floor_displacement : at.floor_velocity] = x
+        out[at.floor_velocity : at.displacement_command] = v
         for i, j in enumerate(sub.imposed):
-            out[1 + 2 * n + 2 * n_dev + i] = sub.reaction[j]
-        out[1 + 2 * n + 2 * n_dev + len(sub.imposed)] = self.interface_energy
+            out[at.model_reaction + i] = sub.reaction[j]
+        out[at.energy_interface] = self.interface_energy
 
 
 @njit(cache=True)

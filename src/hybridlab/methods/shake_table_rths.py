@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_index
+from hybridlab.contracts import Limit, Pack, PhysicalSide, channel_index
 from hybridlab.control.semi_active import STATE_SIZE as LAW_STATE
 from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
 from hybridlab.errors import ConfigError
@@ -53,6 +53,7 @@ from hybridlab.integrators.substructure import (
     substructure_energies,
     substructure_reset,
 )
+from hybridlab.parts import channels, layout, slot
 from hybridlab.registry import (
     Context,
     Field,
@@ -69,6 +70,19 @@ FIELDS = (
 )  # fmt: skip
 (P_NDOF, P_FORCE, P_FRIC, P_ALPHA, P_LAW, P_STRUCT, P_LSTATE, P_SSTATE) = range(8)
 S_FORCES = 0  # [damper force, friction force]
+ST_RTHS_OUTPUTS = (
+    ("ground_acceleration", "m/s^2"), ("isolation_displacement", "m"),
+    ("isolation_velocity", "m/s"), ("absolute_acceleration", "m/s^2"),
+    ("desired_force", "N"), ("current_command", "A"), ("friction_force", "N"),
+    ("floor_displacement", "m", "floors"), ("floor_absolute_acceleration", "m/s^2", "floors"),
+    *((f"energy_{name}", "J") for name in ENERGIES),
+)  # fmt: skip
+"""The outputs of :func:`st_rths_step`: the ground acceleration, the isolation layer's
+displacement, velocity and absolute acceleration, the law's desired force and current
+command, the friction force, each floor's displacement and absolute acceleration, the
+substructure's energies (left out with ``energy = false``, the last fields)."""
+OUT = layout(ST_RTHS_OUTPUTS, ("floors",))
+"""Where the :data:`ST_RTHS_OUTPUTS` start for ``(n,)``."""
 
 
 class ShakeTableRTHS:
@@ -139,18 +153,8 @@ class ShakeTableRTHS:
         self.force_index = channel_index(side.measurement_channels, "damper_force")
         self.limits, self.ramp_time = list(limits), ramp_time
         n = self.numerical.n
-        self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            Channel("isolation_displacement", "m"),
-            Channel("isolation_velocity", "m/s"),
-            Channel("absolute_acceleration", "m/s^2"),
-            Channel("desired_force", "N"),
-            Channel("current_command", "A"),
-            Channel("friction_force", "N"),
-            *(Channel(f"floor_displacement_{i + 1}", "m") for i in range(n)),
-            *(Channel(f"floor_absolute_acceleration_{i + 1}", "m/s^2") for i in range(n)),
-            *(Channel(f"energy_{name}", "J") for name in (ENERGIES if energy else ())),
-        )
+        recorded = ST_RTHS_OUTPUTS if energy else ST_RTHS_OUTPUTS[: -len(ENERGIES)]
+        self.output_channels = channels(recorded, floors=n)
         self.command_outputs: tuple[str | None, ...] = (None, None, "current_command")
         self.integrators = list(integrators)
         self.attributes: dict[str, object] = {
@@ -206,15 +210,23 @@ def st_rths_step(
         k, p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :], x, v, ag[k], fmeas
     )
     command[0], command[1], command[2] = x, v, current  # step 5
-    out[0] = ag[k]
-    out[1], out[2], out[3] = x, v, a + ag[k]
-    out[4], out[5], out[6] = desired, current, forces[1]
-    dof_displacements(ps, ss, out[7 : 7 + n])
-    dof_accelerations(ps, ss, out[7 + n : 7 + 2 * n])
+    floors = (n,)
+    out[slot(OUT.ground_acceleration, floors)] = ag[k]
+    out[slot(OUT.isolation_displacement, floors)] = x
+    out[slot(OUT.isolation_velocity, floors)] = v
+    out[slot(OUT.absolute_acceleration, floors)] = a + ag[k]
+    out[slot(OUT.desired_force, floors)] = desired
+    out[slot(OUT.current_command, floors)] = current
+    out[slot(OUT.friction_force, floors)] = forces[1]
+    at = slot(OUT.floor_displacement, floors)
+    dof_displacements(ps, ss, out[at : at + n])
+    at = slot(OUT.floor_absolute_acceleration, floors)
+    dof_accelerations(ps, ss, out[at : at + n])
     for i in range(n):
-        out[7 + n + i] += ag[k]
+        out[at + i] += ag[k]
     if ps[P_ENERGY] > 0.0:
-        substructure_energies(ps, ss, out[7 + 2 * n : 7 + 2 * n + len(ENERGIES)])
+        at = slot(OUT.energy_input, floors)
+        substructure_energies(ps, ss, out[at : at + len(ENERGIES)])
 
 
 _FRICTION = {"force": Field("force", 0.0), "alpha": Field("dimensionless", 200.0)}

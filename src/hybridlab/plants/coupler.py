@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from hybridlab.errors import ConfigError
+from hybridlab.parts import layout, offsets, slot, starts, width
 
 RIGID_LINK, COUPLER_EXACT, COUPLER_PACKAGE, IDENTITY = 0, 1, 2, 3
 """Kernel codes of the setups."""
@@ -44,9 +45,28 @@ MARTHS_LEVER = 0.295394
 """``d_v`` of both benchmark actuators (m)."""
 MARTHS_ANGLE = math.radians(25.4633)
 """``α₂ = −α₁`` of the benchmark (rad)."""
-S_HEAD, S_NA, S_FREE = 0, 1, 2
-"""Row: ``[kind, n_a, free x, free y, free θ, (r_x, r_y, e_x, e_y, L) per actuator]``
-(``L = 0`` for a projected, infinitely long link)."""
+LINK_FIELDS = (("r_x", "m"), ("r_y", "m"), ("e_x", "1"), ("e_y", "1"), ("length", "m"))
+"""One actuator's link: its pin ``r_i`` on the coupler, its direction ``e_i`` at rest and its
+length ``L_i`` (``0`` for a projected, infinitely long link)."""
+K = offsets(LINK_FIELDS)
+"""Indices of the :data:`LINK_FIELDS` in a link's row (``p[link + K.length]``)."""
+LINK_SIZE = width(LINK_FIELDS)
+SETUP_FIELDS = (
+    ("kind", "1"), ("actuators", "1"), ("free", "1", len(DOF_NAMES)),
+    ("links", "SI", f"{LINK_SIZE} * actuators"),
+)  # fmt: skip
+"""The row of a setup: its kernel code, the actuators ``n_a``, a flag of each of ``x, y, θ``
+(1: a trial DOF, 0: held), then the :data:`LINK_FIELDS` of each actuator."""
+C = offsets(SETUP_FIELDS)
+"""Indices of the :data:`SETUP_FIELDS` in a row (``p[C.actuators]``)."""
+INVERSE_SCRATCH = (
+    ("strokes", "m", "actuators"), ("tangent", "SI", f"{len(DOF_NAMES)} * actuators"),
+    ("normal", "SI", len(DOF_NAMES) ** 2), ("right_side", "SI", len(DOF_NAMES)),
+)  # fmt: skip
+"""The scratch of :func:`setup_inverse`'s Gauss–Newton: the strokes of the pose, the
+tangent (``n_a × 3``), the normal equations' matrix and their right-hand side."""
+G = layout(INVERSE_SCRATCH, ("actuators",))
+"""Where the :data:`INVERSE_SCRATCH` blocks start for ``(n_a,)``."""
 
 
 class RigidLinkSetup:
@@ -189,18 +209,19 @@ class IdentitySetup:
 
 
 def setup_scratch_size(n_actuators: int) -> int:
-    """Scratch of :func:`setup_inverse`: strokes, tangent, normal equations."""
-    return n_actuators + 3 * n_actuators + 12
+    """Length of the scratch of :func:`setup_inverse` (:data:`INVERSE_SCRATCH`)."""
+    return starts(INVERSE_SCRATCH, actuators=n_actuators).end
 
 
 @njit(cache=True)
 def setup_forward(p: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
     """Strokes ``s_i(q)`` (module docstring) of the pose ``q = (x, y, θ)``."""
-    n = int(p[S_NA])
+    n = int(p[C.actuators])
     c, s = math.cos(q[2]), math.sin(q[2])
     for i in range(n):
-        row = 5 + 5 * i
-        rx, ry, ex, ey, length = p[row], p[row + 1], p[row + 2], p[row + 3], p[row + 4]
+        link = p[C.links + LINK_SIZE * i : C.links + LINK_SIZE * (i + 1)]
+        rx, ry, ex, ey = link[K.r_x], link[K.r_y], link[K.e_x], link[K.e_y]
+        length = link[K.length]
         dx = q[0] + c * rx - s * ry - rx
         dy = q[1] + s * rx + c * ry - ry
         if length == 0.0:
@@ -212,11 +233,12 @@ def setup_forward(p: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
 @njit(cache=True)
 def setup_tangent(p: np.ndarray, q: np.ndarray, jac: np.ndarray) -> None:
     """``∂s_i/∂(x, y, θ)`` into ``jac`` (n_a × 3)."""
-    n = int(p[S_NA])
+    n = int(p[C.actuators])
     c, s = math.cos(q[2]), math.sin(q[2])
     for i in range(n):
-        row = 5 + 5 * i
-        rx, ry, ex, ey, length = p[row], p[row + 1], p[row + 2], p[row + 3], p[row + 4]
+        link = p[C.links + LINK_SIZE * i : C.links + LINK_SIZE * (i + 1)]
+        rx, ry, ex, ey = link[K.r_x], link[K.r_y], link[K.e_x], link[K.e_y]
+        length = link[K.length]
         dx = q[0] + c * rx - s * ry - rx
         dy = q[1] + s * rx + c * ry - ry
         tx, ty = -s * rx - c * ry, c * rx - s * ry  # ∂(R r)/∂θ
@@ -235,12 +257,12 @@ def setup_tangent(p: np.ndarray, q: np.ndarray, jac: np.ndarray) -> None:
 def setup_inverse(p: np.ndarray, strokes: np.ndarray, q: np.ndarray, scratch: np.ndarray) -> None:
     """The pose ``q = (x, y, θ)`` of measured ``strokes`` (module docstring): closed form
     for the two-actuator coupler, Gauss–Newton from rest for the general setup."""
-    kind = int(p[S_HEAD])
+    kind = int(p[C.kind])
     if kind == IDENTITY:
         return
     if kind == COUPLER_EXACT or kind == COUPLER_PACKAGE:
-        rx1, ry1 = p[5], p[6]
-        ry2 = p[11]
+        rx1, ry1 = p[C.links + K.r_x], p[C.links + K.r_y]
+        ry2 = p[C.links + LINK_SIZE + K.r_y]
         lever = math.hypot(rx1, ry1)
         a1 = math.atan2(ry1, rx1)
         d = (strokes[0] - strokes[1]) / (2.0 * ry2)  # 2 d_v sin α₂ = 2 r_y,2
@@ -250,12 +272,13 @@ def setup_inverse(p: np.ndarray, strokes: np.ndarray, q: np.ndarray, scratch: np
         q[1] = 0.0
         q[2] = theta
         return
-    n = int(p[S_NA])
-    free = p[S_FREE : S_FREE + 3]
-    s_now = scratch[:n]
-    jac = scratch[n : 4 * n].reshape((n, 3))
-    a = scratch[4 * n : 4 * n + 9].reshape((3, 3))
-    b = scratch[4 * n + 9 : 4 * n + 12]
+    n = int(p[C.actuators])
+    free = p[C.free : C.links]
+    actuators = (n,)
+    s_now = scratch[slot(G.strokes, actuators) : slot(G.tangent, actuators)]
+    jac = scratch[slot(G.tangent, actuators) : slot(G.normal, actuators)].reshape((n, 3))
+    a = scratch[slot(G.normal, actuators) : slot(G.right_side, actuators)].reshape((3, 3))
+    b = scratch[slot(G.right_side, actuators) : slot(G.end, actuators)]
     q[0] = 0.0
     q[1] = 0.0
     q[2] = 0.0

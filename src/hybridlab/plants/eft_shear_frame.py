@@ -38,7 +38,7 @@ from hybridlab.devices.frame import STATE_SIZE as STORY_STATE
 from hybridlab.devices.frame import Frame, frame_commit, frame_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
-from hybridlab.parts import layout, offsets, slot, starts
+from hybridlab.parts import layout, offsets, slot, starts, width
 from hybridlab.plants.force_actuator import (
     ForceActuator,
     H,
@@ -47,7 +47,15 @@ from hybridlab.plants.force_actuator import (
 )
 from hybridlab.plants.transfer_kind import transfer
 
-PER_FLOOR = 6
+FLOOR_TRUTH = (
+    ("floor_displacement", "m"), ("floor_velocity", "m/s"), ("floor_acceleration", "m/s^2"),
+    ("floor_force", "N"), ("spool_opening", ""), ("story_shear", "N"),
+)  # fmt: skip
+"""The truth of one floor (module docstring); floor ``i``'s (0-based) starts at
+``PER_FLOOR · i``, and ``table_acceleration`` follows the last floor's."""
+T = offsets(FLOOR_TRUTH)
+"""Indices of the :data:`FLOOR_TRUTH` values in a floor's truth (``T.floor_force``)."""
+PER_FLOOR = width(FLOOR_TRUTH)
 SHEAR_FRAME_FIELDS = (
     ("mode", "1"), ("dt", "s"), ("substeps", "1"), ("floors", "1"), ("omega", "rad/s"),
     ("damping_ratio", "1"), ("hydraulics_at", "1"), ("masses_at", "1"),
@@ -89,14 +97,7 @@ def floor_channels(n: int) -> tuple[Channel, ...]:
     """The truth channels of an ``n``-floor frame (module docstring)."""
     out = []
     for i in range(1, n + 1):
-        out += [
-            Channel(f"floor_displacement_{i}", "m"),
-            Channel(f"floor_velocity_{i}", "m/s"),
-            Channel(f"floor_acceleration_{i}", "m/s^2"),
-            Channel(f"floor_force_{i}", "N"),
-            Channel(f"spool_opening_{i}", ""),
-            Channel(f"story_shear_{i}", "N"),
-        ]
+        out += [Channel(f"{name}_{i}", unit) for name, unit in FLOOR_TRUTH]
     return (*out, Channel("table_acceleration", "m/s^2"))
 
 
@@ -199,17 +200,17 @@ def shear_frame_step(
     a = p[int(p[S.hydraulics_at]) + H.area]
     table = y[slot(Y.table_acceleration, floors)]
     for i in range(n):
-        r = PER_FLOOR * i
-        truth[r] = y[x + i]
-        truth[r + 1] = y[v + i]
-        truth[r + 2] = k1[v + i]
+        floor = truth[PER_FLOOR * i : PER_FLOOR * (i + 1)]
+        floor[T.floor_displacement] = y[x + i]
+        floor[T.floor_velocity] = y[v + i]
+        floor[T.floor_acceleration] = k1[v + i]
         if p[S.mode] > 0.0:
-            truth[r + 3] = -p[int(p[S.mass_estimates_at]) + i] * table
-            truth[r + 4] = 0.0
+            floor[T.floor_force] = -p[int(p[S.mass_estimates_at]) + i] * table
+            floor[T.spool_opening] = 0.0
         else:
-            truth[r + 3] = a * y[pressure + i]
-            truth[r + 4] = y[spool + i]
-        truth[r + 5] = _story_force(p, s, y, i, n)
+            floor[T.floor_force] = a * y[pressure + i]
+            floor[T.spool_opening] = y[spool + i]
+        floor[T.story_shear] = _story_force(p, s, y, i, n)
     truth[PER_FLOOR * n] = table
 
 
