@@ -34,7 +34,14 @@ A kernel reads its row through the index of each field, generated from the decla
 compile-time constant in the compiled kernel, where the row has a field ``("dt", "s")``.
 The fields are written once, in the declaration, and the kernel follows their order; a
 block whose length the model sets (a script, a set of matrices) is the last field, and
-``P.script`` is where it starts.
+``P.script`` is where it starts. A state is declared and read the same way
+(``S = offsets(STATE)``, ``s[S.x]``, ``s[S.v : S.v + n]``).
+
+A vector whose blocks are as long as counts the kernel reads (the floors, the devices)
+is a :func:`layout`: each field's start is a linear form in the counts, which the
+compiled :func:`slot` turns into an index (``out[slot(OUT.target, (n, n_dev)) + j]``), and
+:func:`starts` and :func:`channels` give, in Python, the same indices and the vector's
+channels — a method's outputs are declared once, for its channels and its kernel.
 
 Parts outside the package
 -------------------------
@@ -141,31 +148,39 @@ def _linear(size: int | str, counts: tuple[str, ...], where: str) -> tuple[int, 
     if isinstance(size, int):
         form[0] = size
         return tuple(form)
+
+    def whole(node: ast.expr) -> bool:
+        return isinstance(node, ast.Constant) and type(node.value) is int
+
+    def count(node: ast.expr) -> bool:
+        return isinstance(node, ast.Name) and node.id in counts
+
     try:
         tree: ast.expr = ast.parse(size, mode="eval").body
     except SyntaxError:
-        tree = ast.Name("?")
+        tree = ast.Constant(None)
     terms: list[ast.expr] = []
     while isinstance(tree, ast.BinOp) and isinstance(tree.op, ast.Add):
         terms.append(tree.right)
         tree = tree.left
     for term in [tree, *terms]:
-        factor, name = 1, term
-        if isinstance(term, ast.BinOp) and isinstance(term.op, ast.Mult):
-            number, name = (term.left, term.right)
-            if isinstance(name, ast.Constant):
-                number, name = name, number
-            factor = number.value if isinstance(number, ast.Constant) else 0
-        if isinstance(name, ast.Constant) and isinstance(name.value, int) and factor == 1:
-            form[0] += name.value
-        elif isinstance(name, ast.Name) and name.id in counts and isinstance(factor, int):
-            form[1 + counts.index(name.id)] += factor
+        if whole(term):
+            form[0] += term.value  # type: ignore[attr-defined]
+        elif count(term):
+            form[1 + counts.index(term.id)] += 1  # type: ignore[attr-defined]
+        elif isinstance(term, ast.BinOp) and isinstance(term.op, ast.Mult):
+            number, name = (term.left, term.right) if whole(term.left) else (term.right, term.left)
+            if not (whole(number) and count(name)):
+                break
+            form[1 + counts.index(name.id)] += number.value  # type: ignore[attr-defined]
         else:
-            raise PartError(
-                f"{where}: length {size!r} is not a sum of whole numbers and of the counts "
-                f"{', '.join(counts)} (each times a whole number)"
-            )
-    return tuple(form)
+            break
+    else:
+        return tuple(form)
+    raise PartError(
+        f"{where}: length {size!r} is not a sum of whole numbers and of the counts "
+        f"{', '.join(counts)} (each times a whole number)"
+    )
 
 
 def layout(fields: Sequence[FieldSpec], counts: Sequence[str]) -> Any:

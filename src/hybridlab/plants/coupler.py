@@ -219,9 +219,9 @@ def setup_forward(p: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
     n = int(p[C.actuators])
     c, s = math.cos(q[2]), math.sin(q[2])
     for i in range(n):
-        link = p[C.links + LINK_SIZE * i : C.links + LINK_SIZE * (i + 1)]
-        rx, ry, ex, ey = link[K.r_x], link[K.r_y], link[K.e_x], link[K.e_y]
-        length = link[K.length]
+        link = C.links + LINK_SIZE * i
+        rx, ry, ex, ey = p[link + K.r_x], p[link + K.r_y], p[link + K.e_x], p[link + K.e_y]
+        length = p[link + K.length]
         dx = q[0] + c * rx - s * ry - rx
         dy = q[1] + s * rx + c * ry - ry
         if length == 0.0:
@@ -236,9 +236,9 @@ def setup_tangent(p: np.ndarray, q: np.ndarray, jac: np.ndarray) -> None:
     n = int(p[C.actuators])
     c, s = math.cos(q[2]), math.sin(q[2])
     for i in range(n):
-        link = p[C.links + LINK_SIZE * i : C.links + LINK_SIZE * (i + 1)]
-        rx, ry, ex, ey = link[K.r_x], link[K.r_y], link[K.e_x], link[K.e_y]
-        length = link[K.length]
+        link = C.links + LINK_SIZE * i
+        rx, ry, ex, ey = p[link + K.r_x], p[link + K.r_y], p[link + K.e_x], p[link + K.e_y]
+        length = p[link + K.length]
         dx = q[0] + c * rx - s * ry - rx
         dy = q[1] + s * rx + c * ry - ry
         tx, ty = -s * rx - c * ry, c * rx - s * ry  # ∂(R r)/∂θ
