@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+from hybridlab.devices import mr_specimens
 from hybridlab.methods.eft import EFT_OUTPUTS, SHEAR_EFT_OUTPUTS
 from hybridlab.methods.ifdl import IFDL_OUTPUTS
 from hybridlab.methods.nonlinear_rths import NONLINEAR_RTHS_OUTPUTS
@@ -134,3 +135,9 @@ def test_the_plants_state_layouts_have_the_lengths_of_their_docstrings() -> None
         assert starts(eft_shear_frame.SHEAR_FRAME_STATE, floors=n).end == size + 2 * n + 5 * size
     # the coupler's Gauss-Newton scratch: strokes, an n × 3 tangent, 3 × 3 and 3
     assert coupler.setup_scratch_size(2) == 2 + 6 + 9 + 3
+
+
+def test_one_commit_kernel_finds_the_driver_in_a_gavin_and_a_bingham_row() -> None:
+    # driven_specimen_commit reads the driver's pole and sample through G for both rows
+    assert (mr_specimens.G.driver_pole, mr_specimens.G.dt) == (6, 7)
+    assert (mr_specimens.B.driver_pole, mr_specimens.B.dt) == (6, 7)

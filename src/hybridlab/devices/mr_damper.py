@@ -27,7 +27,12 @@ from hybridlab.devices.current_driver import (
     check_batch,
     check_dt,
 )
-from hybridlab.devices.mr_specimens import bingham_forces, gavin_forces, gavin_specimen_force
+from hybridlab.devices.mr_specimens import (
+    GAVIN_FIELDS,
+    bingham_forces,
+    gavin_forces,
+    gavin_specimen_force,
+)
 from hybridlab.devices.samples import each_sample
 from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError, HybridlabError
@@ -43,10 +48,9 @@ _KN_S_PER_M = unit_factor("kN*s/m", "damping")  # N*s/m per kN*s/m
 
 @specimen(
     "gavin",
-    (("f0_a", "N/A"), ("f0_b", "N"), ("d0", "m"), ("v0", "m/s"), ("k0", "N/m"),
-     ("c0", "N·s/m")),
+    GAVIN_FIELDS,
     force=gavin_specimen_force,
-)  # fmt: skip
+)
 class GavinMRDamper:
     """Hyperbolic-tangent algebraic MR damper model (Gavin et al.).
 

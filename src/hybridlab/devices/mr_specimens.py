@@ -24,6 +24,37 @@ import numpy as np
 from numba import njit
 
 from hybridlab.devices.specimen_kind import specimen
+from hybridlab.parts import offsets
+
+GAVIN_FIELDS = (
+    ("f0_a", "N/A"), ("f0_b", "N"), ("d0", "m"), ("v0", "m/s"), ("k0", "N/m"), ("c0", "N·s/m"),
+)  # fmt: skip
+"""The row of Gavin's model (000 Eq. 4.1, 4.3): the yield level ``α I + β``, ``d_0``,
+``v_0``, ``k_0``, ``c_0``."""
+BINGHAM_FIELDS = (
+    ("c2", "N/A²"), ("c1", "N/A"), ("c0", "N"), ("c_visc", "N·s/m"), ("clamp", "1"),
+    ("v_smooth", "m/s"),
+)  # fmt: skip
+"""The row of the Bingham model (001 Eq. 1): the level's ``c₂, c₁, c₀``, the viscous
+``c``, the clamp of a negative level, the sign's smoothing velocity."""
+DRIVER_FIELDS = (("driver_pole", "rad/s"), ("dt", "s"))
+"""The current driver after a model's row: its pole (0: none) and the sample."""
+FREQUENCY_MR_FIELDS = (
+    ("gain", "N/A"), ("corner", "rad/s"), ("c_visc", "N·s/m"), ("v_smooth", "m/s"), ("dt", "s"),
+)  # fmt: skip
+"""The row of the frequency-dependent model (001 Eq. 2–3): ``K``, ``ω_c``, ``c``, the
+smoothing velocity and the sample."""
+G = offsets((*GAVIN_FIELDS, *DRIVER_FIELDS))
+"""Indices of a driven Gavin row (``p[G.v0]``, ``p[G.driver_pole]``)."""
+B = offsets((*BINGHAM_FIELDS, *DRIVER_FIELDS))
+"""Indices of a driven Bingham row."""
+Q = offsets(FREQUENCY_MR_FIELDS)
+"""Indices of a frequency-dependent row."""
+DRIVEN_STATE = (("current", "A"),)
+"""The state of a model behind its driver: the coil current (the frequency-dependent
+model's: its lagged Coulomb level, N)."""
+D = offsets(DRIVEN_STATE)
+"""Index of the :data:`DRIVEN_STATE` value (``s[D.current]``)."""
 
 
 @dataclass(frozen=True)
@@ -74,22 +105,23 @@ def lagged(state: float, target: float, pole: float, dt: float) -> float:
 @njit(cache=True)
 def bingham_force(p: np.ndarray, v: float, current: float) -> float:
     """001 Eq. (1) in SI: ``p = [c₂ (N/A²), c₁ (N/A), c₀ (N), c (N·s/m), clamp, v_smooth]``."""
-    level = (p[0] * current + p[1]) * current + p[2]
-    if p[4] > 0.0 and level < 0.0:
+    level = (p[B.c2] * current + p[B.c1]) * current + p[B.c0]
+    if p[B.clamp] > 0.0 and level < 0.0:
         level = 0.0
-    return level * _sign(v, p[5]) + p[3] * v
+    return level * _sign(v, p[B.v_smooth]) + p[B.c_visc] * v
 
 
 @njit(cache=True)
 def gavin_driven_force(p: np.ndarray, x: float, v: float, current: float) -> float:
     """000 Eq. (4.1)/(4.3) at the coil current ``current`` (A); ``p[:6]`` as Gavin's."""
-    return (p[0] * current + p[1]) * math.tanh(x / p[2] + v / p[3]) + p[4] * x + p[5] * v
+    level = p[G.f0_a] * current + p[G.f0_b]
+    return level * math.tanh(x / p[G.d0] + v / p[G.v0]) + p[G.k0] * x + p[G.c0] * v
 
 
 @njit(cache=True)
 def frequency_mr_force(p: np.ndarray, v: float, level: float) -> float:
     """001 Eq. (3) with ``sign(v)``: ``level · sign(v) + c v``; ``p = [K, ω_c, c, v_smooth]``."""
-    return level * _sign(v, p[3]) + p[2] * v
+    return level * _sign(v, p[Q.v_smooth]) + p[Q.c_visc] * v
 
 
 @njit(cache=True)
@@ -126,7 +158,7 @@ def gavin_driven_specimen_force(
     p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
 ) -> float:
     """Gavin's force at the coil current behind the driver; ``s = [coil current]``."""
-    return gavin_driven_force(p, x, v, lagged(s[0], current, p[6], p[7]))
+    return gavin_driven_force(p, x, v, lagged(s[D.current], current, p[G.driver_pole], p[G.dt]))
 
 
 @njit(cache=True)
@@ -134,15 +166,16 @@ def bingham_specimen_force(
     p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
 ) -> float:
     """Bingham's force at the coil current behind the driver; ``s = [coil current]``."""
-    return bingham_force(p, v, lagged(s[0], current, p[6], p[7]))
+    return bingham_force(p, v, lagged(s[D.current], current, p[B.driver_pole], p[B.dt]))
 
 
 @njit(cache=True)
 def driven_specimen_commit(
     p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
 ) -> None:
-    """The coil current at the end of the sample (``p[6]``: pole, ``p[7]``: dt)."""
-    s[0] = lagged(s[0], current, p[6], p[7])
+    """The coil current at the end of the sample (the same driver fields in a Gavin and a
+    Bingham row)."""
+    s[D.current] = lagged(s[D.current], current, p[G.driver_pole], p[G.dt])
 
 
 @njit(cache=True)
@@ -150,7 +183,8 @@ def frequency_mr_specimen_force(
     p: np.ndarray, s: np.ndarray, x: float, v: float, current: float
 ) -> float:
     """001 Eq. (3) at the lagged Coulomb level; ``s = [Coulomb level]``."""
-    return frequency_mr_force(p, v, lagged(s[0], p[0] * current, p[1], p[4]))
+    level = lagged(s[D.current], p[Q.gain] * current, p[Q.corner], p[Q.dt])
+    return frequency_mr_force(p, v, level)
 
 
 @njit(cache=True)
@@ -158,19 +192,14 @@ def frequency_mr_specimen_commit(
     p: np.ndarray, s: np.ndarray, x: float, v: float, current: float, dt: float
 ) -> None:
     """The Coulomb level at the end of the sample (001 Eq. (2), exact ZOH lag)."""
-    s[0] = lagged(s[0], p[0] * current, p[1], p[4])
-
-
-_GAVIN = (("f0_a", "N/A"), ("f0_b", "N"), ("d0", "m"), ("v0", "m/s"), ("k0", "N/m"),
-          ("c0", "N·s/m"))  # fmt: skip
-_DRIVER = (("driver_pole", "rad/s"), ("dt", "s"))
+    s[D.current] = lagged(s[D.current], p[Q.gain] * current, p[Q.corner], p[Q.dt])
 
 
 @specimen(
     "gavin_driven",
-    (*_GAVIN, *_DRIVER),
-    state_size=1,
-    values=lambda s: [*(getattr(s.model, n) for n, _ in _GAVIN), s.driver_pole, s.dt],
+    (*GAVIN_FIELDS, *DRIVER_FIELDS),
+    state_size=len(DRIVEN_STATE),
+    values=lambda s: [*(getattr(s.model, n) for n, _ in GAVIN_FIELDS), s.driver_pole, s.dt],
     force=gavin_driven_specimen_force,
     commit=driven_specimen_commit,
 )
@@ -180,9 +209,8 @@ class DrivenGavin(MRSpecimen):
 
 @specimen(
     "bingham",
-    (("c2", "N/A²"), ("c1", "N/A"), ("c0", "N"), ("c_visc", "N·s/m"), ("clamp", "1"),
-     ("v_smooth", "m/s"), *_DRIVER),
-    state_size=1,
+    (*BINGHAM_FIELDS, *DRIVER_FIELDS),
+    state_size=len(DRIVEN_STATE),
     values=lambda s: [s.model.c2, s.model.c1, s.model.c0, s.model.c_visc, float(s.clamp),
                       s.model.v_smooth, s.driver_pole, s.dt],
     force=bingham_specimen_force,
@@ -194,9 +222,8 @@ class DrivenBingham(MRSpecimen):
 
 @specimen(
     "frequency_mr",
-    (("gain", "N/A"), ("corner", "rad/s"), ("c_visc", "N·s/m"), ("v_smooth", "m/s"),
-     ("dt", "s")),
-    state_size=1,
+    FREQUENCY_MR_FIELDS,
+    state_size=len(DRIVEN_STATE),
     values=lambda s: [s.model.gain, 2.0 * np.pi * np.asarray(s.model.corner_hz),
                       s.model.c_visc, s.model.v_smooth, s.dt],
     force=frequency_mr_specimen_force,
