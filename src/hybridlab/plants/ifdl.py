@@ -64,7 +64,7 @@ from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.linear_map import linear_map
 from hybridlab.integrators.runge_kutta import rk4_point, rk4_sum
-from hybridlab.parts import offsets, width
+from hybridlab.parts import channels, offsets, width
 from hybridlab.plants.shaker import SHAKER_STATE, VelocityModeShaker, shaker_step
 from hybridlab.plants.transfer_kind import transfer
 
@@ -127,17 +127,18 @@ TABLE_5_1_LIMITS: dict[str, float] = {
 }
 """000 Table 5.1: slab 10 cm, shaker 50 cm and 150 kine, motor 15.68 kN (SI)."""
 
-IFDL_TRUTH: tuple[Channel, ...] = (
-    Channel("slab_displacement", "m"),
-    Channel("slab_velocity", "m/s"),
-    Channel("slab_acceleration", "m/s^2"),
-    Channel("damper_force", "N"),
-    Channel("damper_current", "A"),
-    Channel("shaker_force", "N"),
-    Channel("shaker_relative_velocity", "m/s"),
-    Channel("shaker_relative_displacement", "m"),
-)
-"""What the rig's state is at each sample, in this slot order."""
+IFDL_TRUTH_FIELDS = (
+    ("slab_displacement", "m"), ("slab_velocity", "m/s"), ("slab_acceleration", "m/s^2"),
+    ("damper_force", "N"), ("damper_current", "A"), ("shaker_force", "N"),
+    ("shaker_relative_velocity", "m/s"), ("shaker_relative_displacement", "m"),
+    ("shaker_command_voltage", "V"),
+)  # fmt: skip
+"""What the rig's state is at each sample, in this slot order; the command voltage only
+with the shaker drive."""
+IFDL_TRUTH = channels(IFDL_TRUTH_FIELDS[:-1])
+"""The truth channels of the ideal drive."""
+TRUTH = offsets(IFDL_TRUTH_FIELDS)
+"""Indices of the :data:`IFDL_TRUTH_FIELDS` in the truth (``truth[TRUTH.damper_force]``)."""
 
 # parameter layout of the rig kernel
 IFDL_RIG_FIELDS = (
@@ -315,11 +316,16 @@ def ifdl_rig_step(
             if s[X.saturated_ticks] == 0.0:
                 s[X.first_saturated] = k
             s[X.saturated_ticks] += 1.0
-        truth[8] = u
+        truth[TRUTH.shaker_command_voltage] = u
     specimen_commit(kind, sp, ss, s[X.x_s], s[X.v_s], current, p[R.dt])
-    truth[0], truth[1], truth[2] = s[X.x_s], s[X.v_s], s[X.a_s]
-    truth[3], truth[4], truth[5] = s[X.f_d], current, s[X.f_m]
-    truth[6], truth[7] = s[X.v_e], s[X.x_e]
+    truth[TRUTH.slab_displacement] = s[X.x_s]
+    truth[TRUTH.slab_velocity] = s[X.v_s]
+    truth[TRUTH.slab_acceleration] = s[X.a_s]
+    truth[TRUTH.damper_force] = s[X.f_d]
+    truth[TRUTH.damper_current] = current
+    truth[TRUTH.shaker_force] = s[X.f_m]
+    truth[TRUTH.shaker_relative_velocity] = s[X.v_e]
+    truth[TRUTH.shaker_relative_displacement] = s[X.x_e]
 
 
 def _state_size(rig: IFDLRig) -> int:
@@ -403,9 +409,7 @@ class IFDLRig:
             Channel(drive, "N" if shaker is None else "V"),
             Channel("damper_current", "A"),
         )
-        self.truth_channels = IFDL_TRUTH + (
-            (Channel("shaker_command_voltage", "V"),) if shaker is not None else ()
-        )
+        self.truth_channels = IFDL_TRUTH if shaker is None else channels(IFDL_TRUTH_FIELDS)
         samples = delay / dt
         self._delay = (samples, math.floor(samples), samples - math.floor(samples))
         self._delay_length = math.floor(samples) + 2

@@ -53,15 +53,16 @@ from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
-from hybridlab.parts import offsets, width
+from hybridlab.parts import channels, offsets, width
 from hybridlab.plants.transfer_kind import transfer
 
-SERVO_TRUTH: tuple[Channel, ...] = (
-    Channel("actuator_displacement", "m"),
-    Channel("actuator_velocity", "m/s"),
-    Channel("specimen_force", "N"),
-)
-"""Channels of both forms: piston displacement and velocity, load-cell force."""
+SERVO_TRUTH_FIELDS = (
+    ("actuator_displacement", "m"), ("actuator_velocity", "m/s"), ("specimen_force", "N"),
+)  # fmt: skip
+"""The truth of both forms: piston displacement and velocity, load-cell force."""
+SERVO_TRUTH = channels(SERVO_TRUTH_FIELDS)
+TRUTH = offsets(SERVO_TRUTH_FIELDS)
+"""Indices of the :data:`SERVO_TRUTH_FIELDS` in the truth."""
 
 BENCHMARK_NOISE = {"actuator_displacement": 1.6e-5, "specimen_force": 2.18}
 """Standard deviation of the benchmark's measurement noise (m, N): ``√(cov·f_s)`` of the
@@ -399,4 +400,6 @@ def servo_hydraulic_step(
         rk4_advance(y, k1, k2, k3, k4, h)
     force = y[Z.force] if kind == 0 else p[N.area] * y[Z.force]
     specimen_commit(specimen, sp, ss, y[Z.displacement], y[Z.velocity], 0.0, p[S.dt])
-    truth[0], truth[1], truth[2] = y[Z.displacement], y[Z.velocity], force
+    truth[TRUTH.actuator_displacement] = y[Z.displacement]
+    truth[TRUTH.actuator_velocity] = y[Z.velocity]
+    truth[TRUTH.specimen_force] = force
