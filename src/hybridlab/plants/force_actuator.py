@@ -53,7 +53,7 @@ from hybridlab.contracts import Channel, Event, Limit, named_limits
 from hybridlab.devices.specimen import specimen_commit, specimen_force
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.runge_kutta import rk4_advance, rk4_points
-from hybridlab.parts import offsets, width
+from hybridlab.parts import channels, offsets, width
 from hybridlab.plants.sensors import standard_normal
 from hybridlab.plants.transfer_kind import transfer
 
@@ -209,19 +209,34 @@ FORCE_ACTUATOR_FIELDS = (
 """The row of :func:`force_actuator_step`: the mode (:data:`MODES`), the sample, the
 servo-system's parameters, then the 21 points of the flow curve ``Q₀/Q_nl``."""
 H = offsets(FORCE_ACTUATOR_FIELDS)
+"""Indices of the :data:`FORCE_ACTUATOR_FIELDS` in a row (``p[H.area]``)."""
 PARAMETER_SIZE = width(FORCE_ACTUATOR_FIELDS)
-STATE_SIZE = 5  # x, ẋ, P_L, x_v, ẋ_v
-SCRATCH_SIZE = 25  # the RK4 stages, kept in the state so that a tick allocates nothing
+MOTION = (
+    ("x", "m"), ("v", "m/s"), ("pressure", "Pa"), ("spool", "1"), ("spool_rate", "1/s"),
+)  # fmt: skip
+"""``y``, what RK4 integrates: the frame's ``x``, ``ẋ``, the load pressure ``P_L``, the
+spool opening ``x_v`` and its rate."""
+Y = offsets(MOTION)
+"""Indices of the :data:`MOTION` values in ``y`` (``y[Y.spool]``)."""
+STATE_SIZE = width(MOTION)
+FORCE_ACTUATOR_STATE = (
+    ("y", "SI", STATE_SIZE), ("k1", "SI", STATE_SIZE), ("k2", "SI", STATE_SIZE),
+    ("k3", "SI", STATE_SIZE), ("k4", "SI", STATE_SIZE), ("point", "SI", STATE_SIZE),
+)  # fmt: skip
+"""The state: ``y`` (:data:`MOTION`), then the RK4 slopes and the point at which a stage
+evaluates them, kept in the state so that a tick allocates nothing."""
+Q = offsets(FORCE_ACTUATOR_STATE)
+"""Indices of the :data:`FORCE_ACTUATOR_STATE` blocks (``s[Q.k1 : Q.k2]``)."""
 
-ACTUATOR_TRUTH: tuple[Channel, ...] = (
-    Channel("frame_displacement", "m"),
-    Channel("frame_velocity", "m/s"),
-    Channel("frame_acceleration", "m/s^2"),
-    Channel("applied_force", "N"),
-    Channel("spool_opening", ""),
-    Channel("load_pressure", "Pa"),
-    Channel("valve_command", "V"),
-)
+FORCE_ACTUATOR_TRUTH = (
+    ("frame_displacement", "m"), ("frame_velocity", "m/s"), ("frame_acceleration", "m/s^2"),
+    ("applied_force", "N"), ("spool_opening", ""), ("load_pressure", "Pa"),
+    ("valve_command", "V"),
+)  # fmt: skip
+"""The truth of :func:`force_actuator_step`, in slot order."""
+ACTUATOR_TRUTH = channels(FORCE_ACTUATOR_TRUTH)
+T = offsets(FORCE_ACTUATOR_TRUTH)
+"""Indices of the :data:`FORCE_ACTUATOR_TRUTH` in the truth."""
 
 
 @njit(cache=True)
@@ -250,32 +265,33 @@ def _derivatives(
     p: np.ndarray, y: np.ndarray, dy: np.ndarray, volts: float, scatter: float,
     kind: int, sp: np.ndarray, ss: np.ndarray,
 ) -> None:  # fmt: skip
-    """``dy/dt`` of ``y = [x, ẋ, P_L, x_v, ẋ_v]`` with the command ``volts`` held."""
+    """``dy/dt`` of ``y`` (:data:`MOTION`) with the command ``volts`` held."""
     mode = int(p[H.mode])
     a, wv, zv = p[H.area], p[H.valve_omega], p[H.valve_damping]
-    xv = min(max(y[3], -1.0), 1.0)
-    q = valve_flow(p, xv, y[2]) * scatter
+    x, v, pl, spool_rate = y[Y.x], y[Y.v], y[Y.pressure], y[Y.spool_rate]
+    xv = min(max(y[Y.spool], -1.0), 1.0)
+    q = valve_flow(p, xv, pl) * scatter
     de = 0.0
     if mode == 0:
-        pdot = 4.0 * p[H.bulk_modulus] / p[H.oil_volume] * (q - a * y[1] - p[H.leakage] * y[2])
-        e = volts - p[H.load_cell_gain] * a * y[2]
+        pdot = 4.0 * p[H.bulk_modulus] / p[H.oil_volume] * (q - a * v - p[H.leakage] * pl)
+        e = volts - p[H.load_cell_gain] * a * pl
         de = -p[H.load_cell_gain] * a * pdot
-        dy[0] = y[1]
-        dy[1] = (a * y[2] - specimen_force(kind, sp, ss, y[0], y[1], 0.0)) / p[H.mass]
-        dy[2] = pdot
+        dy[Y.x] = v
+        dy[Y.v] = (a * pl - specimen_force(kind, sp, ss, x, v, 0.0)) / p[H.mass]
+        dy[Y.pressure] = pdot
     elif mode == 1:
-        e = volts - p[H.stroke_gain] * y[0]
-        dy[0] = q / a
-        dy[1] = 0.0
-        dy[2] = 0.0
+        e = volts - p[H.stroke_gain] * x
+        dy[Y.x] = q / a
+        dy[Y.v] = 0.0
+        dy[Y.pressure] = 0.0
     else:
         e = volts
-        dy[0] = 0.0
-        dy[1] = 0.0
-        dy[2] = 0.0
-    v = p[H.p_gain] * e + p[H.d_gain] * de
-    dy[3] = y[4]
-    dy[4] = wv * wv * (p[H.valve_gain] * v - y[3]) - 2.0 * zv * wv * y[4]
+        dy[Y.x] = 0.0
+        dy[Y.v] = 0.0
+        dy[Y.pressure] = 0.0
+    u = p[H.p_gain] * e + p[H.d_gain] * de
+    dy[Y.spool] = spool_rate
+    dy[Y.spool_rate] = wv * wv * (p[H.valve_gain] * u - y[Y.spool]) - 2.0 * zv * wv * spool_rate
 
 
 @njit(cache=True)
@@ -285,7 +301,8 @@ def force_actuator_step(
 ) -> None:  # fmt: skip
     """One sample of the actuator (and the frame) under the held command voltage.
 
-    ``s = [x, ẋ, P_L, x_v, ẋ_v, scratch…]``; ``truth`` gets :data:`ACTUATOR_TRUTH` at the end.
+    ``s``: :data:`FORCE_ACTUATOR_STATE`; ``truth`` gets :data:`FORCE_ACTUATOR_TRUTH` at the
+    end.
     """
     n = int(p[H.substeps])
     h = p[H.dt] / n
@@ -293,8 +310,9 @@ def force_actuator_step(
     scatter = 1.0
     if p[H.flow_scatter] > 0.0:
         scatter = 1.0 + p[H.flow_scatter] * standard_normal(int(p[H.scatter_seed]), k)
-    y = s[:STATE_SIZE]
-    k1, k2, k3, k4, tmp = s[5:10], s[10:15], s[15:20], s[20:25], s[25:30]  # scratch
+    y = s[Q.y : Q.k1]
+    k1, k2, k3, k4 = s[Q.k1 : Q.k2], s[Q.k2 : Q.k3], s[Q.k3 : Q.k4], s[Q.k4 : Q.point]
+    tmp = s[Q.point : Q.point + STATE_SIZE]
     for _ in range(n):
         _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
         rk4_points(y, k1, 0, h, tmp)
@@ -304,25 +322,25 @@ def force_actuator_step(
         rk4_points(y, k3, 2, h, tmp)
         _derivatives(p, tmp, k4, volts, scatter, kind, sp, ss)
         rk4_advance(y, k1, k2, k3, k4, h)
-        if y[3] > 1.0 or y[3] < -1.0:  # the spool stops at ±100 %
-            y[3] = min(max(y[3], -1.0), 1.0)
-            y[4] = 0.0
+        if y[Y.spool] > 1.0 or y[Y.spool] < -1.0:  # the spool stops at ±100 %
+            y[Y.spool] = min(max(y[Y.spool], -1.0), 1.0)
+            y[Y.spool_rate] = 0.0
         if int(p[H.mode]) == 0:
-            specimen_commit(kind, sp, ss, y[0], y[1], 0.0, h)
+            specimen_commit(kind, sp, ss, y[Y.x], y[Y.v], 0.0, h)
     _derivatives(p, y, k1, volts, scatter, kind, sp, ss)
-    truth[0] = y[0]
-    truth[1] = y[1] if int(p[H.mode]) == 0 else k1[0]
-    truth[2] = k1[1]
-    truth[3] = p[H.area] * y[2]
-    truth[4] = y[3]
-    truth[5] = y[2]
-    truth[6] = volts
+    truth[T.frame_displacement] = y[Y.x]
+    truth[T.frame_velocity] = y[Y.v] if int(p[H.mode]) == 0 else k1[Y.x]
+    truth[T.frame_acceleration] = k1[Y.v]
+    truth[T.applied_force] = p[H.area] * y[Y.pressure]
+    truth[T.spool_opening] = y[Y.spool]
+    truth[T.load_pressure] = y[Y.pressure]
+    truth[T.valve_command] = volts
 
 
 @transfer(
     "force_actuator",
     FORCE_ACTUATOR_FIELDS,
-    state_size=STATE_SIZE + SCRATCH_SIZE,
+    state_size=width(FORCE_ACTUATOR_STATE),
     step=force_actuator_step,
 )
 class ForceActuator:
