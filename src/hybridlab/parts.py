@@ -205,18 +205,24 @@ def layout(fields: Sequence[FieldSpec], counts: Sequence[str]) -> Any:
         where.append(at)
         size = _linear(field.size, counts, f"field {field.name!r}")
         at = tuple(a + b for a, b in zip(at, size, strict=True))
-    return namedtuple("Layout", [*names, "end"])(*where, at)  # type: ignore[arg-type]
+    return namedtuple("Layout", [*names, "end"])(*where, at)  # type: ignore[call-arg]
 
 
-@numba.njit(cache=True, inline="always")
-def slot(form: tuple[int, ...], counts: tuple[int, ...]) -> int:
+def _slot(form: tuple[int, ...], counts: tuple[int, ...]) -> int:
     """The index ``c₀ + c₁ n₁ + …`` of the linear form ``form`` of a :func:`layout` for
-    the counts ``counts = (n₁, …)``, in a compiled kernel (``out[slot(O.command, (n,
-    n_dev)) + j]``); ``form`` is a compile-time constant."""
+    the counts ``counts = (n₁, …)``, whole numbers of one type."""
     at = form[0]
     for i in range(len(counts)):
         at += form[i + 1] * counts[i]
     return at
+
+
+slot: Callable[[tuple[int, ...], tuple[int, ...]], int] = numba.njit(cache=True, inline="always")(
+    _slot
+)
+""":func:`_slot` compiled and inlined into the kernel that calls it
+(``out[slot(OUT.target, (n, n_dev)) + j]``): ``form`` is a constant there, and the index
+costs the products and sums of the form."""
 
 
 def starts(fields: Sequence[FieldSpec], **counts: int) -> Any:

@@ -38,7 +38,7 @@ from hybridlab.methods.rths_interface import (
     interface_command_outputs,
     interface_indices,
 )
-from hybridlab.parts import channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, slot
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 from hybridlab.structures.nonlinear import NonlinearStructure
 
@@ -49,7 +49,7 @@ FIELDS = (
 )  # fmt: skip
 (P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_DELAY, P_HIST) = range(8)
 (P_STRUCT, P_SSTATE, P_COMP, P_CSTATE) = range(8, 12)
-NONLINEAR_RTHS_OUTPUTS = (
+NONLINEAR_RTHS_OUTPUTS: tuple[FieldSpec, ...] = (
     *INTERFACE_OUTPUTS,
     *((f"energy_{name}", "J") for name in ENERGIES),
     ("newton_residual", "N"),

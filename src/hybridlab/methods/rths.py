@@ -91,7 +91,7 @@ from hybridlab.methods.rths_interface import (
     interface_command_outputs,
     interface_indices,
 )
-from hybridlab.parts import channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, slot
 from hybridlab.registry import (
     Context,
     Field,
@@ -121,7 +121,7 @@ FIELDS = (
 )
 (P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_NREF, P_DELAY, P_HIST) = range(9)
 (P_STRUCT, P_SSTATE, P_COMP, P_CSTATE, P_REF, P_RSTATE) = range(9, 15)
-RTHS_OUTPUTS = (
+RTHS_OUTPUTS: tuple[FieldSpec, ...] = (
     *INTERFACE_OUTPUTS,
     ("reference_displacement", "m", "references"),
     *((f"energy_{name}", "J") for name in ENERGIES),

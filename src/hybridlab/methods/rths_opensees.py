@@ -58,10 +58,10 @@ from hybridlab.methods.rths_interface import (
     interface_indices,
     interface_outputs,
 )
-from hybridlab.parts import starts
+from hybridlab.parts import FieldSpec, starts
 from hybridlab.structures.opensees_model import OpenSeesScript, OpenSeesSubstructure
 
-OPENSEES_OUTPUTS = (
+OPENSEES_OUTPUTS: tuple[FieldSpec, ...] = (
     *INTERFACE_OUTPUTS,
     ("model_reaction", "N", "imposed"),
     ("energy_interface", "J"),

@@ -53,7 +53,7 @@ from hybridlab.integrators.substructure import (
     substructure_energies,
     substructure_reset,
 )
-from hybridlab.parts import channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, slot
 from hybridlab.registry import (
     Context,
     Field,
@@ -70,7 +70,7 @@ FIELDS = (
 )  # fmt: skip
 (P_NDOF, P_FORCE, P_FRIC, P_ALPHA, P_LAW, P_STRUCT, P_LSTATE, P_SSTATE) = range(8)
 S_FORCES = 0  # [damper force, friction force]
-ST_RTHS_OUTPUTS = (
+ST_RTHS_OUTPUTS: tuple[FieldSpec, ...] = (
     ("ground_acceleration", "m/s^2"), ("isolation_displacement", "m"),
     ("isolation_velocity", "m/s"), ("absolute_acceleration", "m/s^2"),
     ("desired_force", "N"), ("current_command", "A"), ("friction_force", "N"),
