@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Pack, channel_index
+from hybridlab.contracts import Pack, channel_index
 from hybridlab.control.velocity_feedback import (
     VelocityFeedbackCompensation,
     velocity_feedback_step,
@@ -39,6 +39,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.methods.eft_compensation import eft_reset as eft_reset  # the kernel's reset
 from hybridlab.methods.eft_compensation import read_compensation
 from hybridlab.methods.eft_shear_frame import ShearFrameTest, _build_shear
+from hybridlab.parts import channels, offsets
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
 from hybridlab.plants.eft_table import EFTShakeTable
 from hybridlab.plants.force_actuator import ForceActuator
@@ -132,6 +133,14 @@ def read_frame(ctx: Context) -> EFTFrame:
 
 FIELDS = ("mode", "velocity", "spool", "force", "load_cell_gain", "mass_estimate", "comp")
 (E_MODE, E_VEL, E_SPOOL, E_FORCE, E_GLC, E_MEST, E_COMP) = range(7)
+EFT_OUTPUTS = (
+    ("ground_acceleration", "m/s^2"), ("effective_force_command", "N"),
+    ("compensation_voltage", "V"),
+)  # fmt: skip
+"""The outputs of :func:`eft_step`: the ground acceleration, ``P_eff`` and the velocity
+feedback's compensation voltage."""
+OUT = offsets(EFT_OUTPUTS)
+"""Indices of the :data:`EFT_OUTPUTS` (``out[OUT.compensation_voltage]``)."""
 
 
 class EFTTest:
@@ -163,11 +172,7 @@ class EFTTest:
     """Peaks ``hybridlab run`` prints: signal, scale from SI, unit."""
     kernel = ("hybridlab.methods.eft", "eft_step", "eft_reset")
     command_outputs: tuple[str | None, ...] = ()
-    output_channels = (
-        Channel("ground_acceleration", "m/s^2"),
-        Channel("effective_force_command", "N"),
-        Channel("compensation_voltage", "V"),
-    )
+    output_channels = channels(EFT_OUTPUTS)
     batch = 1
 
     def __init__(
@@ -237,10 +242,10 @@ def eft_step(
 ) -> None:  # fmt: skip
     """Tick ``k``: steps 1–4 of the module docstring (the table: the record itself)."""
     peff = -p[E_MEST] * ag[k]
-    out[0] = ag[k]
-    out[1] = peff
+    out[OUT.ground_acceleration] = ag[k]
+    out[OUT.effective_force_command] = peff
     if p[E_MODE] < 0.0:  # shake table
-        out[2] = 0.0
+        out[OUT.compensation_voltage] = 0.0
         command[0] = ag[k]
         return
     comp = 0.0
@@ -249,7 +254,7 @@ def eft_step(
             p[int(p[E_COMP]) :], s,
             measured[int(p[E_VEL])], measured[int(p[E_SPOOL])], measured[int(p[E_FORCE])],
         )  # fmt: skip
-    out[2] = comp
+    out[OUT.compensation_voltage] = comp
     command[0] = p[E_GLC] * peff + comp
 
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hybridlab.contracts import Channel, Pack
+from hybridlab.contracts import Pack
+from hybridlab.control.velocity_feedback import STATE_SIZE as LEAD_STATE
 from hybridlab.control.velocity_feedback import (
     VelocityFeedbackCompensation,
     velocity_feedback_step,
@@ -22,8 +23,9 @@ from hybridlab.devices.frame import COLUMNS, Frame
 from hybridlab.errors import ConfigError
 from hybridlab.methods.eft_compensation import eft_reset as eft_reset  # the kernel's reset
 from hybridlab.methods.eft_compensation import read_compensation
+from hybridlab.parts import channels, layout, slot
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
-from hybridlab.plants.eft_shear_frame import ShearFrameLab
+from hybridlab.plants.eft_shear_frame import PER_FLOOR, ShearFrameLab, T
 from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 
@@ -66,6 +68,14 @@ def read_shear_frame(ctx: Context) -> tuple[list[float], list[Frame]]:
 
 SHEAR_FIELDS = ("mode", "floors", "load_cell_gain", "mass_estimate", "comp")
 (Q_MODE, Q_N, Q_GLC, Q_MEST, Q_COMP) = range(5)
+SHEAR_EFT_OUTPUTS = (
+    ("ground_acceleration", "m/s^2"), ("effective_force_command", "N", "floors"),
+    ("compensation_voltage", "V", "floors"),
+)  # fmt: skip
+"""The outputs of :func:`shear_eft_step`: the ground acceleration, each floor's ``P_eff``
+and compensation voltage."""
+SHEAR_OUT = layout(SHEAR_EFT_OUTPUTS, ("floors",))
+"""Where the :data:`SHEAR_EFT_OUTPUTS` start for ``(n,)``."""
 
 
 class ShearFrameTest:
@@ -111,11 +121,7 @@ class ShearFrameTest:
         self.limits = list(limits or [])
         self.ramp_time = ramp_time
         self.integrators: list = []
-        self.output_channels = (
-            Channel("ground_acceleration", "m/s^2"),
-            *(Channel(f"effective_force_command_{i + 1}", "N") for i in range(self.n)),
-            *(Channel(f"compensation_voltage_{i + 1}", "V") for i in range(self.n)),
-        )
+        self.output_channels = channels(SHEAR_EFT_OUTPUTS, floors=self.n)
         self.summary = (("floor_displacement_1", 1e3, "mm"), (f"floor_displacement_{self.n}",
                         1e3, "mm"))  # fmt: skip
         self.attributes: dict[str, object] = {
@@ -137,7 +143,7 @@ class ShearFrameTest:
         pack.add("mass_estimate", plant.mass_estimates, (self.n,))
         block = comp.parameters(self.batch) if comp else np.zeros((self.batch, 1))
         pack.add_block("comp", block)
-        return pack.array(), 2 * self.n
+        return pack.array(), LEAD_STATE * self.n
 
 
 @njit(cache=True)
@@ -147,18 +153,21 @@ def shear_eft_step(
 ) -> None:  # fmt: skip
     """Tick ``k`` of every floor's actuator (the table: the record itself)."""
     n = int(p[Q_N])
-    out[0] = ag[k]
+    floors = (n,)
+    out[slot(SHEAR_OUT.ground_acceleration, floors)] = ag[k]
+    forces = slot(SHEAR_OUT.effective_force_command, floors)
+    voltages = slot(SHEAR_OUT.compensation_voltage, floors)
     for i in range(n):
         peff = -p[int(p[Q_MEST]) + i] * ag[k]
-        out[1 + i] = peff
+        out[forces + i] = peff
         comp = 0.0
         if p[Q_MODE] > 0.0:
-            r = 6 * i
+            floor = measured[PER_FLOOR * i : PER_FLOOR * (i + 1)]
             comp = velocity_feedback_step(
-                p[int(p[Q_COMP]) :], s[2 * i : 2 * i + 2],
-                measured[r + 1], measured[r + 4], measured[r + 3],
+                p[int(p[Q_COMP]) :], s[LEAD_STATE * i : LEAD_STATE * (i + 1)],
+                floor[T.floor_velocity], floor[T.spool_opening], floor[T.floor_force],
             )  # fmt: skip
-        out[1 + n + i] = comp
+        out[voltages + i] = comp
         if p[Q_MODE] >= 0.0:
             command[i] = p[Q_GLC] * peff + comp
     if p[Q_MODE] < 0.0:
