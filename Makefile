@@ -30,6 +30,10 @@ test: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
 	$(BIN)/lint-imports --no-cache
 	$(BIN)/mypy
+	@# the tests start a few hundred hybridlab processes: each reads the package's bytecode
+	@# instead of compiling its 150 modules again (0.6 s a process where the environment
+	@# sets PYTHONDONTWRITEBYTECODE)
+	$(BIN)/python -m compileall -q src
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile --durations=15
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples" --durations=15
 

@@ -112,7 +112,7 @@ def test_ctrl_c_in_a_virtual_run_keeps_every_sample_so_far(tmp_path: Path) -> No
     subprocess.run([*HYBRIDLAB, "run", str(short), "-o", str(tmp_path / "w.h5")], check=True)
     out = tmp_path / "v.h5"
     code, err = _interrupt([*HYBRIDLAB, "run", str(path), "-o", str(out)], 1.5, "virtual clock")
-    assert code == 130, (code, err[-2000:])
+    assert code == 130, f"exit {code}; the run printed:\n{err[-3000:]}"
     result = Result.load(out)
     assert [e.kind for e in result.events if e.kind == "interrupted"] == ["interrupted"]
     assert 0 < result.n_steps < 200_001
