@@ -28,6 +28,7 @@ from hybridlab.engine.loop import (
     stepped_in_python,
 )
 from hybridlab.engine.result import Result
+from hybridlab.engine.stop_signals import StopSignals
 
 STOP_CAUSES = {
     "limit_trip": "a limit trip",
@@ -84,8 +85,8 @@ def run_virtual(
         ``record_every * method.dt``.
     chunk
         Ticks per compiled call (0: all at once unless ``progress`` asks for updates).
-        Ctrl-C between chunks stops the run with an ``interrupted`` event, keeping every
-        sample so far.
+        Ctrl-C (SIGINT) or SIGTERM stops the run at the end of the chunk under way, with an
+        ``interrupted`` event and every sample so far (:mod:`hybridlab.engine.stop_signals`).
     ready
         Called once the loop is compiled (or loaded) and its first tick is next: a
         Ctrl-C before it stops the command with no result, since no sample exists yet.
@@ -106,6 +107,8 @@ def run_virtual(
         start = time.perf_counter()
         interrupted_at = None
         k = 0
+        stops = StopSignals()
+        stops.install()
         try:
             while k < n:
                 k1 = min(n, k + step)
@@ -113,10 +116,13 @@ def run_virtual(
                 k = k1
                 if progress is not None:
                     progress(k, n)
+                if stops.asked:
+                    interrupted_at = k
+                    break
                 if np.all(run.status[:, ST_STOP] >= 0):
                     break
-        except KeyboardInterrupt:
-            interrupted_at = k
+        finally:
+            stops.restore()
     wall = time.perf_counter() - start
     return _result(method, run, wall, config, interrupted_at)
 

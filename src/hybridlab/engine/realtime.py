@@ -30,7 +30,8 @@ every sample is kept. After every stop the method is held and its commands ramp 
 (:mod:`hybridlab.engine.safe_stop`); after an exception the side and the recording go on
 being stepped, on the clock, until the ramp ends. The watchdog of a remote side
 (``communication_loss``) stops the run at once: the served lab rests on its own watchdog.
-SIGINT and SIGTERM are caught between ticks, never inside one. Garbage collection is off
+SIGINT and SIGTERM are caught between ticks, never inside one
+(:mod:`hybridlab.engine.stop_signals`). Garbage collection is off
 during the loop. CPU affinity and a real-time scheduling class are applied when asked for
 and when the OS grants them; without a real-time class the loop asks the fair scheduler
 for its shortest slice, so that its wake-ups preempt (:mod:`hybridlab.engine.fair_slice`).
@@ -45,12 +46,9 @@ from __future__ import annotations
 
 import gc
 import os
-import signal
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from types import FrameType
 from typing import Any, Protocol
 
 import numpy as np
@@ -80,6 +78,7 @@ from hybridlab.engine.loop import (
 from hybridlab.engine.recording import SharedBuffers, StreamWriter, check_space
 from hybridlab.engine.result import Result
 from hybridlab.engine.safe_stop import hold_method, stop_ramp
+from hybridlab.engine.stop_signals import StopSignals
 from hybridlab.errors import ConfigError
 
 
@@ -314,20 +313,20 @@ def run_realtime(
     k = 0
     notes: dict[str, str] = {}  # stop kind → what went wrong, for its event
     gc_was_enabled = gc.isenabled()
-    stop_asked: list[int] = []
+    stops = StopSignals()
     granted = _grant(affinity, realtime_priority)
     if affinity is not None and granted.get("affinity_granted"):
         for helper in (writer, live):
             if helper is not None and helper.process is not None:
                 _keep_off(helper.process.pid, affinity)
-    handlers = _catch_stop_signals(stop_asked)
+    stops.install()
     if ready is not None:
         ready()
     gc.disable()
     start = time.perf_counter_ns()
     try:
         while k < n and status[0, ST_STOP] < 0:
-            if stop_asked:
+            if stops.asked:
                 _ask_stop(status, k, STOP_INTERRUPT)
             deadline = start + k * dt_ns
             now = wait_until(deadline, spin_ns)
@@ -373,8 +372,7 @@ def run_realtime(
         if gc_was_enabled:
             gc.enable()
         _restore_scheduler(granted)
-        for signum, handler in handlers.items():
-            signal.signal(signum, handler)
+        stops.restore()
         if remote is not None:
             remote.close()
             if not paced and hasattr(remote, "pace"):
@@ -587,21 +585,6 @@ def wait_until(deadline: int, spin: int) -> int:
     while now < deadline:
         now = time.perf_counter_ns()
     return now
-
-
-_Handler = Callable[[int, FrameType | None], Any] | int | None
-"""A signal's handler as :func:`signal.signal` takes and returns it."""
-
-
-def _catch_stop_signals(flag: list[int]) -> dict[int, _Handler]:
-    """SIGINT and SIGTERM set ``flag`` instead of raising mid-tick (main thread only)."""
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-
-    def ask(signum: int, frame: FrameType | None) -> None:
-        flag.append(signum)
-
-    return {sig: signal.signal(sig, ask) for sig in (signal.SIGINT, signal.SIGTERM)}
 
 
 def _ask_stop(status: np.ndarray, k: int, why: int) -> None:
