@@ -121,6 +121,8 @@ def run_virtual(
                     break
                 if np.all(run.status[:, ST_STOP] >= 0):
                     break
+        except KeyboardInterrupt:  # raised by a callback (``progress``) in the loop
+            interrupted_at = k
         finally:
             stops.restore()
     wall = time.perf_counter() - start
