@@ -29,16 +29,12 @@ test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs/figures tools
 	$(BIN)/ruff format --check src tests benchmarks docs/figures tools
 	$(BIN)/lint-imports --no-cache
+	$(BIN)/mypy
 	@# the tests start a few hundred hybridlab processes: each reads the package's bytecode
 	@# instead of compiling its 150 modules again (0.6 s a process where the environment
 	@# sets PYTHONDONTWRITEBYTECODE)
 	$(BIN)/python -m compileall -q src
-	@# mypy (40 s of one core) checks beside the first phase of the tests; its report
-	@# follows theirs, and either failing fails the target
-	$(BIN)/mypy > $(VENV)/mypy.log 2>&1 & checking=$$!; \
-	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile --durations=15; \
-	tests=$$?; wait $$checking; checked=$$?; cat $(VENV)/mypy.log; \
-	test $$tests = 0 && test $$checked = 0
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile --durations=15
 	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples" --durations=15
 
 # every example in full, within its rig's limits or tripping as it documents (about 20 min)
