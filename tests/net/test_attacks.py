@@ -338,23 +338,28 @@ def test_an_idle_or_deaf_element_does_not_block_the_site(serve: Callable[..., Se
     idle.close()
     np.testing.assert_allclose(force_of_trial(port, 0.001)[:2], [-2.0e3, 2.0e3])
     # an element that asks and never reads its answers is let go too. It sends whole
-    # questions only, from a thread that blocks as long as the site does not read: 200,000
-    # answers (12.8 MB) are more than the socket buffers of both ends hold (4 MB), so the
-    # site is stuck sending until its send timeout, and then the thread's send fails. (A
-    # send that gave up inside a question would leave the site waiting for the rest of it,
-    # the element-silence timeout of 60 s, not the send timeout.)
+    # questions without end, from a thread that blocks as long as the site does not read.
+    # Whatever the kernel's socket buffers hold, the site's answers fill them, the site is
+    # stuck sending until its send timeout (5 s), and then the thread's send fails. (A send
+    # that gave up inside a question would leave the site waiting for the rest of it, the
+    # element-silence timeout of 60 s, not the send timeout.)
     deaf = socket.create_connection(("127.0.0.1", port))
     deaf.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    questions = message(7) * 10_000
+    let_go = threading.Event()
 
     def ask_and_never_read() -> None:
         try:
-            deaf.sendall(GOOD_HEADER + message(3, 0.0, 0.001) + message(7) * 200_000)
+            deaf.sendall(GOOD_HEADER + message(3, 0.0, 0.001))
+            while True:
+                deaf.sendall(questions)
         except OSError:
-            pass  # the site let the connection go
+            let_go.set()  # the site let the connection go
 
     asking = threading.Thread(target=ask_and_never_read, daemon=True)
     asking.start()
-    for _ in range(60):  # busy until the site's send timeout (5 s) lets the deaf one go
+    assert let_go.wait(30), "the site still serves an element that does not read its answers"
+    for _ in range(10):  # the site may be just closing the deaf one's connection
         q = force_of_trial(port, 0.002)
         if q.size:
             break
