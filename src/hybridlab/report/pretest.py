@@ -59,7 +59,8 @@ def frf_figure(report: CheckReport, path: Path) -> Path:
     ax_gain.set_title(f"{report.response.name} / {report.drive.name}")
     for ax in (ax_gain, ax_delay):
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+        if ax.get_legend_handles_labels()[1]:  # no curve when no FRF could be estimated
+            ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
