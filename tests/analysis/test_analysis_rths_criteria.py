@@ -52,3 +52,26 @@ def test_nrms_is_the_std_of_the_error_over_the_std_of_the_reference() -> None:
     for key, floor in (("J5", 0), ("J8", 1), ("J9", 2)):  # peaks against the reference's
         peak = 100.0 * np.max(np.abs(err[floor])) / np.max(np.abs(r[floor]))
         assert j[key] == pytest.approx(peak, rel=1e-9), key
+
+
+def test_a_reference_at_rest_leaves_its_criteria_undefined_and_the_others_computed() -> None:
+    """The first seconds of a record that starts at rest: the reference floors did not
+    move, the numerical ones did (sensor noise through the loop). J4–J9 divide by the
+    reference's spread or peak and are NaN, not an error; J1–J3 compare the measurement
+    with the numerical floor and are computed as ever (J3 = 100·peak(x_m − y₁)/peak(y₁))."""
+    t, w, y, _ = signals()
+    r = np.zeros_like(y)
+    xm = y[0] + 0.001 * np.sin(w * t)
+    j = benchmark_criteria(xm, y, r, DT)
+    assert all(np.isnan(j[k]) for k in ("J4", "J5", "J6", "J7", "J8", "J9"))
+    assert j["J1"] == 0.0
+    assert j["J2"] == pytest.approx(100.0 * 0.001 / 0.01, rel=1e-3)
+    assert j["J3"] == pytest.approx(100.0 * 0.001 / np.max(np.abs(y[0])), rel=1e-9)
+
+
+def test_a_numerical_floor_at_rest_has_no_lag_and_no_tracking_error() -> None:
+    """All at rest (a record's leading zeros, no noise): no lag correlates and nothing is
+    normalised: J1–J9 are all NaN."""
+    z = np.zeros((3, 4096))
+    j = benchmark_criteria(z[0], z, z, DT)
+    assert all(np.isnan(v) for v in j.values())

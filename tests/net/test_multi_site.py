@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Callable
 from pathlib import Path
 
@@ -116,3 +117,24 @@ def test_a_side_that_refuses_a_command_stops_the_test_and_the_other_side_rests(
     assert abs(held) > 1e-5
     ramp = rest["truth"][:, 0]  # the west actuator's displacement, 100 ticks at 1 ms
     np.testing.assert_allclose(ramp, held * (1.0 - np.arange(1, 101) / 100), atol=1e-15)
+
+
+def test_a_lab_that_does_not_answer_is_one_line_and_no_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Nothing serves the east lab: the in-process west side was already brought to rest,
+    so the run stops before its first tick with the remote lab's own message (exit 2), not
+    with an error of the clean-up that followed it, and writes no result."""
+    from hybridlab.cli import main
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:  # a port nobody serves
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    out = tmp_path / "two_sites.h5"
+    assert main(["run", str(two_sites(tmp_path, port)), "-o", str(out), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [
+        f"hybridlab: error: lab at 127.0.0.1:{port}: no answer (is `hybridlab lab serve` "
+        "running there, with the same secret?)"
+    ]
+    assert not out.exists()

@@ -239,6 +239,13 @@ def _std(x: np.ndarray) -> float:
     return float(np.std(x, ddof=1))
 
 
+def _percent(error: float, reference: float) -> float:
+    """``100 · error / reference`` (%); NaN where the reference is 0 (a run whose reference
+    did not move, such as the first seconds of a record that starts at rest, has no
+    normalised error)."""
+    return 100.0 * error / reference if reference > 0.0 else float("nan")
+
+
 def lagged_correlations(x: np.ndarray, y: np.ndarray, lags: int) -> np.ndarray:
     """Pearson correlation of ``x[j:]`` with ``y[:N−j]`` for ``j = 0 … lags − 1``, each
     with its own means (the sums by FFT cross-correlation and cumulative sums)."""
@@ -271,18 +278,23 @@ def benchmark_criteria(
     Returns
     -------
     dict
-        ``J1`` in ms (rounded to 0.1 ms), ``J2`` … ``J9`` in %.
+        ``J1`` in ms (rounded to 0.1 ms), ``J2`` … ``J9`` in %; NaN for a criterion
+        whose reference did not move (``J1`` when no lag correlates).
     """
-    lag = int(np.argmax(lagged_correlations(xm, y[0], MAX_LAG)))  # I − 1 of the index I
-    out = {"J1": round(lag * dt * 1e3, 1)}
-    out["J2"] = 100.0 * _std(xm - y[0]) / _std(y[0])
-    out["J3"] = 100.0 * np.max(np.abs(xm - y[0])) / np.max(np.abs(y[0]))
-    out["J4"] = 100.0 * _std(xm - r[0]) / _std(r[0])
-    out["J5"] = 100.0 * np.max(np.abs(xm - r[0])) / np.max(np.abs(r[0]))
-    out["J6"] = 100.0 * _std(y[1] - r[1]) / _std(r[1])
-    out["J7"] = 100.0 * _std(y[2] - r[2]) / _std(r[2])
-    out["J8"] = 100.0 * np.max(np.abs(y[1] - r[1])) / np.max(np.abs(r[1]))
-    out["J9"] = 100.0 * np.max(np.abs(y[2] - r[2])) / np.max(np.abs(r[2]))
+    with np.errstate(invalid="ignore", divide="ignore"):  # a signal that did not move
+        rho = lagged_correlations(xm, y[0], MAX_LAG)
+    finite = np.isfinite(rho)
+    # the lag of the best correlation, I − 1 of the index I; none when no lag correlates
+    lag = int(np.argmax(np.where(finite, rho, -np.inf))) if finite.any() else None
+    out = {"J1": round(lag * dt * 1e3, 1) if lag is not None else float("nan")}
+    out["J2"] = _percent(_std(xm - y[0]), _std(y[0]))
+    out["J3"] = _percent(float(np.max(np.abs(xm - y[0]))), float(np.max(np.abs(y[0]))))
+    out["J4"] = _percent(_std(xm - r[0]), _std(r[0]))
+    out["J5"] = _percent(float(np.max(np.abs(xm - r[0]))), float(np.max(np.abs(r[0]))))
+    out["J6"] = _percent(_std(y[1] - r[1]), _std(r[1]))
+    out["J7"] = _percent(_std(y[2] - r[2]), _std(r[2]))
+    out["J8"] = _percent(float(np.max(np.abs(y[1] - r[1]))), float(np.max(np.abs(r[1]))))
+    out["J9"] = _percent(float(np.max(np.abs(y[2] - r[2]))), float(np.max(np.abs(r[2]))))
     return {k: float(v) for k, v in out.items()}
 
 

@@ -155,7 +155,7 @@ class MultiSite:
     def open(self, n_ticks: int, measured: np.ndarray, truth: np.ndarray) -> None:
         """Bring every in-process side to rest and open every remote side's session."""
         self.steppers, self.states, self.parameters = [], [], []
-        self.last_ramp, self.n_ticks = 1.0, n_ticks
+        self.last_ramp, self.last_tick, self.n_ticks = 1.0, -1, n_ticks
         opened = []
         try:
             for side, ch in zip(self.sides, self.channels, strict=True):
@@ -177,6 +177,9 @@ class MultiSite:
         except BaseException:
             for side in opened:
                 side.close()
+            # nothing has run: the sides brought to rest so far are still at rest, and
+            # :meth:`close` has nothing to ramp
+            self.steppers, self.states, self.parameters = [], [], []
             raise
 
     def exchange(
