@@ -32,10 +32,8 @@ from typing import Any
 from hybridlab.config import load_test
 from hybridlab.devices.specimen import LinearSpring
 from hybridlab.integrators import ExactDiscretization
-from hybridlab.integrators.substructure import (
-    P_ENERGY,
-    NumericalSubstructure,
-)
+from hybridlab.integrators.substructure import NumericalSubstructure
+from hybridlab.integrators.substructure import P as SUB
 from hybridlab.methods.rths import RTHSTest
 from hybridlab.plants.actuator import IdealActuator
 from hybridlab.plants.virtual_lab import VirtualLab
@@ -51,7 +49,7 @@ REPEATS = 7
 def without_energy(method: Any) -> Any:
     """The same test (or batch of one) with its substructure's energy flag cleared."""
     for member in getattr(method, "members", [method]):
-        member.numerical.parameters[:, P_ENERGY] = 0.0
+        member.numerical.parameters[:, SUB.energy] = 0.0
     return method
 
 

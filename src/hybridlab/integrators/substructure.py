@@ -74,6 +74,7 @@ from hybridlab.errors import ConfigError
 from hybridlab.integrators.base import FloatArray, StructureIntegrator
 from hybridlab.integrators.nonlinear import ENERGIES as NONLINEAR_ENERGIES
 from hybridlab.integrators.nonlinear import bandwidth
+from hybridlab.parts import offsets
 from hybridlab.structures.modal import eigen
 
 FORMS = ("auto", "modal", "dense")
@@ -81,34 +82,30 @@ MODAL_TOLERANCE = 1e-11
 """Largest off-diagonal entry of a transformed map block, relative to its diagonal, that
 still counts as decoupled (round-off of the transformation is ~1e-14)."""
 
-P_N, P_NDEV, P_MODAL, P_STEP, P_DEVICE, P_DEVICE_ACC, P_MODES, P_ACC = range(8)
-P_ENERGY, P_MI, P_EM, P_EC, P_EK, P_BM, P_BC, P_BK = range(8, 16)
 PARAMETER_FIELDS = (
-    "n",
-    "n_devices",
-    "modal",
-    "step",
-    "device_rows",
-    "device_acceleration",
-    "modes",
-    "acceleration",
-    "energy",
-    "mass_influence",
-    "energy_mass",
-    "energy_damping",
-    "energy_stiffness",
-    "mass_band",
-    "damping_band",
-    "stiffness_band",
-)
+    ("n", "1"), ("n_devices", "1"), ("modal", "1"), ("step", "1"), ("device_rows", "1"),
+    ("device_acceleration", "1"), ("modes", "1"), ("acceleration", "1"), ("energy", "1"),
+    ("mass_influence", "1"), ("energy_mass", "1"), ("energy_damping", "1"),
+    ("energy_stiffness", "1"), ("mass_band", "1"), ("damping_band", "1"),
+    ("stiffness_band", "1"),
+)  # fmt: skip
+"""The header of a substructure's row (:class:`~hybridlab.contracts.Pack`): the DOFs and
+devices, the form (1 modal, 0 dense), where the step map, the device rows and
+accelerations, the modes and the DOF accelerations start, the energy flag (1: accumulate),
+where ``M ι`` and the band rows of ``M``, ``C``, ``K`` start, and their bandwidths."""
+P = offsets(PARAMETER_FIELDS)
+"""Indices of the :data:`PARAMETER_FIELDS` in a row (``p[P.n_devices]``)."""
 
 ENERGIES = tuple(name for name in NONLINEAR_ENERGIES if name != "hysteretic")
 """The energies a linear substructure records (J), in the order of
 :func:`substructure_energies`: those of the nonlinear integrators but the hysteretic one,
 which a linear structure does not have."""
-E_INPUT, E_DAMPING, E_INTERFACE = range(3)
-N_ACCUMULATED = 3
-"""Energies accumulated step by step in the state (input, damping, interface)."""
+ACCUMULATED = (("input", "J"), ("damping", "J"), ("interface", "J"))
+"""``E_I``, ``E_D``, ``E_F`` (J), accumulated step by step at the end of the state (module
+docstring)."""
+E = offsets(ACCUMULATED)
+"""Indices of the :data:`ACCUMULATED` energies from their start (``s[e + E.damping]``)."""
+N_ACCUMULATED = len(ACCUMULATED)
 
 FAST = {"reassoc", "contract"}
 """numba ``fastmath`` flags of the dot products: reordering of sums and fused multiply–add."""
@@ -224,7 +221,7 @@ class NumericalSubstructure:
                 "classical damping (ΦᵀCΦ diagonal) for the modal form, or form = 'dense'",
             )
         self.form = "modal" if maps and all(m is not None for m in maps) else "dense"
-        pack = Pack(PARAMETER_FIELDS, batch)
+        pack = Pack(tuple(name for name, _ in PARAMETER_FIELDS), batch)
         pack.add("n", n)
         pack.add("n_devices", n_dev)
         pack.add("modal", float(self.form == "modal"))
@@ -340,7 +337,7 @@ def as_excitation(ground_acceleration: np.ndarray, batch: int) -> np.ndarray:
 def substructure_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     """Structure at rest, ground acceleration ``ag`` (m/s²) at ``t_0``, no device force."""
     s[:] = 0.0
-    s[2 * int(p[P_N]) + 1] = ag
+    s[2 * int(p[P.n]) + 1] = ag
 
 
 SMALL_PRODUCT = 256
@@ -367,7 +364,7 @@ def _matvec(
 @njit(cache=True, fastmath=FAST)
 def _modal_step(p: np.ndarray, s: np.ndarray, n: int, n_dev: int) -> None:
     """Each mode's 2×2 map and its ground and device-force gains, in place."""
-    m = int(p[P_STEP])
+    m = int(p[P.step])
     ag0, ag1 = s[2 * n], s[2 * n + 1]
     for i in range(n):
         q, qd = s[i], s[n + i]
@@ -396,22 +393,22 @@ def substructure_advance(
     ``ag1`` are the ground accelerations (m/s²) at both ends. The energies of the step are
     accumulated from ``z`` and ``z⁺`` (the scratch holds the one the form overwrites).
     """
-    n = int(p[P_N])
-    n_dev = int(p[P_NDEV])
+    n = int(p[P.n])
+    n_dev = int(p[P.n_devices])
     width = 2 * n + 2 + n_dev
-    energy = p[P_ENERGY] > 0.0
+    energy = p[P.energy] > 0.0
     s[2 * n] = ag0
     s[2 * n + 1] = ag1
     for j in range(n_dev):
         s[2 * n + 2 + j] = f_dev[j]
-    if p[P_MODAL] > 0.0:
+    if p[P.modal] > 0.0:
         if energy:  # z kept in the scratch, stepped in place
             s[width : width + 2 * n] = s[: 2 * n]
         _modal_step(p, s, n, n_dev)
         if energy:
             _energy_step(p, s, width, 0, ag0, ag1)
     else:  # z⁺ = Sᵀ w (one matrix–vector product) into the scratch, then over z
-        _matvec(p, int(p[P_STEP]), 2 * n, width, s[:width], s[width : width + 2 * n])
+        _matvec(p, int(p[P.step]), 2 * n, width, s[:width], s[width : width + 2 * n])
         if energy:
             _energy_step(p, s, 0, width, ag0, ag1)
         s[: 2 * n] = s[width : width + 2 * n]
@@ -444,16 +441,16 @@ def _energy_step(p: np.ndarray, s: np.ndarray, old: int, new: int, ag0: float, a
     """Add the step's input, damping and interface energy (J, module docstring) from the
     state before (``s[old:]``) and after it (``s[new:]``), the device forces held over it
     in the work vector."""
-    n, n_dev = int(p[P_N]), int(p[P_NDEV])
+    n, n_dev = int(p[P.n]), int(p[P.n_devices])
     width = 2 * n + 2 + n_dev
     e = width + 2 * n
-    mi = int(p[P_MI])
+    mi = int(p[P.mass_influence])
     ag = 0.5 * (ag0 + ag1)
     work_input = 0.0
     for i in range(n):  # Δxᵀ M ι
         work_input += (s[new + i] - s[old + i]) * p[mi + i]
-    s[e + E_INPUT] -= work_input * ag
-    rows, band = int(p[P_EC]), int(p[P_BC])
+    s[e + E.input] -= work_input * ag
+    rows, band = int(p[P.energy_damping]), int(p[P.damping_band])
     damping = 0.0
     c_width = min(2 * band + 1, n)
     for i in range(n):  # Δxᵀ C (ẋ_k + ẋ_{k+1}) over the band of C
@@ -467,15 +464,15 @@ def _energy_step(p: np.ndarray, s: np.ndarray, old: int, new: int, ag0: float, a
                 j = n + j0 + c
                 inner += p[row + c] * (s[old + j] + s[new + j])
         damping += (s[new + i] - s[old + i]) * inner
-    s[e + E_DAMPING] += 0.5 * damping
-    device = int(p[P_DEVICE])
+    s[e + E.damping] += 0.5 * damping
+    device = int(p[P.device_rows])
     interface = 0.0
     for j in range(n_dev):
         shift = 0.0
         for i in range(n):
             shift += p[device + j * n + i] * (s[new + i] - s[old + i])
         interface += shift * s[2 * n + 2 + j]
-    s[e + E_INTERFACE] += interface
+    s[e + E.interface] += interface
 
 
 @njit(cache=True)
@@ -483,18 +480,20 @@ def substructure_energies(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None
     """The energies of :data:`ENERGIES` (J) at the current state into ``out[:6]``: input,
     kinetic ``½ ẋᵀ M ẋ``, damping, strain ``½ xᵀ K x``, interface and the balance error
     ``E_I − E_K − E_D − E_S − E_F`` (module docstring); zero for ``energy=False``."""
-    n, n_dev = int(p[P_N]), int(p[P_NDEV])
-    if p[P_ENERGY] == 0.0:
+    n, n_dev = int(p[P.n]), int(p[P.n_devices])
+    if p[P.energy] == 0.0:
         out[:6] = 0.0
         return
     e = state_size(n, n_dev) - N_ACCUMULATED
-    kinetic = 0.5 * _band_product(p, int(p[P_EM]), int(p[P_BM]), n, s, n, n)
-    strain = 0.5 * _band_product(p, int(p[P_EK]), int(p[P_BK]), n, s, 0, 0)
-    out[0] = s[e + E_INPUT]
+    kinetic = 0.5 * _band_product(p, int(p[P.energy_mass]), int(p[P.mass_band]), n, s, n, n)
+    strain = 0.5 * _band_product(
+        p, int(p[P.energy_stiffness]), int(p[P.stiffness_band]), n, s, 0, 0
+    )
+    out[0] = s[e + E.input]
     out[1] = kinetic
-    out[2] = s[e + E_DAMPING]
+    out[2] = s[e + E.damping]
     out[3] = strain
-    out[4] = s[e + E_INTERFACE]
+    out[4] = s[e + E.interface]
     out[5] = out[0] - kinetic - out[2] - strain - out[4]
 
 
@@ -509,8 +508,8 @@ def _row_dot(p: np.ndarray, row: int, s: np.ndarray, start: int, length: int) ->
 @njit(cache=True)
 def _modes_times(p: np.ndarray, s: np.ndarray, start: int, out: np.ndarray) -> None:
     """``out = Φ[:len(out)] s[start : start + n]`` (the first DOFs' rows of ``x = Φ q``)."""
-    n = int(p[P_N])
-    _matvec(p, int(p[P_MODES]), out.size, n, s[start : start + n], out)
+    n = int(p[P.n])
+    _matvec(p, int(p[P.modes]), out.size, n, s[start : start + n], out)
 
 
 @njit(cache=True)
@@ -518,12 +517,12 @@ def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, f
     """Deformation, its rate and its acceleration of device ``device``: ``Γᵀ x``, ``Γᵀ ẋ``,
     ``Γᵀ ẍ`` (m, m/s, m/s², relative to the ground; ``ẍ`` at ``t_{k+1}`` with the ground
     acceleration and device force of the last step, or of :func:`substructure_reset`)."""
-    n = int(p[P_N])
-    width = 2 * n + 2 + int(p[P_NDEV])
-    row = int(p[P_DEVICE]) + device * n
+    n = int(p[P.n])
+    width = 2 * n + 2 + int(p[P.n_devices])
+    row = int(p[P.device_rows]) + device * n
     x = _row_dot(p, row, s, 0, n)
     v = _row_dot(p, row, s, n, n)
-    a = _row_dot(p, int(p[P_DEVICE_ACC]) + device * width, s, 0, width)
+    a = _row_dot(p, int(p[P.device_acceleration]) + device * width, s, 0, width)
     return x, v, a
 
 
@@ -531,7 +530,7 @@ def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, f
 def dof_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """Displacements of the first ``len(out)`` DOFs relative to the ground (m), into ``out``
     (in the modal form ``x = Φ q``, mode by mode)."""
-    if p[P_MODAL] > 0.0:
+    if p[P.modal] > 0.0:
         _modes_times(p, s, 0, out)
     else:
         out[:] = s[: out.size]
@@ -540,8 +539,8 @@ def dof_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
 @njit(cache=True)
 def dof_velocities(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """Velocities of the first ``len(out)`` DOFs relative to the ground (m/s), into ``out``."""
-    n = int(p[P_N])
-    if p[P_MODAL] > 0.0:
+    n = int(p[P.n])
+    if p[P.modal] > 0.0:
         _modes_times(p, s, n, out)
     else:
         out[:] = s[n : n + out.size]
@@ -552,8 +551,8 @@ def dof_accelerations(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """Accelerations of the first ``len(out)`` DOFs relative to the ground (m/s²) at
     ``t_{k+1}`` (as :func:`device_response`), into ``out``; only for a substructure packed
     with ``accelerations=True``."""
-    width = 2 * int(p[P_N]) + 2 + int(p[P_NDEV])
-    _matvec(p, int(p[P_ACC]), out.size, width, s[:width], out)
+    width = 2 * int(p[P.n]) + 2 + int(p[P.n_devices])
+    _matvec(p, int(p[P.acceleration]), out.size, width, s[:width], out)
 
 
 def simulate(
@@ -615,8 +614,8 @@ def _simulate(
 ) -> None:  # fmt: skip
     """The records of :func:`simulate`: per member, the dense state ``w = [z, ẍ_g, f]`` set
     from ``start`` and the first samples, then stepped; ``out = [x, ẋ, ẍ]`` per sample."""
-    n = int(p[0, P_N])
-    n_dev = int(p[0, P_NDEV])
+    n = int(p[0, P.n])
+    n_dev = int(p[0, P.n_devices])
     for b in range(ag.shape[0]):
         substructure_reset(p[b], s[b], ag[b, 0])
         s[b, : 2 * n] = start[b]
@@ -671,8 +670,8 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
     ``x`` itself): the same values as tick-by-tick stepping, for a fraction of the cost of
     as many matrix–vector products.
     """
-    n = int(p[P_N])
-    base = state_size(n, int(p[P_NDEV]))  # after the substructure's own state
+    n = int(p[P.n])
+    base = state_size(n, int(p[P.n_devices]))  # after the substructure's own state
     s[base] += 1.0
     if s[base] < s[base + 1]:
         return
@@ -687,8 +686,8 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
         substructure_advance(p, s, ag[kk - 1], ag[kk], f)
         q[:, c] = s[:n]
         filled += 1
-    if p[P_MODAL] > 0.0:
-        modes = int(p[P_MODES])
+    if p[P.modal] > 0.0:
+        modes = int(p[P.modes])
         np.dot(p[modes : modes + n * n].reshape((n, n)), q, x)
     else:
         x[:, :filled] = q[:, :filled]
@@ -698,8 +697,8 @@ def ahead_advance(p: np.ndarray, s: np.ndarray, ag: np.ndarray, k: int, f: np.nd
 @njit(cache=True)
 def ahead_displacements(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """Displacements (m) of the first ``len(out)`` DOFs at the tick last moved on to."""
-    n = int(p[P_N])
-    base = state_size(n, int(p[P_NDEV]))
+    n = int(p[P.n])
+    base = state_size(n, int(p[P.n_devices]))
     if s[base + 1] == 0.0:  # nothing stepped yet: at rest
         out[:] = 0.0
         return

@@ -45,8 +45,6 @@ from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     ENERGIES,
-    P_ENERGY,
-    P_NDEV,
     NumericalSubstructure,
     as_excitation,
     device_response,
@@ -55,6 +53,7 @@ from hybridlab.integrators.substructure import (
     substructure_energies,
     substructure_reset,
 )
+from hybridlab.integrators.substructure import P as SUB
 from hybridlab.parts import FieldSpec, channels, layout, slot
 from hybridlab.plants.ifdl import IFDLSlab
 from hybridlab.registry import (
@@ -269,7 +268,7 @@ def ifdl_step(
 ) -> None:  # fmt: skip
     """Tick ``k`` of 000 §3.3 (module docstring); ``measured`` is the exchange of ``k − 1``."""
     ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
-    n_dev = int(ps[P_NDEV])
+    n_dev = int(ps[SUB.n_devices])
     f_dev = s[s.size - n_dev :]
     f_d = measured[int(p[P_FD])]
     if k > 0:
@@ -296,7 +295,7 @@ def ifdl_step(
     if n_floors > 0:  # an MDOF structure (a call costs reference counts even when empty)
         at = slot(OUT.floor_velocity, floors)
         dof_velocities(ps, ss, out[at : at + n_floors])
-    if ps[P_ENERGY] > 0.0:
+    if ps[SUB.energy] > 0.0:
         at = slot(OUT.energy_input, floors)
         substructure_energies(ps, ss, out[at : at + len(ENERGIES)])
 

@@ -70,7 +70,6 @@ from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     ENERGIES,
-    P_ENERGY,
     NumericalSubstructure,
     ahead_advance,
     ahead_displacements,
@@ -84,6 +83,7 @@ from hybridlab.integrators.substructure import (
     substructure_energies,
     substructure_reset,
 )
+from hybridlab.integrators.substructure import P as SUB
 from hybridlab.methods import nonlinear_rths
 from hybridlab.methods.rths_interface import (
     INTERFACE_OUTPUTS,
@@ -319,7 +319,7 @@ def rths_step(
         pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
         at = slot(OUT.reference_displacement, counts)
         ahead_displacements(pr, sr, out[at : at + n_ref])
-    if ps[P_ENERGY] > 0.0:
+    if ps[SUB.energy] > 0.0:
         at = slot(OUT.energy_input, counts)
         substructure_energies(ps, ss, out[at : at + len(ENERGIES)])
 

@@ -42,8 +42,6 @@ from hybridlab.integrators import StructureIntegrator
 from hybridlab.integrators.config_types import integrator_for
 from hybridlab.integrators.substructure import (
     ENERGIES,
-    P_ENERGY,
-    P_NDEV,
     NumericalSubstructure,
     as_excitation,
     device_response,
@@ -53,6 +51,7 @@ from hybridlab.integrators.substructure import (
     substructure_energies,
     substructure_reset,
 )
+from hybridlab.integrators.substructure import P as SUB
 from hybridlab.parts import FieldSpec, channels, layout, slot
 from hybridlab.registry import (
     Context,
@@ -203,7 +202,7 @@ def st_rths_step(
         forces[0] = fmeas
         v_now = device_response(ps, ss, 0)[1]
         forces[1] = p[P_FRIC] * np.tanh(p[P_ALPHA] * v_now)
-        n_dev = int(ps[P_NDEV])
+        n_dev = int(ps[SUB.n_devices])
         substructure_advance(ps, ss, ag[k - 1], ag[k], forces[:n_dev])
     x, v, a = device_response(ps, ss, 0)  # step 3
     current, desired = law_current(  # step 4
@@ -224,7 +223,7 @@ def st_rths_step(
     dof_accelerations(ps, ss, out[at : at + n])
     for i in range(n):
         out[at + i] += ag[k]
-    if ps[P_ENERGY] > 0.0:
+    if ps[SUB.energy] > 0.0:
         at = slot(OUT.energy_input, floors)
         substructure_energies(ps, ss, out[at : at + len(ENERGIES)])
 
