@@ -13,6 +13,7 @@ import pytest
 from numba import njit
 
 from hybridlab.devices import mr_specimens
+from hybridlab.integrators import nonlinear
 from hybridlab.methods.eft import EFT_OUTPUTS
 from hybridlab.methods.eft_shear_frame import SHEAR_EFT_OUTPUTS
 from hybridlab.methods.ifdl import IFDL_OUTPUTS
@@ -136,6 +137,15 @@ def test_the_plants_state_layouts_have_the_lengths_of_their_docstrings() -> None
         assert starts(eft_shear_frame.SHEAR_FRAME_STATE, floors=n).end == size + 2 * n + 5 * size
     # the coupler's Gauss-Newton scratch: strokes, an n × 3 tangent, 3 × 3 and 3
     assert coupler.setup_scratch_size(2) == 2 + 6 + 9 + 3
+
+
+def test_the_nonlinear_integrators_state_layout_has_the_length_of_its_docstring() -> None:
+    # 12 vectors of n; per element 2 law states, 2 trial states, a force and a deformation;
+    # 4 energies and HHT's residual; one force per device
+    for n, ne, nd in ((1, 1, 1), (5, 5, 2), (10, 12, 0)):
+        at = starts(nonlinear.STATE, dofs=n, elements=ne, devices=nd)
+        assert (at.law_state, at.energy_input) == (12 * n, 12 * n + 6 * ne)
+        assert nonlinear.state_size(n, ne, nd) == 12 * n + 6 * ne + 5 + nd
 
 
 def test_one_commit_kernel_finds_the_driver_in_a_gavin_and_a_bingham_row() -> None:

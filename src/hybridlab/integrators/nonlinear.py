@@ -112,6 +112,7 @@ from hybridlab.devices.hysteretic import (
     bouc_wen_force,
 )
 from hybridlab.errors import ConfigError
+from hybridlab.parts import FieldSpec, layout, offsets, slot, starts
 from hybridlab.structures.nonlinear import (
     BILINEAR,
     LAW_PARAMETERS,
@@ -141,34 +142,50 @@ ORDER = {CR: 2, KR_ALPHA: 2, CENTRAL_DIFFERENCE: 2, HHT: 2}
 """Order of accuracy of each scheme."""
 
 FIELDS = (
-    "n", "n_elements", "n_devices", "scheme", "dt", "c1", "c2", "c3", "iterations",
-    "mass", "inverse_mass", "damping", "mass_influence", "connectivity", "gain", "gain3",
-    "effective", "element_i", "element_j", "law", "law_parameters", "element_stiffness",
-    "device_acceleration", "bands", "form",
+    ("n", "1"), ("n_elements", "1"), ("n_devices", "1"), ("scheme", "1"), ("dt", "s"),
+    ("c1", "1"), ("c2", "1"), ("c3", "1"), ("iterations", "1"), ("mass", "1"),
+    ("inverse_mass", "1"), ("damping", "1"), ("mass_influence", "1"), ("connectivity", "1"),
+    ("gain", "1"), ("gain3", "1"), ("effective", "1"), ("element_i", "1"), ("element_j", "1"),
+    ("law", "1"), ("law_parameters", "1"), ("element_stiffness", "1"),
+    ("device_acceleration", "1"), ("bands", "1"), ("form", "1"),
 )  # fmt: skip
-(P_N, P_NE, P_ND, P_SCHEME, P_DT, P_C1, P_C2, P_C3, P_ITER) = range(9)
-(P_M, P_MINV, P_C, P_MI, P_GAMMA, P_GAIN, P_GAIN3, P_EFF) = range(9, 17)
-(P_EI, P_EJ, P_LAW, P_LP, P_KE, P_MG, P_BANDS, P_FORM) = range(17, 25)
-MATRICES = (P_M, P_MINV, P_C, P_GAIN, P_GAIN3, P_EFF)
-"""The matrix fields; each has its bandwidth in ``bands`` (slot ``field − P_M``). The dense
-form stores each as (n, n), row after row; the banded form as (n, 2b + 1), row ``i``
+"""The header of an integrator's row (:class:`~hybridlab.contracts.Pack`): the DOFs,
+elements and devices, the scheme's code, the step ``h``, its coefficients ``c1, c2, c3``
+(:meth:`NonlinearIntegrator._coefficients`) and HHT's iterations, where each matrix and
+vector starts, and the form's code (:data:`FORMS`)."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.dt]``)."""
+MATRICES = (P.mass, P.inverse_mass, P.damping, P.gain, P.gain3, P.effective)
+"""The matrix fields; each has its bandwidth in ``bands`` (slot ``field − P.mass``). The
+dense form stores each as (n, n), row after row; the banded form as (n, 2b + 1), row ``i``
 holding columns ``i − b … i + b`` (:func:`band_storage`). In the banded form ``gain``,
 ``gain3`` and ``effective`` are the scheme's factors and matrices of the module docstring:
 CR and central difference ``gain`` = LU(S) or LU(M + ½hC); KR-α ``gain`` = LU(D),
 ``gain3`` = N, ``effective`` = LU(E); HHT ``effective`` = LU(K̂)."""
 
-N_VECTORS = 12
-"""Vectors of length n in the state: x, v, a, R, C v, x_k, and six scratch vectors."""
-X, V, A, R, CV, X0, T1, T2, T3, T4, T5, T6 = range(N_VECTORS)
-E_INPUT, E_DAMPING, E_RESTORING, E_INTERFACE, RESIDUAL = range(5)
+STATE: tuple[FieldSpec, ...] = (
+    ("x", "m", "dofs"), ("v", "m/s", "dofs"), ("a", "m/s^2", "dofs"),
+    ("restoring_force", "N", "dofs"), ("damping_force", "N", "dofs"), ("x_k", "m", "dofs"),
+    *((f"t{i}", "1", "dofs") for i in range(1, 7)),
+    ("law_state", "1", "2 * elements"), ("law_trial", "1", "2 * elements"),
+    ("element_force", "N", "elements"), ("element_deformation", "m", "elements"),
+    ("energy_input", "J"), ("energy_damping", "J"), ("energy_restoring", "J"),
+    ("energy_interface", "J"), ("residual", "N"), ("device_force", "N", "devices"),
+)  # fmt: skip
+"""One member's state: ``x``, ``v``, ``a``, ``R(x)``, ``C v``, ``x_k`` and six scratch
+vectors (n each); each element's law state and a trial copy of it (2 each), its force and
+deformation after the last step; the accumulated energies ``E_I``, ``E_D``, ``E_R``, ``E_F``
+(module docstring) and HHT's residual; the device forces of the last step."""
+S = layout(STATE, ("dofs", "elements", "devices"))
+"""Where the :data:`STATE` fields start for ``(n, n_elements, n_devices)``."""
 ENERGIES = ("input", "kinetic", "damping", "strain", "hysteretic", "interface", "balance_error")
 """The energy histories of :meth:`NonlinearIntegrator.simulate` (J), in column order."""
 
 
 def state_size(n: int, n_elements: int, n_devices: int) -> int:
-    """Length of one member's state: the vectors, the elements' states, the energies and
-    the device forces of the last step."""
-    return N_VECTORS * n + 6 * n_elements + 5 + n_devices
+    """Length of one member's state (:data:`STATE`): the vectors, the elements' states, the
+    energies and the device forces of the last step."""
+    return int(starts(STATE, dofs=n, elements=n_elements, devices=n_devices).end)
 
 
 class NonlinearIntegrator:
@@ -277,17 +294,17 @@ class NonlinearIntegrator:
         s, h = self.structure, self.dt
         m, c, k = s.mass, s.damping, self.gain_stiffness
         if self.scheme == CR:
-            return {P_GAIN: m + 0.5 * h * c + 0.25 * h * h * k}
+            return {P.gain: m + 0.5 * h * c + 0.25 * h * h * k}
         if self.scheme == CENTRAL_DIFFERENCE:
-            return {P_GAIN: m + 0.5 * h * c}
+            return {P.gain: m + 0.5 * h * c}
         if self.scheme == KR_ALPHA:
             am, af, gamma, beta = self._generalized_alpha()
             d = m + gamma * h * c + beta * h * h * k
             coupling = am * m + af * gamma * h * c + af * beta * h * h * k
-            return {P_GAIN: d, P_GAIN3: coupling, P_EFF: d - coupling}
+            return {P.gain: d, P.gain3: coupling, P.effective: d - coupling}
         alpha, beta, gamma = self._coefficients()
         khat = m / (beta * h * h) + (1.0 + alpha) * gamma / (beta * h) * c + (1.0 + alpha) * k
-        return {P_EFF: khat}
+        return {P.effective: khat}
 
     def _gains(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The dense form's ``gain``, ``gain3`` and ``effective`` (module docstring)."""
@@ -295,16 +312,16 @@ class NonlinearIntegrator:
         systems = self._systems()
         zero = np.zeros_like(m)
         if self.scheme == CR:  # α = 4 (4S)⁻¹ M, 4S = 4M + 2hC + h²K₀
-            return 4.0 * np.linalg.solve(4.0 * systems[P_GAIN], m), zero, zero
+            return 4.0 * np.linalg.solve(4.0 * systems[P.gain], m), zero, zero
         if self.scheme == CENTRAL_DIFFERENCE:
-            return np.linalg.inv(systems[P_GAIN]), zero, zero
+            return np.linalg.inv(systems[P.gain]), zero, zero
         if self.scheme == KR_ALPHA:
-            d = systems[P_GAIN]
+            d = systems[P.gain]
             alpha1 = np.linalg.solve(d, m)
-            alpha3 = np.linalg.solve(d, systems[P_GAIN3])
+            alpha3 = np.linalg.solve(d, systems[P.gain3])
             mhat_inv = np.linalg.inv(m @ (np.eye(self.n) - alpha3))
             return alpha1, mhat_inv @ m @ alpha3, mhat_inv
-        return zero, zero, np.linalg.inv(systems[P_EFF])
+        return zero, zero, np.linalg.inv(systems[P.effective])
 
     def _band(self) -> int:
         """The common bandwidth of ``M``, ``C`` and the gain stiffness."""
@@ -336,7 +353,7 @@ class NonlinearIntegrator:
         s = self.structure
         n, ne, nd = self.n, self.n_elements, self.n_devices
         c1, c2, c3 = self._coefficients()
-        pack = Pack(FIELDS, 1)
+        pack = Pack(tuple(name for name, _ in FIELDS), 1)
         for name, value in (
             ("n", n), ("n_elements", ne), ("n_devices", nd), ("scheme", self.scheme),
             ("dt", self.dt), ("c1", c1), ("c2", c2), ("c3", c3),
@@ -344,20 +361,20 @@ class NonlinearIntegrator:
         ):  # fmt: skip
             pack.add(name, value)
         zero = np.zeros_like(s.mass)
-        matrices = {P_M: s.mass, P_MINV: np.linalg.inv(s.mass), P_C: s.damping}
+        matrices = {P.mass: s.mass, P.inverse_mass: np.linalg.inv(s.mass), P.damping: s.damping}
         if self.form == "banded":
-            matrices |= {P_GAIN: zero, P_GAIN3: zero, P_EFF: zero}
+            matrices |= {P.gain: zero, P.gain3: zero, P.effective: zero}
             for key, system in self._systems().items():
-                matrices[key] = system if key == P_GAIN3 else band_lu(system, self.band)
+                matrices[key] = system if key == P.gain3 else band_lu(system, self.band)
             stored = {key: band_storage(a, self.band) for key, a in matrices.items()}
         else:
-            matrices |= dict(zip((P_GAIN, P_GAIN3, P_EFF), self._gains(), strict=True))
+            matrices |= dict(zip((P.gain, P.gain3, P.effective), self._gains(), strict=True))
             stored = matrices
-        bands = np.zeros(P_EFF - P_M + 1)
+        bands = np.zeros(P.effective - P.mass + 1)
         for key in MATRICES:
-            bands[key - P_M] = self.band if self.form == "banded" else bandwidth(matrices[key])
+            bands[key - P.mass] = self.band if self.form == "banded" else bandwidth(matrices[key])
         for key in MATRICES:
-            pack.add(FIELDS[key], stored[key], stored[key].shape)
+            pack.add(FIELDS[key][0], stored[key], stored[key].shape)
         pack.add("mass_influence", s.mass @ s.influence, (n,))
         pack.add("connectivity", s.devices, (n, nd))
         pack.add("element_i", [float(i) for i, _ in s.elements], (ne,))
@@ -534,9 +551,9 @@ def _row(p: np.ndarray, field: int, n: int, i: int, s: np.ndarray, src: int) -> 
     """Row ``i`` of the matrix of ``field`` times ``s[src:src+n]``, over its band only
     (a lumped mass is diagonal, a shear building's Rayleigh damping tridiagonal)."""
     base = int(p[field])
-    band = int(p[int(p[P_BANDS]) + field - P_M])
+    band = int(p[int(p[P.bands]) + field - P.mass])
     total = 0.0
-    if int(p[P_FORM]) == BANDED:
+    if int(p[P.form]) == BANDED:
         row = base + i * (2 * band + 1) + band - i
     else:
         row = base + i * n
@@ -557,7 +574,7 @@ def _solve(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int)
     """``s[dst:dst+n] = A⁻¹ s[src:src+n]`` with the banded LU factors of ``A`` in ``field``
     (:func:`band_lu`): forward, then back substitution; ``dst`` may be ``src``."""
     base = int(p[field])
-    band = int(p[int(p[P_BANDS]) + field - P_M])
+    band = int(p[int(p[P.bands]) + field - P.mass])
     width = 2 * band + 1
     for i in range(n):
         row = base + i * width + band - i
@@ -577,7 +594,7 @@ def _solve(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int)
 def _inverse(p: np.ndarray, field: int, n: int, s: np.ndarray, src: int, dst: int) -> None:
     """``s[dst:] = A⁻¹ s[src:]``: the dense form's stored inverse, or the banded form's
     solve with the factors of ``A``."""
-    if int(p[P_FORM]) == BANDED:
+    if int(p[P.form]) == BANDED:
         _solve(p, field, n, s, src, dst)
     else:
         _matvec(p, field, n, s, src, dst)
@@ -591,20 +608,20 @@ def _element_forces(p: np.ndarray, s: np.ndarray, xo: int, out: int, commit: boo
     ``(f_k + f_{k+1})(u_{k+1} − u_k)/2`` summed over the elements; otherwise the laws are
     evaluated on a copy of their states (a trial) and the work is zero.
     """
-    n, ne = int(p[P_N]), int(p[P_NE])
-    ls = N_VECTORS * n
-    lt = ls + 2 * ne
-    fe = lt + 2 * ne
-    ue = fe + ne
+    n, ne = int(p[P.n]), int(p[P.n_elements])
+    counts = (n, ne, int(p[P.n_devices]))
+    ls, lt = slot(S.law_state, counts), slot(S.law_trial, counts)
+    fe, ue = slot(S.element_force, counts), slot(S.element_deformation, counts)
+    laws = int(p[P.law_parameters])
     for i in range(n):
         s[out + i] = 0.0
     work = 0.0
     for e in range(ne):
-        i = int(p[int(p[P_EI]) + e])
-        j = int(p[int(p[P_EJ]) + e])
+        i = int(p[int(p[P.element_i]) + e])
+        j = int(p[int(p[P.element_j]) + e])
         u = s[xo + i] - (s[xo + j] if j >= 0 else 0.0)
-        lp = p[int(p[P_LP]) + e * LAW_PARAMETERS : int(p[P_LP]) + (e + 1) * LAW_PARAMETERS]
-        kind = int(p[int(p[P_LAW]) + e])
+        lp = p[laws + e * LAW_PARAMETERS : laws + (e + 1) * LAW_PARAMETERS]
+        kind = int(p[int(p[P.law]) + e])
         st = s[ls + 2 * e : ls + 2 * e + 2]
         if kind == LINEAR:
             f = lp[0] * u
@@ -637,28 +654,31 @@ def _element_forces(p: np.ndarray, s: np.ndarray, xo: int, out: int, commit: boo
 @njit(cache=True)
 def _settle(p: np.ndarray, s: np.ndarray) -> None:
     """``R`` and ``C v`` of the state's ``x`` and ``v`` (after setting them directly)."""
-    n = int(p[P_N])
-    _element_forces(p, s, X * n, R * n, True)
-    _matvec(p, P_C, n, s, V * n, CV * n)
+    n = int(p[P.n])
+    counts = (n, int(p[P.n_elements]), int(p[P.n_devices]))
+    _element_forces(p, s, slot(S.x, counts), slot(S.restoring_force, counts), True)
+    _matvec(p, P.damping, n, s, slot(S.v, counts), slot(S.damping_force, counts))
 
 
 @njit(cache=True)
 def nonlinear_reset(p: np.ndarray, s: np.ndarray, ag: float) -> None:
     """At rest, virgin elements, ground acceleration ``ag`` (m/s²) at ``t_0``: ``a = −ι ag``
     from ``M a = −M ι ag``."""
-    n = int(p[P_N])
+    n = int(p[P.n])
+    counts = (n, int(p[P.n_elements]), int(p[P.n_devices]))
+    t1 = slot(S.t1, counts)
     s[:] = 0.0
-    mi = int(p[P_MI])
+    mi = int(p[P.mass_influence])
     for i in range(n):
-        s[T1 * n + i] = -p[mi + i] * ag
-    _matvec(p, P_MINV, n, s, T1 * n, A * n)
+        s[t1 + i] = -p[mi + i] * ag
+    _matvec(p, P.inverse_mass, n, s, t1, slot(S.a, counts))
 
 
 @njit(cache=True)
 def _load(p: np.ndarray, s: np.ndarray, ag: float, f_dev: np.ndarray, dst: int) -> None:
     """``p = −M ι ag − Γ f_dev`` (N) into ``s[dst:]``."""
-    n, nd = int(p[P_N]), int(p[P_ND])
-    mi, g = int(p[P_MI]), int(p[P_GAMMA])
+    n, nd = int(p[P.n]), int(p[P.n_devices])
+    mi, g = int(p[P.mass_influence]), int(p[P.connectivity])
     for i in range(n):
         total = -p[mi + i] * ag
         for j in range(nd):
@@ -672,13 +692,16 @@ def nonlinear_advance(
 ) -> None:
     """One step ``t_k → t_{k+1}`` of the scheme (module docstring), ``f_dev`` (N) held;
     ``ag0``, ``ag1`` the ground accelerations (m/s²) at both ends. Updates the energies."""
-    n, nd = int(p[P_N]), int(p[P_ND])
-    h = p[P_DT]
-    scheme = int(p[P_SCHEME])
-    x, v, a, r, cv, x0 = X * n, V * n, A * n, R * n, CV * n, X0 * n
-    t1, t2, t3, t4, t5, t6 = T1 * n, T2 * n, T3 * n, T4 * n, T5 * n, T6 * n
-    en = N_VECTORS * n + 6 * int(p[P_NE])
-    fp, mg = en + 5, int(p[P_MG])
+    n, nd = int(p[P.n]), int(p[P.n_devices])
+    h = p[P.dt]
+    scheme = int(p[P.scheme])
+    counts = (n, int(p[P.n_elements]), nd)
+    x, v, a = slot(S.x, counts), slot(S.v, counts), slot(S.a, counts)
+    r, cv = slot(S.restoring_force, counts), slot(S.damping_force, counts)
+    x0, t1, t2 = slot(S.x_k, counts), slot(S.t1, counts), slot(S.t2, counts)
+    t3, t4, t5 = slot(S.t3, counts), slot(S.t4, counts), slot(S.t5, counts)
+    t6 = slot(S.t6, counts)
+    fp, mg = slot(S.device_force, counts), int(p[P.device_acceleration])
     for j in range(nd):  # the held force steps at t_k: a(t_k⁺) = a(t_k⁻) − M⁻¹Γ Δf
         df = f_dev[j] - s[fp + j]
         if df != 0.0:
@@ -688,42 +711,42 @@ def nonlinear_advance(
     for i in range(n):
         s[x0 + i] = s[x + i]
     work = 0.0
-    banded = int(p[P_FORM]) == BANDED
+    banded = int(p[P.form]) == BANDED
     if scheme == CR:
         if banded:  # α a_k = S⁻¹ M a_k
-            _matvec(p, P_M, n, s, a, t1)
-            _solve(p, P_GAIN, n, s, t1, t1)
+            _matvec(p, P.mass, n, s, a, t1)
+            _solve(p, P.gain, n, s, t1, t1)
         else:
-            _matvec(p, P_GAIN, n, s, a, t1)
+            _matvec(p, P.gain, n, s, a, t1)
         for i in range(n):
             s[x + i] += h * s[v + i] + h * h * s[t1 + i]
             s[v + i] += h * s[t1 + i]
         work = _element_forces(p, s, x, r, True)
-        _matvec(p, P_C, n, s, v, t2)
+        _matvec(p, P.damping, n, s, v, t2)
         _load(p, s, ag1, f_dev, t3)
         for i in range(n):
             s[t3 + i] -= s[t2 + i] + s[r + i]
-        _matvec(p, P_MINV, n, s, t3, a)
+        _matvec(p, P.inverse_mass, n, s, t3, a)
     elif scheme == CENTRAL_DIFFERENCE:
         for i in range(n):
             s[x + i] += h * s[v + i] + 0.5 * h * h * s[a + i]
             s[t1 + i] = s[v + i] + 0.5 * h * s[a + i]  # v_k + ½ h a_k
         work = _element_forces(p, s, x, r, True)
-        _matvec(p, P_C, n, s, t1, t2)
+        _matvec(p, P.damping, n, s, t1, t2)
         _load(p, s, ag1, f_dev, t3)
         for i in range(n):
             s[t3 + i] -= s[r + i] + s[t2 + i]
-        _inverse(p, P_GAIN, n, s, t3, a)
+        _inverse(p, P.gain, n, s, t3, a)
         for i in range(n):
             s[v + i] = s[t1 + i] + 0.5 * h * s[a + i]
     elif scheme == KR_ALPHA:
-        af, gamma = p[P_C1], p[P_C2]
+        af, gamma = p[P.c1], p[P.c2]
         if banded:  # α₁ a_k = D⁻¹ M a_k
-            _matvec(p, P_M, n, s, a, t1)
-            _solve(p, P_GAIN, n, s, t1, t1)
+            _matvec(p, P.mass, n, s, a, t1)
+            _solve(p, P.gain, n, s, t1, t1)
         else:
-            _matvec(p, P_GAIN, n, s, a, t1)  # α₁ a_k
-            _matvec(p, P_GAIN3, n, s, a, t6)  # M̂⁻¹ M α₃ a_k
+            _matvec(p, P.gain, n, s, a, t1)  # α₁ a_k
+            _matvec(p, P.gain3, n, s, a, t6)  # M̂⁻¹ M α₃ a_k
         for i in range(n):
             s[t4 + i] = s[v + i]  # v_k
             s[x + i] += h * s[v + i] + (0.5 + gamma) * h * h * s[t1 + i]
@@ -731,24 +754,24 @@ def nonlinear_advance(
             s[t2 + i] = (1.0 - af) * s[x + i] + af * s[x0 + i]  # x_{k+1−α_f}
             s[t3 + i] = (1.0 - af) * s[v + i] + af * s[t4 + i]  # v_{k+1−α_f}
         work = _element_forces(p, s, t2, r, True)
-        _matvec(p, P_C, n, s, t3, t4)
+        _matvec(p, P.damping, n, s, t3, t4)
         _load(p, s, (1.0 - af) * ag1 + af * ag0, f_dev, t5)
         for i in range(n):
             s[t5 + i] -= s[t4 + i] + s[r + i]
         if banded:  # a_{k+1} = M⁻¹ r + E⁻¹ N (M⁻¹ r − a_k)
-            _matvec(p, P_MINV, n, s, t5, t4)
+            _matvec(p, P.inverse_mass, n, s, t5, t4)
             for i in range(n):
                 s[t6 + i] = s[t4 + i] - s[a + i]
-            _matvec(p, P_GAIN3, n, s, t6, a)
-            _solve(p, P_EFF, n, s, a, a)
+            _matvec(p, P.gain3, n, s, t6, a)
+            _solve(p, P.effective, n, s, a, a)
             for i in range(n):
                 s[a + i] += s[t4 + i]
         else:
-            _matvec(p, P_EFF, n, s, t5, a)
+            _matvec(p, P.effective, n, s, t5, a)
             for i in range(n):
                 s[a + i] -= s[t6 + i]
     else:  # HHT with a fixed number of initial-stiffness Newton iterations
-        alpha, beta, gamma = p[P_C1], p[P_C2], p[P_C3]
+        alpha, beta, gamma = p[P.c1], p[P.c2], p[P.c3]
         # t1 = x̃, t2 = ṽ, t3 = the constant part q of the residual, t4 = x_{k+1}
         _load(p, s, ag1, f_dev, t5)
         _load(p, s, ag0, f_dev, t6)
@@ -758,7 +781,7 @@ def nonlinear_advance(
             s[t3 + i] = (1.0 + alpha) * s[t5 + i] - alpha * s[t6 + i]
             s[t3 + i] += alpha * (s[cv + i] + s[r + i])
             s[t4 + i] = s[t1 + i]
-        iterations = int(p[P_ITER])
+        iterations = int(p[P.iterations])
         for it in range(iterations + 1):
             last = it == iterations
             for i in range(n):
@@ -768,82 +791,90 @@ def nonlinear_advance(
                 work = _element_forces(p, s, t4, r, True)
             else:
                 _element_forces(p, s, t4, t5, False)
-            _matvec(p, P_M, n, s, a, t6)
+            _matvec(p, P.mass, n, s, a, t6)
             for i in range(n):
                 s[t6 + i] = s[t3 + i] - s[t6 + i] - (1.0 + alpha) * s[(r if last else t5) + i]
-            _matvec(p, P_C, n, s, v, x)  # x is free until the end: C v_{k+1}
+            _matvec(p, P.damping, n, s, v, x)  # x is free until the end: C v_{k+1}
             for i in range(n):
                 s[t6 + i] -= (1.0 + alpha) * s[x + i]
             if last:
                 total = 0.0
                 for i in range(n):
                     total += s[t6 + i] * s[t6 + i]
-                s[en + RESIDUAL] = math.sqrt(total)
+                s[slot(S.residual, counts)] = math.sqrt(total)
             else:
-                _inverse(p, P_EFF, n, s, t6, t5)
+                _inverse(p, P.effective, n, s, t6, t5)
                 for i in range(n):
                     s[t4 + i] += s[t5 + i]
         for i in range(n):
             s[x + i] = s[t4 + i]
     # energies
-    _matvec(p, P_C, n, s, v, t1)
-    mi, g = int(p[P_MI]), int(p[P_GAMMA])
+    _matvec(p, P.damping, n, s, v, t1)
+    mi, g = int(p[P.mass_influence]), int(p[P.connectivity])
     ag = 0.5 * (ag0 + ag1)
+    e_input, e_damping = slot(S.energy_input, counts), slot(S.energy_damping, counts)
+    e_interface = slot(S.energy_interface, counts)
     for i in range(n):
         dx = s[x + i] - s[x0 + i]
-        s[en + E_INPUT] -= dx * p[mi + i] * ag
-        s[en + E_DAMPING] += dx * 0.5 * (s[cv + i] + s[t1 + i])
+        s[e_input] -= dx * p[mi + i] * ag
+        s[e_damping] += dx * 0.5 * (s[cv + i] + s[t1 + i])
         for j in range(nd):
-            s[en + E_INTERFACE] += dx * p[g + i * nd + j] * f_dev[j]
+            s[e_interface] += dx * p[g + i * nd + j] * f_dev[j]
         s[cv + i] = s[t1 + i]
-    s[en + E_RESTORING] += work
+    s[slot(S.energy_restoring, counts)] += work
 
 
 @njit(cache=True)
 def energies(p: np.ndarray, s: np.ndarray, out: np.ndarray) -> None:
     """The energies of :data:`ENERGIES` (J) of the current state into ``out[:7]``."""
-    n, ne = int(p[P_N]), int(p[P_NE])
-    en = N_VECTORS * n + 6 * ne
+    n, ne = int(p[P.n]), int(p[P.n_elements])
+    counts = (n, ne, int(p[P.n_devices]))
+    v = slot(S.v, counts)
     kinetic = 0.0
     for i in range(n):
-        kinetic += 0.5 * s[V * n + i] * _row(p, P_M, n, i, s, V * n)
-    fe = N_VECTORS * n + 4 * ne
+        kinetic += 0.5 * s[v + i] * _row(p, P.mass, n, i, s, v)
+    fe = slot(S.element_force, counts)
     strain = 0.0
     for e in range(ne):
-        strain += 0.5 * s[fe + e] ** 2 / p[int(p[P_KE]) + e]
-    out[0] = s[en + E_INPUT]
+        strain += 0.5 * s[fe + e] ** 2 / p[int(p[P.element_stiffness]) + e]
+    e_input, e_damping = slot(S.energy_input, counts), slot(S.energy_damping, counts)
+    e_restoring, e_interface = slot(S.energy_restoring, counts), slot(S.energy_interface, counts)
+    out[0] = s[e_input]
     out[1] = kinetic
-    out[2] = s[en + E_DAMPING]
+    out[2] = s[e_damping]
     out[3] = strain
-    out[4] = s[en + E_RESTORING] - strain
-    out[5] = s[en + E_INTERFACE]
-    out[6] = out[0] - kinetic - out[2] - s[en + E_RESTORING] - out[5]
+    out[4] = s[e_restoring] - strain
+    out[5] = s[e_interface]
+    out[6] = out[0] - kinetic - out[2] - s[e_restoring] - out[5]
 
 
 @njit(cache=True)
 def newton_residual(p: np.ndarray, s: np.ndarray) -> float:
     """HHT's residual ``‖r‖₂`` (N) after the last iteration of the last step."""
-    return s[N_VECTORS * int(p[P_N]) + 6 * int(p[P_NE]) + RESIDUAL]
+    counts = (int(p[P.n]), int(p[P.n_elements]), int(p[P.n_devices]))
+    return s[slot(S.residual, counts)]
 
 
 @njit(cache=True)
 def device_response(p: np.ndarray, s: np.ndarray, device: int) -> tuple[float, float, float]:
     """``Γᵀ x``, ``Γᵀ ẋ``, ``Γᵀ ẍ`` of device ``device`` (m, m/s, m/s²)."""
-    n, nd, g = int(p[P_N]), int(p[P_ND]), int(p[P_GAMMA])
+    n, nd, g = int(p[P.n]), int(p[P.n_devices]), int(p[P.connectivity])
+    counts = (n, int(p[P.n_elements]), nd)
+    x, v, a = slot(S.x, counts), slot(S.v, counts), slot(S.a, counts)
     d = 0.0
     dv = 0.0
     da = 0.0
     for i in range(n):
         w = p[g + i * nd + device]
-        d += w * s[X * n + i]
-        dv += w * s[V * n + i]
-        da += w * s[A * n + i]
+        d += w * s[x + i]
+        dv += w * s[v + i]
+        da += w * s[a + i]
     return d, dv, da
 
 
 @njit(cache=True)
 def _simulate(p, s, ag, forces, x, v, energy, residual):
-    n = int(p[P_N])
+    n = int(p[P.n])
     nonlinear_reset(p, s, ag[0])
     for k in range(ag.size):
         if k > 0:
