@@ -91,7 +91,7 @@ from hybridlab.methods.rths_interface import (
     interface_command_outputs,
     interface_indices,
 )
-from hybridlab.parts import FieldSpec, channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, offsets, slot
 from hybridlab.registry import (
     Context,
     Field,
@@ -103,24 +103,20 @@ from hybridlab.structures.linear import LinearStructure
 from hybridlab.structures.nonlinear import NonlinearStructure
 
 FIELDS = (
-    "n_dof",
-    "n_devices",
-    "forces",
-    "displacements",
-    "compensated",
-    "compensator_size",
-    "n_reference",
-    "coupling_delay",
-    "history",
-    "structure",
-    "structure_state",
-    "compensator",
-    "compensator_state",
-    "reference",
-    "reference_state",
-)
-(P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_NREF, P_DELAY, P_HIST) = range(9)
-(P_STRUCT, P_SSTATE, P_COMP, P_CSTATE, P_REF, P_RSTATE) = range(9, 15)
+    ("n_dof", "1"), ("n_devices", "1"), ("forces", "1"), ("displacements", "1"),
+    ("compensated", "1"), ("compensator_size", "1"), ("n_reference", "1"),
+    ("coupling_delay", "1"), ("history", "1"), ("structure", "1"), ("structure_state", "1"),
+    ("compensator", "1"), ("compensator_state", "1"), ("reference", "1"),
+    ("reference_state", "1"),
+)  # fmt: skip
+"""The header of :func:`rths_step`'s row (:class:`~hybridlab.contracts.Pack`): the DOFs
+and devices, where each device's force and displacement channel indices start, whether a
+compensator is fitted and its state size, the reference's DOFs, the coupling delay
+(samples), where the forces of ``t_{k−1} … t_{k−n}`` start in the state, then where each
+block starts: the substructure's row and state, the compensator's row and states, the
+reference's row and state."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.coupling_delay]``)."""
 RTHS_OUTPUTS: tuple[FieldSpec, ...] = (
     *INTERFACE_OUTPUTS,
     ("reference_displacement", "m", "references"),
@@ -232,7 +228,7 @@ class RTHSTest:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`rths_step`."""
-        pack = Pack(FIELDS, self.batch)
+        pack = Pack(tuple(name for name, _ in FIELDS), self.batch)
         n_dev = self.numerical.n_devices
         pack.add("n_dof", self.numerical.n)
         pack.add("n_devices", n_dev)
@@ -266,9 +262,9 @@ class RTHSTest:
 def rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
     """Numerical substructure (and reference) at rest, no force measured yet."""
     s[:] = 0.0
-    substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
-    if p[P_NREF] > 0:
-        ahead_reset(p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :], ag[0])
+    substructure_reset(p[int(p[P.structure]) :], s[int(p[P.structure_state]) :], ag[0])
+    if p[P.n_reference] > 0:
+        ahead_reset(p[int(p[P.reference]) :], s[int(p[P.reference_state]) :], ag[0])
 
 
 @njit(cache=True)
@@ -282,25 +278,25 @@ def rths_step(
     t_{k−1} … t_{k−n} (n × n_dev), structure…, compensator of each device…,
     reference…]``. The energies of the substructure are recorded last.
     """
-    n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
-    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
+    n, n_dev = int(p[P.n_dof]), int(p[P.n_devices])
+    ps, ss = p[int(p[P.structure]) :], s[int(p[P.structure_state]) :]
     f_dev = s[:n_dev]
-    forces, disp = int(p[P_FORCES]), int(p[P_DISP])
-    n_ref = int(p[P_NREF])
+    forces, disp = int(p[P.forces]), int(p[P.displacements])
+    n_ref = int(p[P.n_reference])
     counts = (n, n_dev, n_ref)
     target = slot(OUT.target_displacement, counts)
-    delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
+    delay, h0 = int(p[P.coupling_delay]), int(p[P.history])
     delayed_forces(measured, p, forces, s, h0, delay, f_dev)  # step 1: the forces of t_{k−n}
     if k > 0:  # step 2
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
         if n_ref > 0:
-            pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
-            ahead_advance(pr, sr, ag, k, s[2 * n_dev : int(p[P_HIST])])
-    pc = p[int(p[P_COMP]) :]
-    c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
+            pr, sr = p[int(p[P.reference]) :], s[int(p[P.reference_state]) :]
+            ahead_advance(pr, sr, ag, k, s[2 * n_dev : int(p[P.history])])
+    pc = p[int(p[P.compensator]) :]
+    c_size, c0 = int(p[P.compensator_size]), int(p[P.compensator_state])
     for j in range(n_dev):
         d, v, a = device_response(ps, ss, j)
-        if p[P_COMPENSATED] > 0.0:  # steps 3–4: the command for the deformation at each device
+        if p[P.compensated] > 0.0:  # steps 3–4: the command for the deformation at each device
             xm = measured[int(p[disp + j])]
             sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
             s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
@@ -316,7 +312,7 @@ def rths_step(
     for j in range(n_dev):
         out[at + j] = command[j]
     if n_ref > 0:
-        pr, sr = p[int(p[P_REF]) :], s[int(p[P_RSTATE]) :]
+        pr, sr = p[int(p[P.reference]) :], s[int(p[P.reference_state]) :]
         at = slot(OUT.reference_displacement, counts)
         ahead_displacements(pr, sr, out[at : at + n_ref])
     if ps[SUB.energy] > 0.0:
