@@ -38,17 +38,20 @@ from hybridlab.methods.rths_interface import (
     interface_command_outputs,
     interface_indices,
 )
-from hybridlab.parts import FieldSpec, channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, offsets, slot
 from hybridlab.registry import Context, Field, excitation_samples, read_limits
 from hybridlab.structures.nonlinear import NonlinearStructure
 
 FIELDS = (
-    "n_dof", "n_devices", "forces", "displacements", "compensated", "compensator_size",
-    "coupling_delay", "history", "structure", "structure_state", "compensator",
-    "compensator_state",
+    ("n_dof", "1"), ("n_devices", "1"), ("forces", "1"), ("displacements", "1"),
+    ("compensated", "1"), ("compensator_size", "1"), ("coupling_delay", "1"),
+    ("history", "1"), ("structure", "1"), ("structure_state", "1"), ("compensator", "1"),
+    ("compensator_state", "1"),
 )  # fmt: skip
-(P_NDOF, P_NDEV, P_FORCES, P_DISP, P_COMPENSATED, P_CSIZE, P_DELAY, P_HIST) = range(8)
-(P_STRUCT, P_SSTATE, P_COMP, P_CSTATE) = range(8, 12)
+"""The header of :func:`nonlinear_rths_step`'s row (:class:`~hybridlab.contracts.Pack`):
+the fields of :data:`hybridlab.methods.rths.FIELDS` but those of the reference structure."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.coupling_delay]``)."""
 NONLINEAR_RTHS_OUTPUTS: tuple[FieldSpec, ...] = (
     *INTERFACE_OUTPUTS,
     *((f"energy_{name}", "J") for name in ENERGIES),
@@ -144,7 +147,7 @@ class NonlinearRTHSTest:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(1, P)`` and state size of :func:`nonlinear_rths_step`."""
-        pack = Pack(FIELDS, 1)
+        pack = Pack(tuple(name for name, _ in FIELDS), 1)
         n_dev = self.numerical.n_devices
         pack.add("n_dof", self.numerical.n)
         pack.add("n_devices", n_dev)
@@ -173,7 +176,7 @@ class NonlinearRTHSTest:
 def nonlinear_rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
     """Numerical substructure at rest with virgin elements, no force measured yet."""
     s[:] = 0.0
-    nonlinear_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+    nonlinear_reset(p[int(p[P.structure]) :], s[int(p[P.structure_state]) :], ag[0])
 
 
 @njit(cache=True)
@@ -186,21 +189,21 @@ def nonlinear_rths_step(
     State: ``[f_dev (n_dev), command (n_dev), forces of t_{k−1} … t_{k−n},
     structure…, compensator of each device…]``.
     """
-    n, n_dev = int(p[P_NDOF]), int(p[P_NDEV])
+    n, n_dev = int(p[P.n_dof]), int(p[P.n_devices])
     counts = (n, n_dev)
     target = slot(OUT.target_displacement, counts)
-    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
+    ps, ss = p[int(p[P.structure]) :], s[int(p[P.structure_state]) :]
     f_dev = s[:n_dev]
-    forces, disp = int(p[P_FORCES]), int(p[P_DISP])
-    delay, h0 = int(p[P_DELAY]), int(p[P_HIST])
+    forces, disp = int(p[P.forces]), int(p[P.displacements])
+    delay, h0 = int(p[P.coupling_delay]), int(p[P.history])
     delayed_forces(measured, p, forces, s, h0, delay, f_dev)
     if k > 0:
         nonlinear_advance(ps, ss, ag[k - 1], ag[k], f_dev)
-    pc = p[int(p[P_COMP]) :]
-    c_size, c0 = int(p[P_CSIZE]), int(p[P_CSTATE])
+    pc = p[int(p[P.compensator]) :]
+    c_size, c0 = int(p[P.compensator_size]), int(p[P.compensator_state])
     for j in range(n_dev):
         d, v, a = device_response(ps, ss, j)
-        if p[P_COMPENSATED] > 0.0:
+        if p[P.compensated] > 0.0:
             xm = measured[int(p[disp + j])]
             sc = s[c0 + j * c_size : c0 + (j + 1) * c_size]
             s[n_dev + j] = compensator_step(pc, sc, d, v, a, xm)
