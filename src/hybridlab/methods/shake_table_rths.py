@@ -52,7 +52,7 @@ from hybridlab.integrators.substructure import (
     substructure_reset,
 )
 from hybridlab.integrators.substructure import P as SUB
-from hybridlab.parts import FieldSpec, channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, offsets, slot
 from hybridlab.registry import (
     Context,
     Field,
@@ -64,11 +64,21 @@ from hybridlab.registry import (
 from hybridlab.structures.builders import sdof
 
 FIELDS = (
-    "n_dof", "force", "friction", "friction_alpha", "law", "structure", "law_state",
-    "structure_state",
+    ("n_dof", "1"), ("force", "1"), ("friction", "N"), ("friction_alpha", "s/m"),
+    ("law", "1"), ("structure", "1"), ("law_state", "1"), ("structure_state", "1"),
 )  # fmt: skip
-(P_NDOF, P_FORCE, P_FRIC, P_ALPHA, P_LAW, P_STRUCT, P_LSTATE, P_SSTATE) = range(8)
-S_FORCES = 0  # [damper force, friction force]
+"""The header of :func:`st_rths_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+DOFs, the damper force's channel index, the slider friction ``F`` and ``α`` of
+``F tanh(α ẋ)``, then where the law's and the structure's rows and states start."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.friction]``)."""
+ST_RTHS_STATE = (
+    ("forces", "N", 2), ("law", "SI", LAW_STATE), ("structure", "SI", "the substructure's"),
+)  # fmt: skip
+"""The state of :func:`st_rths_step`: the device forces held over the step (the damper's,
+the slider's), the law's state, the structure's."""
+S = offsets(ST_RTHS_STATE)
+"""Where the :data:`ST_RTHS_STATE` fields start (``s[S.forces : S.forces + 2]``)."""
 ST_RTHS_OUTPUTS: tuple[FieldSpec, ...] = (
     ("ground_acceleration", "m/s^2"), ("isolation_displacement", "m"),
     ("isolation_velocity", "m/s"), ("absolute_acceleration", "m/s^2"),
@@ -168,24 +178,24 @@ class ShakeTableRTHS:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`st_rths_step`."""
-        pack = Pack(FIELDS, self.batch)
+        pack = Pack(tuple(name for name, _ in FIELDS), self.batch)
         pack.add("n_dof", self.numerical.n)
         pack.add("force", self.force_index)
         pack.add("friction", self.friction)
         pack.add("friction_alpha", self.friction_alpha)
         pack.add_block("law", self.law.parameters(self.batch))
         pack.add_block("structure", self.numerical.parameters)
-        pack.add("law_state", 2)
-        pack.add("structure_state", 2 + LAW_STATE)
-        return pack.array(), 2 + LAW_STATE + self.numerical.state_size
+        pack.add("law_state", S.law)
+        pack.add("structure_state", S.structure)
+        return pack.array(), S.structure + self.numerical.state_size
 
 
 @njit(cache=True)
 def st_rths_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
     """Structure at rest, no force measured, the law's estimates at rest."""
     s[:] = 0.0
-    law_reset(p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :])
-    substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+    law_reset(p[int(p[P.law]) :], s[int(p[P.law_state]) :])
+    substructure_reset(p[int(p[P.structure]) :], s[int(p[P.structure_state]) :], ag[0])
 
 
 @njit(cache=True)
@@ -194,19 +204,19 @@ def st_rths_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring, steps 1–5); ``measured`` is the exchange of ``k − 1``."""
-    n = int(p[P_NDOF])
-    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
-    forces = s[S_FORCES : S_FORCES + 2]
-    fmeas = measured[int(p[P_FORCE])]
+    n = int(p[P.n_dof])
+    ps, ss = p[int(p[P.structure]) :], s[int(p[P.structure_state]) :]
+    forces = s[S.forces : S.forces + 2]
+    fmeas = measured[int(p[P.force])]
     if k > 0:  # steps 1–2
         forces[0] = fmeas
         v_now = device_response(ps, ss, 0)[1]
-        forces[1] = p[P_FRIC] * np.tanh(p[P_ALPHA] * v_now)
+        forces[1] = p[P.friction] * np.tanh(p[P.friction_alpha] * v_now)
         n_dev = int(ps[SUB.n_devices])
         substructure_advance(ps, ss, ag[k - 1], ag[k], forces[:n_dev])
     x, v, a = device_response(ps, ss, 0)  # step 3
     current, desired = law_current(  # step 4
-        k, p[int(p[P_LAW]) :], s[int(p[P_LSTATE]) :], x, v, ag[k], fmeas
+        k, p[int(p[P.law]) :], s[int(p[P.law_state]) :], x, v, ag[k], fmeas
     )
     command[0], command[1], command[2] = x, v, current  # step 5
     floors = (n,)
