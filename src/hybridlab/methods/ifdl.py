@@ -54,7 +54,7 @@ from hybridlab.integrators.substructure import (
     substructure_reset,
 )
 from hybridlab.integrators.substructure import P as SUB
-from hybridlab.parts import FieldSpec, channels, layout, slot
+from hybridlab.parts import FieldSpec, channels, layout, offsets, slot
 from hybridlab.plants.ifdl import IFDLSlab
 from hybridlab.registry import (
     Context,
@@ -64,27 +64,24 @@ from hybridlab.registry import (
 )
 
 FIELDS = (
-    "dt",
-    "slab_mass",
-    "slab_damping_ratio",
-    "slab_omega",
-    "shaker_mass",
-    "current",
-    "controller",
-    "damper_force",
-    "slab_acceleration",
-    "shaker_relative_velocity",
-    "shaker_relative_displacement",
-    "n_floors",
-    "structure",
-    "compensator",
-    "structure_state",
-    "compensator_state",
-)
-(P_DT, P_MS, P_HS, P_WS, P_ME, P_CURRENT, P_CONTROLLER) = range(7)
-(P_FD, P_AS, P_VE, P_XE, P_FLOORS, P_STRUCT, P_COMP, P_SSTATE, P_CSTATE) = range(7, 16)
-S_VCMD = 0
-_HEAD = 1  # method state before the structure's block: the velocity command
+    ("dt", "s"), ("slab_mass", "kg"), ("slab_damping_ratio", "1"), ("slab_omega", "rad/s"),
+    ("shaker_mass", "kg"), ("current", "A"), ("controller", "1"), ("damper_force", "1"),
+    ("slab_acceleration", "1"), ("shaker_relative_velocity", "1"),
+    ("shaker_relative_displacement", "1"), ("n_floors", "1"), ("structure", "1"),
+    ("compensator", "1"), ("structure_state", "1"), ("compensator_state", "1"),
+)  # fmt: skip
+"""The header of :func:`ifdl_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+sample, the controller's slab model ``m_s``, ``h_s``, ``ω_s`` and shaker mass ``m_e``,
+the damper current, whether the tracking compensator is in the path (1) or not (0), the
+channel indices of the four measurements, the recorded floors, then where the
+structure's and the compensator's rows and states start."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.slab_mass]``)."""
+IFDL_STATE = (("velocity_command", "m/s"), ("structure", "SI", "the substructure's"))
+"""The head of :func:`ifdl_step`'s state: the shaker's velocity command, then the
+structure's block (followed by the compensator's and the device forces)."""
+S = offsets(IFDL_STATE)
+"""Where the :data:`IFDL_STATE` fields start (``s[S.velocity_command]``)."""
 
 IFDL_OUTPUTS: tuple[FieldSpec, ...] = (
     ("ground_acceleration", "m/s^2"), ("structure_displacement", "m"),
@@ -191,7 +188,7 @@ class IFDLTest:
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`ifdl_step`."""
         b = self.batch
-        pack = Pack(FIELDS, b)
+        pack = Pack(tuple(name for name, _ in FIELDS), b)
         slab = self.slab
         pack.add("dt", self.dt)
         pack.add("slab_mass", slab.mass)
@@ -218,11 +215,11 @@ class IFDLTest:
         comp = self.compensator
         pack.add_block("compensator", comp.parameters(b) if comp else np.zeros((b, 1)))
         size_struct = self.numerical.state_size
-        pack.add("structure_state", _HEAD)
-        pack.add("compensator_state", _HEAD + size_struct)
+        pack.add("structure_state", S.structure)
+        pack.add("compensator_state", S.structure + size_struct)
         n_dev = self.numerical.n_devices
         # the device-force vector of the structure sits in the method state's head
-        size = _HEAD + size_struct + (comp.state_size if comp else 0) + n_dev
+        size = S.structure + size_struct + (comp.state_size if comp else 0) + n_dev
         return pack.array(), size
 
 
@@ -258,7 +255,7 @@ def shaker_velocity_command(
 def ifdl_reset(p: np.ndarray, s: np.ndarray, ag: np.ndarray) -> None:
     """Structure at rest, no command yet, no force measured."""
     s[:] = 0.0
-    substructure_reset(p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :], ag[0])
+    substructure_reset(p[int(p[P.structure]) :], s[int(p[P.structure_state]) :], ag[0])
 
 
 @njit(cache=True)
@@ -267,10 +264,10 @@ def ifdl_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` of 000 §3.3 (module docstring); ``measured`` is the exchange of ``k − 1``."""
-    ps, ss = p[int(p[P_STRUCT]) :], s[int(p[P_SSTATE]) :]
+    ps, ss = p[int(p[P.structure]) :], s[int(p[P.structure_state]) :]
     n_dev = int(ps[SUB.n_devices])
     f_dev = s[s.size - n_dev :]
-    f_d = measured[int(p[P_FD])]
+    f_d = measured[int(p[P.damper_force])]
     if k > 0:
         # steps 1–2: integrate t_{k−1} → t_k with the force measured at tick k−1 held;
         # the specimen's force goes into its own device slot only
@@ -278,20 +275,34 @@ def ifdl_step(
         substructure_advance(ps, ss, ag[k - 1], ag[k], f_dev)
     x_a, v_a, a_a = device_response(ps, ss, 0)  # step 3: response at the damper
     # step 4: Eq. (3.6) and (3.10)
-    drive = shaker_force(p[P_MS], p[P_HS], p[P_WS], x_a, v_a, a_a, f_d)
-    s[S_VCMD] = shaker_velocity_command(s[S_VCMD], measured[int(p[P_AS])], drive, p[P_ME], p[P_DT])
-    if p[P_CONTROLLER] > 0.0:  # PID + band-pass compensation, Fig. 4.20 (000 §4.5 step 5)
-        pc, sc = p[int(p[P_COMP]) :], s[int(p[P_CSTATE]) :]
-        drive = compensator_step(pc, sc, s[S_VCMD], measured[int(p[P_VE])], measured[int(p[P_XE])])
+    drive = shaker_force(
+        p[P.slab_mass], p[P.slab_damping_ratio], p[P.slab_omega], x_a, v_a, a_a, f_d
+    )
+    s[S.velocity_command] = shaker_velocity_command(
+        s[S.velocity_command],
+        measured[int(p[P.slab_acceleration])],
+        drive,
+        p[P.shaker_mass],
+        p[P.dt],
+    )
+    if p[P.controller] > 0.0:  # PID + band-pass compensation, Fig. 4.20 (000 §4.5 step 5)
+        pc, sc = p[int(p[P.compensator]) :], s[int(p[P.compensator_state]) :]
+        drive = compensator_step(
+            pc,
+            sc,
+            s[S.velocity_command],
+            measured[int(p[P.shaker_relative_velocity])],
+            measured[int(p[P.shaker_relative_displacement])],
+        )
     command[0] = drive
-    command[1] = p[P_CURRENT]
-    n_floors = int(p[P_FLOORS])
+    command[1] = p[P.current]
+    n_floors = int(p[P.n_floors])
     floors = (n_floors,)
     out[slot(OUT.ground_acceleration, floors)] = ag[k]
     out[slot(OUT.structure_displacement, floors)] = x_a
     out[slot(OUT.structure_velocity, floors)] = v_a
     out[slot(OUT.structure_acceleration, floors)] = a_a
-    out[slot(OUT.shaker_velocity_command, floors)] = s[S_VCMD]
+    out[slot(OUT.shaker_velocity_command, floors)] = s[S.velocity_command]
     if n_floors > 0:  # an MDOF structure (a call costs reference counts even when empty)
         at = slot(OUT.floor_velocity, floors)
         dof_velocities(ps, ss, out[at : at + n_floors])
