@@ -23,10 +23,15 @@ from hybridlab.contracts import Channel, Pack, PhysicalSide, channel_index
 from hybridlab.control.semi_active import STATE_SIZE as LAW_STATE
 from hybridlab.control.semi_active import SemiActiveLaw, law_current, law_reset
 from hybridlab.errors import ConfigError
+from hybridlab.parts import offsets
 from hybridlab.registry import Context, Field, excitation_samples, method
 
-FIELDS = ("dt", "stroke", "velocity", "force", "law")
-(P_DT, P_STROKE, P_VEL, P_FORCE, P_LAW) = range(5)
+FIELDS = (("dt", "s"), ("stroke", "1"), ("velocity", "1"), ("force", "1"), ("law", "1"))
+"""The header of :func:`component_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+sample, the channel indices of the measured stroke, stroke velocity and force, and where
+the law's row starts."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.stroke]``)."""
 
 
 def loading_waveform(
@@ -98,7 +103,7 @@ class ComponentTest:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`component_step`."""
-        pack = Pack(FIELDS, self.batch)
+        pack = Pack(tuple(name for name, _ in FIELDS), self.batch)
         pack.add("dt", self.dt)
         for name, i in zip(("stroke", "velocity", "force"), self.index, strict=True):
             pack.add(name, i)
@@ -110,7 +115,7 @@ class ComponentTest:
 def component_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
     """The law's filters at rest."""
     s[:] = 0.0
-    law_reset(p[int(p[P_LAW]) :], s)
+    law_reset(p[int(p[P.law]) :], s)
 
 
 @njit(cache=True)
@@ -119,12 +124,12 @@ def component_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring, steps 1–3)."""
-    dt = p[P_DT]
+    dt = p[P.dt]
     n = x.size
-    stroke = measured[int(p[P_STROKE])]
-    velocity = measured[int(p[P_VEL])]
-    force = measured[int(p[P_FORCE])]
-    current, desired = law_current(k, p[int(p[P_LAW]) :], s, stroke, velocity, 0.0, force)
+    stroke = measured[int(p[P.stroke])]
+    velocity = measured[int(p[P.velocity])]
+    force = measured[int(p[P.force])]
+    current, desired = law_current(k, p[int(p[P.law]) :], s, stroke, velocity, 0.0, force)
     lo, hi = max(k - 1, 0), min(k + 1, n - 1)
     command[0] = x[k]
     command[1] = (x[hi] - x[lo]) / ((hi - lo) * dt)
