@@ -56,6 +56,7 @@ from hybridlab.control.virtual_dynamics import (
 from hybridlab.devices.wake_oscillator import WakeOscillator
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.linear_map import linear_map
+from hybridlab.parts import offsets
 from hybridlab.plants.linear_drive import (
     REFERENCE_DRIVE,
     REFERENCE_RIG,
@@ -69,8 +70,21 @@ from hybridlab.plants.virtual_lab import VirtualLab
 from hybridlab.registry import Context, Field, excitation_samples, method, read_limits, within
 
 FREE, FORCED = 0.0, 1.0
-_FIELDS = ("mode", "dt", "n_steps", "feedback", "controller", "filter", "ctl_state", "flt_state")
-(P_MODE, P_DT, P_N, P_FB, P_CTL, P_FLT, P_CS, P_FS) = range(8)
+_FIELDS = (
+    ("mode", "1"), ("dt", "s"), ("n_steps", "1"), ("feedback", "1"), ("controller", "1"),
+    ("filter", "1"), ("ctl_state", "1"), ("flt_state", "1"),
+)  # fmt: skip
+"""The header of :func:`force_feedback_step`'s row (:class:`~hybridlab.contracts.Pack`):
+the mode (:data:`FREE` or :data:`FORCED`), the sample, the record's length, the feedback
+force's channel index, then where the controller's and the software filter's rows and
+states start."""
+P = offsets(_FIELDS)
+"""Indices of the :data:`_FIELDS` in a row (``p[P.feedback]``)."""
+_FILTER_FIELDS = (("n", "1"), ("a", "1"), ("b", "1"), ("c", "1"))
+"""The header of the software force filter's row (:func:`_filter_step`): its states
+``n``, then where ``A`` (n × n), ``B`` and ``C`` (n each) start."""
+F = offsets(_FILTER_FIELDS)
+"""Indices of the :data:`_FILTER_FIELDS` in the filter's row (``p[F.a]``)."""
 
 
 def software_force_filter(omega_f: float, dt: float) -> tuple[np.ndarray, ...]:
@@ -160,7 +174,7 @@ class ForceFeedbackTest:
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`force_feedback_step`."""
         b = self.batch
-        pack = Pack(_FIELDS, b)
+        pack = Pack(tuple(name for name, _ in _FIELDS), b)
         pack.add("mode", FREE if self.controller else FORCED)
         pack.add("dt", self.dt)
         pack.add("n_steps", self.n_steps)
@@ -172,7 +186,7 @@ class ForceFeedbackTest:
             ctl_size = self.controller.state_size
         a, bf, cf = software_force_filter(self.filter_frequency, self.dt)
         n = a.shape[0]
-        flt = Pack(("n", "a", "b", "c"), b)
+        flt = Pack(tuple(name for name, _ in _FILTER_FIELDS), b)
         flt.add("n", n)
         flt.add("a", a, (n, n))
         flt.add("b", bf, (n,))
@@ -194,8 +208,8 @@ def force_feedback_reset(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> None:
 def _filter_step(p: np.ndarray, s: np.ndarray, u: np.ndarray) -> float:
     """Software force filter: ``x ← A x + B u`` (``u`` of one value); returns ``C x`` after
     the update."""
-    n = int(p[0])
-    a, b, c = int(p[1]), int(p[2]), int(p[3])
+    n = int(p[F.n])
+    a, b, c = int(p[F.a]), int(p[F.b]), int(p[F.c])
     scratch = s[n : 2 * n]
     linear_map(p[a : a + n * n], p[b : b + n], s, u, scratch)
     y = 0.0
@@ -211,19 +225,19 @@ def force_feedback_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring); ``measured`` is the reading at ``t_k``."""
-    if p[P_MODE] == FORCED:
-        n = int(p[P_N])
-        v = (x[k + 1] - x[k]) / p[P_DT] if k + 1 < n else 0.0
+    if p[P.mode] == FORCED:
+        n = int(p[P.n_steps])
+        v = (x[k + 1] - x[k]) / p[P.dt] if k + 1 < n else 0.0
         command[0] = v
-        out[0], out[1], out[2], out[3] = 0.0, measured[int(p[P_FB])], command[0], x[k]
+        out[0], out[1], out[2], out[3] = 0.0, measured[int(p[P.feedback])], command[0], x[k]
         return
-    pf = p[int(p[P_FLT]) :]
-    sf = s[int(p[P_FS]) :]
+    pf = p[int(p[P.filter]) :]
+    sf = s[int(p[P.flt_state]) :]
     f_soft = 0.0
     if k > 0:  # step 2: the software force of the last sample, through the filter copy
         f_soft = _filter_step(pf, sf, x[k - 1 : k])
-    force = measured[int(p[P_FB])] + f_soft  # step 1 + 2
-    v = virtual_dynamics_step(p[int(p[P_CTL]) :], s[int(p[P_CS]) :], force)  # step 3
+    force = measured[int(p[P.feedback])] + f_soft  # step 1 + 2
+    v = virtual_dynamics_step(p[int(p[P.controller]) :], s[int(p[P.ctl_state]) :], force)  # step 3
     command[0] = v
     out[0], out[1], out[2], out[3] = x[k], force, command[0], 0.0
 
