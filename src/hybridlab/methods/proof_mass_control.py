@@ -44,6 +44,7 @@ from hybridlab.control.output_feedback import (
 )
 from hybridlab.errors import ConfigError, DataFileError
 from hybridlab.integrators.linear_map import linear_map
+from hybridlab.parts import offsets
 from hybridlab.plants.proof_mass import LOWEST_TUNING_HZ, PROOF_MASS_002, ProofMassActuator
 from hybridlab.plants.scripted import ScriptedSide
 from hybridlab.plants.virtual_lab import VirtualLab
@@ -258,8 +259,15 @@ def hammer_pulse(peak: float, width: float, dt: float, n_steps: int) -> np.ndarr
     return np.where(t <= width, peak * np.sin(np.pi * np.clip(t / width, 0.0, 1.0)), 0.0)
 
 
-FIELDS = ("n_state", "n_out", "command_out", "phi", "gamma", "out", "feedthrough")
-P_NSTATE, P_NOUT, P_CMD, P_PHI, P_GAMMA, P_OUT, P_FEED = range(7)
+FIELDS = (
+    ("n_state", "1"), ("n_out", "1"), ("command_out", "1"), ("phi", "1"), ("gamma", "1"),
+    ("out", "1"), ("feedthrough", "1"),
+)  # fmt: skip
+"""The header of :func:`truss_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+states and outputs, the output the lab side echoes as its command (−1: none), then where
+``Φ``, ``Γ``, the output rows and their feedthrough start."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.phi]``)."""
 
 
 class ProofMassControlTest:
@@ -382,7 +390,7 @@ class ProofMassControlTest:
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(1, P)`` and state size of :func:`truss_step`."""
         size = self.phi.shape[0]
-        pack = Pack(FIELDS, 1)
+        pack = Pack(tuple(name for name, _ in FIELDS), 1)
         pack.add("n_state", size)
         pack.add("n_out", self.out_matrix.shape[0])
         # the generated force (the last output) is the command the lab side echoes
@@ -410,14 +418,14 @@ def truss_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k``: outputs at ``t_k``, then ``z ← Φ z + Γ f_k``. State: ``[z, scratch]``."""
-    m, n_out = int(p[P_NSTATE]), int(p[P_NOUT])
-    phi, gamma = int(p[P_PHI]), int(p[P_GAMMA])
-    rows, feed = int(p[P_OUT]), int(p[P_FEED])
+    m, n_out = int(p[P.n_state]), int(p[P.n_out])
+    phi, gamma = int(p[P.phi]), int(p[P.gamma])
+    rows, feed = int(p[P.out]), int(p[P.feedthrough])
     out[0] = ag[k]
     force = out[0:1]
     z = s[:m]
     linear_map(p[rows : rows + n_out * m], p[feed : feed + n_out], z, force, out[1 : 1 + n_out])
-    command[0] = out[int(p[P_CMD])] if p[P_CMD] > 0 else 0.0
+    command[0] = out[int(p[P.command_out])] if p[P.command_out] > 0 else 0.0
     linear_map(p[phi : phi + m * m], p[gamma : gamma + m], z, force, s[m : 2 * m])
     z[:] = s[m : 2 * m]
 
