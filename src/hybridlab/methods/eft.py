@@ -131,8 +131,16 @@ def read_frame(ctx: Context) -> EFTFrame:
     return EFTFrame(v["mass"], restoring)
 
 
-FIELDS = ("mode", "velocity", "spool", "force", "load_cell_gain", "mass_estimate", "comp")
-(E_MODE, E_VEL, E_SPOOL, E_FORCE, E_GLC, E_MEST, E_COMP) = range(7)
+FIELDS = (
+    ("mode", "1"), ("velocity", "1"), ("spool", "1"), ("force", "1"),
+    ("load_cell_gain", "V/N"), ("mass_estimate", "kg"), ("comp", "1"),
+)  # fmt: skip
+"""The header of :func:`eft_step`'s row (:class:`~hybridlab.contracts.Pack`): the mode
+(−1 the shake table, 0 EFT without compensation, 1 with it), the channel indices of the
+measured frame velocity, spool opening and applied force, the load cell's gain
+``g_lc``, ``m_est`` and where the compensation's row starts."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.mass_estimate]``)."""
 EFT_OUTPUTS = (
     ("ground_acceleration", "m/s^2"), ("effective_force_command", "N"),
     ("compensation_voltage", "V"),
@@ -213,7 +221,7 @@ class EFTTest:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`eft_step`."""
-        pack = Pack(FIELDS, self.batch)
+        pack = Pack(tuple(name for name, _ in FIELDS), self.batch)
         channels = self.side.measurement_channels
         plant = self.side.plant
         if not isinstance(plant, ForceActuator):  # the shake table
@@ -241,21 +249,21 @@ def eft_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k``: steps 1–4 of the module docstring (the table: the record itself)."""
-    peff = -p[E_MEST] * ag[k]
+    peff = -p[P.mass_estimate] * ag[k]
     out[OUT.ground_acceleration] = ag[k]
     out[OUT.effective_force_command] = peff
-    if p[E_MODE] < 0.0:  # shake table
+    if p[P.mode] < 0.0:  # shake table
         out[OUT.compensation_voltage] = 0.0
         command[0] = ag[k]
         return
     comp = 0.0
-    if p[E_MODE] > 0.0:
+    if p[P.mode] > 0.0:
         comp = velocity_feedback_step(
-            p[int(p[E_COMP]) :], s,
-            measured[int(p[E_VEL])], measured[int(p[E_SPOOL])], measured[int(p[E_FORCE])],
+            p[int(p[P.comp]) :], s,
+            measured[int(p[P.velocity])], measured[int(p[P.spool])], measured[int(p[P.force])],
         )  # fmt: skip
     out[OUT.compensation_voltage] = comp
-    command[0] = p[E_GLC] * peff + comp
+    command[0] = p[P.load_cell_gain] * peff + comp
 
 
 def _build(ctx: Context) -> EFTTest:
