@@ -23,7 +23,7 @@ from hybridlab.devices.frame import COLUMNS, Frame
 from hybridlab.errors import ConfigError
 from hybridlab.methods.eft_compensation import eft_reset as eft_reset  # the kernel's reset
 from hybridlab.methods.eft_compensation import read_compensation
-from hybridlab.parts import channels, layout, slot
+from hybridlab.parts import channels, layout, offsets, slot
 from hybridlab.plants.eft_config_types import ActuatorSetup, TableSetup
 from hybridlab.plants.eft_shear_frame import PER_FLOOR, ShearFrameLab, T
 from hybridlab.plants.virtual_lab import VirtualLab
@@ -66,8 +66,16 @@ def read_shear_frame(ctx: Context) -> tuple[list[float], list[Frame]]:
     return [float(m) for m in v["masses"]], stories
 
 
-SHEAR_FIELDS = ("mode", "floors", "load_cell_gain", "mass_estimate", "comp")
-(Q_MODE, Q_N, Q_GLC, Q_MEST, Q_COMP) = range(5)
+SHEAR_FIELDS = (
+    ("mode", "1"), ("floors", "1"), ("load_cell_gain", "V/N"), ("mass_estimate", "1"),
+    ("comp", "1"),
+)  # fmt: skip
+"""The header of :func:`shear_eft_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+mode (−1 the shake table, 0 EFT without compensation, 1 with it), the floors, the load
+cell's gain ``g_lc``, then where the floors' ``m_est,i`` and the compensation's row
+start."""
+P = offsets(SHEAR_FIELDS)
+"""Indices of the :data:`SHEAR_FIELDS` in a row (``p[P.floors]``)."""
 SHEAR_EFT_OUTPUTS = (
     ("ground_acceleration", "m/s^2"), ("effective_force_command", "N", "floors"),
     ("compensation_voltage", "V", "floors"),
@@ -134,7 +142,7 @@ class ShearFrameTest:
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(B, P)`` and state size of :func:`shear_eft_step`."""
         plant = self.plant
-        pack = Pack(SHEAR_FIELDS, self.batch)
+        pack = Pack(tuple(name for name, _ in SHEAR_FIELDS), self.batch)
         comp = self.compensation
         pack.add("mode", -1.0 if self.table else (0.0 if comp is None else 1.0))
         pack.add("floors", self.n)
@@ -152,25 +160,25 @@ def shear_eft_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` of every floor's actuator (the table: the record itself)."""
-    n = int(p[Q_N])
+    n = int(p[P.floors])
     floors = (n,)
     out[slot(SHEAR_OUT.ground_acceleration, floors)] = ag[k]
     forces = slot(SHEAR_OUT.effective_force_command, floors)
     voltages = slot(SHEAR_OUT.compensation_voltage, floors)
     for i in range(n):
-        peff = -p[int(p[Q_MEST]) + i] * ag[k]
+        peff = -p[int(p[P.mass_estimate]) + i] * ag[k]
         out[forces + i] = peff
         comp = 0.0
-        if p[Q_MODE] > 0.0:
+        if p[P.mode] > 0.0:
             floor = measured[PER_FLOOR * i : PER_FLOOR * (i + 1)]
             comp = velocity_feedback_step(
-                p[int(p[Q_COMP]) :], s[LEAD_STATE * i : LEAD_STATE * (i + 1)],
+                p[int(p[P.comp]) :], s[LEAD_STATE * i : LEAD_STATE * (i + 1)],
                 floor[T.floor_velocity], floor[T.spool_opening], floor[T.floor_force],
             )  # fmt: skip
         out[voltages + i] = comp
-        if p[Q_MODE] >= 0.0:
-            command[i] = p[Q_GLC] * peff + comp
-    if p[Q_MODE] < 0.0:
+        if p[P.mode] >= 0.0:
+            command[i] = p[P.load_cell_gain] * peff + comp
+    if p[P.mode] < 0.0:
         command[0] = ag[k]
 
 
