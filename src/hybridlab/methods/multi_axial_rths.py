@@ -65,7 +65,7 @@ from hybridlab.contracts import Channel, Limit, Pack, PhysicalSide, channel_inde
 from hybridlab.control.compensation import Compensator, compensator_step
 from hybridlab.errors import ConfigError
 from hybridlab.integrators.substructure import ENERGIES
-from hybridlab.parts import slot
+from hybridlab.parts import offsets, slot
 from hybridlab.plants.coupler import (
     IDENTITY,
     C,
@@ -94,34 +94,23 @@ from hybridlab.structures.marths import (
 )
 
 FIELDS = (
-    "n_dof",
-    "n_trial",
-    "n_act",
-    "n_force",
-    "n_response",
-    "dt",
-    "newmark",
-    "trial_map",
-    "trial_dofs",
-    "force_dofs",
-    "response_dofs",
-    "force_model",
-    "measured",
-    "setup",
-    "compensator_size",
-    "compensator_width",
-    "compensators",
-    "numerical_state",
-    "reference_state",
-    "compensator_state",
-    "scratch",
-    "energy",
-    "energy_matrices",
-    "energy_state",
-)
-(Q_N, Q_NT, Q_NA, Q_NF, Q_NR, Q_DT, Q_NEWMARK, Q_TMAP, Q_TDOF, Q_FDOF) = range(10)
-(Q_RDOF, Q_FMODEL, Q_MEAS, Q_SETUP, Q_CSIZE, Q_CWIDTH, Q_COMP) = range(10, 17)
-(Q_NSTATE, Q_RSTATE, Q_CSTATE, Q_SCRATCH, Q_ENERGY, Q_EMAT, Q_ESTATE) = range(17, 24)
+    ("n_dof", "1"), ("n_trial", "1"), ("n_act", "1"), ("n_force", "1"), ("n_response", "1"),
+    ("dt", "s"), ("newmark", "1"), ("trial_map", "1"), ("trial_dofs", "1"),
+    ("force_dofs", "1"), ("response_dofs", "1"), ("force_model", "1"), ("measured", "1"),
+    ("setup", "1"), ("compensator_size", "1"), ("compensator_width", "1"),
+    ("compensators", "1"), ("numerical_state", "1"), ("reference_state", "1"),
+    ("compensator_state", "1"), ("scratch", "1"), ("energy", "1"),
+    ("energy_matrices", "1"), ("energy_state", "1"),
+)  # fmt: skip
+"""The header of :func:`marths_step`'s row (:class:`~hybridlab.contracts.Pack`): the
+DOFs, trial DOFs, actuators, interface forces and recorded responses, the sample, where
+the Newmark maps, the trial map and DOFs, the force and response DOFs, the force model,
+the strokes' channel indices and the setup's row start, each compensator's state size
+(−1: none) and row width, where their rows start, where the numerical, reference and
+compensator states and the scratch start, the energy flag (1: recorded), where the
+energy matrices and the energies' state start."""
+P = offsets(FIELDS)
+"""Indices of the :data:`FIELDS` in a row (``p[P.n_act]``)."""
 
 
 @dataclass(frozen=True)
@@ -306,7 +295,7 @@ class MultiAxialRTHS:
 
     def compiled(self) -> tuple[np.ndarray, int]:
         """Packed parameters ``(1, P)`` and state size of :func:`marths_step`."""
-        pack = Pack(FIELDS, 1)
+        pack = Pack(tuple(name for name, _ in FIELDS), 1)
         n = self.numerical.mass.shape[0]
         n_t, n_a = len(self.trial_dofs), self.setup.n_actuators
         n_f, n_r = len(self.numerical.force_dofs), len(self.response_dofs)
@@ -437,27 +426,27 @@ def marths_step(
     measured: np.ndarray, command: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Tick ``k`` (module docstring, steps 1–5)."""
-    n, n_t, n_a = int(p[Q_N]), int(p[Q_NT]), int(p[Q_NA])
-    n_f, n_r, dt = int(p[Q_NF]), int(p[Q_NR]), p[Q_DT]
-    nm = p[int(p[Q_NEWMARK]) :]
+    n, n_t, n_a = int(p[P.n_dof]), int(p[P.n_trial]), int(p[P.n_act])
+    n_f, n_r, dt = int(p[P.n_force]), int(p[P.n_response]), p[P.dt]
+    nm = p[int(p[P.newmark]) :]
     map_size = 3 * n * n + n * n_f + n + 5
     rm = nm[map_size:]
-    tmap, tdof = int(p[Q_TMAP]), int(p[Q_TDOF])
-    fm = p[int(p[Q_FMODEL]) :]
-    ps = p[int(p[Q_SETUP]) :]
-    meas = int(p[Q_MEAS])
+    tmap, tdof = int(p[P.trial_map]), int(p[P.trial_dofs])
+    fm = p[int(p[P.force_model]) :]
+    ps = p[int(p[P.setup]) :]
+    meas = int(p[P.measured])
     d_est, rate = s[:n_t], s[n_t : 2 * n_t]
     last = s[2 * n_t : 2 * n_t + n_a]
     strokes = s[2 * n_t + n_a : 2 * n_t + 2 * n_a]
     force = s[2 * n_t + 2 * n_a : 2 * n_t + 2 * n_a + n_f]
     pose = s[2 * n_t + 2 * n_a + n_f : 2 * n_t + 2 * n_a + n_f + 3]
-    ns = s[int(p[Q_NSTATE]) : int(p[Q_NSTATE]) + 4 * n]
-    rs = s[int(p[Q_RSTATE]) : int(p[Q_RSTATE]) + 4 * n]
-    scratch = s[int(p[Q_SCRATCH]) :]
-    energy = p[Q_ENERGY] > 0.0
-    em = p[int(p[Q_EMAT]) :]
-    es = s[int(p[Q_ESTATE]) :]
-    fdof = p[int(p[Q_FDOF]) : int(p[Q_FDOF]) + n_f]
+    ns = s[int(p[P.numerical_state]) : int(p[P.numerical_state]) + 4 * n]
+    rs = s[int(p[P.reference_state]) : int(p[P.reference_state]) + 4 * n]
+    scratch = s[int(p[P.scratch]) :]
+    energy = p[P.energy] > 0.0
+    em = p[int(p[P.energy_matrices]) :]
+    es = s[int(p[P.energy_state]) :]
+    fdof = p[int(p[P.force_dofs]) : int(p[P.force_dofs]) + n_f]
     n_scr = slot(G.end, (n_a,))  # the setup's inverse scratch
     prev = scratch[n_scr : n_scr + n_t]
     acc = scratch[n_scr + n_t : n_scr + 2 * n_t]
@@ -517,10 +506,10 @@ def marths_step(
     else:
         setup_forward(ps, trial, target)
     # step 5: the commands
-    c_size = int(p[Q_CSIZE])
-    pc = p[int(p[Q_COMP]) :]
-    c0 = int(p[Q_CSTATE])
-    width = int(p[Q_CWIDTH])
+    c_size = int(p[P.compensator_size])
+    pc = p[int(p[P.compensators]) :]
+    c0 = int(p[P.compensator_state])
+    width = int(p[P.compensator_width])
     out_t = 1
     out_e = out_t + n_t
     out_r = out_e + n_t
@@ -545,7 +534,7 @@ def marths_step(
         out[out_t + j] = p[tmap + j] * ns[dof]
         out[out_e + j] = d_est[j]
         out[out_r + j] = p[tmap + j] * rs[dof]
-    rdof = int(p[Q_RDOF])
+    rdof = int(p[P.response_dofs])
     for j in range(n_r):
         out[out_rr + j] = ns[int(p[rdof + j])]
         out[out_ref + j] = rs[int(p[rdof + j])]
