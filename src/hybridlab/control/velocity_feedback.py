@@ -28,12 +28,24 @@ import numpy as np
 from numba import njit
 
 from hybridlab.errors import ConfigError
-from hybridlab.plants.force_actuator import ServoHydraulics
+from hybridlab.parts import offsets, width
+from hybridlab.plants.force_actuator import SPOOL_POINTS, ServoHydraulics
 
 COMPENSATIONS = {"none": 0, "linear": 1, "nonlinear": 2}
-(C_MODE, C_A, C_PS, C_KS, C_GP, C_B0, C_B1, C_A1, C_LOADCORR, C_QNL) = range(10)
-C_CURVE = 10
-PARAMETER_SIZE = C_CURVE + 21
+VELOCITY_FEEDBACK_FIELDS = (
+    ("mode", "1"), ("area", "m^2"), ("supply_pressure", "Pa"), ("valve_gain", "1/V"),
+    ("p_gain", "V/V"), ("b0", "1"), ("b1", "1"), ("a1", "1"),
+    ("load_pressure_correction", "1"), ("no_load_flow", "m^3/s"),
+    ("flow_curve", "1", SPOOL_POINTS.size),
+)  # fmt: skip
+"""The row of :func:`velocity_feedback_step`: the mode (:data:`COMPENSATIONS`), the
+piston area ``A``, the supply pressure ``P_s``, the valve gain ``K_s``, the controller's
+P gain ``G_p``, the lead's ``b0, b1, a1`` (:func:`lead_coefficients`), the load-pressure
+correction (1: on), the believed no-load flow ``Q_nl/(1 + ε)``, then the 21 points of the
+flow curve ``Q₀/Q_nl``."""
+C = offsets(VELOCITY_FEEDBACK_FIELDS)
+"""Indices of the :data:`VELOCITY_FEEDBACK_FIELDS` in a row (``p[C.supply_pressure]``)."""
+PARAMETER_SIZE = width(VELOCITY_FEEDBACK_FIELDS)
 STATE_SIZE = 2  # last input and output of the lead
 MIN_PRESSURE_FACTOR = 0.05
 """Smallest ``1 − sgn(x_v) P_L/P_s`` the load-pressure correction divides by (its root ≥ 0.22)."""
@@ -100,12 +112,12 @@ class VelocityFeedbackCompensation:
         h = self.hydraulics
         b0, b1, a1 = lead_coefficients(self.lead_time, self.alpha, self.dt)
         row = np.zeros(PARAMETER_SIZE)
-        row[:C_CURVE] = (
+        row[: C.flow_curve] = (
             COMPENSATIONS[self.mode], h.piston_area, h.supply_pressure, h.valve_gain,
             max(h.p_gain, 1e-12), b0, b1, a1, float(self.load_pressure_correction),
             h.no_load_flow / (1.0 + self.epsilon),
         )  # fmt: skip
-        row[C_CURVE:] = h.flow_curve
+        row[C.flow_curve :] = h.flow_curve
         return np.tile(row, (batch, 1))
 
     def frequency_response(self, frequency: np.ndarray) -> np.ndarray:
@@ -124,8 +136,8 @@ class VelocityFeedbackCompensation:
 @njit(cache=True)
 def inverse_flow(p: np.ndarray, q: float) -> float:
     """The spool opening whose no-load flow is ``q`` on the believed curve (clipped ±1)."""
-    qn = q / p[C_QNL]
-    c = C_CURVE
+    qn = q / p[C.no_load_flow]
+    c = C.flow_curve
     if qn <= p[c]:
         return -1.0
     if qn >= p[c + 20]:
@@ -143,19 +155,19 @@ def velocity_feedback_step(
 ) -> float:
     """The compensation voltage (V) of this sample from the measured structural velocity
     (m/s), spool opening (fraction) and applied force (N); module docstring."""
-    mode = int(p[C_MODE])
+    mode = int(p[C.mode])
     if mode == 0:
         return 0.0
-    a = p[C_A]
+    a = p[C.area]
     q = a * velocity
     if mode == 1:
-        xr = q / (p[C_QNL] * (p[C_CURVE + 11] - p[C_CURVE + 10]) / 0.1)
+        xr = q / (p[C.no_load_flow] * (p[C.flow_curve + 11] - p[C.flow_curve + 10]) / 0.1)
     else:
-        if p[C_LOADCORR] > 0.0 and spool != 0.0:
+        if p[C.load_pressure_correction] > 0.0 and spool != 0.0:
             sgn = 1.0 if spool > 0.0 else -1.0
-            q /= math.sqrt(max(MIN_PRESSURE_FACTOR, 1.0 - sgn * force / a / p[C_PS]))
+            q /= math.sqrt(max(MIN_PRESSURE_FACTOR, 1.0 - sgn * force / a / p[C.supply_pressure]))
         xr = inverse_flow(p, q)
-    u = xr / p[C_KS]
-    y = p[C_B0] * u + p[C_B1] * s[0] - p[C_A1] * s[1]
+    u = xr / p[C.valve_gain]
+    y = p[C.b0] * u + p[C.b1] * s[0] - p[C.a1] * s[1]
     s[0], s[1] = u, y
-    return y / p[C_GP]
+    return y / p[C.p_gain]
