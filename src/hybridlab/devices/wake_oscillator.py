@@ -34,10 +34,19 @@ from numba import njit
 
 from hybridlab.devices.specimen_kind import specimen
 from hybridlab.errors import ConfigError
+from hybridlab.parts import offsets
 from hybridlab.runge_kutta import rk4_point, rk4_sum
 
-(W_OMEGA, W_EPS, W_A_OVER_D, W_LIFT, W_DRAG, W_ADDED, W_Q0) = range(7)
-PARAMETER_SIZE = 7
+WAKE_FIELDS = (
+    ("shedding_frequency", "rad/s"), ("epsilon", "1"), ("coupling_per_diameter", "1/m"),
+    ("lift_per_q", "N"), ("fluid_damping", "N·s/m"), ("added_mass", "kg"),
+    ("initial_wake", "1"),
+)  # fmt: skip
+"""The row of :func:`wake_force` and :func:`wake_commit` (:meth:`WakeOscillator.parameters`):
+``Ω_f``, ``ε``, ``A/D``, the lift per unit ``q``, the drag's damping, the added mass and
+``q(0)``."""
+W = offsets(WAKE_FIELDS)
+"""Indices of the :data:`WAKE_FIELDS` in a row (``p[W.lift_per_q]``)."""
 STATE_SIZE = 3
 """``[q, q̇, started]``."""
 
@@ -45,21 +54,21 @@ STATE_SIZE = 3
 @njit(cache=True)
 def wake_force(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float) -> float:
     """``F_w`` (N) at cylinder velocity ``v`` (m/s) and acceleration ``a`` (m/s²)."""
-    q = s[0] if s[2] > 0.0 else p[W_Q0]
-    return p[W_LIFT] * q - p[W_DRAG] * v - p[W_ADDED] * a
+    q = s[0] if s[2] > 0.0 else p[W.initial_wake]
+    return p[W.lift_per_q] * q - p[W.fluid_damping] * v - p[W.added_mass] * a
 
 
 @njit(cache=True)
 def _wake_rhs(p: np.ndarray, q: float, dq: float, a: float) -> float:
-    w = p[W_OMEGA]
-    return -p[W_EPS] * w * (q * q - 1.0) * dq - w * w * q + p[W_A_OVER_D] * a
+    w = p[W.shedding_frequency]
+    return -p[W.epsilon] * w * (q * q - 1.0) * dq - w * w * q + p[W.coupling_per_diameter] * a
 
 
 @njit(cache=True)
 def wake_commit(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float, dt: float) -> None:
     """Advance ``(q, q̇)`` over one sample (RK4, the acceleration ``a`` held)."""
     if s[2] == 0.0:
-        s[0], s[1], s[2] = p[W_Q0], 0.0, 1.0
+        s[0], s[1], s[2] = p[W.initial_wake], 0.0, 1.0
     q, dq = s[0], s[1]
     k1q, k1v = dq, _wake_rhs(p, q, dq, a)
     q2, v2 = rk4_point(q, k1q, 0, dt), rk4_point(dq, k1v, 0, dt)
@@ -74,11 +83,7 @@ def wake_commit(p: np.ndarray, s: np.ndarray, y: float, v: float, a: float, dt: 
 
 @specimen(
     "wake_oscillator",
-    (
-        ("shedding_frequency", "rad/s"), ("epsilon", "1"), ("coupling_per_diameter", "1/m"),
-        ("lift_per_q", "N"), ("fluid_damping", "N·s/m"), ("added_mass", "kg"),
-        ("initial_wake", "1"),
-    ),
+    WAKE_FIELDS,
     state_size=STATE_SIZE,
     values=lambda model: model.parameters(),
     force=wake_force,
