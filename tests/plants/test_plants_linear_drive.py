@@ -10,12 +10,10 @@ import scipy.signal as sig
 
 from hybridlab.errors import ConfigError
 from hybridlab.plants.linear_drive import (
-    FF,
-    FI,
+    OUT,
     REFERENCE_DRIVE,
     REFERENCE_RIG,
     LinearDrivePlant,
-    Y,
     butterworth_coefficients,
     pade_delay,
 )
@@ -50,7 +48,9 @@ def test_state_space_is_eq_21_block_by_block(rig) -> None:
     """The state-space plant equals 004 Eq. (21) built from Eq. (8), (9), (10), (19), (20)."""
     p = plant(rig)
     w = np.array([0.5, 5.0, 80.0, 170.0, 400.0])
-    np.testing.assert_allclose(p.response(w)[FF, 0], p.plant_transfer(1j * w), rtol=1e-9)
+    np.testing.assert_allclose(
+        p.response(w)[OUT.feedback_force, 0], p.plant_transfer(1j * w), rtol=1e-9
+    )
 
 
 def test_eq_10_and_eq_19_are_the_three_mass_chain() -> None:
@@ -67,7 +67,11 @@ def test_eq_10_and_eq_19_are_the_three_mass_chain() -> None:
 def test_rigid_rig_inertial_force_is_minus_mc_acceleration() -> None:
     w = np.array([2.0, 8.0])
     r = plant().response(w)
-    np.testing.assert_allclose(r[FI, 0], REFERENCE_RIG.cylinder_mass * w**2 * r[Y, 0], rtol=1e-6)
+    np.testing.assert_allclose(
+        r[OUT.inertial_force, 0],
+        REFERENCE_RIG.cylinder_mass * w**2 * r[OUT.cylinder_displacement, 0],
+        rtol=1e-6,
+    )
 
 
 def test_flexible_rig_modes_have_the_modal_damping() -> None:
@@ -84,7 +88,9 @@ def test_discrete_plant_holds_the_command_and_keeps_the_total_delay() -> None:
     w = np.array([1.0, 5.0])
     d = p.discrete(1e-3).response(w)
     c = p.response(w)
-    np.testing.assert_allclose(d[Y, 0] / c[Y, 0], 1.0, atol=1e-6)
-    np.testing.assert_allclose(d[FF, 1] / c[FF, 1], 1.0, atol=2e-6)
+    np.testing.assert_allclose(
+        d[OUT.cylinder_displacement, 0] / c[OUT.cylinder_displacement, 0], 1.0, atol=1e-6
+    )
+    np.testing.assert_allclose(d[OUT.feedback_force, 1] / c[OUT.feedback_force, 1], 1.0, atol=2e-6)
     with pytest.raises(ConfigError, match="delay"):
         replace(p, delay=1e-4).discrete(1e-3)

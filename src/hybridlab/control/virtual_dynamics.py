@@ -44,11 +44,10 @@ from hybridlab.contracts import Pack
 from hybridlab.errors import ConfigError, HybridlabError
 from hybridlab.integrators.linear_map import linear_map
 from hybridlab.plants.linear_drive import (
-    FF,
+    OUT,
     OUTPUTS,
     DiscretePlant,
     LinearDrivePlant,
-    Y,
     butterworth_coefficients,
 )
 
@@ -325,7 +324,7 @@ class DiscreteLoop:
         """Eigenvalues of ``A`` (``z``)."""
         return np.linalg.eigvals(self.a)
 
-    def response(self, omega: np.ndarray, output: int = Y) -> np.ndarray:
+    def response(self, omega: np.ndarray, output: int = OUT.cylinder_displacement) -> np.ndarray:
         """Output ``output`` per mid-sample force at ``z = e^{jωT}``."""
         omega = np.asarray(omega, dtype=float)
         eye = np.eye(self.a.shape[0])
@@ -342,7 +341,7 @@ def discrete_closed_loop(
     """The loop of the compiled method: ``v_k = u_k − u_{k−1}``, ``u = C_rest F_f(t_k)``."""
     ac, bc, cc, dc = controller.rest_state_space()
     n, nc = plant.n_states, ac.shape[0]
-    cf = plant.c[FF]
+    cf = plant.c[OUT.feedback_force]
     gv, gw = plant.gamma_v, plant.gamma_w
     a = np.zeros((n + nc + 1, n + nc + 1))
     a[:n, :n] = plant.phi + dc[0, 0] * np.outer(gv, cf)
@@ -367,7 +366,9 @@ def continuous_response(
     a, b, c, _ = plant.closed_loop(design.state_space())
     eye = np.eye(a.shape[0])
     s = 1j * np.asarray(omega, dtype=float)
-    return np.array([(c[Y] @ np.linalg.solve(si * eye - a, b))[0] for si in s])
+    return np.array(
+        [(c[OUT.cylinder_displacement] @ np.linalg.solve(si * eye - a, b))[0] for si in s]
+    )
 
 
 def achieved_natural_frequency(

@@ -77,14 +77,12 @@ from hybridlab.parts import offsets
 from hybridlab.plants.transfer_kind import transfer
 
 OUTPUTS = (
-    "cylinder_displacement",
-    "cylinder_velocity",
-    "cylinder_acceleration",
-    "feedback_force",
-    "inertial_force",
-)
-"""Outputs of :meth:`LinearDrivePlant.state_space`, in order."""
-Y, YD, YDD, FF, FI = range(5)
+    ("cylinder_displacement", "m"), ("cylinder_velocity", "m/s"),
+    ("cylinder_acceleration", "m/s^2"), ("feedback_force", "N"), ("inertial_force", "N"),
+)  # fmt: skip
+"""Outputs of :meth:`LinearDrivePlant.state_space`, in order: the rows of its ``C``."""
+OUT = offsets(OUTPUTS)
+"""Indices of the :data:`OUTPUTS` in the output (``c[OUT.feedback_force]``)."""
 
 
 def pade_delay(tau: float) -> tuple[np.ndarray, np.ndarray]:
@@ -374,11 +372,11 @@ class LinearDrivePlant:
         a[i_f:, :] += np.outer(bf[:, 0], f_i)
         bb[i_f:, 1] = bf[:, 0]
         c = np.zeros((len(OUTPUTS), ns))
-        c[Y, i_q] = 1.0
-        c[YD, i_v] = 1.0
-        c[YDD] = acc[0]
-        c[FF, i_f:] = cf[0]
-        c[FI] = f_i
+        c[OUT.cylinder_displacement, i_q] = 1.0
+        c[OUT.cylinder_velocity, i_v] = 1.0
+        c[OUT.cylinder_acceleration] = acc[0]
+        c[OUT.feedback_force, i_f:] = cf[0]
+        c[OUT.inertial_force] = f_i
         return a, bb, c, np.zeros((len(OUTPUTS), 2))
 
     def response(self, omega: np.ndarray, delay: float | None = None) -> np.ndarray:
@@ -443,7 +441,7 @@ def _close(
 ) -> tuple[np.ndarray, ...]:  # fmt: skip
     """Plant ``(a, b, c)`` (inputs ``[v_c, F_w]``, no feedthrough) with ``v_c = C F_f``."""
     n, nc = a.shape[0], ac.shape[0]
-    cf = c[FF]
+    cf = c[OUT.feedback_force]
     acl = np.zeros((n + nc, n + nc))
     acl[:n, :n] = a + np.outer(b[:, 0], dc[0, 0] * cf)
     acl[:n, n:] = np.outer(b[:, 0], cc[0])
@@ -563,15 +561,17 @@ def linear_drive_step(
     x = s[:n]
     xn = s[n : 2 * n]
     y0 = yd0 = 0.0
+    c_y, c_yd = c + OUT.cylinder_displacement * n, c + OUT.cylinder_velocity * n
+    c_ff, c_fi = c + OUT.feedback_force * n, c + OUT.inertial_force * n
     for j in range(n):
-        y0 += p[c + j] * x[j]
-        yd0 += p[c + n + j] * x[j]
+        y0 += p[c_y + j] * x[j]
+        yd0 += p[c_yd + j] * x[j]
     # x⁺ = Γ_v v + Φ x, with Γ_v as linear_map's first block: the command's term first
     linear_map(p[gv : gv + n], p[phi : phi + n * n], command[0:1], x, xn)
     y = yd = 0.0
     for j in range(n):
-        y += p[c + j] * xn[j]
-        yd += p[c + n + j] * xn[j]
+        y += p[c_y + j] * xn[j]
+        yd += p[c_yd + j] * xn[j]
     a_mean = (yd - yd0) / dt
     f_start = f_end = 0.0
     if kind >= 0:
@@ -583,8 +583,8 @@ def linear_drive_step(
     for i in range(n):
         x[i] = xn[i] + p[gw + i] * f_mid
     for j in range(n):
-        ff += p[c + 3 * n + j] * x[j]
-        fi += p[c + 4 * n + j] * x[j]
+        ff += p[c_ff + j] * x[j]
+        fi += p[c_fi + j] * x[j]
     truth[0], truth[1], truth[2] = y, yd, a_mean
     truth[3], truth[4], truth[5] = ff, f_end, f_end + fi
 
