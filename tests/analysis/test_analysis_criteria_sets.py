@@ -6,7 +6,9 @@ the code under test.
 
 from __future__ import annotations
 
+import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -381,14 +383,20 @@ def test_a_member_stopped_at_once_gives_nan_and_the_others_their_values() -> Non
     assert all(math.isnan(v[1]) and math.isfinite(v[0]) for v in values.values())
 
 
-@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
-def test_a_run_before_its_excitation_starts_is_refused_in_one_line(tmp_path, capsys) -> None:
-    """J4 divides by the reference's standard deviation: zero before the record starts."""
+def test_a_run_before_its_excitation_starts_has_undefined_criteria(tmp_path, capsys) -> None:
+    """J1 correlates and J2–J9 divide by spreads and peaks that are zero before the record
+    starts: every criterion is undefined, written as ``null`` by ``--json`` (exit 0, no
+    warning, no error), as a short dry run of a benchmark case is before its record."""
     names = ["actuator_displacement", "target_displacement_1", "specimen_force",
              *(f"floor_displacement_{i}" for i in (1, 2, 3)),
              *(f"reference_displacement_{i}" for i in (1, 2, 3))]  # fmt: skip
     r = _result({n: np.zeros(50) for n in names}, {n: "m" for n in names}, method="rths")
     path = r.save(tmp_path / "rest.h5")
-    assert cli.main(["indices", str(path), "--criteria", "rths-benchmark"]) == 2
-    err = capsys.readouterr().err
-    assert "zero throughout" in err and "Traceback" not in err
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        status = cli.main(["indices", str(path), "--criteria", "rths-benchmark", "--json"])
+    out, err = capsys.readouterr()
+    assert status == 0 and err == ""
+    values = json.loads(out)
+    assert sorted(values) == [f"J{i}" for i in range(1, 10)]
+    assert all(v["value"] is None for v in values.values())
