@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hybridlab.signals.records import records_folder
+
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "networking.md"
 HYBRIDLAB = ".venv/bin/hybridlab"
@@ -55,7 +57,11 @@ def peaks(stdout: str) -> np.ndarray:
 def test_the_documented_opensees_recipe_runs_and_prints_its_result() -> None:
     site = documented(f"{HYBRIDLAB} site serve ")
     model = documented(f"{HYBRIDLAB} opensees ")
-    record = ROOT / model[model.index("--record") + 1]
+    at = model.index("--record") + 1
+    record = ROOT / model[at]
+    if not record.is_file():  # the page's folder beside the checkout, else the configured one
+        record = records_folder() / record.name
+        model[at] = str(record)
     if not record.is_file():
         pytest.skip(f"ground-motion record {record} is absent")
     port = int(site[site.index("--port") + 1])
