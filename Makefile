@@ -34,9 +34,8 @@ test: $(STAMP)
 	@# instead of compiling its 150 modules again (0.6 s a process where the environment
 	@# sets PYTHONDONTWRITEBYTECODE)
 	$(BIN)/python -m compileall -q src
-	@# the tests that keep time one at a time, the others meanwhile on both cores at the
-	@# lowest priority (docs/testing.md)
-	tools/test_phases.sh $(BIN)/pytest out/test-untimed.log
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "not examples and not alone" -n 2 --dist loadfile --durations=15
+	MPLBACKEND=Agg $(BIN)/pytest -q -m "alone and not examples" --durations=15
 
 # every example in full, within its rig's limits or tripping as it documents (about 20 min)
 test-examples: $(STAMP)

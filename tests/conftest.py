@@ -13,10 +13,10 @@ Without the folder every such test skips, naming the folder; with it every one r
 
 **Tests that keep time.** The tests of the files in :data:`ALONE` pace runs on the wall
 clock, serve or connect sockets with deadlines, drive a browser, or measure a delay through
-a link; they get the ``alone`` marker. `make test` runs these one at a time, and every
-other test meanwhile on both cores (pytest-xdist, a file per worker) at the lowest CPU and
-I/O priority (``tools/test_phases.sh``), so that no timed test measures a machine that
-another test loads at its own priority.
+a link; they get the ``alone`` marker. `make test` runs every other test on both cores
+(pytest-xdist, a file per worker) and then these one at a time on a quiet machine, so that
+no test's timing depends on another test running beside it, even at the lowest priority
+(docs/testing.md).
 """
 
 from __future__ import annotations
