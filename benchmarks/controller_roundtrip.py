@@ -133,23 +133,28 @@ def paced(rate: float, n: int, exchange: Callable[[int], int | None], k0: int) -
 
 @contextmanager
 def floor(rate: float, sizes: tuple[int, int], cpu: int | None) -> Iterator[Exchange]:
-    """The bare ping-pong's exchange."""
+    """The bare ping-pong's exchange: like ``udp_frames`` it takes only the datagram that
+    answers the frame it sent (the echoed sequence, its first 4 bytes), so that a reply
+    that came after its deadline is not taken as the next frame's answer."""
     proc, port = far_end([sys.executable, "-c", ECHO, str(sizes[1])], cpu)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.connect(("127.0.0.1", port))
     sock.setblocking(False)
-    out, buf = bytes(sizes[0]), bytearray(65536)
+    out, buf = bytearray(sizes[0]), bytearray(65536)
     deadline_ns = round(1e9 / rate)
 
     def exchange(k: int) -> int | None:
+        seq = (k + 1).to_bytes(4, "little")
+        out[:4] = seq
         sent = time.perf_counter_ns()
         sock.send(out)
         while time.perf_counter_ns() - sent < deadline_ns:
             try:
                 sock.recv_into(buf)
-                return sent
             except BlockingIOError:
                 continue
+            if buf[:4] == seq:
+                return sent
         return None
 
     try:

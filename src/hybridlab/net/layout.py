@@ -51,8 +51,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hybridlab.contracts import Channel
 from hybridlab.errors import ConfigError, DataFileError
+from hybridlab.net.frame_kernels import field_table, read_frame, write_frame
 from hybridlab.units import parse_in
 
 TYPES = {"f64": "d", "f32": "f", "i32": "i", "u32": "I", "i16": "h"}
@@ -113,39 +116,28 @@ class FrameField:
 
 
 class FrameCodec:
-    """Packs and unpacks one frame in a preallocated buffer.
-
-    Consecutive fields of one byte order form one :class:`struct.Struct`, used with
-    ``pack_into`` and ``unpack_from``: no bytes object is made per frame.
-    """
+    """Packs and unpacks one frame in a preallocated buffer, with the compiled codec of
+    :mod:`hybridlab.net.frame_kernels` (the one a ``udp_frames`` side sends with): no
+    bytes object is made per frame."""
 
     def __init__(self, fields: Sequence[FrameField]) -> None:
         self.fields = tuple(fields)
-        self.segments: list[tuple[int, struct.Struct, int, int]] = []  # offset, struct, i0, i1
-        offset, start = 0, 0
-        for i in range(1, len(self.fields) + 1):
-            if i == len(self.fields) or self.fields[i].byte_order != self.fields[start].byte_order:
-                codes = "".join(TYPES[f.type] for f in self.fields[start:i])
-                s = struct.Struct(ORDERS[self.fields[start].byte_order] + codes)
-                self.segments.append((offset, s, start, i))
-                offset += s.size
-                start = i
-        self.size = offset
-        self.buffer = bytearray(self.size)
+        self.table, _ = field_table(self.fields)
+        self.size = sum(f.size for f in self.fields)
+        self.buffer = np.zeros(self.size, np.uint8)
+        self._raw = np.zeros(len(self.fields))
+        self._word = np.zeros(8, np.uint8)
 
-    def pack(self, raw: Sequence[float | int]) -> bytearray:
+    def pack(self, raw: Sequence[float | int]) -> np.ndarray:
         """Write ``raw`` (one value per field) into :attr:`buffer`; return it."""
-        for offset, s, i0, i1 in self.segments:
-            s.pack_into(self.buffer, offset, *raw[i0:i1])
+        self._raw[:] = raw
+        write_frame(self.table, self._raw, self.buffer, self._word)
         return self.buffer
 
-    def unpack(self, data: bytes | bytearray | memoryview) -> tuple[float | int, ...]:
-        """The raw values of a frame of :attr:`size` bytes."""
-        if len(self.segments) == 1:
-            return self.segments[0][1].unpack_from(data, 0)
-        out: tuple[float | int, ...] = ()
-        for offset, s, _, _ in self.segments:
-            out += s.unpack_from(data, offset)
+    def unpack(self, data: bytes | bytearray | memoryview) -> np.ndarray:
+        """The raw values of a frame of :attr:`size` bytes (a new array)."""
+        out = np.empty(len(self.fields))
+        read_frame(self.table, np.frombuffer(data, np.uint8, self.size), out, self._word)
         return out
 
 

@@ -29,15 +29,15 @@ at rest. On the virtual clock (:func:`~hybridlab.engine.realtime.run_realtime` w
 (:data:`OPEN_TIMEOUT` at least) instead of the deadline: a dry run against an emulator
 then loses no frame.
 
-The exchange allocates nothing per frame beyond Python's own numbers: the frames are
-packed into and received into preallocated buffers (``pack_into``, ``recv_into``).
+A tick's exchange is one compiled call (:func:`~hybridlab.net.frame_kernels.exchange_frame`):
+the command frame is packed, sent and its answer polled for, checked and read into the
+measurement without the interpreter, in preallocated buffers.
 """
 
 from __future__ import annotations
 
 import math
 import socket
-import time
 from typing import Any
 
 import numpy as np
@@ -45,6 +45,20 @@ import numpy as np
 from hybridlab.contracts import Channel, Event
 from hybridlab.engine.safe_stop import SentRamp
 from hybridlab.errors import ConfigError, HybridlabError
+from hybridlab.net.frame_kernels import (
+    ANSWERED,
+    COUNTER_NAMES,
+    FAULT,
+    REFUSED_SIZE,
+    SEQ_OUT,
+    SEQ_SENT,
+    SIZE_SEEN,
+    SOCKADDR_SIZE,
+    STATUS_SEEN,
+    exchange_frame,
+    field_table,
+    sockaddr,
+)
 from hybridlab.net.layout import (
     AT_REST,
     RUNNING,
@@ -133,50 +147,43 @@ class UdpFramesLab(LinkedSide):
         self.sensed: tuple[Channel, ...] = rig.sensed
         self.tx = FrameCodec(layout.command)
         self.rx = FrameCodec(layout.measurement)
-        self.receive_buffer = bytearray(RECEIVE_SIZE)
-        self.receive_view = memoryview(self.receive_buffer)
+        self.receive_buffer = np.zeros(RECEIVE_SIZE, np.uint8)
         cmd_names = [c.name for c in self.command_channels]
         ch_names = [c.name for c in self.truth_channels]
-        self.raw_out: list[float | int] = [0] * len(layout.command)
-        self._encode = [
-            (i, cmd_names.index(f.channel), f.low, f.high, f.to_raw)
-            for i, f in enumerate(layout.command)
-            if not f.role
-        ]
-        # SI = (raw · scale + offset) · factor into the measurement (0), the truth (1) or
-        # both (2: a channel without a truth field); an offset of 0 is not added (−0.0 stays)
-        with_truth = {f.channel for f in layout.measurement if f.truth}
-        self._decode = [
-            (i, ch_names.index(f.channel), f.scale, f.offset, f.factor,
-             1 if f.truth else 2 if f.channel not in with_truth else 0)
-            for i, f in enumerate(layout.measurement)
-            if not f.role
-        ]  # fmt: skip
-        self._seq_out = layout.role("command", "sequence")
-        self._status_out = layout.role("command", "status")
-        self._beat_out = layout.role("command", "heartbeat")
-        self._seq_in = layout.role("measurement", "sequence")
-        self._status_in = layout.role("measurement", "status")
-        self._beat_in = layout.role("measurement", "heartbeat")
-        self.modulus = sequence_modulus(layout.command[self._seq_out])
+        self.tx_table, self.tx_coef = field_table(layout.command, cmd_names)
+        self.rx_table, self.rx_coef = field_table(layout.measurement, ch_names)
+        roles = [layout.role(frame, role) for frame in ("command", "measurement")
+                 for role in ("sequence", "status", "heartbeat")]  # fmt: skip
+        modulus = sequence_modulus(layout.command[roles[SEQ_OUT]])
+        self.roles = np.array([*roles, modulus, self.rx.size], np.int64)
+        self.raw = np.zeros(max(len(layout.command), len(layout.measurement)))
+        self.word = np.zeros(8, np.uint8)
+        self.sender = np.zeros(SOCKADDR_SIZE, np.uint8)
+        self.peer_address = sockaddr(*self.peer)
+        self.times = np.zeros(5, np.int64)
         self.sock: socket.socket | None = None
-        self.paced = True
+        self.fd = -1
+        self.wait_ns = round(deadline * 1e9)
         self._reset_counters(0)
 
     def pace(self, paced: bool) -> None:
         """Wait for each answer up to the deadline (``True``: paced by the wall clock) or
         up to the watchdog (``False``: the virtual clock, module docstring)."""
-        self.paced = paced
+        wait = self.deadline if paced else max(self.watchdog, OPEN_TIMEOUT)
+        self.wait_ns = round(wait * 1e9)
 
     def _reset_counters(self, n_ticks: int) -> None:
         self.round_trip = np.full(n_ticks, np.nan)
         self.lost = np.zeros(n_ticks)
-        self.counters = dict.fromkeys(
-            ("frames_sent", "frames_received", "frames_late", "frames_wrong_size",
-             "frames_stale", "frames_foreign", "commands_clipped"), 0)  # fmt: skip
+        self.counts = np.zeros(len(COUNTER_NAMES), np.int64)
+        self.beat = np.zeros(2)
         self.refused: str | None = None
         self.refused_at = 0
-        self.last_beat: float | None = None
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """The raw counters of the link (:data:`~hybridlab.net.frame_kernels.COUNTER_NAMES`)."""
+        return {name: int(n) for name, n in zip(COUNTER_NAMES, self.counts, strict=True)}
 
     @property
     def title(self) -> str:
@@ -239,13 +246,20 @@ class UdpFramesLab(LinkedSide):
             raise HybridlabError(
                 f"lab.local_port {self.local_port}: cannot bind ({err})"
             ) from None
-        self.sock.setblocking(False)
+        self.sock.setblocking(False)  # a full send buffer loses the frame, never blocks
+        self.fd = self.sock.fileno()
         self.rest = np.array([c.rest for c in self.command_channels])
         self.ramp = SentRamp(self.rest)
+        self._link = (
+            self.rest, self.ramp.sent, self.tx.buffer, self.tx_table, self.tx_coef,
+            self.receive_buffer, self.rx_table, self.rx_coef, self.raw, self.roles,
+            self.peer_address, self.sender, self.beat, self.word, self.counts, self.times,
+            self.round_trip, self.lost,
+        )  # fmt: skip
         for _ in range(3):
-            sent = self._send(self.rest, 0, AT_REST, 0)
-            answer = self._receive(0, sent + round(OPEN_TIMEOUT * 1e9), measured, truth, True)
-            if answer or self.refused is not None:
+            if self._exchange(-1, AT_REST, OPEN_TIMEOUT, self.rest, measured, truth):
+                return
+            if self.refused is not None:
                 return
         where = f"{self.address[0]}:{self.address[1]}"
         self.close()
@@ -270,102 +284,44 @@ class UdpFramesLab(LinkedSide):
         of the commands sent last before the stop (:class:`~hybridlab.engine.safe_stop.SentRamp`):
         the executor's own ramp, from what the layout let through.
         """
+        if ramp >= 1.0 and self.refused is None:  # the test runs: one compiled call
+            got = exchange_frame(self.fd, k, RUNNING, self.wait_ns, command, measured, truth,
+                                 *self._link)  # fmt: skip
+            return got == ANSWERED or self._refuse(got, k)
         command = self.ramp.command(command, ramp)
         if self.refused is not None:  # refused at the first frame: only the ramp is sent
-            self._send(command, (k + 1) % self.modulus, STOPPING, k & 1)
-            self.lost[k] = 1.0
+            self._exchange(k, STOPPING, 0.0, command, measured, truth)
             return False
-        seq = (k + 1) % self.modulus
-        sent = self._send(command, seq, RUNNING if ramp >= 1.0 else STOPPING, k & 1)
-        wait = self.deadline if self.paced else max(self.watchdog, OPEN_TIMEOUT)
-        if self._receive(seq, sent + round(wait * 1e9), measured, truth, False):
-            self.round_trip[k] = (time.perf_counter_ns() - sent) * 1e-9
-            return True
-        self.lost[k] = 1.0
-        if self.refused is not None:
-            self.refused_at = k
+        return self._exchange(k, STOPPING, self.wait_ns * 1e-9, command, measured, truth)
+
+    def _exchange(
+        self, k: int, status: int, wait: float, command: np.ndarray, measured: np.ndarray,
+        truth: np.ndarray,
+    ) -> bool:  # fmt: skip
+        """Send the command frame of tick ``k`` (−1: the first frame) and await its
+        measurement for ``wait`` (s) with :func:`~hybridlab.net.frame_kernels.exchange_frame`;
+        whether it came."""
+        got = exchange_frame(self.fd, k, status, round(wait * 1e9), command, measured, truth,
+                             *self._link)  # fmt: skip
+        return got == ANSWERED or self._refuse(got, k)
+
+    def _refuse(self, got: int, k: int) -> bool:
+        """``False``, after setting :attr:`refused` when the exchange's result ``got`` was
+        a first answer of the wrong size or a fault reported by the controller."""
+        where = f"{self.address[0]}:{self.address[1]}"
+        if got == REFUSED_SIZE:
+            self.refused = (
+                f"the controller at {where} sent a {self.times[SIZE_SEEN]}-byte measurement "
+                f"frame where layout {self.layout.name!r} has {self.rx.size} bytes: its "
+                "Byte Pack and the layout disagree"
+            )
+        elif got == FAULT:
+            self.refused = (
+                f"the controller at {where} reported status {self.times[STATUS_SEEN]} (its "
+                f"fault or interlock) for frame {self.times[SEQ_SENT]}"
+            )
+            self.refused_at = max(k, 0)
         return False
-
-    def _send(self, command: np.ndarray, seq: int, status: int, beat: int) -> int:
-        """Pack and send one command frame; the time it was sent (ns)."""
-        assert self.sock is not None
-        raw = self.raw_out
-        for i, c, low, high, to_raw in self._encode:
-            value = float(command[c])
-            if not low <= value <= high:
-                value = min(max(value, low), high) if value == value else float(self.rest[c])
-                self.counters["commands_clipped"] += 1
-            self.ramp.sent[c] = value
-            raw[i] = to_raw(value)
-        raw[self._seq_out] = seq
-        if self._status_out >= 0:
-            raw[self._status_out] = status
-        if self._beat_out >= 0:
-            raw[self._beat_out] = beat
-        now = time.perf_counter_ns()
-        try:
-            self.sock.sendto(self.tx.pack(raw), self.peer)
-        except OSError:  # e.g. nobody at the port (ICMP), a full buffer: the frame is lost
-            pass
-        self.counters["frames_sent"] += 1
-        return now
-
-    def _receive(
-        self, seq: int, until: int, measured: np.ndarray, truth: np.ndarray, first: bool
-    ) -> bool:
-        """Poll for the measurement echoing ``seq`` until ``until`` (ns); decode it into
-        ``measured`` and ``truth``. Frames of other sizes, other senders, older sequences
-        or a frozen heartbeat are skipped and counted."""
-        assert self.sock is not None
-        sock, view, size = self.sock, self.receive_view, self.rx.size
-        while True:  # poll: waking a sleeping thread costs more than the round trip
-            if time.perf_counter_ns() >= until:
-                return False
-            try:
-                n, sender = sock.recvfrom_into(view)
-            except (BlockingIOError, ConnectionRefusedError):
-                continue
-            if sender[0] != self.peer[0]:
-                self.counters["frames_foreign"] += 1
-                continue
-            self.counters["frames_received"] += 1
-            if n != size:
-                self.counters["frames_wrong_size"] += 1
-                if first:
-                    self.refused = (
-                        f"the controller at {self.address[0]}:{self.address[1]} sent a "
-                        f"{n}-byte measurement frame where "
-                        f"layout {self.layout.name!r} has {size} bytes: its Byte Pack and the "
-                        "layout disagree"
-                    )
-                    return False
-                continue
-            raw = self.rx.unpack(view)
-            if raw[self._seq_in] != seq:
-                self.counters["frames_late"] += 1
-                continue
-            if self._beat_in >= 0:
-                beat = raw[self._beat_in]
-                if beat == self.last_beat:
-                    self.counters["frames_stale"] += 1
-                    continue
-                self.last_beat = beat
-            if self._status_in >= 0 and raw[self._status_in] != 0:
-                self.refused = (
-                    f"the controller at {self.address[0]}:{self.address[1]} reported status "
-                    f"{raw[self._status_in]} (its fault or interlock) for frame {seq}"
-                )
-                return False
-            for i, c, scale, offset, factor, into in self._decode:
-                value = raw[i] * scale
-                if offset:
-                    value += offset
-                value *= factor
-                if into != 1:
-                    measured[c] = value
-                if into != 0:
-                    truth[c] = value
-            return True
 
     def close(self) -> None:
         """Close the socket (the controller's own watchdog sees the frames stop)."""
