@@ -252,7 +252,7 @@ def _pack_command(
         raw[roles[BEAT_OUT]] = beat
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def exchange_frame(
     fd: int, k: int, status: int, wait_ns: int, command: np.ndarray, measured: np.ndarray,
     truth: np.ndarray, rest: np.ndarray, sent: np.ndarray, tx: np.ndarray,
@@ -272,7 +272,9 @@ def exchange_frame(
     ``lost[k]``; ``k = −1`` is the first frame (sequence 0, heartbeat 0). Frames from
     another host, of another size than ``roles[RX_SIZE]``, with an older sequence or a
     frozen heartbeat are skipped and counted (``counts``). A failed send is a lost frame
-    (nobody at the port, a full buffer).
+    (nobody at the port, a full buffer). It runs without the interpreter's lock, as a
+    socket call does: the run's other threads (its recorder, an emulator in process) go on
+    while it waits.
     """
     first = k < 0
     seq = 0 if first else (k + 1) % roles[MODULUS]
