@@ -7,7 +7,10 @@ sees the same minutes of load), paced the way the real-time executor paces
 
 - **floor**: a bare Python UDP ping-pong — the far end answers each datagram with one of
   the measurement frame's size (``socket.recvfrom`` / ``sendto``), the near end sends one
-  of the command frame's size and spins on a non-blocking ``recv_into``;
+  of the command frame's size with a sequence number and spins on a non-blocking
+  ``recv_into`` until the datagram echoing it comes (as ``udp_frames`` does: a ping-pong
+  that took any datagram would, after its first reply later than the deadline, take each
+  tick's answer to the tick before, already waiting, and time nothing but a send);
 - **udp_frames**: :class:`hybridlab.net.udp_frames.UdpFramesLab` of
   ``examples/ifdl_sdof_sine_udp.toml`` against the same bare far end (it echoes the
   sequence field, as a controller model does): the controller is not Python in a lab, so
@@ -22,32 +25,34 @@ Usage::
 
     .venv/bin/python benchmarks/controller_roundtrip.py [--seconds 10] [--cpu-near 0 --cpu-far 1]
 
-Measured on the development machine (2 cores shared with other jobs, load average 5 to
-6, loopback, no pinning, 3 s per link and rate in 0.5 s turns; p50 / p99, µs), this code
-and the code before its exchange was made allocation-free, run one after the other:
+Measured on the development machine (2 cores, quiet: load average 0.5 to 1; loopback,
+4 s per link and rate in 0.5 s turns; p50 / p99, µs), pinned near end on CPU 0 and far
+ends on CPU 1, then unpinned:
 
-=======  ============  =============  ===============================  ============
-rate     floor         udp_frames     lab serve (before → now)         goal p99
-=======  ============  =============  ===============================  ============
-1024 Hz  17.4 / 63.2   58.7 / 196.2   139.8 / 592.5 → 115.0 / 291.7    ≤ 95.8
-2048 Hz  14.6 / 57.1   35.7 / 158.7   127.8 / 374.2 →  92.7 / 324.2    ≤ 88.6
-4096 Hz   7.2 / 46.8   32.5 / 103.9   127.3 / 240.0 →  89.9 / 233.4    ≤ 76.1
-=======  ============  =============  ===============================  ============
+=======  ===============  ===============  ===============  ============
+rate     floor            udp_frames       lab serve        goal p99
+=======  ===============  ===============  ===============  ============
+1024 Hz  57.8 / 113.1     68.8 / 143.6     127.0 / 208.0    ≤ 155.7
+2048 Hz  55.5 / 104.0     67.9 / 127.0     131.5 / 201.3    ≤ 144.8
+4096 Hz  44.9 /  81.2     49.9 /  89.3      92.9 / 146.9    ≤ 117.4
+1024 Hz  58.8 / 111.8     73.0 / 125.7     131.8 / 213.8    ≤ 154.2
+2048 Hz  52.5 / 101.1     65.7 / 119.7     121.0 / 189.3    ≤ 141.3
+4096 Hz  39.7 /  82.6     44.6 /  91.1      75.6 / 134.9    ≤ 119.1
+=======  ===============  ===============  ===============  ============
 
-The goal is missed by both links on this machine. Both ends of ``lab serve`` now build
-and read their frames in place (``frames.FrameBuffer``, ``frames.unpack_from``,
-``recv_into``) and the server sleeps in the receive of the session's socket, not in a
-``select`` before it; in one process, alternately with the previous code on the same
-frames, ``handle`` took 36 → 19 µs per command and the client's reading of a measurement
-8 → 4 µs (equal answers, byte for byte but the nonce and the time stamp). What remains
-above the floor is the server's wake-up from its sleep (``--spin`` removes it: a bare
-ping-pong here answers in 95 µs sleeping, 16 µs polling, docs/networking.md), the lab's
-kernel and Python's own work per frame, and under this load the scheduler. ``udp_frames``
-adds 20–40 µs at p50: its pack and unpack are already in place (``pack_into``,
-``recvfrom_into``); it sends with ``sendto`` and reads the sender of each datagram, since a
-controller may answer from another port than it listens on (Simulink's UDP Send).
-Before this change the served session's default watchdog (0.5 s) ended it during the
-other links' turns, and every later frame of ``lab serve`` was lost.
+``udp_frames`` meets the goal at each rate, pinned and not; ``lab serve`` misses it by
+40–70 µs at p99. A ``udp_frames`` tick is one compiled call
+(:func:`hybridlab.net.frame_kernels.exchange_frame`: pack, ``sendto``, poll ``recvfrom``,
+check, unpack): its own round trip, from its send to the answer read, equals the floor's
+(p50 / p99 48 / 96 against 49 / 99 µs at 2048 Hz, alternating in one process); what it
+adds is the call from the executor's Python (about 12 µs before the send and 5 µs after
+it at p50, the interpreter cache-cold after the tick's wait). Before the exchange was
+compiled, on the same machine with this floor, ``udp_frames`` was at 87 / 160, 81 / 143
+and 56 / 120 µs, missing the goal at 1024 and 2048 Hz. ``lab serve`` is the Python
+client of :class:`~hybridlab.net.remote.RemoteLab` and a Python server around the
+compiled lab, both building and checking authenticated frames; its far end wakes from a
+blocking receive as the floor's does. Figures measured before this floor took only its
+own answers (floor p50 about 15–20 µs) compared with a ping-pong that timed only a send.
 """
 
 from __future__ import annotations
