@@ -94,7 +94,7 @@ class ControllerEmulator:
         self._seq_out = layout.role("measurement", "sequence")
         self._status_out = layout.role("measurement", "status")
         self._beat_out = layout.role("measurement", "heartbeat")
-        self.raw_out: list[float | int] = [0] * len(layout.measurement)
+        self.raw_out: list[float] = [0.0] * len(layout.measurement)
         self.buffer = bytearray(65536)  # any datagram whole
         self.counters: Counter[str] = Counter()
         self.step = -1
@@ -128,7 +128,7 @@ class ControllerEmulator:
             if reply is not None:
                 self.sock.sendto(reply, peer)
 
-    def answer(self, data: memoryview, n: int) -> bytearray | None:
+    def answer(self, data: memoryview, n: int) -> memoryview | None:
         """The measurement frame answering the ``n``-byte command frame ``data``."""
         self.counters["frames"] += 1
         if n != self.rx.size:
@@ -156,7 +156,7 @@ class ControllerEmulator:
         if self._beat_out >= 0:
             self.beat ^= 1
             out[self._beat_out] = self.beat
-        return self.tx.pack(out)
+        return self.tx.pack(out).data
 
     def close(self) -> None:
         """Close the socket."""
