@@ -14,7 +14,9 @@ $(STAMP): pyproject.toml $(LOCK)
 	@echo "installing hybridlab and its locked dependencies into $(VENV) (first time only, about a minute)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --progress-bar on -c $(LOCK) -e ".[test]"
+	@# the packages' bytecode is compiled afterwards on every core, not one file at a time
+	$(BIN)/pip install --progress-bar on --no-compile -c $(LOCK) -e ".[test]"
+	$(BIN)/python -m compileall -q -j 0 $(VENV)/lib
 	$(BIN)/pip freeze --exclude-editable > $(VENV)/installed.txt
 	grep -v '^#' $(LOCK) | diff -u - $(VENV)/installed.txt
 	touch $(STAMP)

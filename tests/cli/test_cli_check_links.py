@@ -21,31 +21,41 @@ from test_cli import EXAMPLES, ROOT
 from test_cli_check import NOMINAL, SERVO, SLOW, hybridlab
 
 
-def start(*args: str) -> tuple[subprocess.Popen[str], int]:
-    """``hybridlab ARGS --port 0`` in another process, and the loopback port it prints."""
-    proc = subprocess.Popen(
+def launch(*args: str) -> subprocess.Popen[str]:
+    """``hybridlab ARGS --port 0`` in another process."""
+    return subprocess.Popen(
         [sys.executable, "-m", "hybridlab.cli", *args, "--port", "0"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )  # fmt: skip
+
+
+def port_of(proc: subprocess.Popen[str]) -> int:
+    """The loopback port a server started by :func:`launch` prints when it listens."""
     assert proc.stdout is not None
     line = proc.stdout.readline()
     found = re.findall(r"127\.0\.0\.1:(\d+)", line)
     assert found, line + proc.stderr.read() if proc.stderr else line
-    return proc, int(found[-1])
+    return int(found[-1])
+
+
+def start(*args: str) -> tuple[subprocess.Popen[str], int]:
+    """``hybridlab ARGS --port 0`` in another process, and the loopback port it prints."""
+    proc = launch(*args)
+    return proc, port_of(proc)
 
 
 @pytest.fixture
 def served(tmp_path: Path) -> Iterator[dict[str, int]]:
     """``lab serve`` of the nominal and of the slow actuator, each on a free port."""
-    procs, ports = [], {}
-    for name, lab in (("nominal", NOMINAL), ("slow", SLOW)):
+    procs = {}
+    for name, lab in (("nominal", NOMINAL), ("slow", SLOW)):  # both start at once
         path = tmp_path / f"{name}.toml"
         path.write_text(SERVO.replace("LAB", lab))
-        proc, ports[name] = start("lab", "serve", str(path))
-        procs.append(proc)
+        procs[name] = launch("lab", "serve", str(path))
+    ports = {name: port_of(proc) for name, proc in procs.items()}
     yield ports
-    for proc in procs:
+    for proc in procs.values():
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=10)
 
