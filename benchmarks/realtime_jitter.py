@@ -20,8 +20,12 @@ lateness and, per rate and side, the median over the rounds of executor p99 / fl
 of the same round (the goal is at most 1.2). Usage::
 
     .venv/bin/python benchmarks/realtime_jitter.py [--seconds 10] [--blocks 3] [--cpu 1]
+        [--spin-emulator 0]
 
 ``--cpu`` pins the loops to one core (give the loop a quiet core: see docs/engine.md).
+``--spin-emulator CPU`` runs the emulator polling its socket on that core (``lab emulate
+--spin``), as a controller on its own clock answers within its period instead of waking
+from a sleep; it keeps that core busy for every block, the floor's too.
 
 Measured on the development machine (2 cores shared with other jobs, load average 5 to
 7, no pinning, 3 rounds of 2 s blocks; median of the rounds' p99 ratios):
@@ -125,12 +129,24 @@ def main() -> None:
     parser.add_argument("--blocks", type=int, default=3, help="rounds per rate")
     parser.add_argument("--rates", default="1024,2048,4096", help="Hz, comma-separated")
     parser.add_argument("--cpu", type=int, help="pin to this CPU")
+    parser.add_argument(
+        "--spin-emulator",
+        type=int,
+        metavar="CPU",
+        help="run the controller emulator polling (lab emulate --spin) on this CPU",
+    )
     args = parser.parse_args()
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
     print(f"real-time lateness, {args.blocks} rounds of {args.seconds:g} s blocks; "
           f"load average {os.getloadavg()[0]:.2f}")  # fmt: skip
-    with Emulated(EXAMPLES / "ifdl_sdof_sine_udp.toml") as lab:
+    spin = args.spin_emulator
+    emulated = Emulated(
+        EXAMPLES / "ifdl_sdof_sine_udp.toml",
+        extra=("--spin",) if spin is not None else (),
+        prefix=("taskset", "-c", str(spin)) if spin is not None else (),
+    )
+    with emulated as lab:
         for rate in (float(r) for r in args.rates.split(",")):
             print(f"{rate:g} Hz (period {1e6 / rate:.1f} µs)")
             ratios: dict[str, list[float]] = {"in-process": [], "udp_frames": []}

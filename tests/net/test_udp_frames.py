@@ -256,6 +256,24 @@ def test_run_emulate_dry_runs_the_example_against_its_emulated_controller(tmp_pa
 
 
 @pytest.mark.slow
+def test_a_polling_emulator_answers_every_frame_as_the_sleeping_one() -> None:
+    """``lab emulate --spin`` (polling its socket) and ``lab emulate`` (sleeping in its
+    receive): the example's runs through them are the same, frame for frame."""
+    from hybridlab.net.controller_emulator import Emulated
+
+    example = EXAMPLES / "ifdl_sdof_sine_udp.toml"
+    runs = []
+    for extra in ((), ("--spin",)):
+        with Emulated(example, extra=extra) as lab:
+            test = load_test(example, {"lab": lab, "run": {"duration": "0.5 s"}})
+            runs.append(run_realtime(test.method, test.n_steps, paced=False))
+    for run in runs:
+        assert run.timing["frames_lost"] == 0 and run.timing["frames_sent"] == test.n_steps + 1
+    assert np.ptp(runs[0].signals["slab_displacement"]) > 0  # a run that moves
+    assert_same_run(runs[1], runs[0])
+
+
+@pytest.mark.slow
 def test_a_check_whose_link_faults_fails_and_names_the_fault(tmp_path, controller, capsys):
     """``check`` against a controller that answers in frames of another size: the
     identification cannot run, so the check fails (exit 1) naming the link fault, instead

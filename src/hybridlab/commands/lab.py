@@ -125,6 +125,12 @@ def register(sub: Any) -> None:
     e.add_argument("file", help="test file (TOML) whose [lab] type is 'udp_frames'")
     e.add_argument("--bind", default="127.0.0.1", help="address to listen at")
     e.add_argument("--port", type=int, help="UDP port (0: any free port; default lab.port)")
+    e.add_argument(
+        "--spin",
+        action="store_true",
+        help="poll the socket instead of sleeping, as a controller on its own clock answers "
+        "within its period (give the emulator its own core, e.g. with taskset)",
+    )
     e.set_defaults(func=cmd_lab_emulate)
 
 
@@ -235,7 +241,7 @@ def cmd_lab_emulate(args: argparse.Namespace) -> int:
         f"{args.bind}:{emulator.port}, dt = {dt * 1e3:g} ms",
         flush=True,
     )
-    emulator.serve()
+    emulator.serve(spin=args.spin)
     emulator.close()
     print(json.dumps(dict(emulator.counters)), flush=True)
     return 0

@@ -108,15 +108,19 @@ class ControllerEmulator:
                 f"--port {port}: cannot listen at {bind}:{port} ({err})"
             ) from None
         self.port: int = self.sock.getsockname()[1]
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, RECEIVE_TIMEOUT)
         self.stopped = False
         lab_reset(self.p[0], self.s[0], self.measured, self.truth)  # compile (load) now
         lab_exchange(0, self.p[0], self.s[0].copy(), self.command, self.measured.copy(),
                      self.truth.copy(), 1.0)  # fmt: skip
 
-    def serve(self) -> None:
-        """Answer frames until :attr:`stopped` is set."""
+    def serve(self, spin: bool = False) -> None:
+        """Answer frames until :attr:`stopped` is set; with ``spin``, poll the socket
+        instead of sleeping in its receive (a round trip shorter by the wake-up of a
+        sleeping process, for a core kept busy)."""
         view = memoryview(self.buffer)
+        self.sock.setblocking(not spin)
+        if not spin:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, RECEIVE_TIMEOUT)
         while not self.stopped:
             try:
                 n, peer = self.sock.recvfrom_into(view)
@@ -166,15 +170,21 @@ class ControllerEmulator:
 class Emulated:
     """``with Emulated(path) as lab:`` — ``hybridlab lab emulate`` of the test file
     ``path`` in its own process on a free loopback port; ``lab`` is the ``[lab]`` override
-    that points the test at it."""
+    that points the test at it. ``extra`` are more arguments of ``lab emulate`` (such as
+    ``--spin``), ``prefix`` a command to start it with (such as ``taskset -c 1``)."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(
+        self, path: str | Path, extra: tuple[str, ...] = (), prefix: tuple[str, ...] = ()
+    ) -> None:
         self.path = Path(path)
+        self.extra = extra
+        self.prefix = prefix
         self.proc: subprocess.Popen[str] | None = None
 
     def __enter__(self) -> dict[str, Any]:
         self.proc = subprocess.Popen(
             [
+                *self.prefix,
                 sys.executable,
                 "-m",
                 "hybridlab.cli",
@@ -183,6 +193,7 @@ class Emulated:
                 str(self.path),
                 "--port",
                 "0",
+                *self.extra,
             ],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
