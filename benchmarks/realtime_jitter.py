@@ -39,7 +39,16 @@ rate     in-process                  udp_frames (emulator in its own process)
 4096 Hz  0.98 (1.02, 0.96, 0.98)     129 with deadline = dt, 254 with 0.7 dt
 =======  ==========================  ===============================================
 
-The in-process executor keeps its floor at every rate. Behind ``udp_frames`` the loop
+On a quiet machine (load average below 1), 3 rounds of 4 s blocks, the loops on CPU 0 and
+the emulator polling on CPU 1 (``--cpu 0 --spin-emulator 1``), the medians were: 1024 Hz
+in-process 1.18, udp_frames 0.97; 2048 Hz 1.61 and 1.46; 4096 Hz 0.88 and 1.20 (rounds
+1.12, 1.20, 1.59). At 4096 Hz the polling emulator answers in 38–51 µs at p50 (the sleeping
+one 70–78 µs) and 29–33 frames a block miss the deadline (71–141 sleeping). The floors'
+p99 are 8–15 µs there, so that one burst in a block moves a ratio by 0.5: the rounds
+spread more than the goal's margin.
+
+The in-process executor keeps its floor at every rate.
+ Behind ``udp_frames`` the loop
 keeps it at 1024 Hz once the exchange's deadline leaves part of the tick to the method
 (the default now); at 4096 Hz the emulator (Python, around the compiled lab) answers in
 110–150 µs at p50 on this loaded machine, a third of its frames miss the 171 µs deadline,
