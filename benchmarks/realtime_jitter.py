@@ -47,8 +47,7 @@ one 70–78 µs) and 29–33 frames a block miss the deadline (71–141 sleeping
 p99 are 8–15 µs there, so that one burst in a block moves a ratio by 0.5: the rounds
 spread more than the goal's margin.
 
-The in-process executor keeps its floor at every rate.
- Behind ``udp_frames`` the loop
+The in-process executor keeps its floor at every rate. Behind ``udp_frames`` the loop
 keeps it at 1024 Hz once the exchange's deadline leaves part of the tick to the method
 (the default now); at 4096 Hz the emulator (Python, around the compiled lab) answers in
 110–150 µs at p50 on this loaded machine, a third of its frames miss the 171 µs deadline,
