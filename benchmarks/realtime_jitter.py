@@ -45,7 +45,9 @@ in-process 1.18, udp_frames 0.97; 2048 Hz 1.61 and 1.46; 4096 Hz 0.88 and 1.20 (
 1.12, 1.20, 1.59). At 4096 Hz the polling emulator answers in 38–51 µs at p50 (the sleeping
 one 70–78 µs) and 29–33 frames a block miss the deadline (71–141 sleeping). The floors'
 p99 are 8–15 µs there, so that one burst in a block moves a ratio by 0.5: the rounds
-spread more than the goal's margin.
+spread more than the goal's margin. With 10 s blocks, right after: 4096 Hz in-process 1.28
+(1.28, 2.01, 1.25) and udp_frames 1.75 (1.75, 1.74, 2.25), both missed; 2048 Hz 0.92 and
+1.17, both met.
 
 The in-process executor keeps its floor at every rate. Behind ``udp_frames`` the loop
 keeps it at 1024 Hz once the exchange's deadline leaves part of the tick to the method
