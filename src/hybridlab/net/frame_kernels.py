@@ -252,6 +252,15 @@ def _pack_command(
         raw[roles[BEAT_OUT]] = beat
 
 
+@njit(cache=True)
+def _same_host(sender: np.ndarray, peer: np.ndarray) -> bool:
+    """Whether two ``sockaddr_in`` hold the same IPv4 address (bytes 4–7)."""
+    for j in range(4, 8):
+        if sender[j] != peer[j]:
+            return False
+    return True
+
+
 @njit(cache=True, nogil=True)
 def exchange_frame(
     fd: int, k: int, status: int, wait_ns: int, command: np.ndarray, measured: np.ndarray,
@@ -278,30 +287,7 @@ def exchange_frame(
     """
     first = k < 0
     seq = 0 if first else (k + 1) % roles[MODULUS]
-    got = _exchange(
-        fd, seq, status, 0 if first else k & 1, wait_ns, first, command, measured, truth,
-        rest, sent, tx, tx_table, tx_coef, rx, rx_table, rx_coef, raw, roles, peer, sender,
-        beat, word, counts, times,
-    )  # fmt: skip
-    if not first:
-        if got == ANSWERED:
-            round_trip[k] = (times[RECEIVED_NS] - times[SENT_NS]) * 1e-9
-        else:
-            lost[k] = 1.0
-    return got
-
-
-@njit(cache=True)
-def _exchange(
-    fd: int, seq: int, status: int, beat_out: int, wait_ns: int, first: bool,
-    command: np.ndarray, measured: np.ndarray, truth: np.ndarray, rest: np.ndarray,
-    sent: np.ndarray, tx: np.ndarray, tx_table: np.ndarray, tx_coef: np.ndarray,
-    rx: np.ndarray, rx_table: np.ndarray, rx_coef: np.ndarray, raw: np.ndarray,
-    roles: np.ndarray, peer: np.ndarray, sender: np.ndarray, beat: np.ndarray,
-    word: np.ndarray, counts: np.ndarray, times: np.ndarray,
-) -> int:  # fmt: skip
-    """The exchange of :func:`exchange_frame` with its sequence ``seq`` and heartbeat
-    ``beat_out``."""
+    beat_out = 0 if first else k & 1
     _pack_command(command, rest, sent, tx_table, tx_coef, raw, roles, seq, status, beat_out,
                   counts)  # fmt: skip
     write_frame(tx_table, raw, tx, word)
@@ -311,16 +297,12 @@ def _exchange(
     _sendto(fd, tx.ctypes.data, tx.size, peer.ctypes.data)
     counts[SENT] += 1
     until = now + wait_ns
+    got = TIMED_OUT
     while monotonic_ns() < until:
         n = _recvfrom(fd, rx.ctypes.data, rx.size, sender.ctypes.data)
         if n < 0:  # nothing yet (or an ICMP refusal of an earlier frame): poll on
             continue
-        if (
-            sender[4] != peer[4]
-            or sender[5] != peer[5]
-            or sender[6] != peer[6]
-            or (sender[7] != peer[7])
-        ):
+        if not _same_host(sender, peer):
             counts[FOREIGN] += 1
             continue
         counts[RECEIVED] += 1
@@ -328,7 +310,8 @@ def _exchange(
             counts[WRONG_SIZE] += 1
             if first:
                 times[SIZE_SEEN] = n
-                return REFUSED_SIZE
+                got = REFUSED_SIZE
+                break
             continue
         read_frame(rx_table, rx, raw, word)
         if raw[roles[SEQ_IN]] != seq:
@@ -342,7 +325,8 @@ def _exchange(
             beat[HAS_BEAT], beat[LAST_BEAT] = 1.0, b
         if roles[STATUS_IN] >= 0 and raw[roles[STATUS_IN]] != 0:
             times[STATUS_SEEN] = int(raw[roles[STATUS_IN]])
-            return FAULT
+            got = FAULT
+            break
         for i in range(rx_table.shape[0]):
             c = rx_table[i, CHANNEL]
             if c < 0:
@@ -353,5 +337,11 @@ def _exchange(
             if rx_table[i, INTO] != 0:
                 truth[c] = value
         times[RECEIVED_NS] = monotonic_ns()
-        return ANSWERED
-    return TIMED_OUT
+        got = ANSWERED
+        break
+    if not first:
+        if got == ANSWERED:
+            round_trip[k] = (times[RECEIVED_NS] - times[SENT_NS]) * 1e-9
+        else:
+            lost[k] = 1.0
+    return got

@@ -257,7 +257,7 @@ class UdpFramesLab(LinkedSide):
             self.round_trip, self.lost,
         )  # fmt: skip
         for _ in range(3):
-            if self._exchange(-1, AT_REST, OPEN_TIMEOUT, self.rest, measured, truth):
+            if self._exchange(-1, AT_REST, round(OPEN_TIMEOUT * 1e9), self.rest, measured, truth):
                 return
             if self.refused is not None:
                 return
@@ -284,25 +284,20 @@ class UdpFramesLab(LinkedSide):
         of the commands sent last before the stop (:class:`~hybridlab.engine.safe_stop.SentRamp`):
         the executor's own ramp, from what the layout let through.
         """
-        if ramp >= 1.0 and self.refused is None:  # the test runs: one compiled call
-            got = exchange_frame(self.fd, k, RUNNING, self.wait_ns, command, measured, truth,
-                                 *self._link)  # fmt: skip
-            return got == ANSWERED or self._refuse(got, k)
         command = self.ramp.command(command, ramp)
         if self.refused is not None:  # refused at the first frame: only the ramp is sent
-            self._exchange(k, STOPPING, 0.0, command, measured, truth)
-            return False
-        return self._exchange(k, STOPPING, self.wait_ns * 1e-9, command, measured, truth)
+            return self._exchange(k, STOPPING, 0, command, measured, truth)
+        status = RUNNING if ramp >= 1.0 else STOPPING
+        return self._exchange(k, status, self.wait_ns, command, measured, truth)
 
     def _exchange(
-        self, k: int, status: int, wait: float, command: np.ndarray, measured: np.ndarray,
+        self, k: int, status: int, wait_ns: int, command: np.ndarray, measured: np.ndarray,
         truth: np.ndarray,
     ) -> bool:  # fmt: skip
         """Send the command frame of tick ``k`` (−1: the first frame) and await its
-        measurement for ``wait`` (s) with :func:`~hybridlab.net.frame_kernels.exchange_frame`;
-        whether it came."""
-        got = exchange_frame(self.fd, k, status, round(wait * 1e9), command, measured, truth,
-                             *self._link)  # fmt: skip
+        measurement for ``wait_ns`` with one compiled call
+        (:func:`~hybridlab.net.frame_kernels.exchange_frame`); whether it came."""
+        got = exchange_frame(self.fd, k, status, wait_ns, command, measured, truth, *self._link)
         return got == ANSWERED or self._refuse(got, k)
 
     def _refuse(self, got: int, k: int) -> bool:
